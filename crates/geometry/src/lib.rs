@@ -1,1 +1,77 @@
-//! placeholder
+//! # rollgrasp-geometry: closed planar curves in arc length
+//!
+//! The bottom layer of rollgrasp. Everything above it (rolling kinematics, localization,
+//! control, simulation) talks about boundaries through the [`Curve`] trait: a closed, simple,
+//! regular, C2 curve, oriented counter-clockwise, addressed by **arc-length position** `s`
+//! (periodic with the perimeter `L`). It gives the point, the unit tangent `T`, the inward normal
+//! `N = rot90(T)`, the signed curvature (positive where convex), the *unwrapped* tangent angle
+//! `phi(s)` with `phi(s + L) = phi(s) + 2 pi`, and the total curvature
+//! `Phi(a, b) = phi(b) - phi(a)` for any reals `a`, `b` (the paper's section 3.1).
+//!
+//! The shapes are [`Disk`] (closed form), [`Ellipse`] and [`ClosedSpline`] (arc-length tables,
+//! see below). [`ShapeSpec`] is their serde form in the contract's RON syntax, and [`Shape`] the
+//! validated runtime enum.
+//!
+//! ## Arc length
+//!
+//! Ellipses and splines have no closed-form arc length. Each builds, once, a table of pieces;
+//! on each piece the speed is a 32-term Chebyshev series integrated exactly, and the inverse map
+//! `t(s)` a 16-term Chebyshev series. A piece is accepted only when the round trip
+//! `|S(t(s)) - s|` is below `1e-13 L` at 31 test points and the speed series matches the true
+//! speed; otherwise it is halved. A query is a binary search and one Clenshaw sum, no
+//! integration. The tangent angle is lifted piece by piece from a stored reference tangent
+//! (every piece turns by less than 1.5 rad), so `phi` is exact to rounding relative to the
+//! evaluated tangent, and one lap is `2 pi` exactly up to rounding.
+//!
+//! ## Design
+//!
+//! Geometry knows nothing about time, motion, solvers or files beyond the shape description.
+//! Vectors are nalgebra 0.34 (the version parry2d-f64 0.25 is built on).
+//!
+//! ## Example
+//!
+//! ```
+//! use rollgrasp_geometry::{Curve, ShapeSpec};
+//!
+//! let ellipse = ShapeSpec::Ellipse { a: 2.0, b: 1.0 }.build()?;
+//! let l = ellipse.perimeter();
+//! // One lap of the tangent is a full turn, whatever the shape.
+//! assert!((ellipse.total_curvature(0.3, 0.3 + l) - std::f64::consts::TAU).abs() < 1e-12);
+//! // At the end of the major axis the curvature is a / b^2.
+//! assert!((ellipse.curvature(0.0) - 2.0).abs() < 1e-12);
+//! # Ok::<(), rollgrasp_geometry::GeometryError>(())
+//! ```
+
+#![deny(missing_docs)]
+
+mod arclen;
+mod cheb;
+mod curve;
+mod disk;
+mod ellipse;
+mod error;
+mod shape;
+mod spline;
+
+pub use curve::{Curve, CurvePoint, cross, periodic_distance, rot90, shortest_step, wrap};
+pub use disk::Disk;
+pub use ellipse::Ellipse;
+pub use error::GeometryError;
+pub use shape::{Shape, ShapeSpec};
+pub use spline::ClosedSpline;
+
+/// The 12-point spline of the paper's Figure 6 object, as the fixtures use it.
+pub const FIGURE6_POINTS: [(f64, f64); 12] = [
+    (2.01, 0.0),
+    (1.642, 0.948),
+    (0.713, 1.234),
+    (0.0, 1.095),
+    (-0.622, 1.078),
+    (-1.372, 0.792),
+    (-1.65, 0.0),
+    (-1.242, -0.717),
+    (-0.623, -1.078),
+    (0.0, -1.245),
+    (0.713, -1.234),
+    (1.512, -0.873),
+];

@@ -1,0 +1,88 @@
+//! The ellipse, through an arc-length table.
+
+use crate::arclen::{ArcLengthMap, Parametric};
+use crate::curve::{Curve, CurvePoint};
+use crate::error::GeometryError;
+use nalgebra::{Point2, Vector2};
+use std::f64::consts::PI;
+
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct EllipseParam {
+    a: f64,
+    b: f64,
+}
+
+impl Parametric for EllipseParam {
+    #[inline]
+    fn derivs(&self, t: f64) -> (Point2<f64>, Vector2<f64>, Vector2<f64>) {
+        let (sin, cos) = t.sin_cos();
+        (
+            Point2::new(self.a * cos, self.b * sin),
+            Vector2::new(-self.a * sin, self.b * cos),
+            Vector2::new(-self.a * cos, -self.b * sin),
+        )
+    }
+}
+
+/// An ellipse with semi-axes `a` (along x) and `b` (along y): `c(t) = (a cos t, b sin t)`,
+/// origin point `(a, 0)`.
+///
+/// Arc length has no closed form; it comes from an arc-length table built once (see the crate
+/// docs for the method and its error bound).
+#[derive(Debug, Clone)]
+pub struct Ellipse {
+    map: ArcLengthMap<EllipseParam>,
+}
+
+impl Ellipse {
+    /// An ellipse with the given semi-axes, both finite and positive.
+    pub fn new(a: f64, b: f64) -> Result<Ellipse, GeometryError> {
+        for (what, value) in [("Ellipse semi-axis a", a), ("Ellipse semi-axis b", b)] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(GeometryError::NonPositive { what, value });
+            }
+        }
+        let breaks: Vec<f64> = (0..=8).map(|i| i as f64 * PI / 4.0).collect();
+        let map = ArcLengthMap::build(EllipseParam { a, b }, &breaks, 1e-13)?;
+        Ok(Ellipse { map })
+    }
+
+    /// Semi-axis along x.
+    pub fn a(&self) -> f64 {
+        self.map.param.a
+    }
+
+    /// Semi-axis along y.
+    pub fn b(&self) -> f64 {
+        self.map.param.b
+    }
+
+    /// The curve parameter `t` at arc-length position `s`.
+    pub fn param_at(&self, s: f64) -> f64 {
+        self.map.param_at(s)
+    }
+}
+
+impl Curve for Ellipse {
+    fn perimeter(&self) -> f64 {
+        self.map.perimeter()
+    }
+
+    #[inline]
+    fn eval(&self, s: f64) -> CurvePoint {
+        self.map.eval(s)
+    }
+
+    #[inline]
+    fn tangent_angle(&self, s: f64) -> f64 {
+        self.map.tangent_angle(s)
+    }
+
+    fn curvature_range(&self) -> (f64, f64) {
+        let (a, b) = (self.a(), self.b());
+        let k_at_x_end = a / (b * b);
+        let k_at_y_end = b / (a * a);
+        (k_at_x_end.min(k_at_y_end), k_at_x_end.max(k_at_y_end))
+    }
+}
+

@@ -1,0 +1,315 @@
+//! The closed periodic cubic spline of the contract.
+
+use crate::arclen::{ArcLengthMap, Parametric};
+use crate::curve::{Curve, CurvePoint, cross};
+use crate::error::GeometryError;
+use nalgebra::{Point2, Vector2};
+
+/// Cubic coefficients of one piece, per coordinate: `p(tau) = c0 + c1 tau + c2 tau^2 + c3 tau^3`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Cubic {
+    c: [Vector2<f64>; 4],
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct SplineParam {
+    pieces: Vec<Cubic>,
+}
+
+impl Parametric for SplineParam {
+    #[inline]
+    fn derivs(&self, t: f64) -> (Point2<f64>, Vector2<f64>, Vector2<f64>) {
+        let n = self.pieces.len();
+        let i = (t.floor().max(0.0) as usize).min(n - 1);
+        let tau = t - i as f64;
+        let [c0, c1, c2, c3] = self.pieces[i].c;
+        let p = c0 + (c1 + (c2 + c3 * tau) * tau) * tau;
+        let d1 = c1 + (c2 * 2.0 + c3 * (3.0 * tau)) * tau;
+        let d2 = c2 * 2.0 + c3 * (6.0 * tau);
+        (Point2::from(p), d1, d2)
+    }
+}
+
+/// The periodic C2 cubic spline through `points` with uniform knots `t_i = i`, each coordinate
+/// interpolated separately (CONTRACT section 1; the same curve as SciPy's periodic
+/// `CubicSpline`). Its origin point is `points[0]`.
+#[derive(Debug, Clone)]
+pub struct ClosedSpline {
+    points: Vec<Point2<f64>>,
+    map: ArcLengthMap<SplineParam>,
+}
+
+impl ClosedSpline {
+    /// Builds and validates the spline.
+    ///
+    /// A last point equal to the first is dropped. Errors: fewer than 3 points, a non-finite
+    /// coordinate, two consecutive equal points, clockwise order, a cusp or stop (not regular),
+    /// or a self-intersection; each names the points involved.
+    pub fn new(points: &[(f64, f64)]) -> Result<ClosedSpline, GeometryError> {
+        for (index, &(x, y)) in points.iter().enumerate() {
+            if !(x.is_finite() && y.is_finite()) {
+                return Err(GeometryError::NonFinitePoint { index, x, y });
+            }
+        }
+        let mut pts: Vec<Point2<f64>> = points.iter().map(|&(x, y)| Point2::new(x, y)).collect();
+        let scale = pts
+            .iter()
+            .map(|p| p.coords.amax())
+            .fold(0.0f64, f64::max)
+            .max(f64::MIN_POSITIVE);
+        if pts.len() >= 2 {
+            let first = pts[0];
+            if let Some(last) = pts.last() {
+                if (last - first).norm() <= 1e-12 * scale {
+                    pts.pop();
+                }
+            }
+        }
+        let n = pts.len();
+        if n < 3 {
+            return Err(GeometryError::TooFewPoints { count: n });
+        }
+        for i in 0..n {
+            let j = (i + 1) % n;
+            if (pts[j] - pts[i]).norm() <= 1e-12 * scale {
+                return Err(GeometryError::DuplicatePoint {
+                    first: i,
+                    second: j,
+                    x: pts[i].x,
+                    y: pts[i].y,
+                });
+            }
+        }
+        let param = SplineParam {
+            pieces: periodic_cubics(&pts),
+        };
+        check_regular(&param, scale)?;
+        let area = signed_area(&param);
+        if area <= 0.0 {
+            return Err(GeometryError::Clockwise { area });
+        }
+        check_simple(&param)?;
+        let breaks: Vec<f64> = (0..=n).map(|i| i as f64).collect();
+        let map = ArcLengthMap::build(param, &breaks, 1e-13)?;
+        Ok(ClosedSpline { points: pts, map })
+    }
+
+    /// The interpolated points (without a repeated closing point).
+    pub fn points(&self) -> &[Point2<f64>] {
+        &self.points
+    }
+
+    /// The spline parameter `t` (in `[0, N)`) at arc-length position `s`.
+    pub fn param_at(&self, s: f64) -> f64 {
+        self.map.param_at(s)
+    }
+}
+
+impl Curve for ClosedSpline {
+    fn perimeter(&self) -> f64 {
+        self.map.perimeter()
+    }
+
+    #[inline]
+    fn eval(&self, s: f64) -> CurvePoint {
+        self.map.eval(s)
+    }
+
+    #[inline]
+    fn tangent_angle(&self, s: f64) -> f64 {
+        self.map.tangent_angle(s)
+    }
+
+    fn curvature_range(&self) -> (f64, f64) {
+        self.map.curvature_range()
+    }
+}
+
+/// Solves the cyclic tridiagonal system `M[i-1] + 4 M[i] + M[i+1] = 6 (y[i+1] - 2 y[i] + y[i-1])`
+/// for the second derivatives at the knots (unit knot spacing), by Sherman-Morrison.
+fn periodic_cubics(pts: &[Point2<f64>]) -> Vec<Cubic> {
+    let n = pts.len();
+    let rhs: Vec<Vector2<f64>> = (0..n)
+        .map(|i| {
+            let prev = pts[(i + n - 1) % n].coords;
+            let next = pts[(i + 1) % n].coords;
+            (next - pts[i].coords * 2.0 + prev) * 6.0
+        })
+        .collect();
+    let m = solve_cyclic(n, &rhs);
+    (0..n)
+        .map(|i| {
+            let j = (i + 1) % n;
+            let y0 = pts[i].coords;
+            let y1 = pts[j].coords;
+            Cubic {
+                c: [
+                    y0,
+                    (y1 - y0) - (m[i] * 2.0 + m[j]) / 6.0,
+                    m[i] / 2.0,
+                    (m[j] - m[i]) / 6.0,
+                ],
+            }
+        })
+        .collect()
+}
+
+/// Cyclic system with 4 on the diagonal and 1 on the off-diagonals and corners.
+fn solve_cyclic(n: usize, rhs: &[Vector2<f64>]) -> Vec<Vector2<f64>> {
+    // Sherman-Morrison: A = B + u v^T with u = (gamma, 0.., 1), v = (1, 0.., 1/gamma).
+    let gamma = -4.0;
+    let mut diag = vec![4.0; n];
+    diag[0] -= gamma;
+    diag[n - 1] -= 1.0 / gamma;
+    let thomas = |d: &[f64], r: &[Vector2<f64>]| -> Vec<Vector2<f64>> {
+        let mut c = vec![0.0; n];
+        let mut x = vec![Vector2::zeros(); n];
+        c[0] = 1.0 / d[0];
+        x[0] = r[0] / d[0];
+        for i in 1..n {
+            let den = d[i] - c[i - 1];
+            c[i] = 1.0 / den;
+            x[i] = (r[i] - x[i - 1]) / den;
+        }
+        for i in (0..n - 1).rev() {
+            let next = x[i + 1];
+            x[i] -= next * c[i];
+        }
+        x
+    };
+    let y = thomas(&diag, rhs);
+    let mut u = vec![Vector2::zeros(); n];
+    u[0] = Vector2::new(gamma, gamma);
+    u[n - 1] = Vector2::new(1.0, 1.0);
+    let z = thomas(&diag, &u);
+    let fact_num = y[0] + y[n - 1] / gamma;
+    let fact_den = z[0] + z[n - 1] / gamma;
+    (0..n)
+        .map(|i| {
+            Vector2::new(
+                y[i].x - fact_num.x / (1.0 + fact_den.x) * z[i].x,
+                y[i].y - fact_num.y / (1.0 + fact_den.y) * z[i].y,
+            )
+        })
+        .collect()
+}
+
+const SCAN: usize = 64;
+
+fn check_regular(param: &SplineParam, scale: f64) -> Result<(), GeometryError> {
+    let n = param.pieces.len();
+    let mut worst = (f64::INFINITY, 0.0);
+    for i in 0..n {
+        for k in 0..=SCAN {
+            let t = i as f64 + k as f64 / SCAN as f64;
+            let t = t.min(n as f64 - 1e-15);
+            let sp = param.speed(t);
+            if sp < worst.0 {
+                worst = (sp, t);
+            }
+        }
+    }
+    // Refine the minimum by golden-section search around the best sample.
+    let (mut lo, mut hi) = (worst.1 - 1.0 / SCAN as f64, worst.1 + 1.0 / SCAN as f64);
+    let speed = |t: f64| param.speed(t.rem_euclid(n as f64));
+    for _ in 0..60 {
+        let a = hi - 0.618_033_988_749_895 * (hi - lo);
+        let b = lo + 0.618_033_988_749_895 * (hi - lo);
+        if speed(a) < speed(b) {
+            hi = b;
+        } else {
+            lo = a;
+        }
+    }
+    let t = 0.5 * (lo + hi);
+    let sp = speed(t).min(worst.0);
+    if sp <= 1e-6 * scale {
+        let t = t.rem_euclid(n as f64);
+        let from = (t.floor() as usize).min(n - 1);
+        return Err(GeometryError::NotRegular {
+            t,
+            from,
+            to: (from + 1) % n,
+            speed: sp,
+        });
+    }
+    Ok(())
+}
+
+/// Exact signed area of the spline, `1/2 * integral of (x y' - y x') dt`, by Gauss-Legendre
+/// (the integrand is a polynomial of degree 5 per piece, so 20 nodes are exact).
+fn signed_area(param: &SplineParam) -> f64 {
+    let n = param.pieces.len();
+    (0..n)
+        .map(|i| {
+            crate::cheb::gauss_legendre(i as f64, i as f64 + 1.0, |t| {
+                let t = t.min(n as f64 - 1e-15);
+                let (p, d1, _) = param.derivs(t);
+                0.5 * cross(p.coords, d1)
+            })
+        })
+        .sum()
+}
+
+const SIMPLE_SAMPLES: usize = 24;
+
+/// Rejects self-intersections by testing every pair of non-adjacent chords of a dense polyline.
+fn check_simple(param: &SplineParam) -> Result<(), GeometryError> {
+    let n = param.pieces.len();
+    let m = n * SIMPLE_SAMPLES;
+    let pts: Vec<Point2<f64>> = (0..m)
+        .map(|k| param.derivs(k as f64 / SIMPLE_SAMPLES as f64).0)
+        .collect();
+    // Bounding boxes of chords for a cheap reject.
+    for i in 0..m {
+        let a0 = pts[i];
+        let a1 = pts[(i + 1) % m];
+        for j in (i + 2)..m {
+            if i == 0 && j == m - 1 {
+                continue;
+            }
+            let b0 = pts[j];
+            let b1 = pts[(j + 1) % m];
+            if a0.x.max(a1.x) < b0.x.min(b1.x)
+                || b0.x.max(b1.x) < a0.x.min(a1.x)
+                || a0.y.max(a1.y) < b0.y.min(b1.y)
+                || b0.y.max(b1.y) < a0.y.min(a1.y)
+            {
+                continue;
+            }
+            if let Some(x) = segments_cross(a0, a1, b0, b1) {
+                return Err(GeometryError::SelfIntersecting {
+                    piece_a: i / SIMPLE_SAMPLES,
+                    next_a: (i / SIMPLE_SAMPLES + 1) % n,
+                    piece_b: j / SIMPLE_SAMPLES,
+                    next_b: (j / SIMPLE_SAMPLES + 1) % n,
+                    x: x.x,
+                    y: x.y,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+fn segments_cross(
+    a0: Point2<f64>,
+    a1: Point2<f64>,
+    b0: Point2<f64>,
+    b1: Point2<f64>,
+) -> Option<Point2<f64>> {
+    let r = a1 - a0;
+    let s = b1 - b0;
+    let den = cross(r, s);
+    if den == 0.0 {
+        return None;
+    }
+    let q = b0 - a0;
+    let t = cross(q, s) / den;
+    let u = cross(q, r) / den;
+    if (0.0..=1.0).contains(&t) && (0.0..=1.0).contains(&u) {
+        Some(a0 + r * t)
+    } else {
+        None
+    }
+}

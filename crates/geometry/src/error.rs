@@ -97,6 +97,17 @@ pub enum GeometryError {
         "a disk has a continuum of antipodal pairs (every diameter): there is no finite list to report"
     )]
     ContinuumOfAntipodalPairs,
+    /// A polygon tolerance so fine that the polygon would need too many vertices, or that could
+    /// not be made fine enough to separate two close parts of the curve.
+    #[error(
+        "polygon tolerance {tolerance:e} is unusable for this curve (about {vertices:.0} vertices)"
+    )]
+    ToleranceTooSmall {
+        /// The requested tolerance.
+        tolerance: f64,
+        /// The number of vertices it would need (or had when it gave up).
+        vertices: f64,
+    },
     /// A query received a non-finite argument.
     #[error("{what} must be finite, got {value}")]
     NonFinite {

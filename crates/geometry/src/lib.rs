@@ -50,6 +50,7 @@ mod curve;
 mod disk;
 mod ellipse;
 mod error;
+mod query;
 mod shape;
 mod spline;
 
@@ -57,6 +58,7 @@ pub use curve::{Curve, CurvePoint, cross, periodic_distance, rot90, shortest_ste
 pub use disk::Disk;
 pub use ellipse::Ellipse;
 pub use error::GeometryError;
+pub use query::{Polygon, ShapeQuery, polygonize};
 pub use shape::{Shape, ShapeSpec};
 pub use spline::ClosedSpline;
 

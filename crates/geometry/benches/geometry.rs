@@ -1,0 +1,72 @@
+//! Speed targets of the geometry layer on the Figure 6 spline (issue 2): one `Phi(a, b)` and
+//! one point + tangent + curvature at most 100 ns, building the curve and finding all
+//! antipodal pairs at most 1 ms each; shape queries for the kinematics layer.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use nalgebra::{Isometry2, Point2};
+use rollgrasp_geometry::{ClosedSpline, Curve, FIGURE6_POINTS, ShapeQuery, ShapeSpec};
+use std::hint::black_box;
+
+fn figure6() -> ClosedSpline {
+    ClosedSpline::new(&FIGURE6_POINTS).expect("figure 6 spline is valid")
+}
+
+fn curve(c: &mut Criterion) {
+    let spline = figure6();
+    let l = spline.perimeter();
+    let mut k = 0usize;
+    c.bench_function("figure6/total_curvature", |b| {
+        b.iter(|| {
+            k = (k + 1) % 97;
+            let a = l * k as f64 / 97.0;
+            black_box(spline.total_curvature(black_box(a), black_box(a + 3.7)))
+        })
+    });
+    c.bench_function("figure6/point_tangent_curvature", |b| {
+        b.iter(|| {
+            k = (k + 1) % 97;
+            let e = spline.eval(black_box(l * k as f64 / 97.0));
+            black_box((e.point, e.tangent, e.curvature))
+        })
+    });
+    c.bench_function("figure6/build", |b| {
+        b.iter(|| black_box(ClosedSpline::new(black_box(&FIGURE6_POINTS))))
+    });
+}
+
+fn queries(c: &mut Criterion) {
+    let shape = ShapeSpec::ClosedSpline {
+        points: FIGURE6_POINTS.to_vec(),
+    }
+    .build()
+    .expect("valid");
+    let q = ShapeQuery::new(&shape, 1e-3).expect("query");
+    let finger = ShapeQuery::new(
+        &ShapeSpec::Disk { radius: 0.4 }.build().expect("valid"),
+        1e-3,
+    )
+    .expect("query");
+    let mut k = 0usize;
+    c.bench_function("figure6/signed_distance", |b| {
+        b.iter(|| {
+            k = (k + 1) % 101;
+            let a = std::f64::consts::TAU * k as f64 / 101.0;
+            let r = 1.0 + 0.01 * k as f64;
+            black_box(q.signed_distance(&Point2::new(r * a.cos(), r * a.sin())))
+        })
+    });
+    c.bench_function("figure6/query_new", |b| {
+        b.iter(|| black_box(ShapeQuery::new(black_box(&shape), 1e-3)))
+    });
+    let id = Isometry2::identity();
+    let pose = Isometry2::translation(2.6, 0.3);
+    c.bench_function("figure6/distance_to_disk", |b| {
+        b.iter(|| black_box(q.distance(&id, &finger, black_box(&pose))))
+    });
+    c.bench_function("figure6/penetration_of_disk", |b| {
+        b.iter(|| black_box(q.penetration(&id, &finger, black_box(&pose), Some((3.0, 0.3)))))
+    });
+}
+
+criterion_group!(benches, curve, queries);
+criterion_main!(benches);

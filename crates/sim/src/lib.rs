@@ -1,1 +1,65 @@
-//! placeholder
+//! # rollgrasp-sim: scenes, sensors and simulated data
+//!
+//! The top library layer below the command line. A [`Scene`] is the whole description of an
+//! experiment as a RON file (CONTRACT section 4): the object's and the fingers' shapes, the
+//! contacts at `t = 0`, the motion, and the sensing plan. [`simulate`] runs its sensing phase
+//! on the exact configurations of the kinematics layer and returns what the sensors read
+//! ([`Measurements`]: tactile readings wrapped into each finger's perimeter, finger rotations
+//! since the first sample, seeded Gaussian noise, CONTRACT section 3) and what really happened
+//! ([`Truth`]: every position unwrapped). Both are RON files in the contract's layout.
+//!
+//! ## Design
+//!
+//! * Errors ([`SimError`]) name the file, and for a parse error the line and column, for a bad
+//!   value the field (`sensing.interval`, `fingers.1`), for a failed motion the time and the
+//!   finger. Scene parsing is strict (unknown and missing fields are errors); validation is a
+//!   separate step ([`Scene::validate`]) because `localize` needs a scene's shapes only.
+//! * Noise comes from a ChaCha8 generator seeded by the scene, so a scene file always gives the
+//!   same bytes: the checked-in fixtures are regenerated and compared byte for byte.
+//! * Every output goes through [`write_atomic`] / [`write_all_atomic`]: a failing run leaves no
+//!   half-written file.
+//!
+//! ## Example
+//!
+//! ```
+//! use rollgrasp_sim::{Scene, simulate};
+//!
+//! let scene = Scene::from_ron_str(
+//!     r#"Scene(
+//!         name: "ellipse",
+//!         object: Ellipse(a: 2.0, b: 1.2),
+//!         fingers: (Disk(radius: 0.4), Disk(radius: 0.4)),
+//!         initial: (s: 1.0, s_bar: 5.5, u: 0.0, u_bar: 0.0),
+//!         motion: Prescribed(
+//!             omega: Constant(0.5), omega_bar: Constant(0.8), omega_object: Constant(-0.2),
+//!         ),
+//!         sensing: (duration: 1.0, interval: 0.25, noise: (u: 0.0, theta: 0.0), seed: 1),
+//!     )"#,
+//!     "example",
+//! )?;
+//! let out = simulate(&scene)?;
+//! // Samples at t = 0, 0.25, ..., 1.0; rotations are counted from the first one.
+//! assert_eq!(out.measurements.samples.len(), 5);
+//! assert_eq!(out.measurements.samples[0].theta, 0.0);
+//! assert!((out.measurements.samples[4].theta - 0.5).abs() < 1e-12);
+//! # Ok::<(), rollgrasp_sim::SimError>(())
+//! ```
+
+#![deny(missing_docs)]
+
+mod data;
+mod error;
+mod kin;
+mod output;
+mod pending;
+mod ronfmt;
+mod scene;
+mod sensing;
+mod simulate;
+
+pub use data::{MeasurementSample, Measurements, Truth, TruthSample};
+pub use error::SimError;
+pub use output::{create_output_dir, read_text, write_all_atomic, write_atomic};
+pub use scene::{Noise, Scene, Sensing};
+pub use sensing::{SensorWarning, sense, truth};
+pub use simulate::{SimulationOutput, simulate};

@@ -1,0 +1,76 @@
+//! The sensing phase of a scene, simulated exactly.
+
+use crate::data::{Measurements, Truth};
+use crate::error::SimError;
+use crate::kin::{Rolling, RollingOptions};
+use crate::scene::Scene;
+use crate::sensing::{SensorWarning, sense, truth};
+use rollgrasp_geometry::Curve;
+use std::path::{Path, PathBuf};
+
+/// The result of [`simulate`]: what the sensors read, what really happened, and warnings for
+/// the user (printed on stderr by the command line).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimulationOutput {
+    /// What the sensors read at each sample time.
+    pub measurements: Measurements,
+    /// The true contacts and rotations at each sample time.
+    pub truth: Truth,
+    /// Readings that move too far between samples to be unwrapped.
+    pub warnings: Vec<SensorWarning>,
+}
+
+/// Simulates the sensing phase of `scene`: validates it, rolls the fingers along the exact
+/// configurations of equation (10) (with the contact and collision checks along the motion),
+/// and reads the sensors at every sample time.
+///
+/// Errors name the scene (`scene "<name>"`) and, for a motion that cannot be carried out, the
+/// time and the finger.
+pub fn simulate(scene: &Scene) -> Result<SimulationOutput, SimError> {
+    let origin = format!("scene {:?}", scene.name);
+    let hand = scene.hand(&origin)?;
+    let perimeters = (hand.finger.perimeter(), hand.finger_bar.perimeter());
+    let object_perimeter = hand.object.perimeter();
+    let times = scene.sensing.sample_times();
+    let motion_error = |error| SimError::Motion {
+        origin: origin.clone(),
+        error,
+    };
+    let rolling = Rolling::new(
+        hand,
+        scene.initial.clone(),
+        scene.motion.clone(),
+        RollingOptions::default(),
+    )
+    .map_err(motion_error)?;
+    let states = rolling.exact(&times).map_err(motion_error)?;
+    let (measurements, warnings) = sense(
+        &states,
+        perimeters,
+        &scene.sensing.noise,
+        scene.sensing.seed,
+    );
+    Ok(SimulationOutput {
+        measurements,
+        truth: truth(&states, object_perimeter),
+        warnings,
+    })
+}
+
+impl SimulationOutput {
+    /// Writes `dir/measurements.ron` and `dir/truth.ron` (creating `dir` if needed), each
+    /// atomically; returns the two paths.
+    pub fn write_to(&self, dir: &Path) -> Result<(PathBuf, PathBuf), SimError> {
+        crate::output::create_output_dir(dir)?;
+        let measurements = dir.join("measurements.ron");
+        let truth = dir.join("truth.ron");
+        crate::output::write_all_atomic(&[
+            (
+                measurements.clone(),
+                self.measurements.to_ron_string()?.into_bytes(),
+            ),
+            (truth.clone(), self.truth.to_ron_string()?.into_bytes()),
+        ])?;
+        Ok((measurements, truth))
+    }
+}

@@ -44,6 +44,7 @@
 
 #![deny(missing_docs)]
 
+mod antipodal;
 mod arclen;
 mod cheb;
 mod curve;
@@ -54,6 +55,7 @@ mod query;
 mod shape;
 mod spline;
 
+pub use antipodal::{AntipodalPair, antipodal_pairs};
 pub use curve::{Curve, CurvePoint, cross, periodic_distance, rot90, shortest_step, wrap};
 pub use disk::Disk;
 pub use ellipse::Ellipse;

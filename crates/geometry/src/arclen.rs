@@ -91,7 +91,10 @@ impl<P: Parametric> ArcLengthMap<P> {
                     }
                     None => {
                         if depth >= MAX_DEPTH {
-                            return Err(GeometryError::ArcLength { tolerance: tol, t: t0 });
+                            return Err(GeometryError::ArcLength {
+                                tolerance: tol,
+                                t: t0,
+                            });
                         }
                         let tm = 0.5 * (t0 + t1);
                         // Push the right half first so that the left half is processed first.
@@ -112,6 +115,13 @@ impl<P: Parametric> ArcLengthMap<P> {
             let t_ref = d1 / d1.norm();
             let mut c = [0.0; INVERSE_TERMS];
             c.copy_from_slice(&inv.c);
+            // Pin the ends, t(0) = t0 and t(len) = t1, with a linear correction (of the size of
+            // the interpolation error): the map is then continuous across pieces and the
+            // origin point is exactly the curve's t = 0.
+            let alpha = t0 - crate::cheb::clenshaw(&c, -1.0);
+            let beta = t1 - crate::cheb::clenshaw(&c, 1.0);
+            c[0] += 0.5 * (alpha + beta);
+            c[1] += 0.5 * (beta - alpha);
             starts.push(s);
             pieces.push(Piece {
                 c,
@@ -180,9 +190,8 @@ impl<P: Parametric> ArcLengthMap<P> {
         let sp = d1.norm();
         let tangent = d1 / sp;
         let piece = &self.pieces[j];
-        let angle = piece.phi0
-            + cross(piece.t_ref, tangent).atan2(piece.t_ref.dot(&tangent))
-            + laps * TAU;
+        let angle =
+            piece.phi0 + cross(piece.t_ref, tangent).atan2(piece.t_ref.dot(&tangent)) + laps * TAU;
         CurvePoint {
             point: p,
             tangent,

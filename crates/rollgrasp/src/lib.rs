@@ -1,1 +1,37 @@
-//! placeholder
+//! # rollgrasp: find and grasp a planar curved object by rolling two fingers on it
+//!
+//! This crate is the facade of the rollgrasp layers and the home of the `rollgrasp` command
+//! line. Each layer is re-exported under a short name, so that one dependency gives the whole
+//! library:
+//!
+//! * [`geometry`]: closed planar curves in arc length (disks, ellipses, closed splines),
+//!   curvature, tangent angle, total curvature, shape queries, antipodal pairs.
+//! * [`kinematics`]: two fingers rolling on the object (the paper's equations 4 to 10), exact
+//!   configurations and the integrated path, with contact and collision checks.
+//! * [`estimation`]: Levenberg-Marquardt and finger localization from tactile data
+//!   (equations 11 and 12).
+//! * [`control`]: planning and rolling to an antipodal grasp.
+//! * [`sim`]: scene files, simulated sensors, measurement and truth files.
+//!
+//! The layers depend on each other in that order only (geometry knows nothing of motion,
+//! kinematics nothing of files).
+//!
+//! ## Example
+//!
+//! ```
+//! use rollgrasp::geometry::{Curve, ShapeSpec};
+//!
+//! let disk = ShapeSpec::Disk { radius: 0.4 }.build()?;
+//! assert!((disk.perimeter() - 0.8 * std::f64::consts::PI).abs() < 1e-12);
+//! # Ok::<(), rollgrasp::geometry::GeometryError>(())
+//! ```
+
+#![deny(missing_docs)]
+
+pub use rollgrasp_control as control;
+pub use rollgrasp_estimation as estimation;
+pub use rollgrasp_geometry as geometry;
+pub use rollgrasp_kinematics as kinematics;
+pub use rollgrasp_sim as sim;
+
+pub mod figures;

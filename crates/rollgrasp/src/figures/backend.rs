@@ -1,0 +1,188 @@
+//! Rendering one figure to both SVG and PNG, atomically, with the bundled font.
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::fmt::Display;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// The font every figure uses, carried in the binary so that no system font is needed.
+static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
+
+/// The family name the figures ask plotters for.
+pub(crate) const FAMILY: &str = "sans-serif";
+
+/// What went wrong while writing a figure.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum FigureError {
+    /// The bundled font could not be loaded (a corrupt build).
+    #[error("the bundled font could not be loaded by plotters")]
+    Font,
+    /// Plotters failed while drawing.
+    #[error("drawing figure {figure:?} failed: {message}")]
+    Draw {
+        /// The figure's file stem.
+        figure: String,
+        /// Plotters' message.
+        message: String,
+    },
+    /// The data cannot be drawn (empty, not finite, or inconsistent sizes).
+    #[error("figure {figure:?} cannot be drawn: {message}")]
+    Data {
+        /// The figure's file stem.
+        figure: String,
+        /// What is wrong with the data.
+        message: String,
+    },
+    /// A file could not be written or renamed into place.
+    #[error("cannot write {}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+}
+
+/// The two files one figure was written to.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Written {
+    /// The SVG file.
+    pub svg: PathBuf,
+    /// The PNG file.
+    pub png: PathBuf,
+}
+
+/// Registers the bundled font once per process; later calls return the first outcome.
+pub(crate) fn ensure_font() -> Result<(), FigureError> {
+    static DONE: OnceLock<bool> = OnceLock::new();
+    let ok = *DONE.get_or_init(|| {
+        plotters::style::register_font(FAMILY, FontStyle::Normal, FONT).is_ok()
+            && plotters::style::register_font(FAMILY, FontStyle::Bold, FONT).is_ok()
+    });
+    if ok { Ok(()) } else { Err(FigureError::Font) }
+}
+
+/// A drawing failure inside a figure, converted from any plotters error by `?`.
+pub(crate) struct DrawError(pub(crate) String);
+
+impl<E: std::error::Error + Send + Sync> From<DrawingAreaErrorKind<E>> for DrawError {
+    fn from(e: DrawingAreaErrorKind<E>) -> Self {
+        DrawError(e.to_string())
+    }
+}
+
+/// Something that can draw itself on any plotters backend.
+pub(crate) trait Plot {
+    /// The image size in pixels (the PNG's; the SVG has the same nominal size).
+    fn size(&self) -> (u32, u32);
+    /// Checks the data before anything is drawn; the message says what is wrong.
+    fn check(&self) -> Result<(), String>;
+    /// Draws the figure on `root` (already filled white).
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), DrawError>;
+}
+
+/// Draws `plot` twice, to `dir/stem.svg` and `dir/stem.png`.
+pub(crate) fn render<P: Plot>(plot: &P, dir: &Path, stem: &str) -> Result<Written, FigureError> {
+    ensure_font()?;
+    let draw_err = |e: DrawError| FigureError::Draw {
+        figure: stem.to_string(),
+        message: e.0,
+    };
+    plot.check().map_err(|message| FigureError::Data {
+        figure: stem.to_string(),
+        message,
+    })?;
+    let size = plot.size();
+
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| draw_err(e.into()))?;
+        plot.draw(&root).map_err(draw_err)?;
+        root.present().map_err(|e| draw_err(e.into()))?;
+    }
+    let svg_path = dir.join(format!("{stem}.svg"));
+    write_atomic(&svg_path, svg.as_bytes())?;
+
+    let png_path = dir.join(format!("{stem}.png"));
+    // The bitmap backend picks its encoder from the file name, so the temporary file must end
+    // in `.png`; it is written next to the target and renamed into place.
+    let tmp = temp_name(&png_path, "png");
+    let drawn = (|| -> Result<(), DrawError> {
+        let root = BitMapBackend::new(&tmp, size).into_drawing_area();
+        root.fill(&WHITE)?;
+        plot.draw(&root)?;
+        root.present()?;
+        Ok(())
+    })();
+    if let Err(e) = drawn {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(draw_err(e));
+    }
+    rename_into_place(&tmp, &png_path)?;
+    Ok(Written {
+        svg: svg_path,
+        png: png_path,
+    })
+}
+
+/// A temporary file name next to `path`, unique to this process, with the given extension.
+fn temp_name(path: &Path, ext: &str) -> PathBuf {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    // Unique per process and per call, so that figures written concurrently never collide.
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
+    let k = COUNTER.fetch_add(1, Ordering::Relaxed);
+    path.with_file_name(format!(".{name}.tmp-{}-{k}.{ext}", std::process::id()))
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same directory and a rename.
+pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FigureError> {
+    let tmp = temp_name(path, "tmp");
+    if let Err(source) = std::fs::write(&tmp, bytes) {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(FigureError::Io {
+            path: path.to_path_buf(),
+            source,
+        });
+    }
+    rename_into_place(&tmp, path)
+}
+
+fn rename_into_place(tmp: &Path, path: &Path) -> Result<(), FigureError> {
+    std::fs::rename(tmp, path).map_err(|source| {
+        let _ = std::fs::remove_file(tmp);
+        FigureError::Io {
+            path: path.to_path_buf(),
+            source,
+        }
+    })
+}
+
+/// A text style in the bundled font.
+pub(crate) fn font(size: f64) -> TextStyle<'static> {
+    (FAMILY, size).into_font().into()
+}
+
+/// A bold text style in the bundled font (drawn with the regular face: only one is bundled).
+pub(crate) fn title_font(size: f64) -> TextStyle<'static> {
+    (FAMILY, size, FontStyle::Bold).into_font().into()
+}
+
+/// Checks that every coordinate is finite; `what` names the data in the message.
+pub(crate) fn check_finite<'a>(
+    what: impl Display,
+    values: impl IntoIterator<Item = &'a f64>,
+) -> Result<(), String> {
+    for (i, v) in values.into_iter().enumerate() {
+        if !v.is_finite() {
+            return Err(format!("{what}: value {i} is {v}, not finite"));
+        }
+    }
+    Ok(())
+}

@@ -36,7 +36,7 @@
 use crate::contact::{ContactEstimate, HandGeometry, finger_pose, relative_curvature};
 use crate::error::{ControlError, positive};
 use nalgebra::Isometry2;
-use rollgrasp_geometry::{Curve, Shape, ShapeQuery, wrap};
+use rollgrasp_geometry::{AntipodalPair, Curve, Shape, ShapeQuery, wrap};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -104,7 +104,8 @@ impl PlanOptions {
     }
 }
 
-/// One antipodal pair of the object, as the planner uses it.
+/// One antipodal pair of the object, as the planner uses it (the geometry layer's
+/// [`AntipodalPair`], serializable for the report).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PairTarget {
     /// One end, in `[0, L)`.
@@ -113,6 +114,16 @@ pub struct PairTarget {
     pub s_bar: f64,
     /// The chord length.
     pub width: f64,
+}
+
+impl From<AntipodalPair> for PairTarget {
+    fn from(p: AntipodalPair) -> PairTarget {
+        PairTarget {
+            s: p.s,
+            s_bar: p.s_bar,
+            width: p.width,
+        }
+    }
 }
 
 /// One way of reaching one antipodal pair, examined by the planner.
@@ -189,10 +200,10 @@ impl GraspPlanner {
     ///
     /// Errors: a disk object (a continuum of pairs), an object with no pair, bad options.
     pub fn new(hand: &HandGeometry, options: PlanOptions) -> Result<GraspPlanner, ControlError> {
-        if hand.object().is_constant_curvature() {
-            return Err(rollgrasp_geometry::GeometryError::ContinuumOfAntipodalPairs.into());
-        }
-        let pairs = crate::fallback::antipodal_pairs(hand.object());
+        let pairs = rollgrasp_geometry::antipodal_pairs(hand.object())?
+            .into_iter()
+            .map(PairTarget::from)
+            .collect();
         GraspPlanner::with_pairs(hand, pairs, options)
     }
 
@@ -570,6 +581,61 @@ mod tests {
             .find(|k| k.feasible)
             .unwrap_or_else(|| panic!("no feasible"));
         assert_eq!(chosen.tau, plan.tau);
+    }
+
+    #[test]
+    fn a_pair_whose_chord_leaves_a_non_convex_object_is_never_chosen() {
+        // A bean: the dent at (0, 0.4) sits below the chord between the two top bumps.
+        let pts = vec![
+            (2.0, 0.0),
+            (1.5, 1.0),
+            (0.0, 0.4),
+            (-1.5, 1.0),
+            (-2.0, 0.0),
+            (-1.5, -1.0),
+            (0.0, -1.1),
+            (1.5, -1.0),
+        ];
+        let object = shape(ShapeSpec::ClosedSpline { points: pts });
+        let d = shape(ShapeSpec::Disk { radius: 0.3 });
+        let hand = HandGeometry::new(object, d.clone(), d);
+        let q = ShapeQuery::new(hand.object(), 1e-4).unwrap_or_else(|e| panic!("{e}"));
+        let (a, _) = q.closest_position(&nalgebra::Point2::new(1.5, 1.0));
+        let (b, _) = q.closest_position(&nalgebra::Point2::new(-1.5, 1.0));
+        let mut pairs: Vec<PairTarget> = rollgrasp_geometry::antipodal_pairs(hand.object())
+            .unwrap_or_else(|e| panic!("{e}"))
+            .into_iter()
+            .map(PairTarget::from)
+            .collect();
+        let bridge = pairs.len();
+        pairs.push(PairTarget {
+            s: a.min(b),
+            s_bar: a.max(b),
+            width: 3.0,
+        });
+        let planner = GraspPlanner::with_pairs(&hand, pairs, PlanOptions::default())
+            .unwrap_or_else(|e| panic!("{e}"));
+        assert!(planner.chord_problem[bridge].is_some());
+        // Start right at the bridging pair: it would cost nothing, yet must lose.
+        let c = ContactEstimate {
+            u: 0.0,
+            u_bar: 0.0,
+            s: a,
+            s_bar: b,
+        };
+        match planner.plan(&c) {
+            Ok(plan) => {
+                assert_ne!(plan.pair_index, bridge);
+                for k in plan.candidates.iter().filter(|k| k.pair_index == bridge) {
+                    let why = k.rejection.as_deref().unwrap_or("");
+                    assert!(why.starts_with("the chord leaves"), "{why}");
+                }
+            }
+            Err(ControlError::NoFeasibleGrasp { summary, .. }) => {
+                assert!(summary.contains("chord leaves the object"), "{summary}");
+            }
+            Err(e) => panic!("{e}"),
+        }
     }
 
     #[test]

@@ -1,0 +1,901 @@
+//! Finger localization: where on the object two rolling fingers touched it at `t_0`, from their
+//! tactile readings and rotations alone (paper section 3.2, equations 11 and 12).
+//!
+//! # The problem
+//!
+//! Two fingers with boundaries `alpha`, `alpha_bar` roll on an object with boundary `beta`
+//! (CONTRACT section 2). At `t_0` they touch it at the unknown positions `s0` and `s0_bar`.
+//! Each [`Sample`] holds the readings `u_k`, `u_bar_k` (positions on the fingers, wrapped into
+//! `[0, L_finger)` as a sensor gives them) and the finger rotations `theta_k`, `theta_bar_k`
+//! since `t_0`. Readings are unwrapped by the shortest step between consecutive samples;
+//! rolling without slipping moves the object contacts to `s_i = s0 - (u_i - u_0)`.
+//! Equation (10) for each finger, with the object's rotation eliminated, gives one equation
+//! per sample `i = 1..n`; [`LocalizationProblem`] has their residuals `r_i = f_i - d_i` and
+//! the analytic Jacobian, and the cost is `sum r_i^2` (equation 12).
+//!
+//! # Strategies
+//!
+//! * [`Strategy::SingleStart`]: Levenberg-Marquardt from one guess (the paper). The cost has
+//!   many local minima; the basin of the truth is often only a tenth of the perimeter wide, so
+//!   a random guess usually fails.
+//! * [`Strategy::MultiStart`]: the paper's remedy, the best of several seeded random guesses.
+//! * [`Strategy::Global`] (the default): a grid search that cannot miss the basin of the
+//!   answer, refined by Levenberg-Marquardt. The rest of this section explains it.
+//!
+//! # The global search, and why no basin can hide between grid points
+//!
+//! `f_i` separates: `f_i(a, b) = F_i(a) - G_i(b)` with `F_i(a) = Phi_beta(a, a - du_i)` and
+//! `G_i(b) = Phi_beta(b, b - du_bar_i)`. On the grid `a_j = j h`, `b_l = l h`, `h = L / M`,
+//!
+//! ```text
+//! C(a_j, b_l) = sum_i (F~_ji - G_li)^2 = |F~_j|^2 + |G_l|^2 - 2 (F~ G^T)_jl,   F~_ji = F_i(a_j) - d_i
+//! ```
+//!
+//! so the whole `M x M` grid costs one `M x n` by `n x M` matrix product (faer) and the row
+//! norms. `F~` and `G` need the tangent angle at every `a_j - du_i`; rather than `2 M n` curve
+//! evaluations, the angle and the curvature (its derivative) are evaluated once at the `M`
+//! nodes and `phi(a_j - du_i)` is interpolated by cubic Hermite, which is exact at the nodes and
+//! good to `h^4 max|k'''| / 384`; the shift `du_i` is the same for every `j`, so this is a
+//! vectorized stencil. The grid only has to find the basins: Levenberg-Marquardt on the exact
+//! residuals then gives the answer to full precision.
+//!
+//! **Resolution.** `dr_i / da = k_beta(a - du_i) - k_beta(a)` and likewise in `b`, so every
+//! residual changes at a rate of at most `Dk = k_max - k_min`, the curvature spread of the
+//! object, in either coordinate, however the fingers rolled. Every point `x` has a node within
+//! `h / 2` in each coordinate, where each residual differs from `r_i(x)` by at most
+//! `eps = Dk h`. The grid side is chosen as `M = ceil(L Dk / eps)` for a target `eps`
+//! ([`LocalizeOptions::grid_resolution`], default [`DEFAULT_GRID_RESOLUTION`] rad), clamped to
+//! `[32, 1024]`.
+//!
+//! **No hiding.** Let `C*` be the lowest cost after refinement. Any point with cost at most
+//! `C*`, in particular the global minimum and each of its symmetric copies, has a node with
+//! `sqrt(C) <= sqrt(C*) + sqrt(n) eps` next to it (the residual vectors differ by at most
+//! `sqrt(n) eps` in norm). Descending on the grid from that node never leaves this band, and
+//! ends at a grid local minimum inside the band. Every grid local minimum of the band is
+//! refined (in order of grid cost; the band is re-evaluated as `C*` drops), as are the
+//! [`LocalizeOptions::refine`] cheapest ones regardless of the band, so that other local
+//! minima are reported too. So an answer as good as the best cannot sit unrefined between grid
+//! points; it could only be missed by a refinement from inside its band that wanders off,
+//! which needs a basin narrower than a few grid cells, far below the tenth of the perimeter
+//! observed. If the band holds more than [`LocalizeOptions::max_refine`] grid minima (the grid
+//! is too coarse for the data), a warning says so.
+//!
+//! On the Figure 6 scene (18 equations) the whole search takes about a hundred microseconds
+//! (see `benches/localization.rs`).
+//!
+//! # Output
+//!
+//! A [`Localization`]: the best placement in `[0, L)`, its cost, and every distinct local
+//! minimum found (`solutions`, sorted by cost, duplicates mod `L` removed). The first
+//! [`Localization::equivalent`] of them fit the data equally well within the noise: an object
+//! with `k`-fold rotational symmetry gives `k^2` of them (an ellipse 4, since `s0` and `s0_bar`
+//! may each move by `L / 2`), and the data cannot tell them apart. The 1-sigma uncertainty
+//! comes from the Jacobian and the [`NoiseModel`] (or from the residuals when the noise model
+//! is zero), and [`LocalizationWarning`]s flag nearly unobservable problems.
+//!
+//! ```
+//! use rollgrasp_estimation::{LocalizeOptions, Sample, Strategy, localize};
+//! use rollgrasp_geometry::{Curve, ShapeSpec};
+//!
+//! let object = ShapeSpec::Ellipse { a: 2.0, b: 1.0 }.build()?;
+//! let finger = ShapeSpec::Disk { radius: 0.5 }.build()?;
+//! // Fabricated data that fits s0 = 1, s0_bar = 4 exactly: the second finger does not turn,
+//! // so by equation (10) the object turned by Phi_alpha(0, u_bar) - Phi_beta(4, 4 - u_bar), and
+//! // the first finger turned by that minus its own curvature terms.
+//! let (s0, s0_bar) = (1.0, 4.0);
+//! let samples: Vec<Sample> = (0..10)
+//!     .map(|k| {
+//!         let (u, u_bar) = (0.15 * k as f64, 0.1 * k as f64);
+//!         let object_turn = finger.total_curvature(0.0, u_bar)
+//!             - object.total_curvature(s0_bar, s0_bar - u_bar);
+//!         let theta = object_turn - finger.total_curvature(0.0, u)
+//!             + object.total_curvature(s0, s0 - u);
+//!         Sample { t: k as f64, u, u_bar, theta, theta_bar: 0.0 }
+//!     })
+//!     .collect();
+//! let found = localize(&object, &finger, &finger, &samples, &Strategy::Global,
+//!                      &LocalizeOptions::default())?;
+//! // An ellipse has four equally good answers; the truth is one of them.
+//! assert_eq!(found.equivalent, 4);
+//! let l = found.perimeter;
+//! assert!(found.solutions[..4].iter().any(|p| {
+//!     rollgrasp_geometry::periodic_distance(p.s0, s0, l) < 1e-9 * l
+//!         && rollgrasp_geometry::periodic_distance(p.s0_bar, s0_bar, l) < 1e-9 * l
+//! }));
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+mod error;
+mod grid;
+mod problem;
+
+use std::fmt;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rollgrasp_geometry::{Curve, Shape, periodic_distance, wrap};
+use serde::{Deserialize, Serialize};
+
+pub use error::LocalizationError;
+pub use problem::LocalizationProblem;
+
+use crate::lm::{LevenbergMarquardt, Report, Workspace};
+use grid::{GridScratch, grid_minima, grid_side};
+
+/// Default [`LocalizeOptions::grid_resolution`]: the largest change of any residual between a
+/// point and its nearest grid node, in radians.
+pub const DEFAULT_GRID_RESOLUTION: f64 = 0.15;
+/// Default [`LocalizeOptions::refine`].
+pub const DEFAULT_REFINE: usize = 2;
+/// Default [`LocalizeOptions::max_refine`].
+pub const DEFAULT_MAX_REFINE: usize = 48;
+
+/// Two placements closer than this fraction of the perimeter (in both coordinates, the short
+/// way round) are the same minimum found twice.
+const SAME_MINIMUM: f64 = 1e-6;
+/// Per-equation cost below which two answers count as equally good even without noise: the
+/// residuals are then at the level of the arc-length tables' rounding.
+const COST_FLOOR_PER_EQUATION: f64 = 1e-16;
+/// Answers whose cost exceeds the best by less than this many residual variances cannot be told
+/// apart by the data (a likelihood-ratio test with one degree of freedom at about 95 %).
+const INDISTINGUISHABLE_VARIANCES: f64 = 4.0;
+/// Below this relative curvature spread the object is nearly a disk.
+const NEARLY_CONSTANT: f64 = 0.05;
+/// A finger whose object contact saw less than this fraction of the object's curvature spread
+/// barely informs its own position.
+const LITTLE_VARIATION: f64 = 0.05;
+/// A 1-sigma uncertainty above this fraction of the perimeter means the answer is barely
+/// determined.
+const LARGE_UNCERTAINTY: f64 = 0.02;
+/// Smallest over largest eigenvalue of `J^T J` below which the problem is unobservable.
+const ILL_CONDITIONED: f64 = 1e-12;
+
+/// One tactile sample (CONTRACT section 3): the same fields as a sample of the measurements
+/// file, so that file's samples deserialize into it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Sample {
+    /// Time in seconds; strictly increasing along the samples.
+    pub t: f64,
+    /// Reading on the first finger, an arc-length position (wrapped into `[0, L_finger)`, or
+    /// any real: only the shortest step between consecutive readings matters).
+    pub u: f64,
+    /// Reading on the second finger.
+    pub u_bar: f64,
+    /// Rotation of the first finger since the first sample, radians, cumulative.
+    pub theta: f64,
+    /// Rotation of the second finger since the first sample, radians, cumulative.
+    pub theta_bar: f64,
+}
+
+/// Standard deviations of the measurement noise (CONTRACT section 3): `u` on every reading,
+/// `theta` on every rotation after the first sample. Zero means unknown: the uncertainty is
+/// then estimated from the residuals.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct NoiseModel {
+    /// Standard deviation of the readings `u_k`, `u_bar_k` (arc length).
+    pub u: f64,
+    /// Standard deviation of the rotations `theta_k`, `theta_bar_k` (radians).
+    pub theta: f64,
+}
+
+impl NoiseModel {
+    fn is_zero(&self) -> bool {
+        self.u == 0.0 && self.theta == 0.0
+    }
+}
+
+/// How the minimum of equation (12) is searched for.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[non_exhaustive]
+pub enum Strategy {
+    /// Levenberg-Marquardt from one initial guess `(s0, s0_bar)`, as in the paper; a seeded
+    /// uniformly random guess when `guess` is `None`. Finds only the minimum of its basin.
+    SingleStart {
+        /// The initial guess.
+        guess: Option<(f64, f64)>,
+        /// Seed of the random guess.
+        seed: u64,
+    },
+    /// The best of `starts` seeded random guesses, each refined by Levenberg-Marquardt (the
+    /// paper's remedy). Likely, not certain, to find the global minimum.
+    MultiStart {
+        /// Number of random guesses, at least 1.
+        starts: usize,
+        /// Seed of the guesses.
+        seed: u64,
+    },
+    /// Grid search over `[0, L)^2` fine enough that no basin can hide, then Levenberg-Marquardt
+    /// from the grid's best local minima (see the [module documentation](self)).
+    #[default]
+    Global,
+}
+
+/// Settings of [`localize`]; `LocalizeOptions::default()` suits noise-free and noisy data.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LocalizeOptions {
+    /// The measurement noise, for the uncertainty and for what counts as "equally good".
+    pub noise: NoiseModel,
+    /// [`Strategy::Global`]: the largest change of any residual between a point and its
+    /// nearest grid node, radians; sets the grid side `M = ceil(L (k_max - k_min) / this)`.
+    pub grid_resolution: f64,
+    /// [`Strategy::Global`]: a grid side `M` that overrides `grid_resolution` (at least 4).
+    pub grid_size: Option<usize>,
+    /// [`Strategy::Global`]: the cheapest grid minima refined whatever their cost, so that other
+    /// local minima are reported besides the best ones.
+    pub refine: usize,
+    /// [`Strategy::Global`]: the most grid minima refined; a warning says when more were in the
+    /// band that may hold an answer as good as the best.
+    pub max_refine: usize,
+    /// The Levenberg-Marquardt settings of the final refinement of the best answers (and of
+    /// [`Strategy::SingleStart`]).
+    pub solver: LevenbergMarquardt,
+    /// The Levenberg-Marquardt settings of the first refinement of every candidate
+    /// ([`Strategy::Global`], [`Strategy::MultiStart`]): looser, so that candidates in
+    /// basins with non-zero cost, whose convergence is only linear, stop early. The best ones
+    /// are then polished with [`solver`](Self::solver).
+    pub screening: LevenbergMarquardt,
+}
+
+impl Default for LocalizeOptions {
+    fn default() -> Self {
+        Self {
+            noise: NoiseModel::default(),
+            grid_resolution: DEFAULT_GRID_RESOLUTION,
+            grid_size: None,
+            refine: DEFAULT_REFINE,
+            max_refine: DEFAULT_MAX_REFINE,
+            solver: LevenbergMarquardt::new(),
+            screening: LevenbergMarquardt::new()
+                .with_ftol(1e-6)
+                .with_xtol(1e-9)
+                .with_gtol(1e-6),
+        }
+    }
+}
+
+impl LocalizeOptions {
+    fn validate(&self) -> Result<(), LocalizationError> {
+        let nonneg = |option: &'static str, value: f64| {
+            if value.is_finite() && value >= 0.0 {
+                Ok(())
+            } else {
+                Err(LocalizationError::InvalidOption {
+                    option,
+                    value,
+                    reason: "must be finite and non-negative",
+                })
+            }
+        };
+        nonneg("noise.u", self.noise.u)?;
+        nonneg("noise.theta", self.noise.theta)?;
+        if !(self.grid_resolution.is_finite() && self.grid_resolution > 0.0) {
+            return Err(LocalizationError::InvalidOption {
+                option: "grid_resolution",
+                value: self.grid_resolution,
+                reason: "must be finite and positive",
+            });
+        }
+        if let Some(m) = self.grid_size {
+            if !(4..=8192).contains(&m) {
+                return Err(LocalizationError::InvalidOption {
+                    option: "grid_size",
+                    value: m as f64,
+                    reason: "must be between 4 and 8192",
+                });
+            }
+        }
+        if self.max_refine == 0 {
+            return Err(LocalizationError::InvalidOption {
+                option: "max_refine",
+                value: 0.0,
+                reason: "must be at least 1",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// One placement of the two fingers: the object contacts at `t_0`, in `[0, L)`, and the cost
+/// `sum r_i^2` of equation (12) there.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Placement {
+    /// First finger's contact on the object at `t_0`.
+    pub s0: f64,
+    /// Second finger's contact on the object at `t_0`.
+    pub s0_bar: f64,
+    /// Cost of equation (12).
+    pub cost: f64,
+}
+
+/// Something about the answer worth knowing: it is computed, but may mean less than it seems.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum LocalizationWarning {
+    /// Several answers fit the data equally well (within the noise); the data cannot tell them
+    /// apart. Expected for an object with rotational symmetry.
+    Indistinguishable {
+        /// How many answers.
+        count: usize,
+    },
+    /// The object's curvature barely varies: it is nearly a disk, and rolling on it says little
+    /// about where the fingers are.
+    NearlyConstantCurvature {
+        /// `(k_max - k_min) / max |k|`.
+        relative_spread: f64,
+    },
+    /// One finger's contact crossed a part of the object whose curvature hardly changes (the
+    /// finger rolled too little), so its position is barely determined.
+    LittleRolling {
+        /// 1 for the first finger, 2 for the second.
+        finger: usize,
+        /// Length of object arc its contact swept.
+        swept: f64,
+        /// Curvature change seen along that arc over the object's whole spread.
+        relative_variation: f64,
+    },
+    /// `J^T J` is (nearly) singular at the answer: some combination of `s0`, `s0_bar` does not
+    /// change the residuals. No uncertainty is given.
+    IllConditioned {
+        /// Smallest over largest eigenvalue of `J^T J`.
+        ratio: f64,
+    },
+    /// The 1-sigma uncertainty is a sizeable part of the perimeter.
+    LargeUncertainty {
+        /// The larger of the two standard deviations.
+        std: f64,
+        /// The perimeter, for scale.
+        perimeter: f64,
+    },
+    /// The refinement of the best answer stopped without converging.
+    NotConverged {
+        /// What the solver reported.
+        reason: String,
+    },
+    /// More grid minima could have held an answer as good as the best than were refined; the
+    /// grid is coarse for these data (raise `max_refine`, lower `grid_resolution`).
+    RefinementLimit {
+        /// The limit that was reached.
+        limit: usize,
+    },
+}
+
+impl fmt::Display for LocalizationWarning {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Self::Indistinguishable { count } => write!(
+                f,
+                "{count} answers fit the data equally well: the data cannot tell them apart \
+                 (an object with rotational symmetry looks the same from each)"
+            ),
+            Self::NearlyConstantCurvature { relative_spread } => write!(
+                f,
+                "the object's curvature varies by only {:.1} % (nearly a disk): the placement \
+                 is barely observable",
+                100.0 * relative_spread
+            ),
+            Self::LittleRolling {
+                finger,
+                swept,
+                relative_variation,
+            } => write!(
+                f,
+                "finger {finger} rolled over {swept:.4} of the object where the curvature \
+                 changes by only {:.1} % of its range: too little rolling to place it well",
+                100.0 * relative_variation
+            ),
+            Self::IllConditioned { ratio } => write!(
+                f,
+                "the problem is nearly unobservable at the answer (J^T J eigenvalue ratio \
+                 {ratio:.1e}); no uncertainty can be given"
+            ),
+            Self::LargeUncertainty { std, perimeter } => write!(
+                f,
+                "the 1-sigma uncertainty {std:.4} is {:.1} % of the perimeter",
+                100.0 * std / perimeter
+            ),
+            Self::NotConverged { reason } => {
+                write!(
+                    f,
+                    "the refinement of the best answer did not converge ({reason})"
+                )
+            }
+            Self::RefinementLimit { limit } => write!(
+                f,
+                "more than {limit} grid minima could hold an answer as good as the best; only \
+                 {limit} were refined (lower grid_resolution or raise max_refine)"
+            ),
+        }
+    }
+}
+
+/// The result of a localization.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Localization {
+    /// The best first-finger contact at `t_0`, in `[0, L)`.
+    pub s0: f64,
+    /// The best second-finger contact at `t_0`, in `[0, L)`.
+    pub s0_bar: f64,
+    /// Cost `sum r_i^2` (equation 12) at the best placement.
+    pub cost: f64,
+    /// The object's perimeter `L`.
+    pub perimeter: f64,
+    /// Every distinct minimum found, sorted by cost; the first is the best, the first
+    /// [`equivalent`](Self::equivalent) are equally good, the others are other local minima.
+    pub solutions: Vec<Placement>,
+    /// How many solutions fit as well as the best within the noise (at least 1).
+    pub equivalent: usize,
+    /// 1-sigma standard deviations of `s0` and `s0_bar` (first order, from the Jacobian and
+    /// the noise model); `None` when `J^T J` is singular.
+    pub std: Option<(f64, f64)>,
+    /// The 2 x 2 covariance of `(s0, s0_bar)` behind [`std`](Self::std).
+    pub covariance: Option<[[f64; 2]; 2]>,
+    /// The residual variance used: mean of the noise model's, or `cost / (n - 2)`.
+    pub residual_variance: f64,
+    /// Reasons to distrust the answer.
+    pub warnings: Vec<LocalizationWarning>,
+    /// [`Strategy::Global`]: the grid side `M` used.
+    pub grid_size: Option<usize>,
+    /// Reports of every Levenberg-Marquardt run, in the order they ran.
+    pub reports: Vec<Report>,
+}
+
+impl Localization {
+    /// The answers that fit as well as the best (the first [`equivalent`](Self::equivalent)
+    /// solutions).
+    #[must_use]
+    pub fn equivalents(&self) -> &[Placement] {
+        &self.solutions[..self.equivalent.min(self.solutions.len())]
+    }
+}
+
+/// Localizes the fingers with reusable buffers, for repeated localizations (no allocation of
+/// the grid after the first call of a given size).
+#[derive(Debug)]
+pub struct Localizer {
+    options: LocalizeOptions,
+    grid: GridScratch,
+    ws: Workspace,
+}
+
+impl Localizer {
+    /// A localizer with the given options.
+    ///
+    /// # Errors
+    /// [`LocalizationError::InvalidOption`] for a negative or non-finite noise level or grid
+    /// resolution, a grid size outside `[4, 8192]`, or `max_refine == 0`.
+    pub fn new(options: LocalizeOptions) -> Result<Self, LocalizationError> {
+        options.validate()?;
+        Ok(Self {
+            options,
+            grid: GridScratch::default(),
+            ws: Workspace::new(),
+        })
+    }
+
+    /// The options.
+    #[must_use]
+    pub fn options(&self) -> &LocalizeOptions {
+        &self.options
+    }
+
+    /// Locates the fingers' contacts on `object` at the first sample.
+    ///
+    /// # Errors
+    /// As [`LocalizationProblem::new`], and [`LocalizationError::InvalidOption`] for a
+    /// non-finite guess or zero starts.
+    pub fn localize(
+        &mut self,
+        object: &Shape,
+        finger: &Shape,
+        finger_bar: &Shape,
+        samples: &[Sample],
+        strategy: &Strategy,
+    ) -> Result<Localization, LocalizationError> {
+        let mut problem = LocalizationProblem::new(object, finger, finger_bar, samples)?;
+        self.solve(&mut problem, strategy)
+    }
+
+    /// As [`localize`](Self::localize), for a problem already built.
+    ///
+    /// # Errors
+    /// [`LocalizationError::InvalidOption`] for a non-finite guess or zero starts.
+    pub fn solve(
+        &mut self,
+        problem: &mut LocalizationProblem<'_>,
+        strategy: &Strategy,
+    ) -> Result<Localization, LocalizationError> {
+        let l = problem.perimeter();
+        let mut found = Vec::new();
+        let mut reports = Vec::new();
+        let mut warnings = Vec::new();
+        let mut grid_size = None;
+        match *strategy {
+            Strategy::SingleStart { guess, seed } => {
+                let start = match guess {
+                    Some((a, b)) => {
+                        for (option, value) in [("guess.s0", a), ("guess.s0_bar", b)] {
+                            if !value.is_finite() {
+                                return Err(LocalizationError::InvalidOption {
+                                    option,
+                                    value,
+                                    reason: "must be finite",
+                                });
+                            }
+                        }
+                        (a, b)
+                    }
+                    None => random_start(&mut ChaCha8Rng::seed_from_u64(seed), l),
+                };
+                let solver = self.options.solver;
+                found.push(self.refine(solver, problem, start)?);
+            }
+            Strategy::MultiStart { starts, seed } => {
+                if starts == 0 {
+                    return Err(LocalizationError::InvalidOption {
+                        option: "starts",
+                        value: 0.0,
+                        reason: "must be at least 1",
+                    });
+                }
+                let mut rng = ChaCha8Rng::seed_from_u64(seed);
+                let screening = self.options.screening;
+                for _ in 0..starts {
+                    let start = random_start(&mut rng, l);
+                    found.push(self.refine(screening, problem, start)?);
+                }
+                self.polish(problem, &mut found)?;
+            }
+            Strategy::Global => {
+                let m = self.global(problem, &mut found, &mut warnings)?;
+                grid_size = Some(m);
+                self.polish(problem, &mut found)?;
+            }
+        }
+        reports.extend(found.iter().map(|(_, r)| *r));
+        Ok(self.finish(problem, found, reports, warnings, grid_size))
+    }
+
+    /// The grid stage and the refinements of [`Strategy::Global`]; returns the grid side.
+    fn global(
+        &mut self,
+        problem: &mut LocalizationProblem<'_>,
+        found: &mut Vec<(Placement, Report)>,
+        warnings: &mut Vec<LocalizationWarning>,
+    ) -> Result<usize, LocalizationError> {
+        let l = problem.perimeter();
+        let spread = curvature_spread(problem.object());
+        let m = self
+            .options
+            .grid_size
+            .unwrap_or_else(|| grid_side(l, spread, self.options.grid_resolution));
+        let h = l / m as f64;
+        let minima = grid_minima(problem, m, &mut self.grid);
+        // The band of the module documentation: sqrt(C) <= sqrt(C*) + sqrt(n) eps.
+        let band = (problem.num_equations() as f64).sqrt() * spread * h;
+        let mut best = f64::INFINITY;
+        for (rank, gm) in minima.iter().enumerate() {
+            let in_band = gm.cost.sqrt() <= best.sqrt() + band;
+            if rank >= self.options.refine && !in_band {
+                // Sorted by grid cost: no later minimum is in the band either.
+                break;
+            }
+            if found.len() >= self.options.max_refine {
+                if in_band {
+                    warnings.push(LocalizationWarning::RefinementLimit {
+                        limit: self.options.max_refine,
+                    });
+                }
+                break;
+            }
+            // A grid minimum right next to a refined answer lies in its basin.
+            let near = found.iter().any(|(p, _)| {
+                periodic_distance(p.s0, gm.s0, l) < 1.5 * h
+                    && periodic_distance(p.s0_bar, gm.s0_bar, l) < 1.5 * h
+            });
+            if near {
+                continue;
+            }
+            let screening = self.options.screening;
+            let (p, r) = self.refine(screening, problem, (gm.s0, gm.s0_bar))?;
+            best = best.min(p.cost);
+            found.push((p, r));
+        }
+        Ok(m)
+    }
+
+    /// Refines again, with the full-precision solver, the screened candidates that may be as
+    /// good as the best; their reports are appended.
+    fn polish(
+        &mut self,
+        problem: &mut LocalizationProblem<'_>,
+        found: &mut Vec<(Placement, Report)>,
+    ) -> Result<(), LocalizationError> {
+        let best = found
+            .iter()
+            .map(|(p, _)| *p)
+            .min_by(|a, b| a.cost.total_cmp(&b.cost));
+        let Some(best) = best else {
+            return Ok(());
+        };
+        let (tolerance, _) = self.equivalence_tolerance(problem, &best);
+        // Generous: a screened cost is a little above its basin's minimum.
+        let limit = 2.0 * best.cost + 4.0 * tolerance;
+        let solver = self.options.solver;
+        let l = problem.perimeter();
+        let mut polished: Vec<(Placement, Report)> = Vec::new();
+        for (p, _) in found.iter() {
+            let seen = polished.iter().any(|(q, _)| same_place(p, q, l));
+            if p.cost <= limit && !seen {
+                polished.push(self.refine(solver, problem, (p.s0, p.s0_bar))?);
+            }
+        }
+        found.extend(polished);
+        Ok(())
+    }
+
+    /// The cost margin within which answers count as equally good, and the residual variance
+    /// behind it: from the noise model, or from the best cost when the model is zero.
+    fn equivalence_tolerance(
+        &self,
+        problem: &LocalizationProblem<'_>,
+        best: &Placement,
+    ) -> (f64, f64) {
+        let n = problem.num_equations();
+        let noise = &self.options.noise;
+        let residual_variance = if noise.is_zero() {
+            if n > 2 {
+                best.cost / (n - 2) as f64
+            } else {
+                0.0
+            }
+        } else {
+            let cov = problem.residual_covariance(best.s0, best.s0_bar, noise);
+            (0..n).map(|i| cov[(i, i)]).sum::<f64>() / n as f64
+        };
+        let tolerance =
+            n as f64 * COST_FLOOR_PER_EQUATION + INDISTINGUISHABLE_VARIANCES * residual_variance;
+        (tolerance, residual_variance)
+    }
+
+    /// Levenberg-Marquardt from `start`.
+    fn refine(
+        &mut self,
+        solver: LevenbergMarquardt,
+        problem: &mut LocalizationProblem<'_>,
+        start: (f64, f64),
+    ) -> Result<(Placement, Report), LocalizationError> {
+        let l = problem.perimeter();
+        // Start one lap up, so that the solver's relative step test sees positions of the
+        // order of L even for a start near 0 (positions are periodic).
+        let mut x = [wrap(start.0, l) + l, wrap(start.1, l) + l];
+        let report = solver.minimize_in_place(problem, &mut x, &mut self.ws)?;
+        let cost = self.ws.residuals().iter().map(|r| r * r).sum();
+        Ok((
+            Placement {
+                s0: wrap(x[0], l),
+                s0_bar: wrap(x[1], l),
+                cost,
+            },
+            report,
+        ))
+    }
+
+    /// Sorting, deduplication, uncertainty and warnings, common to all strategies.
+    fn finish(
+        &self,
+        problem: &LocalizationProblem<'_>,
+        mut found: Vec<(Placement, Report)>,
+        reports: Vec<Report>,
+        mut warnings: Vec<LocalizationWarning>,
+        grid_size: Option<usize>,
+    ) -> Localization {
+        let l = problem.perimeter();
+        found.sort_by(|a, b| a.0.cost.total_cmp(&b.0.cost));
+        let mut solutions: Vec<Placement> = Vec::with_capacity(found.len());
+        let mut best_report = None;
+        for (p, r) in &found {
+            let seen = solutions.iter().any(|q| same_place(p, q, l));
+            if !seen {
+                if solutions.is_empty() {
+                    best_report = Some(*r);
+                }
+                solutions.push(*p);
+            }
+        }
+        // `found` is never empty: every strategy refines at least once (the grid has at least
+        // one local minimum, its global minimum, and `refine`/the band admit it).
+        let best = solutions.first().copied().unwrap_or(Placement {
+            s0: f64::NAN,
+            s0_bar: f64::NAN,
+            cost: f64::NAN,
+        });
+
+        let (tolerance, residual_variance) = self.equivalence_tolerance(problem, &best);
+        let equivalent = solutions
+            .iter()
+            .take_while(|p| p.cost <= best.cost + tolerance)
+            .count()
+            .max(1);
+        if equivalent > 1 {
+            warnings.push(LocalizationWarning::Indistinguishable { count: equivalent });
+        }
+        if let Some(r) = best_report {
+            if !r.termination.is_converged() {
+                warnings.push(LocalizationWarning::NotConverged {
+                    reason: r.termination.to_string(),
+                });
+            }
+        }
+
+        let covariance = self.uncertainty(problem, &best, residual_variance, &mut warnings);
+        let std = covariance.map(|c| (c[0][0].sqrt(), c[1][1].sqrt()));
+        if let Some((a, b)) = std {
+            if a.max(b) > LARGE_UNCERTAINTY * l {
+                warnings.push(LocalizationWarning::LargeUncertainty {
+                    std: a.max(b),
+                    perimeter: l,
+                });
+            }
+        }
+        observability_warnings(problem, &best, &mut warnings);
+
+        Localization {
+            s0: best.s0,
+            s0_bar: best.s0_bar,
+            cost: best.cost,
+            perimeter: l,
+            solutions,
+            equivalent,
+            std,
+            covariance,
+            residual_variance,
+            warnings,
+            grid_size,
+            reports,
+        }
+    }
+
+    /// First-order covariance of the estimate. With a noise model it is the sandwich
+    /// `A^-1 J^T S J A^-1`, `A = J^T J`, `S` the residual covariance of
+    /// [`LocalizationProblem::residual_covariance`] (the residuals share `u_0`, so `S` is not
+    /// diagonal); without, `sigma^2 A^-1` with `sigma^2` estimated from the residuals.
+    fn uncertainty(
+        &self,
+        problem: &LocalizationProblem<'_>,
+        best: &Placement,
+        residual_variance: f64,
+        warnings: &mut Vec<LocalizationWarning>,
+    ) -> Option<[[f64; 2]; 2]> {
+        if !best.s0.is_finite() {
+            return None;
+        }
+        let n = problem.num_equations();
+        let j = problem.jacobian_at(best.s0, best.s0_bar);
+        let (mut p, mut q, mut r) = (0.0, 0.0, 0.0);
+        for i in 0..n {
+            p += j[(i, 0)] * j[(i, 0)];
+            q += j[(i, 0)] * j[(i, 1)];
+            r += j[(i, 1)] * j[(i, 1)];
+        }
+        let mean = 0.5 * (p + r);
+        let root = (0.25 * (p - r) * (p - r) + q * q).sqrt();
+        let (lmax, lmin) = (mean + root, mean - root);
+        let ratio = if lmax > 0.0 { lmin / lmax } else { 0.0 };
+        if !(ratio > ILL_CONDITIONED) {
+            warnings.push(LocalizationWarning::IllConditioned { ratio });
+            return None;
+        }
+        let det = p * r - q * q;
+        let inv = [[r / det, -q / det], [-q / det, p / det]];
+        let noise = &self.options.noise;
+        if noise.is_zero() {
+            return Some(inv.map(|row| row.map(|v| v * residual_variance)));
+        }
+        let s = problem.residual_covariance(best.s0, best.s0_bar, noise);
+        // M = J^T S J.
+        let mut mid = [[0.0; 2]; 2];
+        for a in 0..2 {
+            for b in 0..2 {
+                let mut acc = 0.0;
+                for i in 0..n {
+                    let mut row = 0.0;
+                    for k in 0..n {
+                        row += s[(i, k)] * j[(k, b)];
+                    }
+                    acc += j[(i, a)] * row;
+                }
+                mid[a][b] = acc;
+            }
+        }
+        let mut out = [[0.0; 2]; 2];
+        for a in 0..2 {
+            for b in 0..2 {
+                let mut acc = 0.0;
+                for c in 0..2 {
+                    for d in 0..2 {
+                        acc += inv[a][c] * mid[c][d] * inv[d][b];
+                    }
+                }
+                out[a][b] = acc;
+            }
+        }
+        Some(out)
+    }
+}
+
+/// Locates the fingers' contacts on `object` at the first sample (equations 11 and 12).
+///
+/// `finger` is the first finger (readings `u`, rotations `theta`), `finger_bar` the second. See
+/// the [module documentation](self) for the strategies and the output.
+///
+/// # Errors
+/// [`LocalizationError`]: too few samples, a non-finite value or a time that does not
+/// increase (naming the sample and field), an object of constant curvature, no rolling at all,
+/// or an invalid option.
+pub fn localize(
+    object: &Shape,
+    finger: &Shape,
+    finger_bar: &Shape,
+    samples: &[Sample],
+    strategy: &Strategy,
+    options: &LocalizeOptions,
+) -> Result<Localization, LocalizationError> {
+    Localizer::new(*options)?.localize(object, finger, finger_bar, samples, strategy)
+}
+
+/// Two placements are the same minimum found twice.
+fn same_place(p: &Placement, q: &Placement, l: f64) -> bool {
+    periodic_distance(p.s0, q.s0, l) <= SAME_MINIMUM * l
+        && periodic_distance(p.s0_bar, q.s0_bar, l) <= SAME_MINIMUM * l
+}
+
+fn random_start(rng: &mut ChaCha8Rng, l: f64) -> (f64, f64) {
+    (rng.random::<f64>() * l, rng.random::<f64>() * l)
+}
+
+fn curvature_spread(object: &Shape) -> f64 {
+    let (lo, hi) = object.curvature_range();
+    hi - lo
+}
+
+fn observability_warnings(
+    problem: &LocalizationProblem<'_>,
+    best: &Placement,
+    warnings: &mut Vec<LocalizationWarning>,
+) {
+    let object = problem.object();
+    let (lo, hi) = object.curvature_range();
+    let spread = hi - lo;
+    let scale = lo.abs().max(hi.abs());
+    if scale > 0.0 && spread < NEARLY_CONSTANT * scale {
+        warnings.push(LocalizationWarning::NearlyConstantCurvature {
+            relative_spread: spread / scale,
+        });
+        // Every finger then sees little variation; one warning says it.
+        return;
+    }
+    if !best.s0.is_finite() {
+        return;
+    }
+    let (du, du_bar) = problem.rolled();
+    for (finger, s0, rolled) in [(1, best.s0, du), (2, best.s0_bar, du_bar)] {
+        let (mut dmin, mut dmax) = (0.0f64, 0.0f64);
+        let k0 = object.curvature(s0);
+        let (mut kmin, mut kmax) = (k0, k0);
+        for &d in rolled {
+            dmin = dmin.min(d);
+            dmax = dmax.max(d);
+            let k = object.curvature(s0 - d);
+            kmin = kmin.min(k);
+            kmax = kmax.max(k);
+        }
+        let relative_variation = (kmax - kmin) / spread;
+        if relative_variation < LITTLE_VARIATION {
+            warnings.push(LocalizationWarning::LittleRolling {
+                finger,
+                swept: dmax - dmin,
+                relative_variation,
+            });
+        }
+    }
+}

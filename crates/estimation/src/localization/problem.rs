@@ -1,0 +1,298 @@
+//! The residuals of equations (11) and (12), their Jacobian, and how measurement noise enters
+//! them.
+
+use faer::{Mat, MatMut};
+use rollgrasp_geometry::{Curve, Shape, shortest_step};
+
+use super::{LocalizationError, NoiseModel, Sample};
+use crate::lm::LeastSquaresProblem;
+
+/// Checks the samples: at least 3, every value finite, times strictly increasing.
+pub(crate) fn validate_samples(samples: &[Sample]) -> Result<(), LocalizationError> {
+    if samples.len() < 3 {
+        return Err(LocalizationError::TooFewSamples {
+            count: samples.len(),
+        });
+    }
+    for (index, s) in samples.iter().enumerate() {
+        for (field, value) in [
+            ("t", s.t),
+            ("u", s.u),
+            ("u_bar", s.u_bar),
+            ("theta", s.theta),
+            ("theta_bar", s.theta_bar),
+        ] {
+            if !value.is_finite() {
+                return Err(LocalizationError::NonFinite {
+                    index,
+                    field,
+                    value,
+                });
+            }
+        }
+    }
+    for (index, w) in samples.windows(2).enumerate() {
+        if !(w[1].t > w[0].t) {
+            return Err(LocalizationError::TimeNotIncreasing {
+                index: index + 1,
+                previous: w[0].t,
+                time: w[1].t,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Readings made continuous: each step between consecutive samples is taken the short way
+/// around the finger (CONTRACT section 3).
+fn unwrap_readings(readings: impl Iterator<Item = f64>, period: f64) -> Vec<f64> {
+    let mut out: Vec<f64> = Vec::new();
+    let mut prev_raw = 0.0;
+    for raw in readings {
+        let next = match out.last() {
+            None => raw,
+            Some(&last) => last + shortest_step(prev_raw, raw, period),
+        };
+        out.push(next);
+        prev_raw = raw;
+    }
+    out
+}
+
+/// Finger localization as a least-squares problem in `x = (s0, s0_bar)`, equations (11)-(12):
+///
+/// ```text
+/// r_i(s0, s0_bar) = f_i(s0, s0_bar) - d_i,                                   i = 1..n
+/// f_i = Phi_beta(s0, s0 - du_i) - Phi_beta(s0_bar, s0_bar - du_bar_i)
+/// d_i = Phi_alpha(u_0, u_i) - Phi_alpha_bar(u_bar_0, u_bar_i) + theta_i - theta_bar_i
+/// ```
+///
+/// with `du_i = u_i - u_0` from the unwrapped readings and `theta_i` counted from sample 0.
+/// Equation (10) for each finger, `Phi_alpha(u0, u_i) - Phi_beta(s0, s_i) + theta_i` = the
+/// object's rotation, with `s_i = s0 - du_i`, gives `f_i = d_i` for the true contacts once the
+/// two fingers' versions are subtracted. The cost is `sum r_i^2`, equation (12) as it stands.
+///
+/// The Jacobian is analytic: `d Phi_beta(s0, s0 - du) / d s0 = k_beta(s0 - du) - k_beta(s0)`.
+/// [`residuals`](LeastSquaresProblem::residuals) evaluates the curve once per point for the
+/// tangent angle and the curvature together and keeps the curvatures, so the
+/// [`jacobian`](LeastSquaresProblem::jacobian) that the solver asks for at the same point costs
+/// no curve evaluation.
+///
+/// Positions may be any reals (they are periodic); the finger shapes are arbitrary.
+#[derive(Debug, Clone)]
+pub struct LocalizationProblem<'a> {
+    object: &'a Shape,
+    perimeter: f64,
+    du: Vec<f64>,
+    du_bar: Vec<f64>,
+    d: Vec<f64>,
+    /// Finger curvature at each unwrapped reading, samples 0..=n.
+    k_finger: Vec<f64>,
+    k_finger_bar: Vec<f64>,
+    /// Point of the last residual evaluation and the object curvatures found there:
+    /// `[k(s0), k(s0_bar), k(s0 - du_1..n), k(s0_bar - du_bar_1..n)]`.
+    cache_x: Option<[f64; 2]>,
+    cache_k: Vec<f64>,
+}
+
+impl<'a> LocalizationProblem<'a> {
+    /// Builds the problem from the shapes and the samples (CONTRACT section 3).
+    ///
+    /// # Errors
+    /// [`LocalizationError::TooFewSamples`], [`LocalizationError::NonFinite`] and
+    /// [`LocalizationError::TimeNotIncreasing`] name the sample at fault;
+    /// [`LocalizationError::ConstantCurvature`] for a disk-like object;
+    /// [`LocalizationError::NoRolling`] when no reading of either finger ever changes.
+    pub fn new(
+        object: &'a Shape,
+        finger: &Shape,
+        finger_bar: &Shape,
+        samples: &[Sample],
+    ) -> Result<Self, LocalizationError> {
+        validate_samples(samples)?;
+        if object.is_constant_curvature() {
+            return Err(LocalizationError::ConstantCurvature {
+                curvature: object.curvature_range().1,
+            });
+        }
+        let u = unwrap_readings(samples.iter().map(|s| s.u), finger.perimeter());
+        let u_bar = unwrap_readings(samples.iter().map(|s| s.u_bar), finger_bar.perimeter());
+        if u.iter().all(|&v| v == u[0]) && u_bar.iter().all(|&v| v == u_bar[0]) {
+            return Err(LocalizationError::NoRolling);
+        }
+        let first = &samples[0];
+        let n = samples.len() - 1;
+        let mut du = Vec::with_capacity(n);
+        let mut du_bar = Vec::with_capacity(n);
+        let mut d = Vec::with_capacity(n);
+        for (i, s) in samples.iter().enumerate().skip(1) {
+            du.push(u[i] - u[0]);
+            du_bar.push(u_bar[i] - u_bar[0]);
+            d.push(
+                finger.total_curvature(u[0], u[i]) - finger_bar.total_curvature(u_bar[0], u_bar[i])
+                    + (s.theta - first.theta)
+                    - (s.theta_bar - first.theta_bar),
+            );
+        }
+        Ok(Self {
+            object,
+            perimeter: object.perimeter(),
+            du,
+            du_bar,
+            d,
+            k_finger: u.iter().map(|&v| finger.curvature(v)).collect(),
+            k_finger_bar: u_bar.iter().map(|&v| finger_bar.curvature(v)).collect(),
+            cache_x: None,
+            cache_k: vec![0.0; 2 * n + 2],
+        })
+    }
+
+    /// The object's perimeter `L`.
+    #[must_use]
+    pub fn perimeter(&self) -> f64 {
+        self.perimeter
+    }
+
+    /// The object.
+    #[must_use]
+    pub fn object(&self) -> &'a Shape {
+        self.object
+    }
+
+    /// Number of equations `n` (samples minus one).
+    #[must_use]
+    pub fn num_equations(&self) -> usize {
+        self.d.len()
+    }
+
+    /// How far each contact has rolled since sample 0 on the finger, `du_i = u_i - u_0`
+    /// (unwrapped), for the first and the second finger; the object contact moved by `-du_i`.
+    #[must_use]
+    pub fn rolled(&self) -> (&[f64], &[f64]) {
+        (&self.du, &self.du_bar)
+    }
+
+    /// The measured side `d_i` of equation (11).
+    #[must_use]
+    pub fn measured(&self) -> &[f64] {
+        &self.d
+    }
+
+    /// The cost `sum r_i^2` at `(s0, s0_bar)`.
+    #[must_use]
+    pub fn cost(&self, s0: f64, s0_bar: f64) -> f64 {
+        let pa = self.object.tangent_angle(s0);
+        let pb = self.object.tangent_angle(s0_bar);
+        let mut c = 0.0;
+        for i in 0..self.d.len() {
+            let r = (self.object.tangent_angle(s0 - self.du[i]) - pa)
+                - (self.object.tangent_angle(s0_bar - self.du_bar[i]) - pb)
+                - self.d[i];
+            c += r * r;
+        }
+        c
+    }
+
+    /// The `n x 2` Jacobian at `(s0, s0_bar)` into a new matrix.
+    #[must_use]
+    pub fn jacobian_at(&self, s0: f64, s0_bar: f64) -> Mat<f64> {
+        let ka = self.object.curvature(s0);
+        let kb = self.object.curvature(s0_bar);
+        Mat::from_fn(self.d.len(), 2, |i, j| {
+            if j == 0 {
+                self.object.curvature(s0 - self.du[i]) - ka
+            } else {
+                kb - self.object.curvature(s0_bar - self.du_bar[i])
+            }
+        })
+    }
+
+    /// Covariance `n x n` of the residuals at `(s0, s0_bar)` caused by the measurement noise,
+    /// to first order: every reading `u_k`, `u_bar_k` (sample 0 included) carries independent
+    /// noise of standard deviation `noise.u`, every rotation `theta_k`, `theta_bar_k` with
+    /// `k >= 1` of `noise.theta` (CONTRACT section 3).
+    ///
+    /// Residual `i` depends on `u_0` and `u_i` through both sides of equation (11):
+    /// `dr_i/du_i = -(k_beta(s_i) + k_alpha(u_i))`, `dr_i/du_0 = k_beta(s_i) + k_alpha(u_0)`,
+    /// the opposite signs for the second finger, and `dr_i/dtheta_i = -1`,
+    /// `dr_i/dtheta_bar_i = 1`. The shared `u_0` and `u_bar_0` correlate all residuals.
+    #[must_use]
+    pub fn residual_covariance(&self, s0: f64, s0_bar: f64, noise: &NoiseModel) -> Mat<f64> {
+        let n = self.d.len();
+        let su2 = noise.u * noise.u;
+        let st2 = noise.theta * noise.theta;
+        // Sensitivities to u_i (own reading) and u_0 (shared reading), per finger.
+        let own = |i: usize| self.object.curvature(s0 - self.du[i]) + self.k_finger[i + 1];
+        let own_bar =
+            |i: usize| self.object.curvature(s0_bar - self.du_bar[i]) + self.k_finger_bar[i + 1];
+        let shared: Vec<f64> = (0..n)
+            .map(|i| self.object.curvature(s0 - self.du[i]) + self.k_finger[0])
+            .collect();
+        let shared_bar: Vec<f64> = (0..n)
+            .map(|i| self.object.curvature(s0_bar - self.du_bar[i]) + self.k_finger_bar[0])
+            .collect();
+        let mut cov = Mat::from_fn(n, n, |i, j| {
+            su2 * (shared[i] * shared[j] + shared_bar[i] * shared_bar[j])
+        });
+        for i in 0..n {
+            let (a, b) = (own(i), own_bar(i));
+            cov[(i, i)] += su2 * (a * a + b * b) + 2.0 * st2;
+        }
+        cov
+    }
+
+    fn refresh(&mut self, a: f64, b: f64, out: Option<&mut [f64]>) {
+        let n = self.d.len();
+        let pa = self.object.eval(a);
+        let pb = self.object.eval(b);
+        self.cache_k[0] = pa.curvature;
+        self.cache_k[1] = pb.curvature;
+        let (head, tail) = self.cache_k.split_at_mut(2 + n);
+        let ka = &mut head[2..];
+        let kb = tail;
+        match out {
+            Some(out) => {
+                for i in 0..n {
+                    let qa = self.object.eval(a - self.du[i]);
+                    let qb = self.object.eval(b - self.du_bar[i]);
+                    out[i] = (qa.angle - pa.angle) - (qb.angle - pb.angle) - self.d[i];
+                    ka[i] = qa.curvature;
+                    kb[i] = qb.curvature;
+                }
+            }
+            None => {
+                for i in 0..n {
+                    ka[i] = self.object.curvature(a - self.du[i]);
+                    kb[i] = self.object.curvature(b - self.du_bar[i]);
+                }
+            }
+        }
+        self.cache_x = Some([a, b]);
+    }
+}
+
+impl LeastSquaresProblem for LocalizationProblem<'_> {
+    fn num_params(&self) -> usize {
+        2
+    }
+
+    fn num_residuals(&self) -> usize {
+        self.d.len()
+    }
+
+    fn residuals(&mut self, x: &[f64], out: &mut [f64]) {
+        self.refresh(x[0], x[1], Some(out));
+    }
+
+    fn jacobian(&mut self, x: &[f64], mut out: MatMut<'_, f64>) {
+        if self.cache_x != Some([x[0], x[1]]) {
+            self.refresh(x[0], x[1], None);
+        }
+        let n = self.d.len();
+        let (ka0, kb0) = (self.cache_k[0], self.cache_k[1]);
+        for i in 0..n {
+            out[(i, 0)] = self.cache_k[2 + i] - ka0;
+            out[(i, 1)] = kb0 - self.cache_k[2 + n + i];
+        }
+    }
+}

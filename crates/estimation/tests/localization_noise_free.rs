@@ -1,0 +1,278 @@
+//! Noise-free localization: fixtures and random scenes from the test generator.
+
+mod localization_common;
+
+use localization_common as common;
+use rollgrasp_estimation::{LocalizeOptions, Localizer, Strategy, localize};
+use rollgrasp_geometry::{Curve, ShapeSpec};
+
+#[test]
+fn figure6_global_finds_the_truth() {
+    let scene = common::figure6();
+    let samples = common::samples(&scene).expect("figure 6 is a valid scene");
+    assert_eq!(samples.len(), 19);
+    let found = localize(
+        &scene.object,
+        &scene.finger,
+        &scene.finger_bar,
+        &samples,
+        &Strategy::Global,
+        &LocalizeOptions::default(),
+    )
+    .expect("localizes");
+    let l = found.perimeter;
+    eprintln!(
+        "figure 6: L = {l}, k range {:?}, grid {:?}, {} refinements, solutions {:?}, warnings {:?}",
+        scene.object.curvature_range(),
+        found.grid_size,
+        found.reports.len(),
+        &found.solutions,
+        found.warnings
+    );
+    for r in &found.reports {
+        eprintln!("{r:?}");
+    }
+    let err = common::error_to_truth(&scene, found.s0, found.s0_bar);
+    assert!(err <= 1e-9 * l, "error {err}");
+    assert_eq!(found.equivalent, 1);
+    assert!(found.cost < 1e-20, "cost {}", found.cost);
+    let t = std::time::Instant::now();
+    let mut loc = Localizer::new(LocalizeOptions::default()).expect("options");
+    for _ in 0..100 {
+        loc.localize(
+            &scene.object,
+            &scene.finger,
+            &scene.finger_bar,
+            &samples,
+            &Strategy::Global,
+        )
+        .expect("localizes");
+    }
+    eprintln!("rough time per Global: {:?}", t.elapsed() / 100);
+}
+
+/// Every symmetric equivalent of the truth is among the reported equivalents, each within
+/// `tol` of one of them; returns the number of equivalents reported.
+fn check_equivalents(scene: &common::Scene, found: &rollgrasp_estimation::Localization, tol: f64) {
+    let l = found.perimeter;
+    let truths = common::equivalents(scene);
+    assert_eq!(
+        found.equivalent,
+        truths.len(),
+        "{}: expected {} equally good answers, got {:?}",
+        scene.description,
+        truths.len(),
+        found.solutions
+    );
+    for t in &truths {
+        let nearest = found
+            .equivalents()
+            .iter()
+            .map(|p| common::placement_error(*t, (p.s0, p.s0_bar), l))
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            nearest <= tol * l,
+            "{}: equivalent {t:?} not reported (nearest at {nearest}); solutions {:?}",
+            scene.description,
+            found.solutions
+        );
+    }
+}
+
+#[test]
+fn ellipse_reports_all_four_equivalents() {
+    let scene = common::Scene {
+        object: ShapeSpec::Ellipse { a: 2.0, b: 1.2 }
+            .build()
+            .expect("ellipse"),
+        finger: ShapeSpec::Disk { radius: 0.5 }.build().expect("disk"),
+        finger_bar: ShapeSpec::Ellipse { a: 0.6, b: 0.45 }
+            .build()
+            .expect("ellipse"),
+        s0: 0.7,
+        s0_bar: 5.3,
+        u0: 0.2,
+        u0_bar: 1.9,
+        omega: 1.1,
+        omega_bar: -0.9,
+        omega_object: 0.3,
+        interval: 0.2,
+        count: 16,
+        symmetry: 2,
+        description: "ellipse fixture".into(),
+    };
+    let samples = common::samples(&scene).expect("valid scene");
+    for strategy in [
+        Strategy::Global,
+        Strategy::MultiStart {
+            starts: 40,
+            seed: 3,
+        },
+    ] {
+        let found = localize(
+            &scene.object,
+            &scene.finger,
+            &scene.finger_bar,
+            &samples,
+            &strategy,
+            &LocalizeOptions::default(),
+        )
+        .expect("localizes");
+        check_equivalents(&scene, &found, 1e-9);
+        assert!(
+            found.warnings.iter().any(|w| matches!(
+                w,
+                rollgrasp_estimation::LocalizationWarning::Indistinguishable { count: 4 }
+            )),
+            "{:?}",
+            found.warnings
+        );
+    }
+}
+
+#[test]
+fn random_scenes_global_always_succeeds() {
+    let mut rng = common::rng(20240604);
+    let scenes = 300;
+    let (mut global, mut single, mut multi) = (0, 0, 0);
+    let mut localizer = Localizer::new(LocalizeOptions::default()).expect("options");
+    for index in 0..scenes {
+        let (scene, samples) = common::random_scene(&mut rng, index);
+        let l = scene.object.perimeter();
+        let run = |localizer: &mut Localizer, strategy: Strategy| {
+            localizer
+                .localize(
+                    &scene.object,
+                    &scene.finger,
+                    &scene.finger_bar,
+                    &samples,
+                    &strategy,
+                )
+                .unwrap_or_else(|e| panic!("{}: {e}", scene.description))
+        };
+        let found = run(&mut localizer, Strategy::Global);
+        let err = common::error_to_truth(&scene, found.s0, found.s0_bar);
+        assert!(
+            err <= 1e-9 * l,
+            "{}: Global missed the truth by {err} (L = {l}); solutions {:?}; truth ({}, {})",
+            scene.description,
+            found.solutions,
+            scene.s0,
+            scene.s0_bar
+        );
+        check_equivalents(&scene, &found, 1e-9);
+        global += 1;
+        let seed = index as u64;
+        let found = run(&mut localizer, Strategy::SingleStart { guess: None, seed });
+        if common::error_to_truth(&scene, found.s0, found.s0_bar) <= 1e-9 * l {
+            single += 1;
+        }
+        let found = run(&mut localizer, Strategy::MultiStart { starts: 20, seed });
+        if common::error_to_truth(&scene, found.s0, found.s0_bar) <= 1e-9 * l {
+            multi += 1;
+        }
+    }
+    let rate = |k: usize| 100.0 * k as f64 / scenes as f64;
+    eprintln!(
+        "success over {scenes} random noise-free scenes: Global {:.1} %, SingleStart {:.1} %, MultiStart(20) {:.1} %",
+        rate(global),
+        rate(single),
+        rate(multi)
+    );
+    // Twenty guesses can only do better than one of them (the first start of MultiStart is
+    // not SingleStart's guess, so this is a statistical statement with a wide margin).
+    assert!(
+        multi + scenes / 20 >= single,
+        "single {single}, multi {multi}"
+    );
+}
+
+fn cpu_ns() -> u64 {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|t| t.split_whitespace().next().and_then(|v| v.parse().ok()))
+        .unwrap_or(0)
+}
+
+#[test]
+fn timing_probe() {
+    use rollgrasp_estimation::{LeastSquaresProblem, LocalizationProblem};
+    let scene = common::figure6();
+    let samples = common::samples(&scene).expect("valid");
+    let t = cpu_ns();
+    let mut acc = 0.0;
+    for k in 0..100000 {
+        acc += scene.object.tangent_angle(k as f64 * 0.0001);
+    }
+    eprintln!("phi: {} ns ({acc})", (cpu_ns() - t) / 100000);
+    let t = cpu_ns();
+    for k in 0..100000 {
+        acc += scene.object.eval(k as f64 * 0.0001).angle;
+    }
+    eprintln!("eval: {} ns ({acc})", (cpu_ns() - t) / 100000);
+    let mut p = LocalizationProblem::new(&scene.object, &scene.finger, &scene.finger_bar, &samples)
+        .expect("ok");
+    let mut r = vec![0.0; 18];
+    let mut j = faer::Mat::<f64>::zeros(18, 2);
+    let t = cpu_ns();
+    for k in 0..10000 {
+        p.residuals(&[2.44 + k as f64 * 1e-6, 6.41], &mut r);
+        p.jacobian(&[2.44 + k as f64 * 1e-6, 6.41], j.as_mut());
+    }
+    eprintln!("r+J: {} ns", (cpu_ns() - t) / 10000);
+    let mut loc = Localizer::new(LocalizeOptions::default()).expect("options");
+    let t = cpu_ns();
+    for _ in 0..1000 {
+        loc.solve(
+            &mut p,
+            &Strategy::SingleStart {
+                guess: Some((2.5, 6.3)),
+                seed: 0,
+            },
+        )
+        .expect("ok");
+    }
+    eprintln!("single near: {} ns", (cpu_ns() - t) / 1000);
+    let t = cpu_ns();
+    let mut evals = 0;
+    for _ in 0..1000 {
+        let f = loc.solve(&mut p, &Strategy::Global).expect("ok");
+        evals = f
+            .reports
+            .iter()
+            .map(|r| r.residual_evaluations)
+            .sum::<usize>();
+    }
+    eprintln!("global: {} ns, {evals} evaluations", (cpu_ns() - t) / 1000);
+    let f = loc.solve(&mut p, &Strategy::Global).expect("ok");
+    for r in &f.reports {
+        eprintln!("{r:?}");
+    }
+    let f = loc
+        .solve(
+            &mut p,
+            &Strategy::SingleStart {
+                guess: Some((2.5, 6.3)),
+                seed: 0,
+            },
+        )
+        .expect("ok");
+    eprintln!("single: {:?}", f.reports);
+    let t = cpu_ns();
+    for _ in 0..1000 {
+        let _ = p.cost(2.44, 6.41);
+    }
+    eprintln!("cost: {} ns", (cpu_ns() - t) / 1000);
+    let t = cpu_ns();
+    for _ in 0..1000 {
+        let _ = p.residual_covariance(
+            2.44,
+            6.41,
+            &rollgrasp_estimation::NoiseModel {
+                u: 0.01,
+                theta: 0.01,
+            },
+        );
+    }
+    eprintln!("rescov: {} ns", (cpu_ns() - t) / 1000);
+}

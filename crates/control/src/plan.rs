@@ -50,7 +50,7 @@ pub struct PlanOptions {
     /// Contact-condition samples per object perimeter along each path (default 400; at least
     /// 16 per path).
     pub samples: usize,
-    /// Fractions of the way at which collisions are checked (default 48).
+    /// Fractions of the way at which collisions are checked (default 32).
     pub collision_samples: usize,
     /// Smallest allowed gap between the two fingers, in length units (default 0.02).
     pub min_gap: f64,
@@ -66,7 +66,7 @@ impl Default for PlanOptions {
         PlanOptions {
             omega_max: 2.0,
             samples: 400,
-            collision_samples: 48,
+            collision_samples: 32,
             min_gap: 0.02,
             curvature_margin: 0.1,
             min_tau: 0.1,
@@ -188,12 +188,15 @@ pub struct GraspPlanner {
     pairs: Vec<PairTarget>,
     /// Per pair: why its chord is unusable, if it is.
     chord_problem: Vec<Option<String>>,
+    /// Per finger: the largest distance of its boundary from its frame origin.
+    reach: [f64; 2],
     options: PlanOptions,
 }
 
-/// Polygon tolerance of the shape queries, relative to the smallest of the perimeters: far
-/// below any gap that matters, and queries are refined on the exact curves anyway.
-const QUERY_TOLERANCE: f64 = 2e-4;
+/// Polygon tolerance of the shape queries, relative to each shape's perimeter: well below any
+/// gap that matters; distances and depths are refined on the exact curves anyway, so the
+/// polygon only seeds them (and sets how finely a finger's boundary is sampled for depth).
+const QUERY_TOLERANCE: f64 = 1e-3;
 
 impl GraspPlanner {
     /// Builds the planner from the object's antipodal pairs (computed by the geometry layer).
@@ -217,15 +220,20 @@ impl GraspPlanner {
         if pairs.is_empty() {
             return Err(ControlError::NoAntipodalPairs);
         }
-        let scale = hand
-            .object()
-            .perimeter()
-            .min(hand.finger().perimeter())
-            .min(hand.finger_bar().perimeter());
-        let tol = QUERY_TOLERANCE * scale;
-        let object_q = ShapeQuery::new(hand.object(), tol)?;
-        let finger_q = ShapeQuery::new(hand.finger(), tol)?;
-        let finger_bar_q = ShapeQuery::new(hand.finger_bar(), tol)?;
+        let query = |shape: &Shape| ShapeQuery::new(shape, QUERY_TOLERANCE * shape.perimeter());
+        let object_q = query(hand.object())?;
+        let finger_q = query(hand.finger())?;
+        let finger_bar_q = query(hand.finger_bar())?;
+        let reach = [&finger_q, &finger_bar_q].map(|q| {
+            let tol = QUERY_TOLERANCE * q.shape().perimeter();
+            let far = q
+                .polygon()
+                .vertices
+                .iter()
+                .map(|v| v.coords.norm())
+                .fold(0.0, f64::max);
+            far + tol
+        });
         let chord_problem = pairs
             .iter()
             .map(|p| chord_problem(hand.object(), &object_q, p))
@@ -237,6 +245,7 @@ impl GraspPlanner {
             finger_bar_q,
             pairs,
             chord_problem,
+            reach,
             options,
         })
     }
@@ -385,24 +394,32 @@ impl GraspPlanner {
         let n = self.options.collision_samples;
         let id = Isometry2::identity();
         let tol = 1e-9 * l;
+        let [r1, r2] = self.reach;
         for i in 1..=n {
             let f = i as f64 / n as f64;
             let (s1, u1) = (c.s + f * delta.0, c.u - f * delta.0);
             let (s2, u2) = (c.s_bar + f * delta.1, c.u_bar - f * delta.1);
             let p1 = finger_pose(object, self.hand.finger(), u1, s1);
             let p2 = finger_pose(object, self.hand.finger_bar(), u2, s2);
-            let gap = self.finger_q.distance(&p1, &self.finger_bar_q, &p2);
-            if gap.is_nan() || gap < self.options.min_gap {
-                return Some(format!(
-                    "the fingers come within {gap:.4} of each other (minimum {}) {:.0} % of the way",
-                    self.options.min_gap,
-                    100.0 * f
-                ));
+            // Each finger lies within `reach` of its origin: far apart origins need no query.
+            let apart = (p1.translation.vector - p2.translation.vector).norm() - r1 - r2;
+            if apart <= self.options.min_gap {
+                let gap = self.finger_q.distance(&p1, &self.finger_bar_q, &p2);
+                if gap.is_nan() || gap < self.options.min_gap {
+                    return Some(format!(
+                        "the fingers come within {gap:.4} of each other (minimum {}) {:.0} % of the way",
+                        self.options.min_gap,
+                        100.0 * f
+                    ));
+                }
             }
-            for (finger, q, pose, u) in [
-                (1, &self.finger_q, &p1, u1),
-                (2, &self.finger_bar_q, &p2, u2),
+            for (finger, q, pose, u, s, reach) in [
+                (1, &self.finger_q, &p1, u1, s1, r1),
+                (2, &self.finger_bar_q, &p2, u2, s2, r2),
             ] {
+                if !self.may_penetrate(q, pose, s, reach) {
+                    continue;
+                }
                 let lf = q.shape().perimeter();
                 let depth = self
                     .object_q
@@ -416,6 +433,29 @@ impl GraspPlanner {
             }
         }
         None
+    }
+
+    /// Whether a finger touching the object at `s` could reach into it elsewhere. A convex
+    /// finger lies on its side of the common tangent at the contact, so it can reach into the
+    /// object only where the object crosses that line within the finger's reach; a convex
+    /// object never does. (Tested at the object polygon's vertices: a crossing between two of
+    /// them is shallower than the polygon's tolerance.) Non-convex fingers are always checked.
+    fn may_penetrate(&self, q: &ShapeQuery, pose: &Isometry2<f64>, s: f64, reach: f64) -> bool {
+        if !q.shape().is_convex() {
+            return true;
+        }
+        if self.hand.object().is_convex() {
+            return false;
+        }
+        let c = self.hand.object().eval(s);
+        let inward = c.normal();
+        let origin = nalgebra::Point2::from(pose.translation.vector);
+        let eps = 1e-12 * self.hand.object().perimeter();
+        self.object_q
+            .polygon()
+            .vertices
+            .iter()
+            .any(|v| (v - c.point).dot(&inward) < -eps && (v - origin).norm() <= reach)
     }
 }
 

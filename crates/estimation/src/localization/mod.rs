@@ -106,6 +106,7 @@
 //! ```
 
 mod error;
+mod fused;
 mod grid;
 mod problem;
 
@@ -117,6 +118,7 @@ use rollgrasp_geometry::{Curve, Shape, periodic_distance, wrap};
 use serde::{Deserialize, Serialize};
 
 pub use error::LocalizationError;
+pub use fused::{FusedOptions, FusedProblem, localize_fused, localize_fused_from};
 pub use problem::LocalizationProblem;
 
 use crate::lm::{LevenbergMarquardt, Report, Workspace};
@@ -208,6 +210,10 @@ pub enum Strategy {
     /// from the grid's best local minima (see the [module documentation](self)).
     #[default]
     Global,
+    /// [`Global`](Self::Global) on equation (12) plus the measured finger offsets, two more
+    /// equations per sample (see [`localize_fused`], which takes the offsets; [`localize`]
+    /// and [`Localizer::solve`] have none and refuse it).
+    Fused,
 }
 
 /// Settings of [`localize`]; `LocalizeOptions::default()` suits noise-free and noisy data.
@@ -550,9 +556,16 @@ impl Localizer {
                 grid_size = Some(m);
                 self.polish(problem, &mut found)?;
             }
+            Strategy::Fused => {
+                return Err(LocalizationError::InvalidOption {
+                    option: "strategy",
+                    value: f64::NAN,
+                    reason: "Fused needs the measured offsets: call localize_fused",
+                });
+            }
         }
         reports.extend(found.iter().map(|(_, r)| *r));
-        Ok(self.finish(problem, found, reports, warnings, grid_size))
+        self.finish(problem, found, reports, warnings, grid_size)
     }
 
     /// The grid stage and the refinements of [`Strategy::Global`]; returns the grid side.
@@ -682,13 +695,13 @@ impl Localizer {
 
     /// Sorting, deduplication, uncertainty and warnings, common to all strategies.
     fn finish(
-        &self,
-        problem: &LocalizationProblem<'_>,
+        &mut self,
+        problem: &mut LocalizationProblem<'_>,
         mut found: Vec<(Placement, Report)>,
-        reports: Vec<Report>,
+        mut reports: Vec<Report>,
         mut warnings: Vec<LocalizationWarning>,
         grid_size: Option<usize>,
-    ) -> Localization {
+    ) -> Result<Localization, LocalizationError> {
         let l = problem.perimeter();
         found.sort_by(|a, b| a.0.cost.total_cmp(&b.0.cost));
         let mut solutions: Vec<Placement> = Vec::with_capacity(found.len());
@@ -704,11 +717,12 @@ impl Localizer {
         }
         // `found` is never empty: every strategy refines at least once (the grid has at least
         // one local minimum, its global minimum, and `refine`/the band admit it).
-        let best = solutions.first().copied().unwrap_or(Placement {
+        let nan = Placement {
             s0: f64::NAN,
             s0_bar: f64::NAN,
             cost: f64::NAN,
-        });
+        };
+        let mut best = solutions.first().copied().unwrap_or(nan);
 
         let (tolerance, residual_variance) = self.equivalence_tolerance(problem, &best);
         let equivalent = solutions
@@ -716,6 +730,19 @@ impl Localizer {
             .take_while(|p| p.cost <= best.cost + tolerance)
             .count()
             .max(1);
+        if !self.options.noise.is_zero() {
+            // With a known noise model, the equally good answers move to the generalized
+            // least-squares estimate, which discounts the error that the shared readings u_0,
+            // u_bar_0 put into every equation.
+            for k in 0..equivalent.min(solutions.len()) {
+                if let Some((p, r)) = self.generalized(problem, &solutions[k])? {
+                    solutions[k] = p;
+                    reports.push(r);
+                }
+            }
+            solutions.sort_by(|a, b| a.cost.total_cmp(&b.cost));
+            best = solutions.first().copied().unwrap_or(nan);
+        }
         if equivalent > 1 {
             warnings.push(LocalizationWarning::Indistinguishable { count: equivalent });
         }
@@ -739,7 +766,7 @@ impl Localizer {
         }
         observability_warnings(problem, &best, &mut warnings);
 
-        Localization {
+        Ok(Localization {
             s0: best.s0,
             s0_bar: best.s0_bar,
             cost: best.cost,
@@ -752,13 +779,47 @@ impl Localizer {
             warnings,
             grid_size,
             reports,
-        }
+        })
     }
 
-    /// First-order covariance of the estimate. With a noise model it is the sandwich
-    /// `A^-1 J^T S J A^-1`, `A = J^T J`, `S` the residual covariance of
-    /// [`LocalizationProblem::residual_covariance`] (the residuals share `u_0`, so `S` is not
-    /// diagonal); without, `sigma^2 A^-1` with `sigma^2` estimated from the residuals.
+    /// The generalized least-squares estimate from `p`: residuals whitened by their noise
+    /// covariance at `p`. `None` when that covariance is singular.
+    fn generalized(
+        &mut self,
+        problem: &mut LocalizationProblem<'_>,
+        p: &Placement,
+    ) -> Result<Option<(Placement, Report)>, LocalizationError> {
+        let cov = problem.residual_covariance(p.s0, p.s0_bar, &self.options.noise);
+        let Some(factor) = problem::cholesky(&cov) else {
+            return Ok(None);
+        };
+        let l = problem.perimeter();
+        let mut x = [wrap(p.s0, l) + l, wrap(p.s0_bar, l) + l];
+        let mut whitened = problem::Whitened {
+            inner: problem,
+            factor,
+            column: Vec::new(),
+        };
+        let report = self
+            .options
+            .solver
+            .minimize_in_place(&mut whitened, &mut x, &mut self.ws)?;
+        let (s0, s0_bar) = (wrap(x[0], l), wrap(x[1], l));
+        Ok(Some((
+            Placement {
+                s0,
+                s0_bar,
+                cost: problem.cost(s0, s0_bar),
+            },
+            report,
+        )))
+    }
+
+    /// First-order covariance of the estimate. With a noise model it is `(J^T S^-1 J)^-1`,
+    /// `S` the residual covariance of [`LocalizationProblem::residual_covariance`] (the
+    /// residuals share `u_0`, so `S` is not diagonal): the covariance of the generalized
+    /// least-squares estimate and the Cramer-Rao bound. Without, `sigma^2 (J^T J)^-1` with
+    /// `sigma^2` estimated from the residuals.
     fn uncertainty(
         &self,
         problem: &LocalizationProblem<'_>,
@@ -770,7 +831,29 @@ impl Localizer {
             return None;
         }
         let n = problem.num_equations();
-        let j = problem.jacobian_at(best.s0, best.s0_bar);
+        let mut j = problem.jacobian_at(best.s0, best.s0_bar);
+        let noise = &self.options.noise;
+        let scale = if noise.is_zero() {
+            residual_variance
+        } else {
+            let cov = problem.residual_covariance(best.s0, best.s0_bar, noise);
+            let Some(factor) = problem::cholesky(&cov) else {
+                warnings.push(LocalizationWarning::IllConditioned { ratio: 0.0 });
+                return None;
+            };
+            // Whiten J: the information matrix is then J~^T J~.
+            let mut column = vec![0.0; n];
+            for c in 0..2 {
+                for i in 0..n {
+                    column[i] = j[(i, c)];
+                }
+                problem::forward_substitute(&factor, &mut column);
+                for i in 0..n {
+                    j[(i, c)] = column[i];
+                }
+            }
+            1.0
+        };
         let (mut p, mut q, mut r) = (0.0, 0.0, 0.0);
         for i in 0..n {
             p += j[(i, 0)] * j[(i, 0)];
@@ -787,39 +870,7 @@ impl Localizer {
         }
         let det = p * r - q * q;
         let inv = [[r / det, -q / det], [-q / det, p / det]];
-        let noise = &self.options.noise;
-        if noise.is_zero() {
-            return Some(inv.map(|row| row.map(|v| v * residual_variance)));
-        }
-        let s = problem.residual_covariance(best.s0, best.s0_bar, noise);
-        // M = J^T S J.
-        let mut mid = [[0.0; 2]; 2];
-        for a in 0..2 {
-            for b in 0..2 {
-                let mut acc = 0.0;
-                for i in 0..n {
-                    let mut row = 0.0;
-                    for k in 0..n {
-                        row += s[(i, k)] * j[(k, b)];
-                    }
-                    acc += j[(i, a)] * row;
-                }
-                mid[a][b] = acc;
-            }
-        }
-        let mut out = [[0.0; 2]; 2];
-        for a in 0..2 {
-            for b in 0..2 {
-                let mut acc = 0.0;
-                for c in 0..2 {
-                    for d in 0..2 {
-                        acc += inv[a][c] * mid[c][d] * inv[d][b];
-                    }
-                }
-                out[a][b] = acc;
-            }
-        }
-        Some(out)
+        Some(inv.map(|row| row.map(|v| v * scale)))
     }
 }
 

@@ -296,3 +296,77 @@ impl LeastSquaresProblem for LocalizationProblem<'_> {
         }
     }
 }
+
+/// The lower Cholesky factor `C` of an `n x n` symmetric matrix, row-major, or `None` when the
+/// matrix is not (numerically) positive definite.
+pub(crate) fn cholesky(a: &Mat<f64>) -> Option<Vec<f64>> {
+    let n = a.nrows();
+    let mut c = vec![0.0; n * n];
+    for i in 0..n {
+        for j in 0..=i {
+            let mut sum = a[(i, j)];
+            for k in 0..j {
+                sum -= c[i * n + k] * c[j * n + k];
+            }
+            if i == j {
+                if !(sum > 0.0) {
+                    return None;
+                }
+                c[i * n + i] = sum.sqrt();
+            } else {
+                c[i * n + j] = sum / c[j * n + j];
+            }
+        }
+    }
+    Some(c)
+}
+
+/// Solves `C y = v` in place (`v` becomes `y`) for the lower triangular `C`, row-major: `v_i`
+/// is read only at step `i`, after which it is free to hold `y_i`.
+pub(crate) fn forward_substitute(c: &[f64], v: &mut [f64]) {
+    let n = v.len();
+    for i in 0..n {
+        let row = &c[i * n..i * n + i];
+        let sum = v[i] - row.iter().zip(&v[..i]).map(|(a, b)| a * b).sum::<f64>();
+        v[i] = sum / c[i * n + i];
+    }
+}
+
+/// The problem with its residuals whitened by their noise covariance `S = C C^T`: residuals
+/// `C^-1 r` and Jacobian `C^-1 J`, so that the least-squares minimum is the generalized
+/// least-squares estimate `min r^T S^-1 r`, which reaches the Cramer-Rao bound.
+pub(crate) struct Whitened<'p, 'a> {
+    pub(crate) inner: &'p mut LocalizationProblem<'a>,
+    pub(crate) factor: Vec<f64>,
+    pub(crate) column: Vec<f64>,
+}
+
+impl LeastSquaresProblem for Whitened<'_, '_> {
+    fn num_params(&self) -> usize {
+        2
+    }
+
+    fn num_residuals(&self) -> usize {
+        self.inner.num_residuals()
+    }
+
+    fn residuals(&mut self, x: &[f64], out: &mut [f64]) {
+        self.inner.residuals(x, out);
+        forward_substitute(&self.factor, out);
+    }
+
+    fn jacobian(&mut self, x: &[f64], mut out: MatMut<'_, f64>) {
+        self.inner.jacobian(x, out.as_mut());
+        let n = out.nrows();
+        self.column.resize(n, 0.0);
+        for j in 0..2 {
+            for i in 0..n {
+                self.column[i] = out[(i, j)];
+            }
+            forward_substitute(&self.factor, &mut self.column);
+            for i in 0..n {
+                out[(i, j)] = self.column[i];
+            }
+        }
+    }
+}

@@ -1,0 +1,324 @@
+//! Input validation, the residuals and their Jacobian, and the observability warnings.
+
+mod localization_common;
+
+use localization_common as common;
+use rollgrasp_estimation::{
+    LeastSquaresProblem, LocalizationError, LocalizationProblem, LocalizationWarning,
+    LocalizeOptions, NoiseModel, Sample, Strategy, check_jacobian, localize,
+};
+use rollgrasp_geometry::{Curve, ShapeSpec};
+
+fn run(
+    scene: &common::Scene,
+    samples: &[Sample],
+    strategy: Strategy,
+) -> Result<rollgrasp_estimation::Localization, LocalizationError> {
+    localize(
+        &scene.object,
+        &scene.finger,
+        &scene.finger_bar,
+        samples,
+        &strategy,
+        &LocalizeOptions::default(),
+    )
+}
+
+#[test]
+fn too_few_samples_is_an_error() {
+    let scene = common::figure6();
+    let samples = common::samples(&scene).expect("valid");
+    let err = run(&scene, &samples[..2], Strategy::Global).expect_err("two samples");
+    assert_eq!(err, LocalizationError::TooFewSamples { count: 2 });
+    assert!(err.to_string().contains("at least 3 samples"), "{err}");
+}
+
+#[test]
+fn non_finite_values_name_the_sample_and_field() {
+    let scene = common::figure6();
+    let clean = common::samples(&scene).expect("valid");
+    let cases: [(&str, fn(&mut Sample)); 5] = [
+        ("t", |s| s.t = f64::NAN),
+        ("u", |s| s.u = f64::INFINITY),
+        ("u_bar", |s| s.u_bar = f64::NAN),
+        ("theta", |s| s.theta = f64::NEG_INFINITY),
+        ("theta_bar", |s| s.theta_bar = f64::NAN),
+    ];
+    for (field, spoil) in cases {
+        let mut samples = clean.clone();
+        spoil(&mut samples[5]);
+        let err = run(&scene, &samples, Strategy::Global).expect_err("non-finite");
+        match &err {
+            LocalizationError::NonFinite {
+                index, field: f, ..
+            } => {
+                assert_eq!((*index, *f), (5, field));
+            }
+            other => panic!("unexpected error {other:?}"),
+        }
+        assert!(
+            err.to_string().starts_with(&format!("sample 5: {field} ")),
+            "{err}"
+        );
+    }
+}
+
+#[test]
+fn times_must_strictly_increase() {
+    let scene = common::figure6();
+    let mut samples = common::samples(&scene).expect("valid");
+    samples[7].t = samples[6].t;
+    let err = run(&scene, &samples, Strategy::Global).expect_err("repeated time");
+    assert!(
+        matches!(err, LocalizationError::TimeNotIncreasing { index: 7, .. }),
+        "{err:?}"
+    );
+    assert!(err.to_string().contains("sample 7"), "{err}");
+}
+
+#[test]
+fn a_disk_cannot_be_localized() {
+    let mut scene = common::figure6();
+    scene.object = ShapeSpec::Disk { radius: 1.5 }.build().expect("disk");
+    let samples = common::samples(&scene).expect("valid on a disk");
+    let err = run(&scene, &samples, Strategy::Global).expect_err("disk");
+    assert!(
+        matches!(err, LocalizationError::ConstantCurvature { .. }),
+        "{err:?}"
+    );
+    assert!(err.to_string().contains("cannot be localized"), "{err}");
+}
+
+#[test]
+fn no_rolling_at_all_is_an_error() {
+    let scene = common::figure6();
+    let samples: Vec<Sample> = (0..5)
+        .map(|k| Sample {
+            t: k as f64,
+            u: 0.3,
+            u_bar: 1.2,
+            theta: 0.0,
+            theta_bar: 0.0,
+        })
+        .collect();
+    let err = run(&scene, &samples, Strategy::Global).expect_err("no rolling");
+    assert_eq!(err, LocalizationError::NoRolling);
+}
+
+#[test]
+fn invalid_options_are_errors() {
+    let scene = common::figure6();
+    let samples = common::samples(&scene).expect("valid");
+    let bad = |options: LocalizeOptions, strategy: Strategy| {
+        localize(
+            &scene.object,
+            &scene.finger,
+            &scene.finger_bar,
+            &samples,
+            &strategy,
+            &options,
+        )
+        .expect_err("invalid option")
+    };
+    let base = LocalizeOptions::default();
+    let cases = [
+        (
+            LocalizeOptions {
+                noise: NoiseModel {
+                    u: -1.0,
+                    theta: 0.0,
+                },
+                ..base
+            },
+            Strategy::Global,
+            "noise.u",
+        ),
+        (
+            LocalizeOptions {
+                noise: NoiseModel {
+                    u: 0.0,
+                    theta: f64::NAN,
+                },
+                ..base
+            },
+            Strategy::Global,
+            "noise.theta",
+        ),
+        (
+            LocalizeOptions {
+                grid_size: Some(2),
+                ..base
+            },
+            Strategy::Global,
+            "grid_size",
+        ),
+        (
+            LocalizeOptions {
+                grid_resolution: 0.0,
+                ..base
+            },
+            Strategy::Global,
+            "grid_resolution",
+        ),
+        (
+            LocalizeOptions {
+                max_refine: 0,
+                ..base
+            },
+            Strategy::Global,
+            "max_refine",
+        ),
+        (base, Strategy::MultiStart { starts: 0, seed: 1 }, "starts"),
+        (
+            base,
+            Strategy::SingleStart {
+                guess: Some((f64::NAN, 1.0)),
+                seed: 1,
+            },
+            "guess.s0",
+        ),
+    ];
+    for (options, strategy, name) in cases {
+        match bad(options, strategy) {
+            LocalizationError::InvalidOption { option, .. } => assert_eq!(option, name),
+            other => panic!("{name}: unexpected {other:?}"),
+        }
+    }
+}
+
+#[test]
+fn residuals_vanish_at_the_truth_and_the_jacobian_matches_differences() {
+    let mut scene = common::figure6();
+    // Non-disk fingers, so that the finger curvature terms are exercised too.
+    scene.finger = ShapeSpec::Ellipse { a: 0.5, b: 0.35 }
+        .build()
+        .expect("ellipse");
+    scene.finger_bar = ShapeSpec::Ellipse { a: 0.45, b: 0.4 }
+        .build()
+        .expect("ellipse");
+    scene.u0 = 0.3;
+    scene.u0_bar = 1.1;
+    let samples = common::samples(&scene).expect("valid");
+    let mut problem =
+        LocalizationProblem::new(&scene.object, &scene.finger, &scene.finger_bar, &samples)
+            .expect("problem");
+    assert_eq!(problem.num_equations(), samples.len() - 1);
+    let mut r = vec![0.0; problem.num_residuals()];
+    problem.residuals(&[scene.s0, scene.s0_bar], &mut r);
+    let worst = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    assert!(worst < 1e-11, "largest residual at the truth {worst}");
+    // Positions are periodic: one lap later gives the same residuals.
+    let l = scene.object.perimeter();
+    let mut r2 = vec![0.0; r.len()];
+    problem.residuals(&[scene.s0 + l, scene.s0_bar - 2.0 * l], &mut r2);
+    for (a, b) in r.iter().zip(&r2) {
+        assert!((a - b).abs() < 1e-11);
+    }
+    let mut rng = common::rng(11);
+    for _ in 0..20 {
+        use rand::Rng;
+        let x = [rng.random_range(0.0..l), rng.random_range(0.0..l)];
+        let check = check_jacobian(&mut problem, &x, 1e-6).expect("check");
+        assert!(check.passes(1e-6), "at {x:?}: {check:?}");
+        assert!(
+            (problem.cost(x[0], x[1]) - {
+                problem.residuals(&x, &mut r);
+                r.iter().map(|v| v * v).sum::<f64>()
+            })
+            .abs()
+                < 1e-12
+        );
+    }
+}
+
+#[test]
+fn wrapped_and_unwrapped_readings_give_the_same_answer() {
+    let scene = common::figure6();
+    let wrapped = common::samples(&scene).expect("valid");
+    let lf = scene.finger.perimeter();
+    // The second finger turns fast: its readings wrap past 0 several times.
+    let wraps = wrapped
+        .windows(2)
+        .filter(|w| (w[1].u_bar - w[0].u_bar).abs() > 0.5 * lf)
+        .count();
+    assert!(wraps >= 1, "the fixture should exercise wrapping");
+    // Unwrap by hand and shift by whole laps: the same measurement.
+    let mut unwrapped = wrapped.clone();
+    for k in 1..unwrapped.len() {
+        let step = rollgrasp_geometry::shortest_step(wrapped[k - 1].u, wrapped[k].u, lf);
+        unwrapped[k].u = unwrapped[k - 1].u + step;
+        let step = rollgrasp_geometry::shortest_step(wrapped[k - 1].u_bar, wrapped[k].u_bar, lf);
+        unwrapped[k].u_bar = unwrapped[k - 1].u_bar + step;
+    }
+    for s in unwrapped.iter_mut() {
+        s.u += 3.0 * lf;
+    }
+    let a = run(&scene, &wrapped, Strategy::Global).expect("wrapped");
+    let b = run(&scene, &unwrapped, Strategy::Global).expect("unwrapped");
+    let l = a.perimeter;
+    assert!(common::placement_error((a.s0, a.s0_bar), (b.s0, b.s0_bar), l) < 1e-9 * l);
+    assert!(common::error_to_truth(&scene, a.s0, a.s0_bar) < 1e-9 * l);
+}
+
+#[test]
+fn single_start_near_the_truth_converges_to_it() {
+    let scene = common::figure6();
+    let samples = common::samples(&scene).expect("valid");
+    let guess = (scene.s0 + 0.1, scene.s0_bar - 0.1);
+    let found = run(
+        &scene,
+        &samples,
+        Strategy::SingleStart {
+            guess: Some(guess),
+            seed: 0,
+        },
+    )
+    .expect("localizes");
+    assert_eq!(found.reports.len(), 1);
+    assert!(found.reports[0].termination.is_converged());
+    assert!(common::error_to_truth(&scene, found.s0, found.s0_bar) < 1e-9 * found.perimeter);
+    assert_eq!(Strategy::default(), Strategy::Global);
+}
+
+#[test]
+fn nearly_disk_objects_and_little_rolling_are_flagged() {
+    let mut scene = common::figure6();
+    scene.object = ShapeSpec::Ellipse { a: 1.5, b: 1.48 }
+        .build()
+        .expect("ellipse");
+    let samples = common::samples(&scene).expect("valid");
+    let found = run(&scene, &samples, Strategy::Global).expect("localizes");
+    assert!(
+        found
+            .warnings
+            .iter()
+            .any(|w| matches!(w, LocalizationWarning::NearlyConstantCurvature { .. })),
+        "{:?}",
+        found.warnings
+    );
+
+    // Figure 6 with the first finger barely rolling: it turns with the object.
+    let mut scene = common::figure6();
+    scene.omega = scene.omega_object - 0.01;
+    let samples = common::samples(&scene).expect("valid");
+    let found = run(&scene, &samples, Strategy::Global).expect("localizes");
+    assert!(
+        found
+            .warnings
+            .iter()
+            .any(|w| matches!(w, LocalizationWarning::LittleRolling { finger: 1, .. })),
+        "{:?}",
+        found.warnings
+    );
+    for w in &found.warnings {
+        assert!(!w.to_string().is_empty());
+    }
+
+    // The plain Figure 6 scene is well observed: no warning at all.
+    let scene = common::figure6();
+    let samples = common::samples(&scene).expect("valid");
+    let found = run(&scene, &samples, Strategy::Global).expect("localizes");
+    assert!(found.warnings.is_empty(), "{:?}", found.warnings);
+    let (a, b) = found.std.expect("an uncertainty");
+    assert!(a.is_finite() && b.is_finite());
+}

@@ -3,12 +3,13 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use rollgrasp_control::{
     ContactEstimate, ControlLaw, ControlOptions, ControlStart, Feedback, GraspPlanner,
-    HandGeometry, ObjectMotion, Observation, PlanOptions,
+    ObjectMotion, Observation, PlanOptions,
 };
 use rollgrasp_geometry::{FIGURE6_POINTS, ShapeSpec};
+use rollgrasp_kinematics::Hand;
 use std::hint::black_box;
 
-fn figure6() -> HandGeometry {
+fn figure6() -> Hand {
     let object = ShapeSpec::ClosedSpline {
         points: FIGURE6_POINTS.to_vec(),
     }
@@ -17,7 +18,11 @@ fn figure6() -> HandGeometry {
     let d = ShapeSpec::Disk { radius: 0.4 }
         .build()
         .unwrap_or_else(|e| panic!("{e}"));
-    HandGeometry::new(object, d.clone(), d)
+    Hand {
+        object,
+        finger: d.clone(),
+        finger_bar: d,
+    }
 }
 
 fn benches(c: &mut Criterion) {

@@ -1,48 +1,10 @@
-//! What the hand knows about its contacts: the shapes, the contacts estimated from the
+//! What the hand knows about its contacts: the contacts estimated from the
 //! localization, and the unwrapping of tactile readings.
 
 use crate::error::{ControlError, finite};
-use nalgebra::{Isometry2, Point2};
 use rollgrasp_geometry::{Curve, Shape, shortest_step, wrap};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
-
-/// The three boundaries the controller reasons about: the object `beta` and the two fingers
-/// `alpha` (finger 1, contact `u`) and `alpha_bar` (finger 2, contact `u_bar`).
-///
-/// Shapes are known to the hand (the paper's premise); only their relative placement is not.
-#[derive(Debug, Clone)]
-pub struct HandGeometry {
-    object: Shape,
-    finger: Shape,
-    finger_bar: Shape,
-}
-
-impl HandGeometry {
-    /// Bundles the object's and the two fingers' shapes.
-    pub fn new(object: Shape, finger: Shape, finger_bar: Shape) -> HandGeometry {
-        HandGeometry {
-            object,
-            finger,
-            finger_bar,
-        }
-    }
-
-    /// The object's boundary `beta`.
-    pub fn object(&self) -> &Shape {
-        &self.object
-    }
-
-    /// Finger 1's boundary.
-    pub fn finger(&self) -> &Shape {
-        &self.finger
-    }
-
-    /// Finger 2's boundary.
-    pub fn finger_bar(&self) -> &Shape {
-        &self.finger_bar
-    }
-}
 
 /// Where the hand believes both contacts are, in arc length, all four positions unwrapped
 /// (followed continuously), so that `s = s0 - (u - u0)` holds exactly for each finger.
@@ -136,27 +98,14 @@ impl ContactTracker {
     }
 }
 
-/// The pose of a finger in the object's frame when it touches the object at `u` (finger) and
-/// `s` (object): orientation `psi = phi_beta(s) - phi_alpha(u) + pi`, origin
-/// `beta(s) - R(psi) alpha(u)` (CONTRACT section 2).
-pub(crate) fn finger_pose(object: &Shape, finger: &Shape, u: f64, s: f64) -> Isometry2<f64> {
-    let b = object.eval(s);
-    let a = finger.eval(u);
-    let psi = b.angle - a.angle + PI;
-    let iso = Isometry2::new(nalgebra::Vector2::zeros(), psi);
-    let origin: Point2<f64> = b.point - (iso.rotation * a.point.coords);
-    Isometry2::new(origin.coords, psi)
-}
+/// The contract's finger pose in the object frame and relative curvature, from the kinematics
+/// layer (the same formulas the simulator uses).
+pub(crate) use rollgrasp_kinematics::{finger_pose_in_object as finger_pose, relative_curvature};
 
 /// The finger's orientation relative to the object, `psi(u, s)`, with the lifted tangent
 /// angles, so that it is continuous along a rolling motion.
 pub(crate) fn relative_orientation(object: &Shape, finger: &Shape, u: f64, s: f64) -> f64 {
     object.tangent_angle(s) - finger.tangent_angle(u) + PI
-}
-
-/// The relative curvature `k_alpha(u) + k_beta(s)`; the contact holds while it is positive.
-pub(crate) fn relative_curvature(object: &Shape, finger: &Shape, u: f64, s: f64) -> f64 {
-    object.curvature(s) + finger.curvature(u)
 }
 
 #[cfg(test)]

@@ -40,11 +40,12 @@
 //! correcting with `T = dt` for `settle` seconds, then holds (`v = 0`). The relative rate is
 //! clipped at `saturation * omega_max`, so a large correction cannot spin a finger.
 
-use crate::contact::{ContactEstimate, ContactTracker, HandGeometry, relative_curvature};
+use crate::contact::{ContactEstimate, ContactTracker, relative_curvature};
 use crate::error::{ControlError, finite, positive};
 use crate::plan::GraspPlan;
 use crate::rate::{ObjectMotion, ObjectRateEstimator};
 use rollgrasp_geometry::{Curve, Shape};
+use rollgrasp_kinematics::Hand;
 use serde::{Deserialize, Serialize};
 
 /// Which control law rolls the fingers to the grasp (a scene field; default `Feedback`).
@@ -181,7 +182,7 @@ pub trait ControlLaw {
 /// State shared by both laws.
 #[derive(Debug, Clone)]
 struct Core {
-    hand: HandGeometry,
+    hand: Hand,
     start: ContactEstimate,
     goal: (f64, f64),
     tau: f64,
@@ -195,7 +196,7 @@ struct Core {
 
 impl Core {
     fn new(
-        hand: &HandGeometry,
+        hand: &Hand,
         plan: &GraspPlan,
         start: &ControlStart,
         model: ObjectMotion,
@@ -217,13 +218,9 @@ impl Core {
         // Keep the plan's targets even if the start was re-estimated since planning: the goal
         // is the plan's target in the lift nearest the planned displacement.
         let goal = (
-            g + rollgrasp_geometry::shortest_step(g, plan.goal().0, hand.object().perimeter()),
+            g + rollgrasp_geometry::shortest_step(g, plan.goal().0, hand.object.perimeter()),
             g_bar
-                + rollgrasp_geometry::shortest_step(
-                    g_bar,
-                    plan.goal().1,
-                    hand.object().perimeter(),
-                ),
+                + rollgrasp_geometry::shortest_step(g_bar, plan.goal().1, hand.object.perimeter()),
         );
         let limit = options.saturation * plan.omega_max * (plan.tau / tau).max(1.0);
         Ok(Core {
@@ -236,8 +233,8 @@ impl Core {
             settle: options.settle,
             tracker: ContactTracker::new(
                 start.contacts,
-                hand.finger().perimeter(),
-                hand.finger_bar().perimeter(),
+                hand.finger.perimeter(),
+                hand.finger_bar.perimeter(),
             ),
             estimator: ObjectRateEstimator::new(model, options.rate_window, start.omega_object)?,
             last_t: None,
@@ -292,7 +289,7 @@ impl OpenLoop {
     ///
     /// Errors: bad options, a non-finite start, a plan with a non-positive `tau`.
     pub fn new(
-        hand: &HandGeometry,
+        hand: &Hand,
         plan: &GraspPlan,
         start: &ControlStart,
         model: ObjectMotion,
@@ -318,11 +315,11 @@ impl ControlLaw for OpenLoop {
             u_bar: k.start.u_bar - da_bar * f,
         };
         let w = if obs.t < k.tau {
-            let o = k.hand.object();
+            let o = &k.hand.object;
             (
-                da / k.tau * relative_curvature(o, k.hand.finger(), planned.u, planned.s),
+                da / k.tau * relative_curvature(o, &k.hand.finger, planned.u, planned.s),
                 da_bar / k.tau
-                    * relative_curvature(o, k.hand.finger_bar(), planned.u_bar, planned.s_bar),
+                    * relative_curvature(o, &k.hand.finger_bar, planned.u_bar, planned.s_bar),
             )
         } else {
             (0.0, 0.0)
@@ -358,7 +355,7 @@ impl Feedback {
     ///
     /// Errors: bad options, a non-finite start, a plan with a non-positive `tau`.
     pub fn new(
-        hand: &HandGeometry,
+        hand: &Hand,
         plan: &GraspPlan,
         start: &ControlStart,
         model: ObjectMotion,
@@ -385,10 +382,10 @@ impl ControlLaw for Feedback {
         } else {
             (0.0, 0.0)
         };
-        let o = k.hand.object();
+        let o = &k.hand.object;
         let w = (
-            step_rate(o, k.hand.finger(), c.u, c.s, d, dt).clamp(-k.limit, k.limit),
-            step_rate(o, k.hand.finger_bar(), c.u_bar, c.s_bar, d_bar, dt).clamp(-k.limit, k.limit),
+            step_rate(o, &k.hand.finger, c.u, c.s, d, dt).clamp(-k.limit, k.limit),
+            step_rate(o, &k.hand.finger_bar, c.u_bar, c.s_bar, d_bar, dt).clamp(-k.limit, k.limit),
         );
         Ok(k.command(&c, &c, w))
     }
@@ -413,7 +410,7 @@ impl ControlLaw for Feedback {
 /// Builds the law of the given kind, boxed, for a procedure that chooses it at run time.
 pub fn control_law(
     kind: ControlKind,
-    hand: &HandGeometry,
+    hand: &Hand,
     plan: &GraspPlan,
     start: &ControlStart,
     model: ObjectMotion,
@@ -431,7 +428,7 @@ mod tests {
     use crate::plan::{GraspPlanner, PlanOptions};
     use rollgrasp_geometry::{FIGURE6_POINTS, ShapeSpec, periodic_distance, wrap};
 
-    fn figure6() -> HandGeometry {
+    fn figure6() -> Hand {
         let object = ShapeSpec::ClosedSpline {
             points: FIGURE6_POINTS.to_vec(),
         }
@@ -440,7 +437,11 @@ mod tests {
         let d = ShapeSpec::Disk { radius: 0.4 }
             .build()
             .unwrap_or_else(|e| panic!("{e}"));
-        HandGeometry::new(object, d.clone(), d)
+        Hand {
+            object,
+            finger: d.clone(),
+            finger_bar: d,
+        }
     }
 
     /// The exact effect of holding the relative rate `w` for `dt` on one contact under
@@ -448,8 +449,8 @@ mod tests {
     /// found by Newton (the left side grows with `d` at rate `K > 0`). A stand-in for the
     /// kinematics layer's integrator that is independent of the law's own formulas only in
     /// that it solves for `d` rather than evaluating the rate.
-    fn roll(hand: &HandGeometry, finger: &Shape, u: f64, s: f64, w: f64, dt: f64) -> f64 {
-        let o = hand.object();
+    fn roll(hand: &Hand, finger: &Shape, u: f64, s: f64, w: f64, dt: f64) -> f64 {
+        let o = &hand.object;
         let mut d = w * dt / relative_curvature(o, finger, u, s);
         for _ in 0..50 {
             let f = o.total_curvature(s, s + d) + finger.total_curvature(u - d, u) - w * dt;
@@ -473,15 +474,10 @@ mod tests {
     }
 
     /// Runs `law` from `truth` against a constant object rate; returns the true final contacts.
-    fn run(
-        hand: &HandGeometry,
-        law: &mut dyn ControlLaw,
-        mut x: Truth,
-        omega_object: f64,
-    ) -> Truth {
+    fn run(hand: &Hand, law: &mut dyn ControlLaw, mut x: Truth, omega_object: f64) -> Truth {
         let dt = law.period();
         let steps = ((law.tau() + 0.1) / dt).round() as usize;
-        let lf = hand.finger().perimeter();
+        let lf = hand.finger.perimeter();
         for k in 0..steps {
             let obs = Observation {
                 t: k as f64 * dt,
@@ -491,10 +487,10 @@ mod tests {
                 theta_bar: x.theta_bar,
             };
             let cmd = law.command(&obs).unwrap_or_else(|e| panic!("{e}"));
-            let d = roll(hand, hand.finger(), x.u, x.s, cmd.omega - omega_object, dt);
+            let d = roll(hand, &hand.finger, x.u, x.s, cmd.omega - omega_object, dt);
             let db = roll(
                 hand,
-                hand.finger_bar(),
+                &hand.finger_bar,
                 x.u_bar,
                 x.s_bar,
                 cmd.omega_bar - omega_object,
@@ -510,12 +506,12 @@ mod tests {
         x
     }
 
-    fn error(hand: &HandGeometry, plan: &GraspPlan, x: &Truth) -> f64 {
-        let l = hand.object().perimeter();
+    fn error(hand: &Hand, plan: &GraspPlan, x: &Truth) -> f64 {
+        let l = hand.object.perimeter();
         periodic_distance(x.s, plan.target.0, l).max(periodic_distance(x.s_bar, plan.target.1, l))
     }
 
-    fn setup(offset: f64) -> (HandGeometry, GraspPlan, ControlStart, Truth) {
+    fn setup(offset: f64) -> (Hand, GraspPlan, ControlStart, Truth) {
         let hand = figure6();
         let truth = Truth {
             u: 1.9,

@@ -26,9 +26,10 @@
 //! keeps is unwrapped (followed continuously); readings come in wrapped, as a sensor reports
 //! them, and are unwrapped by the shortest step ([`ContactTracker`]).
 //!
-//! The shape helpers (`finger_pose`, relative curvature) are small local copies of the
-//! contract's formulas, so that this layer depends on the kinematics layer only for the
-//! [`Motion`](rollgrasp_kinematics::Motion) model names.
+//! The shapes come as the kinematics layer's [`Hand`](rollgrasp_kinematics::Hand) (the same
+//! value the simulator is built from), and the finger poses and relative curvatures are that
+//! layer's formulas, so the controller and the simulator cannot disagree about the geometry;
+//! what they must never share is the state.
 //!
 //! ## Example
 //!
@@ -38,11 +39,12 @@
 //! ```
 //! use rollgrasp_control::*;
 //! use rollgrasp_geometry::{Curve, ShapeSpec, periodic_distance, wrap};
+//! use rollgrasp_kinematics::Hand;
 //!
 //! let object = ShapeSpec::Ellipse { a: 2.0, b: 1.0 }.build()?;
 //! let disk = ShapeSpec::Disk { radius: 0.4 }.build()?;
-//! let hand = HandGeometry::new(object, disk.clone(), disk);
-//! let (l, lf) = (hand.object().perimeter(), hand.finger().perimeter());
+//! let hand = Hand { object, finger: disk.clone(), finger_bar: disk };
+//! let (l, lf) = (hand.object.perimeter(), hand.finger.perimeter());
 //!
 //! // Localized contacts at the control start (here: the truth).
 //! let (mut u, mut u_bar, mut s, mut s_bar) = (0.0, 0.0, 1.0, 6.0);
@@ -62,7 +64,7 @@
 //!     // Disk fingers, object turning at -0.4 rad/s: for small steps the contact moves by
 //!     // (omega - omega_object) dt / K (a crude stand-in for the kinematics layer).
 //!     for (w, u, s) in [(cmd.omega, &mut u, &mut s), (cmd.omega_bar, &mut u_bar, &mut s_bar)] {
-//!         let k = 2.5 + hand.object().curvature(*s);
+//!         let k = 2.5 + hand.object.curvature(*s);
 //!         let d = (w + 0.4) * dt / k;
 //!         *s += d;
 //!         *u -= d;
@@ -74,7 +76,7 @@
 //! let error = periodic_distance(s, plan.target.0, l)
 //!     .max(periodic_distance(s_bar, plan.target.1, l));
 //! assert!(error < 1e-3 * l, "error {error}");
-//! let check = check_grasp(hand.object(), s, s_bar, &GraspCheckOptions::default())?;
+//! let check = check_grasp(&hand.object, s, s_bar, &GraspCheckOptions::default())?;
 //! assert!(check.holds, "{}", check.reason);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
@@ -89,7 +91,7 @@ mod plan;
 mod rate;
 
 pub use check::{GraspCheck, GraspCheckOptions, check_grasp};
-pub use contact::{ContactEstimate, ContactTracker, HandGeometry};
+pub use contact::{ContactEstimate, ContactTracker};
 pub use error::ControlError;
 pub use law::{
     Command, ControlKind, ControlLaw, ControlOptions, ControlStart, Feedback, Observation,

@@ -33,10 +33,11 @@
 //! feasible candidate with the smallest `tau` wins; the plan keeps every candidate with its
 //! `tau` and why it was rejected, and says in words why the winner was chosen.
 
-use crate::contact::{ContactEstimate, HandGeometry, finger_pose, relative_curvature};
+use crate::contact::{ContactEstimate, finger_pose, relative_curvature};
 use crate::error::{ControlError, positive};
 use nalgebra::Isometry2;
 use rollgrasp_geometry::{AntipodalPair, Curve, Shape, ShapeQuery, wrap};
+use rollgrasp_kinematics::Hand;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -181,7 +182,7 @@ impl GraspPlan {
 /// plans (e.g. from several localization answers) are cheap.
 #[derive(Debug, Clone)]
 pub struct GraspPlanner {
-    hand: HandGeometry,
+    hand: Hand,
     object_q: ShapeQuery,
     finger_q: ShapeQuery,
     finger_bar_q: ShapeQuery,
@@ -202,8 +203,8 @@ impl GraspPlanner {
     /// Builds the planner from the object's antipodal pairs (computed by the geometry layer).
     ///
     /// Errors: a disk object (a continuum of pairs), an object with no pair, bad options.
-    pub fn new(hand: &HandGeometry, options: PlanOptions) -> Result<GraspPlanner, ControlError> {
-        let pairs = rollgrasp_geometry::antipodal_pairs(hand.object())?
+    pub fn new(hand: &Hand, options: PlanOptions) -> Result<GraspPlanner, ControlError> {
+        let pairs = rollgrasp_geometry::antipodal_pairs(&hand.object)?
             .into_iter()
             .map(PairTarget::from)
             .collect();
@@ -212,7 +213,7 @@ impl GraspPlanner {
 
     /// Builds the planner from a given list of antipodal pairs.
     pub fn with_pairs(
-        hand: &HandGeometry,
+        hand: &Hand,
         pairs: Vec<PairTarget>,
         options: PlanOptions,
     ) -> Result<GraspPlanner, ControlError> {
@@ -221,9 +222,9 @@ impl GraspPlanner {
             return Err(ControlError::NoAntipodalPairs);
         }
         let query = |shape: &Shape| ShapeQuery::new(shape, QUERY_TOLERANCE * shape.perimeter());
-        let object_q = query(hand.object())?;
-        let finger_q = query(hand.finger())?;
-        let finger_bar_q = query(hand.finger_bar())?;
+        let object_q = query(&hand.object)?;
+        let finger_q = query(&hand.finger)?;
+        let finger_bar_q = query(&hand.finger_bar)?;
         let reach = [&finger_q, &finger_bar_q].map(|q| {
             let tol = QUERY_TOLERANCE * q.shape().perimeter();
             let far = q
@@ -236,7 +237,7 @@ impl GraspPlanner {
         });
         let chord_problem = pairs
             .iter()
-            .map(|p| chord_problem(hand.object(), &object_q, p))
+            .map(|p| chord_problem(&hand.object, &object_q, p))
             .collect();
         Ok(GraspPlanner {
             hand: hand.clone(),
@@ -266,7 +267,7 @@ impl GraspPlanner {
     /// rejection reasons).
     pub fn plan(&self, contacts: &ContactEstimate) -> Result<GraspPlan, ControlError> {
         contacts.validate(0.0)?;
-        let l = self.hand.object().perimeter();
+        let l = self.hand.object.perimeter();
         let mut candidates = Vec::with_capacity(self.pairs.len() * 8);
         for (i, pair) in self.pairs.iter().enumerate() {
             for (a, a_bar) in [(pair.s, pair.s_bar), (pair.s_bar, pair.s)] {
@@ -337,12 +338,12 @@ impl GraspPlanner {
         c: &ContactEstimate,
     ) -> Candidate {
         let o = &self.options;
-        let object = self.hand.object();
+        let object = &self.hand.object;
         let l = object.perimeter();
-        let (k1min, k1max) = path_curvature(object, self.hand.finger(), c.u, c.s, delta.0, o, l);
+        let (k1min, k1max) = path_curvature(object, &self.hand.finger, c.u, c.s, delta.0, o, l);
         let (k2min, k2max) = path_curvature(
             object,
-            self.hand.finger_bar(),
+            &self.hand.finger_bar,
             c.u_bar,
             c.s_bar,
             delta.1,
@@ -389,7 +390,7 @@ impl GraspPlanner {
 
     /// The first collision along the straight-in-arc-length motion, if any.
     fn collision(&self, c: &ContactEstimate, delta: (f64, f64)) -> Option<String> {
-        let object = self.hand.object();
+        let object = &self.hand.object;
         let l = object.perimeter();
         let n = self.options.collision_samples;
         let id = Isometry2::identity();
@@ -399,8 +400,8 @@ impl GraspPlanner {
             let f = i as f64 / n as f64;
             let (s1, u1) = (c.s + f * delta.0, c.u - f * delta.0);
             let (s2, u2) = (c.s_bar + f * delta.1, c.u_bar - f * delta.1);
-            let p1 = finger_pose(object, self.hand.finger(), u1, s1);
-            let p2 = finger_pose(object, self.hand.finger_bar(), u2, s2);
+            let p1 = finger_pose(object, &self.hand.finger, u1, s1);
+            let p2 = finger_pose(object, &self.hand.finger_bar, u2, s2);
             // Each finger lies within `reach` of its origin: far apart origins need no query.
             let apart = (p1.translation.vector - p2.translation.vector).norm() - r1 - r2;
             if apart <= self.options.min_gap {
@@ -444,13 +445,13 @@ impl GraspPlanner {
         if !q.shape().is_convex() {
             return true;
         }
-        if self.hand.object().is_convex() {
+        if self.hand.object.is_convex() {
             return false;
         }
-        let c = self.hand.object().eval(s);
+        let c = self.hand.object.eval(s);
         let inward = c.normal();
         let origin = nalgebra::Point2::from(pose.translation.vector);
-        let eps = 1e-12 * self.hand.object().perimeter();
+        let eps = 1e-12 * self.hand.object.perimeter();
         self.object_q
             .polygon()
             .vertices
@@ -526,7 +527,7 @@ fn summarize(candidates: &[Candidate]) -> String {
 
 /// Plans a grasp in one call: [`GraspPlanner::new`] then [`GraspPlanner::plan`].
 pub fn plan_grasp(
-    hand: &HandGeometry,
+    hand: &Hand,
     contacts: &ContactEstimate,
     options: &PlanOptions,
 ) -> Result<GraspPlan, ControlError> {
@@ -542,9 +543,13 @@ mod tests {
         spec.build().unwrap_or_else(|e| panic!("{e}"))
     }
 
-    fn ellipse_hand() -> HandGeometry {
+    fn ellipse_hand() -> Hand {
         let d = shape(ShapeSpec::Disk { radius: 0.4 });
-        HandGeometry::new(shape(ShapeSpec::Ellipse { a: 2.0, b: 1.0 }), d.clone(), d)
+        Hand {
+            object: shape(ShapeSpec::Ellipse { a: 2.0, b: 1.0 }),
+            finger: d.clone(),
+            finger_bar: d,
+        }
     }
 
     fn ellipse_pairs(l: f64) -> Vec<PairTarget> {
@@ -565,7 +570,7 @@ mod tests {
     #[test]
     fn nearest_pair_is_chosen_with_the_time_the_speed_limit_allows() {
         let hand = ellipse_hand();
-        let l = hand.object().perimeter();
+        let l = hand.object.perimeter();
         let planner = GraspPlanner::with_pairs(&hand, ellipse_pairs(l), PlanOptions::default())
             .unwrap_or_else(|e| panic!("{e}"));
         let c = ContactEstimate {
@@ -592,7 +597,7 @@ mod tests {
     #[test]
     fn paths_that_make_the_fingers_cross_are_rejected() {
         let hand = ellipse_hand();
-        let l = hand.object().perimeter();
+        let l = hand.object.perimeter();
         let planner = GraspPlanner::with_pairs(&hand, ellipse_pairs(l), PlanOptions::default())
             .unwrap_or_else(|e| panic!("{e}"));
         let c = ContactEstimate {
@@ -638,11 +643,15 @@ mod tests {
         ];
         let object = shape(ShapeSpec::ClosedSpline { points: pts });
         let d = shape(ShapeSpec::Disk { radius: 0.3 });
-        let hand = HandGeometry::new(object, d.clone(), d);
-        let q = ShapeQuery::new(hand.object(), 1e-4).unwrap_or_else(|e| panic!("{e}"));
+        let hand = Hand {
+            object,
+            finger: d.clone(),
+            finger_bar: d,
+        };
+        let q = ShapeQuery::new(&hand.object, 1e-4).unwrap_or_else(|e| panic!("{e}"));
         let (a, _) = q.closest_position(&nalgebra::Point2::new(1.5, 1.0));
         let (b, _) = q.closest_position(&nalgebra::Point2::new(-1.5, 1.0));
-        let mut pairs: Vec<PairTarget> = rollgrasp_geometry::antipodal_pairs(hand.object())
+        let mut pairs: Vec<PairTarget> = rollgrasp_geometry::antipodal_pairs(&hand.object)
             .unwrap_or_else(|e| panic!("{e}"))
             .into_iter()
             .map(PairTarget::from)
@@ -681,7 +690,11 @@ mod tests {
     #[test]
     fn disk_objects_have_no_finite_target_list() {
         let d = shape(ShapeSpec::Disk { radius: 0.4 });
-        let hand = HandGeometry::new(shape(ShapeSpec::Disk { radius: 1.0 }), d.clone(), d);
+        let hand = Hand {
+            object: shape(ShapeSpec::Disk { radius: 1.0 }),
+            finger: d.clone(),
+            finger_bar: d,
+        };
         let c = ContactEstimate {
             u: 0.0,
             u_bar: 0.0,
@@ -698,14 +711,18 @@ mod tests {
             points: FIGURE6_POINTS.to_vec(),
         });
         let d = shape(ShapeSpec::Disk { radius: 0.4 });
-        let hand = HandGeometry::new(object, d.clone(), d);
+        let hand = Hand {
+            object,
+            finger: d.clone(),
+            finger_bar: d,
+        };
         let planner =
             GraspPlanner::new(&hand, PlanOptions::default()).unwrap_or_else(|e| panic!("{e}"));
-        let q = ShapeQuery::new(hand.object(), 1e-4).unwrap_or_else(|e| panic!("{e}"));
+        let q = ShapeQuery::new(&hand.object, 1e-4).unwrap_or_else(|e| panic!("{e}"));
         let mut leaving = 0;
         for (i, p) in planner.pairs().iter().enumerate() {
-            let a = hand.object().point(p.s);
-            let b = hand.object().point(p.s_bar);
+            let a = hand.object.point(p.s);
+            let b = hand.object.point(p.s_bar);
             let outside =
                 (1..50).any(|j| q.signed_distance(&(a + (b - a) * (j as f64 / 50.0))) > 0.0);
             assert_eq!(planner.chord_problem[i].is_some(), outside, "pair {p:?}");
@@ -725,7 +742,7 @@ mod tests {
         eprintln!("{}", plan.reason);
         assert!(planner.chord_problem[plan.pair_index].is_none());
         let check = crate::check_grasp(
-            hand.object(),
+            &hand.object,
             plan.target.0,
             plan.target.1,
             &crate::GraspCheckOptions::default(),

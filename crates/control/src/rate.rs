@@ -32,9 +32,10 @@
 //! singularity, is where a chosen `omega` cannot be realized; the fixed point stays finite there
 //! and the simulator reports the singularity.)
 
-use crate::contact::{ContactEstimate, HandGeometry, finger_pose, relative_orientation};
+use crate::contact::{ContactEstimate, finger_pose, relative_orientation};
 use crate::error::{ControlError, finite};
 use rollgrasp_geometry::Curve;
+use rollgrasp_kinematics::Hand;
 use rollgrasp_kinematics::Motion;
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
@@ -60,34 +61,25 @@ impl From<&Motion> for ObjectMotion {
 /// The object's orientation in the world, up to a constant, from the fingers' rotations and
 /// the estimated contacts: the mean over both fingers of `theta - psi(u, s)`.
 pub fn object_orientation(
-    hand: &HandGeometry,
+    hand: &Hand,
     contacts: &ContactEstimate,
     theta: f64,
     theta_bar: f64,
 ) -> f64 {
-    let psi = relative_orientation(hand.object(), hand.finger(), contacts.u, contacts.s);
-    let psi_bar = relative_orientation(
-        hand.object(),
-        hand.finger_bar(),
-        contacts.u_bar,
-        contacts.s_bar,
-    );
+    let psi = relative_orientation(&hand.object, &hand.finger, contacts.u, contacts.s);
+    let psi_bar =
+        relative_orientation(&hand.object, &hand.finger_bar, contacts.u_bar, contacts.s_bar);
     0.5 * ((theta - psi) + (theta_bar - psi_bar))
 }
 
 /// The gripper model's coefficients `(A, B)` at the given contacts (module docs).
-pub fn gripper_coefficients(hand: &HandGeometry, contacts: &ContactEstimate) -> (f64, f64) {
-    let p1 = finger_pose(hand.object(), hand.finger(), contacts.u, contacts.s);
-    let p2 = finger_pose(
-        hand.object(),
-        hand.finger_bar(),
-        contacts.u_bar,
-        contacts.s_bar,
-    );
+pub fn gripper_coefficients(hand: &Hand, contacts: &ContactEstimate) -> (f64, f64) {
+    let p1 = finger_pose(&hand.object, &hand.finger, contacts.u, contacts.s);
+    let p2 = finger_pose(&hand.object, &hand.finger_bar, contacts.u_bar, contacts.s_bar);
     let o1 = p1.translation.vector;
     let o2 = p2.translation.vector;
-    let c1 = hand.object().point(contacts.s).coords;
-    let c2 = hand.object().point(contacts.s_bar).coords;
+    let c1 = hand.object.point(contacts.s).coords;
+    let c2 = hand.object.point(contacts.s_bar).coords;
     let g = o2 - o1;
     let g2 = g.norm_squared();
     (g.dot(&(o1 - c1)) / g2, g.dot(&(c2 - o2)) / g2)
@@ -137,7 +129,7 @@ impl ObjectRateEstimator {
     /// Records the orientation estimate at time `t` (strictly after the previous one).
     pub fn observe(
         &mut self,
-        hand: &HandGeometry,
+        hand: &Hand,
         t: f64,
         contacts: &ContactEstimate,
         theta: f64,
@@ -193,12 +185,7 @@ impl ObjectRateEstimator {
     /// `relative = (w, w_bar)` are the relative rates `omega - omega_object` the caller means
     /// to command; the `Gripper` model needs them (its object rate is `A w + B w_bar` at
     /// `contacts`), the `Prescribed` estimate ignores them and `contacts`.
-    pub fn estimate(
-        &self,
-        hand: &HandGeometry,
-        contacts: &ContactEstimate,
-        relative: (f64, f64),
-    ) -> f64 {
+    pub fn estimate(&self, hand: &Hand, contacts: &ContactEstimate, relative: (f64, f64)) -> f64 {
         match self.model {
             ObjectMotion::Prescribed => self.measured_rate(),
             ObjectMotion::Gripper => {
@@ -215,7 +202,7 @@ mod tests {
     use crate::contact::relative_curvature;
     use rollgrasp_geometry::{FIGURE6_POINTS, ShapeSpec};
 
-    fn figure6() -> HandGeometry {
+    fn figure6() -> Hand {
         let object = ShapeSpec::ClosedSpline {
             points: FIGURE6_POINTS.to_vec(),
         }
@@ -224,7 +211,11 @@ mod tests {
         let d = ShapeSpec::Disk { radius: 0.4 }
             .build()
             .unwrap_or_else(|e| panic!("{e}"));
-        HandGeometry::new(object, d.clone(), d)
+        Hand {
+            object,
+            finger: d.clone(),
+            finger_bar: d,
+        }
     }
 
     /// Rolls both contacts exactly (constant relative rates on disk fingers: the contact speed
@@ -252,18 +243,18 @@ mod tests {
             // Contact displacements of this step; the rotations then follow from equation (10):
             // dtheta = domega_object + Phi_beta(s, s+d) + Phi_alpha(u-d, u).
             let (d, db) = (0.004 * (1.0 + (k as f64 * 0.1).sin()), -0.006);
-            let o = hand.object();
+            let o = &hand.object;
             th += omega_object * dt
                 + o.total_curvature(c.s, c.s + d)
-                + hand.finger().total_curvature(c.u - d, c.u);
+                + hand.finger.total_curvature(c.u - d, c.u);
             thb += omega_object * dt
                 + o.total_curvature(c.s_bar, c.s_bar + db)
-                + hand.finger_bar().total_curvature(c.u_bar - db, c.u_bar);
+                + hand.finger_bar.total_curvature(c.u_bar - db, c.u_bar);
             c.s += d;
             c.u -= d;
             c.s_bar += db;
             c.u_bar -= db;
-            assert!(relative_curvature(o, hand.finger(), c.u, c.s) > 0.0);
+            assert!(relative_curvature(o, &hand.finger, c.u, c.s) > 0.0);
         }
         let r = est.estimate(&hand, &c, (0.0, 0.0));
         assert!((r - omega_object).abs() < 1e-9, "estimated {r}");
@@ -309,12 +300,12 @@ mod tests {
         let est = ObjectRateEstimator::new(ObjectMotion::Gripper, 0.1, None)
             .unwrap_or_else(|e| panic!("{e}"));
         let omega_object = est.estimate(&hand, &c, (w, wb));
-        let o = hand.object();
-        let k1 = relative_curvature(o, hand.finger(), c.u, c.s);
-        let k2 = relative_curvature(o, hand.finger_bar(), c.u_bar, c.s_bar);
+        let o = &hand.object;
+        let k1 = relative_curvature(o, &hand.finger, c.u, c.s);
+        let k2 = relative_curvature(o, &hand.finger_bar, c.u_bar, c.s_bar);
         let axis_angle = |c: &ContactEstimate| {
-            let p1 = finger_pose(o, hand.finger(), c.u, c.s).translation.vector;
-            let p2 = finger_pose(o, hand.finger_bar(), c.u_bar, c.s_bar)
+            let p1 = finger_pose(o, &hand.finger, c.u, c.s).translation.vector;
+            let p2 = finger_pose(o, &hand.finger_bar, c.u_bar, c.s_bar)
                 .translation
                 .vector;
             let g = p2 - p1;

@@ -6,8 +6,8 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 use rollgrasp_control::{
     ContactEstimate, ControlKind, ControlLaw, ControlOptions, ControlStart, GraspCheckOptions,
-    GraspPlan, GraspPlanner, HandGeometry, ObjectMotion, ObjectRateEstimator, Observation,
-    PlanOptions, check_grasp, control_law,
+    GraspPlan, GraspPlanner, ObjectMotion, ObjectRateEstimator, Observation, PlanOptions,
+    check_grasp, control_law,
 };
 use rollgrasp_geometry::{Curve, FIGURE6_POINTS, Shape, ShapeSpec, periodic_distance, wrap};
 use rollgrasp_kinematics::{Hand, Initial, Motion, Profile, Rolling, RollingOptions, State};
@@ -17,24 +17,21 @@ fn shape(spec: ShapeSpec) -> Shape {
     spec.build().unwrap_or_else(|e| panic!("{e}"))
 }
 
-fn hands(object: Shape) -> (Hand, HandGeometry) {
+fn hand(object: Shape) -> Hand {
     let d = shape(ShapeSpec::Disk { radius: 0.4 });
-    (
-        Hand {
-            object: object.clone(),
-            finger: d.clone(),
-            finger_bar: d.clone(),
-        },
-        HandGeometry::new(object, d.clone(), d),
-    )
+    Hand {
+        object,
+        finger: d.clone(),
+        finger_bar: d,
+    }
 }
 
 /// What the sensors report in `x`, at control time `t`.
-fn observe(hand: &HandGeometry, x: &State, t: f64) -> Observation {
+fn observe(hand: &Hand, x: &State, t: f64) -> Observation {
     Observation {
         t,
-        u: wrap(x.u, hand.finger().perimeter()),
-        u_bar: wrap(x.u_bar, hand.finger_bar().perimeter()),
+        u: wrap(x.u, hand.finger.perimeter()),
+        u_bar: wrap(x.u_bar, hand.finger_bar.perimeter()),
         theta: x.theta,
         theta_bar: x.theta_bar,
     }
@@ -44,7 +41,7 @@ fn observe(hand: &HandGeometry, x: &State, t: f64) -> Observation {
 /// `omega_object` (ignored by the simulator under `Gripper`).
 fn run(
     rolling: &Rolling,
-    hand: &HandGeometry,
+    hand: &Hand,
     law: &mut dyn ControlLaw,
     x0: State,
     omega_object: f64,
@@ -55,7 +52,7 @@ fn run(
 /// As [`run`], with every observation passed through `sensor` (e.g. to add noise).
 fn run_noisy(
     rolling: &Rolling,
-    hand: &HandGeometry,
+    hand: &Hand,
     law: &mut dyn ControlLaw,
     x0: State,
     omega_object: f64,
@@ -75,14 +72,14 @@ fn run_noisy(
     x
 }
 
-fn grasp_error(hand: &HandGeometry, plan: &GraspPlan, x: &State) -> f64 {
-    let l = hand.object().perimeter();
+fn grasp_error(hand: &Hand, plan: &GraspPlan, x: &State) -> f64 {
+    let l = hand.object.perimeter();
     periodic_distance(x.s, plan.target.0, l).max(periodic_distance(x.s_bar, plan.target.1, l))
 }
 
 struct Figure6 {
     rolling: Rolling,
-    hand: HandGeometry,
+    hand: Hand,
     sensing: Vec<State>,
 }
 
@@ -91,7 +88,8 @@ fn figure6() -> Figure6 {
     let object = shape(ShapeSpec::ClosedSpline {
         points: FIGURE6_POINTS.to_vec(),
     });
-    let (kin, hand) = hands(object);
+    let hand = hand(object);
+    let kin = hand.clone();
     let rolling = Rolling::new(
         kin,
         Initial {
@@ -140,7 +138,7 @@ fn start_from_sensing(f: &Figure6, offset: f64) -> ControlStart {
     }
 }
 
-fn plan_for(hand: &HandGeometry, start: &ControlStart) -> GraspPlan {
+fn plan_for(hand: &Hand, start: &ControlStart) -> GraspPlan {
     GraspPlanner::new(hand, PlanOptions::default())
         .and_then(|p| p.plan(&start.contacts))
         .unwrap_or_else(|e| panic!("{e}"))
@@ -170,7 +168,7 @@ fn figure6_exact_localization_feedback_reaches_the_grasp() {
     );
     let plan = plan_for(&f.hand, &start);
     let (e_fb, e_ol, x) = errors_of_both_laws(&f, &start, &plan);
-    let l = f.hand.object().perimeter();
+    let l = f.hand.object.perimeter();
     eprintln!(
         "figure 6, exact localization: tau {:.3} s, feedback error {e_fb:.3e} ({:.3e} L), \
          open-loop error {e_ol:.3e} ({:.3e} L)\n  plan: {}",
@@ -180,7 +178,7 @@ fn figure6_exact_localization_feedback_reaches_the_grasp() {
         plan.reason
     );
     assert!(e_fb <= 1e-6 * l, "feedback error {e_fb}");
-    let check = check_grasp(f.hand.object(), x.s, x.s_bar, &GraspCheckOptions::default())
+    let check = check_grasp(&f.hand.object, x.s, x.s_bar, &GraspCheckOptions::default())
         .unwrap_or_else(|e| panic!("{e}"));
     assert!(check.holds, "{}", check.reason);
     assert!(e_ol.is_finite());
@@ -205,8 +203,9 @@ fn figure6_perturbed_localization_feedback_does_not_add_to_the_error() {
 #[test]
 fn gripper_feedback_reaches_the_grasp() {
     let object = shape(ShapeSpec::Ellipse { a: 2.0, b: 1.2 });
-    let (kin, hand) = hands(object);
-    let l = hand.object().perimeter();
+    let hand = hand(object);
+    let kin = hand.clone();
+    let l = hand.object.perimeter();
     let rolling = Rolling::new(
         kin,
         Initial {
@@ -259,7 +258,7 @@ fn figure6_noisy_readings_feedback_stays_within_the_noise() {
     let sigma = 1e-4;
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     let normal = Normal::new(0.0, sigma).unwrap_or_else(|e| panic!("{e}"));
-    let lf = f.hand.finger().perimeter();
+    let lf = f.hand.finger.perimeter();
     let mut sensor = |o: Observation| Observation {
         u: wrap(o.u + normal.sample(&mut rng), lf),
         u_bar: wrap(o.u_bar + normal.sample(&mut rng), lf),

@@ -4,7 +4,9 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::{Isometry2, Point2};
-use rollgrasp_geometry::{ClosedSpline, Curve, FIGURE6_POINTS, ShapeQuery, ShapeSpec};
+use rollgrasp_geometry::{
+    ClosedSpline, Curve, FIGURE6_POINTS, ShapeQuery, ShapeSpec, antipodal_pairs,
+};
 use std::hint::black_box;
 
 fn figure6() -> ClosedSpline {
@@ -31,6 +33,9 @@ fn curve(c: &mut Criterion) {
     });
     c.bench_function("figure6/build", |b| {
         b.iter(|| black_box(ClosedSpline::new(black_box(&FIGURE6_POINTS))))
+    });
+    c.bench_function("figure6/antipodal_pairs", |b| {
+        b.iter(|| black_box(antipodal_pairs(black_box(&spline))))
     });
 }
 

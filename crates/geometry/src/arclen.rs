@@ -9,17 +9,25 @@
 //!    exactly, giving the arc length `S(t)` as a Chebyshev series;
 //! 2. the inverse `t(s)` is interpolated by a Chebyshev series of 16 terms whose node values are
 //!    solved by Newton's method on `S(t)`;
-//! 3. the piece is accepted only if, at the midpoints between the nodes, the speed series matches
-//!    the true speed to 1e-13 relative, the 20-point Gauss-Legendre length matches `S(t1)`, the
-//!    round trip `|S(t(s)) - s|` is below the tolerance, and the tangent turns by less than 1.5 rad
-//!    (so that the lifted tangent angle is unambiguous); otherwise it is halved.
+//! 3. the tangent angle relative to the piece's first tangent is interpolated by a 16-term
+//!    Chebyshev series at the same nodes (exact angles from `atan2` at the solved `t`);
+//! 4. the piece is accepted only if, at the midpoints between the nodes, the speed series matches
+//!    the true speed to 1e-12 relative, the 20-point Gauss-Legendre length matches `S(t1)`, the
+//!    round trip `|S(t(s)) - s|` is below the tolerance, the angle series matches the exact angle
+//!    to 2e-14 rad (plus the few ulps of `t` times the turning rate), the power-basis form of the
+//!    inverse agrees with the Chebyshev form, and the tangent turns by less than 1.5 rad;
+//!    otherwise it is halved.
 //!
-//! A query costs a binary search over the pieces and one Clenshaw sum of 16 terms: no
-//! integration at query time. The error bound is the build tolerance, `1e-13 * L` by default,
-//! checked at 31 points per piece; Chebyshev interpolation of an analytic function converges
-//! geometrically, so between those points the error is of the same order.
+//! Both series are then stored in the power basis and pinned at the piece ends (a linear
+//! correction of the size of the interpolation error), so that `t(s)` and `phi(s)` are
+//! continuous across pieces and one lap of `phi` is exactly `2 pi`. A query costs a bucket lookup
+//! and two independent 16-term polynomial evaluations by Estrin's scheme (short latency; the
+//! series' coefficients decay fast enough for the power basis to be well conditioned): no
+//! integration, no `atan2` at query time. The error bound is the build tolerance, `1e-13 * L`
+//! by default, checked at 17 points per piece; Chebyshev interpolation of an analytic function
+//! converges geometrically, so between those points the error is of the same order.
 
-use crate::cheb::{Cheb, gauss_legendre, node};
+use crate::cheb::{Cheb, estrin, gauss_legendre, node, to_monomial};
 use crate::curve::{CurvePoint, cross};
 use crate::error::GeometryError;
 use nalgebra::{Point2, Vector2};
@@ -43,18 +51,35 @@ pub(crate) trait Parametric {
 
 const FORWARD_TERMS: usize = 32;
 const INVERSE_TERMS: usize = 16;
+const ANGLE_TERMS: usize = INVERSE_TERMS;
+/// Largest error allowed in the tangent-angle series of a piece (radians).
+const ANGLE_TOL: f64 = 2e-14;
 const MAX_DEPTH: usize = 40;
+/// Bounds the build time of a pathological curve.
+const MAX_PIECES: usize = 4096;
 const MAX_TURN: f64 = 1.5;
 
 #[derive(Debug, Clone)]
 struct Piece {
-    /// Inverse series, local position measured from the piece start.
-    c: [f64; INVERSE_TERMS],
-    /// Maps local position to [-1, 1]: y = local * scale - 1.
+    /// The inverse `t(y)` in the power basis of `y = local * scale - 1` in [-1, 1].
+    t: [f64; INVERSE_TERMS],
+    /// The lifted tangent angle `phi(y)`, same variable.
+    phi: [f64; ANGLE_TERMS],
+    /// Maps local position to [-1, 1].
     scale: f64,
-    /// Lifted tangent angle at the piece start and the unit tangent there.
-    phi0: f64,
-    t_ref: Vector2<f64>,
+}
+
+/// One accepted piece before assembly.
+struct RawPiece {
+    t0: f64,
+    t1: f64,
+    len: f64,
+    /// Power-basis inverse series.
+    t: Vec<f64>,
+    /// Power-basis series of the tangent angle relative to the tangent at t0.
+    rel: Vec<f64>,
+    /// The exact turn of the tangent over the piece.
+    turn: f64,
 }
 
 /// A parametric curve addressed by arc length.
@@ -63,6 +88,9 @@ pub(crate) struct ArcLengthMap<P> {
     pub(crate) param: P,
     starts: Vec<f64>,
     pieces: Vec<Piece>,
+    /// `buckets[b]` is the piece holding position `b * L / buckets.len()`: a lookup replaces a
+    /// branchy binary search (a query then scans at most a piece or two forward).
+    buckets: Vec<u32>,
     perimeter: f64,
     kmin: f64,
     kmax: f64,
@@ -71,7 +99,7 @@ pub(crate) struct ArcLengthMap<P> {
 impl<P: Parametric> ArcLengthMap<P> {
     /// Builds the table. `breaks` must start at 0 and end at the period, increasing.
     pub(crate) fn build(param: P, breaks: &[f64], rel_tol: f64) -> Result<Self, GeometryError> {
-        let mut raw: Vec<(f64, f64, f64, Cheb)> = Vec::new();
+        let mut raw: Vec<RawPiece> = Vec::new();
         let mut kmin = f64::INFINITY;
         let mut kmax = f64::NEG_INFINITY;
         // A first pass for the scale of the tolerance.
@@ -84,13 +112,13 @@ impl<P: Parametric> ArcLengthMap<P> {
             let mut stack = vec![(w[0], w[1], 0usize)];
             while let Some((t0, t1, depth)) = stack.pop() {
                 match try_piece(&param, t0, t1, tol) {
-                    Some((len, inv, k0, k1)) => {
+                    Some((piece, k0, k1)) => {
                         kmin = kmin.min(k0);
                         kmax = kmax.max(k1);
-                        raw.push((t0, t1, len, inv));
+                        raw.push(piece);
                     }
                     None => {
-                        if depth >= MAX_DEPTH {
+                        if depth >= MAX_DEPTH || raw.len() + stack.len() > MAX_PIECES {
                             return Err(GeometryError::ArcLength {
                                 tolerance: tol,
                                 t: t0,
@@ -110,29 +138,26 @@ impl<P: Parametric> ArcLengthMap<P> {
         let (_, d0, _) = param.derivs(breaks[0]);
         let mut phi = d0.y.atan2(d0.x);
         let phi_start = phi;
-        for (t0, t1, len, inv) in &raw {
-            let (_, d1, _) = param.derivs(*t0);
-            let t_ref = d1 / d1.norm();
-            let mut c = [0.0; INVERSE_TERMS];
-            c.copy_from_slice(&inv.c);
-            // Pin the ends, t(0) = t0 and t(len) = t1, with a linear correction (of the size of
+        for rp in &raw {
+            let mut t = [0.0; INVERSE_TERMS];
+            t.copy_from_slice(&rp.t);
+            // Pin the ends, t(-1) = t0 and t(1) = t1, with a linear correction (of the size of
             // the interpolation error): the map is then continuous across pieces and the
             // origin point is exactly the curve's t = 0.
-            let alpha = t0 - crate::cheb::clenshaw(&c, -1.0);
-            let beta = t1 - crate::cheb::clenshaw(&c, 1.0);
-            c[0] += 0.5 * (alpha + beta);
-            c[1] += 0.5 * (beta - alpha);
+            pin_ends(&mut t, rp.t0, rp.t1);
+            let mut a = [0.0; ANGLE_TERMS];
+            a.copy_from_slice(&rp.rel);
+            a[0] += phi;
+            // The same for the angle: the pieces join exactly, so a lap is exactly 2 pi.
+            pin_ends(&mut a, phi, phi + rp.turn);
             starts.push(s);
             pieces.push(Piece {
-                c,
-                scale: 2.0 / len,
-                phi0: phi,
-                t_ref,
+                t,
+                phi: a,
+                scale: 2.0 / rp.len,
             });
-            s += len;
-            // Advance the lifted angle across the piece; the turn is below MAX_TURN < pi.
-            let (_, d_end, _) = param.derivs(*t1);
-            phi += cross(t_ref, d_end).atan2(t_ref.dot(&d_end));
+            s += rp.len;
+            phi += rp.turn;
         }
         let turning = phi - phi_start;
         if (turning - TAU).abs() > 1e-6 {
@@ -142,10 +167,18 @@ impl<P: Parametric> ArcLengthMap<P> {
                 t: 0.0,
             });
         }
+        let nb = 4 * pieces.len();
+        let buckets = (0..nb)
+            .map(|b| {
+                let x = s * b as f64 / nb as f64;
+                (starts.partition_point(|&v| v <= x).saturating_sub(1)) as u32
+            })
+            .collect();
         Ok(ArcLengthMap {
             param,
             starts,
             pieces,
+            buckets,
             perimeter: s,
             kmin,
             kmax,
@@ -171,30 +204,38 @@ impl<P: Parametric> ArcLengthMap<P> {
         if r < 0.0 {
             r = 0.0;
         }
-        let j = self.starts.partition_point(|&x| x <= r).saturating_sub(1);
-        let p = &self.pieces[j];
-        let y = (r - self.starts[j]) * p.scale - 1.0;
-        (j, crate::cheb::clenshaw(&p.c, y), laps)
+        let nb = self.buckets.len();
+        let b = ((r * (nb as f64 / self.perimeter)) as usize).min(nb - 1);
+        let mut j = self.buckets[b] as usize;
+        while j + 1 < self.starts.len() && self.starts[j + 1] <= r {
+            j += 1;
+        }
+        while j > 0 && self.starts[j] > r {
+            j -= 1;
+        }
+        let y = (r - self.starts[j]) * self.pieces[j].scale - 1.0;
+        (j, y, laps)
     }
 
     /// The curve parameter at arc-length position `s` (wrapped into one period).
     #[inline]
     pub(crate) fn param_at(&self, s: f64) -> f64 {
-        self.locate(s).1
+        let (j, y, _) = self.locate(s);
+        estrin(&self.pieces[j].t, y)
     }
 
     #[inline]
     pub(crate) fn eval(&self, s: f64) -> CurvePoint {
-        let (j, t, laps) = self.locate(s);
+        let (j, y, laps) = self.locate(s);
+        let piece = &self.pieces[j];
+        // Two independent series: the CPU overlaps them.
+        let t = estrin(&piece.t, y);
+        let angle = estrin(&piece.phi, y) + laps * TAU;
         let (p, d1, d2) = self.param.derivs(t);
         let sp = d1.norm();
-        let tangent = d1 / sp;
-        let piece = &self.pieces[j];
-        let angle =
-            piece.phi0 + cross(piece.t_ref, tangent).atan2(piece.t_ref.dot(&tangent)) + laps * TAU;
         CurvePoint {
             point: p,
-            tangent,
+            tangent: d1 / sp,
             curvature: cross(d1, d2) / (sp * sp * sp),
             angle,
         }
@@ -202,21 +243,23 @@ impl<P: Parametric> ArcLengthMap<P> {
 
     #[inline]
     pub(crate) fn tangent_angle(&self, s: f64) -> f64 {
-        let (j, t, laps) = self.locate(s);
-        let (_, d1, _) = self.param.derivs(t);
-        let piece = &self.pieces[j];
-        piece.phi0 + cross(piece.t_ref, d1).atan2(piece.t_ref.dot(&d1)) + laps * TAU
+        let (j, y, laps) = self.locate(s);
+        estrin(&self.pieces[j].phi, y) + laps * TAU
     }
+}
+
+/// Adds `alpha (1 - y)/2 + beta (1 + y)/2` to a power series so that its values at `y = -1`
+/// and `y = 1` become `at_minus` and `at_plus`.
+fn pin_ends<const N: usize>(a: &mut [f64; N], at_minus: f64, at_plus: f64) {
+    let alpha = at_minus - estrin(a, -1.0);
+    let beta = at_plus - estrin(a, 1.0);
+    a[0] += 0.5 * (alpha + beta);
+    a[1] += 0.5 * (beta - alpha);
 }
 
 /// Builds one piece, or `None` when it must be split. Returns the length, the inverse series and
 /// the curvature range seen on it.
-fn try_piece<P: Parametric>(
-    param: &P,
-    t0: f64,
-    t1: f64,
-    tol: f64,
-) -> Option<(f64, Cheb, f64, f64)> {
+fn try_piece<P: Parametric>(param: &P, t0: f64, t1: f64, tol: f64) -> Option<(RawPiece, f64, f64)> {
     let speed = Cheb::fit(t0, t1, FORWARD_TERMS, |t| param.speed(t));
     let arc = speed.integral();
     let len = arc.eval(t1);
@@ -245,13 +288,16 @@ fn try_piece<P: Parametric>(
             } else {
                 lo = t;
             }
-            let step = f / speed.eval(t).max(1e-300);
+            // The true speed is the derivative of the arc series to ~1e-13 and cheaper.
+            let step = f / param.speed(t).max(1e-300);
+            // Converged to a few ulps. (Tested before the bracket guard: a zero step leaves
+            // `t` on the bracket's end, which the guard would wrongly turn into a bisection.)
+            if step.abs() <= 4.0 * f64::EPSILON * (1.0 + t.abs()) {
+                return t - step;
+            }
             let mut next = t - step;
             if !(next > lo && next < hi) {
                 next = 0.5 * (lo + hi);
-            }
-            if (next - t).abs() <= 1e-16 * (1.0 + t.abs()) {
-                return next;
             }
             t = next;
         }
@@ -286,5 +332,57 @@ fn try_piece<P: Parametric>(
     if kmin.abs().max(kmax.abs()) * len > MAX_TURN {
         return None;
     }
-    Some((len, inv, kmin, kmax))
+    // The power form of the inverse must agree with the Chebyshev form.
+    let t_mono = to_monomial(&inv.c);
+    let y_tests: Vec<f64> = (0..=32).map(|i| -1.0 + i as f64 / 16.0).collect();
+    for &y in &y_tests {
+        let mono: f64 = t_mono.iter().rev().fold(0.0, |acc, a| acc * y + a);
+        if (mono - crate::cheb::clenshaw(&inv.c, y)).abs() > 1e-15 * (1.0 + t1.abs()) {
+            return None;
+        }
+    }
+    // The tangent angle relative to the tangent at t0, as a series in local position, checked
+    // against the exact angle between its nodes.
+    let (_, d_start, _) = param.derivs(t0);
+    let t_ref = d_start / d_start.norm();
+    let rel_at = |t: f64| -> f64 {
+        let (_, d, _) = param.derivs(t);
+        cross(t_ref, d).atan2(t_ref.dot(&d))
+    };
+    // Same nodes as the inverse series (ANGLE_TERMS == INVERSE_TERMS), so reuse its solves.
+    let angle_values: Vec<f64> = values.iter().map(|&t| rel_at(t)).collect();
+    let angle = Cheb::from_values(0.0, len, &angle_values);
+    // The reference angle itself is only as good as the parameter: a few ulps of t, times the
+    // turning rate dphi/dt = k |c'|.
+    let rate = values
+        .iter()
+        .chain([t0, t1].iter())
+        .map(|&t| (param.curvature_at(t) * param.speed(t)).abs())
+        .fold(0.0f64, f64::max);
+    let angle_tol = ANGLE_TOL + 8.0 * f64::EPSILON * (1.0 + t1.abs()) * rate;
+    for k in 0..ANGLE_TERMS - 1 {
+        let s = 0.5 * (node(0.0, len, ANGLE_TERMS, k) + node(0.0, len, ANGLE_TERMS, k + 1));
+        if (angle.eval(s) - rel_at(solve(s))).abs() > angle_tol {
+            return None;
+        }
+    }
+    let turn = rel_at(t1);
+    for (s, exact) in [(0.0, 0.0), (len, turn)] {
+        if (angle.eval(s) - exact).abs() > angle_tol {
+            return None;
+        }
+    }
+    let rel = to_monomial(&angle.c);
+    Some((
+        RawPiece {
+            t0,
+            t1,
+            len,
+            t: t_mono,
+            rel,
+            turn,
+        },
+        kmin,
+        kmax,
+    ))
 }

@@ -21,12 +21,23 @@ impl Cheb {
     pub(crate) fn from_values(a: f64, b: f64, values: &[f64]) -> Cheb {
         let n = values.len();
         let mut c = vec![0.0; n];
-        for (j, cj) in c.iter_mut().enumerate() {
-            let mut sum = 0.0;
-            for (k, v) in values.iter().enumerate() {
-                sum += v * (PI * j as f64 * (k as f64 + 0.5) / n as f64).cos();
+        // c_j = 2/n sum_k v_k T_j(x_k), with T_j(x_k) by the three-term recurrence (stable on
+        // [-1, 1]); one cosine per node instead of one per (j, k) keeps building cheap.
+        for (k, v) in values.iter().enumerate() {
+            let x = (PI * (k as f64 + 0.5) / n as f64).cos();
+            let (mut t0, mut t1) = (1.0, x);
+            for (j, cj) in c.iter_mut().enumerate() {
+                let tj = if j == 0 { t0 } else { t1 };
+                *cj += v * tj;
+                if j >= 1 {
+                    let t2 = 2.0 * x * t1 - t0;
+                    t0 = t1;
+                    t1 = t2;
+                }
             }
-            *cj = 2.0 * sum / n as f64;
+        }
+        for cj in c.iter_mut() {
+            *cj *= 2.0 / n as f64;
         }
         c[0] *= 0.5;
         Cheb { a, b, c }
@@ -76,11 +87,67 @@ pub(crate) fn clenshaw(c: &[f64], y: f64) -> f64 {
     let mut b1 = 0.0;
     let mut b2 = 0.0;
     for &cj in c[1..].iter().rev() {
-        let t = cj + y2 * b1 - b2;
+        // (cj - b2) does not wait for b1: the serial chain is one multiply-add per term.
+        let t = (cj - b2) + y2 * b1;
         b2 = b1;
         b1 = t;
     }
     c[0] + y * b1 - b2
+}
+
+/// Power-basis coefficients `a_k` with `sum a_k y^k = sum c_j T_j(y)`.
+///
+/// Well conditioned on `[-1, 1]` for the series used here, whose coefficients decay faster
+/// than `(1 + sqrt 2)^-j` (the growth of the power coefficients of `T_j`); the builder checks
+/// the two forms against each other anyway.
+pub(crate) fn to_monomial(c: &[f64]) -> Vec<f64> {
+    let n = c.len();
+    let mut out = vec![0.0; n];
+    let mut t_prev = vec![0.0; n];
+    let mut t_cur = vec![0.0; n];
+    t_prev[0] = 1.0;
+    if n > 1 {
+        t_cur[1] = 1.0;
+    }
+    for (j, cj) in c.iter().enumerate() {
+        let tj = if j == 0 { &t_prev } else { &t_cur };
+        for (o, t) in out.iter_mut().zip(tj.iter()) {
+            *o += cj * t;
+        }
+        if j >= 1 {
+            // T_{j+1} = 2 y T_j - T_{j-1}.
+            let mut next = vec![0.0; n];
+            for k in 0..n {
+                let shifted = if k > 0 { 2.0 * t_cur[k - 1] } else { 0.0 };
+                next[k] = shifted - t_prev[k];
+            }
+            t_prev = std::mem::replace(&mut t_cur, next);
+        }
+    }
+    out
+}
+
+/// Evaluates `sum a_k y^k` by Estrin's scheme: a tree of independent multiply-adds, far
+/// shorter in latency than Horner's or Clenshaw's serial chains.
+#[inline(always)]
+pub(crate) fn estrin<const N: usize>(a: &[f64; N], y: f64) -> f64 {
+    let mut v = *a;
+    let mut n = N;
+    let mut x = y;
+    while n > 1 {
+        let half = n / 2;
+        for i in 0..half {
+            v[i] = v[2 * i] + v[2 * i + 1] * x;
+        }
+        if n % 2 == 1 {
+            v[half] = v[n - 1];
+            n = half + 1;
+        } else {
+            n = half;
+        }
+        x *= x;
+    }
+    v[0]
 }
 
 /// 20-point Gauss-Legendre nodes and weights on [-1, 1] (positive half).
@@ -131,6 +198,18 @@ mod tests {
             let x = 0.3 + 1.4 * i as f64 / 10.0;
             assert!((f.eval(x) - x.cos()).abs() < 1e-14);
             assert!((f.integral().eval(x) - (x.sin() - 0.3f64.sin())).abs() < 1e-14);
+        }
+    }
+
+    #[test]
+    fn monomial_form_matches_clenshaw() {
+        let f = Cheb::fit(-1.0, 1.0, 16, |x| (0.7 * x).exp() + x.sin());
+        let m = to_monomial(&f.c);
+        let mut a = [0.0; 16];
+        a.copy_from_slice(&m);
+        for i in 0..=20 {
+            let y = -1.0 + i as f64 / 10.0;
+            assert!((estrin(&a, y) - clenshaw(&f.c, y)).abs() < 1e-14);
         }
     }
 

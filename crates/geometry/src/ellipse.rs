@@ -85,4 +85,3 @@ impl Curve for Ellipse {
         (k_at_x_end.min(k_at_y_end), k_at_x_end.max(k_at_y_end))
     }
 }
-

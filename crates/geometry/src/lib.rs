@@ -14,15 +14,38 @@
 //!
 //! ## Arc length
 //!
-//! Ellipses and splines have no closed-form arc length. Each builds, once, a table of pieces;
-//! on each piece the speed is a 32-term Chebyshev series integrated exactly, and the inverse map
-//! `t(s)` a 16-term Chebyshev series. A piece is accepted only when the round trip
-//! `|S(t(s)) - s|` is below `1e-13 L` at 31 test points and the speed series matches the true
-//! speed; otherwise it is halved. A query is a binary search and one Clenshaw sum, no
-//! integration. The tangent angle is lifted piece by piece from a stored reference tangent
-//! (every piece turns by less than 1.5 rad), so `phi` is exact to rounding relative to the
-//! evaluated tangent, and one lap is `2 pi` exactly up to rounding.
+//! Ellipses and splines have no closed-form arc length. Each builds, once, a table of pieces
+//! (module `arclen`): on each piece the speed is a 32-term Chebyshev series integrated exactly,
+//! the inverse map `t(s)` and the tangent angle `phi(s)` are 16-term series. A piece is accepted
+//! only when the round trip `|S(t(s)) - s|` is below `1e-13 L` at its test points, the speed
+//! series matches the true speed and the angle series the exact angle (to 2e-14 rad);
+//! otherwise it is halved. A query is a bucket lookup and two short polynomial evaluations, no
+//! integration and no `atan2`; the pieces are pinned to join exactly, so one lap of `phi` is
+//! `2 pi` up to one rounding.
 //!
+//! ## Shape queries
+//!
+//! [`ShapeQuery`] wraps a shape for parry2d: [`polygonize`] inscribes a polygon whose edges stay
+//! within a given tolerance of the curve (sagitta `k h^2 / 8`, edges split until measured and
+//! estimated deviations are within it), kept as a parry `Polyline` (BVH) and, for convex
+//! curves, a `ConvexPolygon`. Point queries ([`ShapeQuery::signed_distance`],
+//! [`ShapeQuery::closest_position`]) project onto the polygon and then take Newton steps on the
+//! exact curve, so they are the exact curve's answer. Distances, intersection tests and
+//! [`ShapeQuery::penetration`] between posed shapes start from parry and refine on the exact
+//! curves the same way.
+//!
+//! ## Antipodal pairs
+//!
+//! [`antipodal_pairs`] finds every pair whose inward normals are opposite and lie along the
+//! chord (paper section 4, footnote 2). The curve is cut at its inflection points into pieces
+//! on which the tangent angle is monotone; for each pair of pieces and each lap count, the
+//! *parallel-tangent partners* `phi(s_bar) = phi(s) + pi (mod 2 pi)` form one branch, along
+//! which the chord condition `T(s) . (p(s_bar) - p(s)) = 0` is sampled wherever either point
+//! crosses a grid node (spacing set so the tangent turns at most 0.05 rad per cell), and each
+//! sign change is polished by Newton's method on both conditions. Non-convex curves lose no
+//! pair this way (a pair can only be missed where two pairs are about to merge); the module
+//! `antipodal` gives the details. A disk's continuum of pairs is an error.
+
 //! ## Design
 //!
 //! Geometry knows nothing about time, motion, solvers or files beyond the shape description.

@@ -59,9 +59,7 @@ impl Shape {
     /// The description this shape was built from.
     pub fn spec(&self) -> ShapeSpec {
         match self {
-            Shape::Disk(d) => ShapeSpec::Disk {
-                radius: d.radius(),
-            },
+            Shape::Disk(d) => ShapeSpec::Disk { radius: d.radius() },
             Shape::Ellipse(e) => ShapeSpec::Ellipse { a: e.a(), b: e.b() },
             Shape::ClosedSpline(c) => ShapeSpec::ClosedSpline {
                 points: c.points().iter().map(|p| (p.x, p.y)).collect(),

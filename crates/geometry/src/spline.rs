@@ -260,32 +260,58 @@ fn check_simple(param: &SplineParam) -> Result<(), GeometryError> {
     let pts: Vec<Point2<f64>> = (0..m)
         .map(|k| param.derivs(k as f64 / SIMPLE_SAMPLES as f64).0)
         .collect();
-    // Bounding boxes of chords for a cheap reject.
-    for i in 0..m {
-        let a0 = pts[i];
-        let a1 = pts[(i + 1) % m];
-        for j in (i + 2)..m {
-            if i == 0 && j == m - 1 {
+    // Bounding boxes of whole spline pieces first: most pairs of pieces are far apart.
+    let boxes: Vec<(Point2<f64>, Point2<f64>)> = (0..n)
+        .map(|p| {
+            let mut lo = pts[p * SIMPLE_SAMPLES];
+            let mut hi = lo;
+            for k in 0..=SIMPLE_SAMPLES {
+                let q = pts[(p * SIMPLE_SAMPLES + k) % m];
+                lo = lo.inf(&q);
+                hi = hi.sup(&q);
+            }
+            (lo, hi)
+        })
+        .collect();
+    let apart = |p: usize, q: usize| {
+        let (a, b) = (boxes[p], boxes[q]);
+        a.1.x < b.0.x || b.1.x < a.0.x || a.1.y < b.0.y || b.1.y < a.0.y
+    };
+    // Then, for pieces whose boxes meet, bounding boxes of chords for a cheap reject.
+    for p in 0..n {
+        for q in p..n {
+            if apart(p, q) {
                 continue;
             }
-            let b0 = pts[j];
-            let b1 = pts[(j + 1) % m];
-            if a0.x.max(a1.x) < b0.x.min(b1.x)
-                || b0.x.max(b1.x) < a0.x.min(a1.x)
-                || a0.y.max(a1.y) < b0.y.min(b1.y)
-                || b0.y.max(b1.y) < a0.y.min(a1.y)
-            {
-                continue;
-            }
-            if let Some(x) = segments_cross(a0, a1, b0, b1) {
-                return Err(GeometryError::SelfIntersecting {
-                    piece_a: i / SIMPLE_SAMPLES,
-                    next_a: (i / SIMPLE_SAMPLES + 1) % n,
-                    piece_b: j / SIMPLE_SAMPLES,
-                    next_b: (j / SIMPLE_SAMPLES + 1) % n,
-                    x: x.x,
-                    y: x.y,
-                });
+            for i in p * SIMPLE_SAMPLES..(p + 1) * SIMPLE_SAMPLES {
+                let a0 = pts[i];
+                let a1 = pts[(i + 1) % m];
+                // Neighbouring chords share a point; they are not a crossing.
+                let j_start = (i + 2).max(q * SIMPLE_SAMPLES);
+                for j in j_start..(q + 1) * SIMPLE_SAMPLES {
+                    if i == 0 && j == m - 1 {
+                        continue;
+                    }
+                    let b0 = pts[j];
+                    let b1 = pts[(j + 1) % m];
+                    if a0.x.max(a1.x) < b0.x.min(b1.x)
+                        || b0.x.max(b1.x) < a0.x.min(a1.x)
+                        || a0.y.max(a1.y) < b0.y.min(b1.y)
+                        || b0.y.max(b1.y) < a0.y.min(a1.y)
+                    {
+                        continue;
+                    }
+                    if let Some(x) = segments_cross(a0, a1, b0, b1) {
+                        return Err(GeometryError::SelfIntersecting {
+                            piece_a: p,
+                            next_a: (p + 1) % n,
+                            piece_b: q,
+                            next_b: (q + 1) % n,
+                            x: x.x,
+                            y: x.y,
+                        });
+                    }
+                }
             }
         }
     }

@@ -97,6 +97,18 @@ impl GripperTerms {
         1.0 + self.a + self.b
     }
 
+    /// `omega_object = (A omega + B omega_bar) / (1 + A + B)`; [`KinematicsError::Singular`]
+    /// (labelled with time `t`) when `|1 + A + B| <= tolerance`.
+    pub fn omega_object(
+        &self,
+        omega: f64,
+        omega_bar: f64,
+        tolerance: f64,
+        t: f64,
+    ) -> Result<f64, KinematicsError> {
+        omega_object_from_terms(self, omega, omega_bar, tolerance, t)
+    }
+
     /// The object's world orientation that puts finger 2's origin on the positive x-axis,
     /// `-atan2(g_y, g_x)` in `(-pi, pi]`.
     pub fn theta_object(&self) -> f64 {

@@ -6,7 +6,7 @@ use crate::contact::{GripperTerms, gripper_terms_from, omega_object_from_terms, 
 use crate::error::{Finger, KinematicsError};
 use crate::motion::Motion;
 use crate::profile::Profile;
-use nalgebra::{Isometry2, Point2, Vector2, Vector3};
+use nalgebra::{Isometry2, Point2, Vector2, Vector4};
 use ode_solvers::{Dop853, OutputType, System};
 use rollgrasp_geometry::{Curve, CurvePoint, Shape};
 use serde::{Deserialize, Serialize};
@@ -1257,7 +1257,26 @@ impl Rolling {
             gripper,
             last_d: cur.terms.map(|g| g.denominator()),
         };
-        let y0 = Vector3::new(cur.st.u, cur.st.u_bar, cur.st.theta_object);
+        let y0 = Vector4::new(cur.st.u, cur.st.u_bar, cur.st.theta_object, cur.st.t);
+        if (t - cur.st.t).abs() <= 1e-12 * (1.0 + t.abs()) {
+            // A sliver between a breakpoint and a sample time that rounding put next to it: one
+            // Euler step is exact to rounding there, and Dop853 would refuse the step size.
+            let mut dy = Vector4::zeros();
+            sys.system(cur.st.t, &y0, &mut dy);
+            let y = y0 + dy * (t - cur.st.t);
+            let ang = drive.angles(t);
+            let st = State {
+                t,
+                u: y[0],
+                u_bar: y[1],
+                s: r.s[0] - (y[0] - r.u[0]),
+                s_bar: r.s[1] - (y[1] - r.u[1]),
+                theta: ang[0],
+                theta_bar: ang[1],
+                theta_object: if gripper { y[2] } else { ang[2] },
+            };
+            return Ok(self.snap(r, st));
+        }
         let mut solver = Dop853::new(sys, cur.st.t, t, t - cur.st.t, y0, rtol, atol);
         solver.set_output(OutputType::Sparse);
         let res = solver.integrate();
@@ -1297,8 +1316,7 @@ impl Rolling {
         if let Some(e) = fail {
             return Err(StepFail::Error(e));
         }
-        if let Err(e) = res {
-            let _ = e;
+        if res.is_err() {
             return Err(StepFail::Error(KinematicsError::NoConvergence {
                 what: "Dop853 integration",
                 t: x_last,
@@ -1335,7 +1353,13 @@ impl Rolling {
     }
 }
 
-/// Equations (4) to (8) for Dop853: `y = (u, u_bar, theta_object)`.
+/// Equations (4) to (8) for Dop853: `y = (u, u_bar, theta_object, t)`.
+///
+/// Time is carried as a state component with rate 1 (the system is made autonomous) because
+/// ode_solvers 0.6.2's DOP853 tableau has `c12 = 0` where Hairer's has `c12 = 1`: stage 12 of
+/// a time-dependent system is evaluated at the wrong time, an O(h) error that its step control
+/// answers with tiny steps (measured: 659 steps instead of 1 over 0.01 s with a `Sine` rate,
+/// and a 1e-9 error at rtol 1e-12). An autonomous system only sees the `a` coefficients.
 struct OdeSystem<'a> {
     rolling: &'a Rolling,
     drive: &'a Drive<'a>,
@@ -1346,10 +1370,10 @@ struct OdeSystem<'a> {
 }
 
 impl OdeSystem<'_> {
-    fn eval(&self, t: f64, y: &Vector3<f64>) -> ([f64; 2], f64, Option<GripperTerms>) {
+    fn eval(&self, y: &Vector4<f64>) -> ([f64; 2], f64, Option<GripperTerms>) {
         let rl = self.rolling;
         let cp = [rl.cp(0, self.r, y[0]), rl.cp(1, self.r, y[1])];
-        let w = self.drive.rates(t, self.mid);
+        let w = self.drive.rates(y[3], self.mid);
         let (wo, terms) = if self.gripper {
             let terms = Rolling::terms(&cp);
             (
@@ -1367,15 +1391,16 @@ impl OdeSystem<'_> {
     }
 }
 
-impl System<f64, Vector3<f64>> for OdeSystem<'_> {
-    fn system(&self, t: f64, y: &Vector3<f64>, dy: &mut Vector3<f64>) {
-        let (ud, wo, _) = self.eval(t, y);
+impl System<f64, Vector4<f64>> for OdeSystem<'_> {
+    fn system(&self, _t: f64, y: &Vector4<f64>, dy: &mut Vector4<f64>) {
+        let (ud, wo, _) = self.eval(y);
         dy[0] = ud[0];
         dy[1] = ud[1];
         dy[2] = wo;
+        dy[3] = 1.0;
     }
 
-    fn solout(&mut self, _t: f64, y: &Vector3<f64>, _dy: &Vector3<f64>) -> bool {
+    fn solout(&mut self, _t: f64, y: &Vector4<f64>, _dy: &Vector4<f64>) -> bool {
         let rl = self.rolling;
         let cp = [rl.cp(0, self.r, y[0]), rl.cp(1, self.r, y[1])];
         if !(cp[0].k() > rl.options.contact_margin && cp[1].k() > rl.options.contact_margin) {
@@ -1448,3 +1473,4 @@ fn check_tolerances(rtol: f64, atol: f64) -> Result<(), KinematicsError> {
     }
     Ok(())
 }
+

@@ -341,6 +341,11 @@ enum Solve {
     Lost { k: f64 },
 }
 
+/// The smallest motion budget between collision checks, as a fraction of the collision
+/// tolerance: small, so that a violation cannot slip in unchecked before the step that reports
+/// it (the report's time is then exact), yet positive, so that a march near contact advances.
+const BUDGET_FLOOR: f64 = 1e-9;
+
 fn finger_of(i: usize) -> Finger {
     if i == 0 { Finger::First } else { Finger::Second }
 }
@@ -750,7 +755,7 @@ impl Rolling {
     }
 
     fn budget_for(&self, c: &Clearances) -> [f64; 3] {
-        let floor = 0.5 * self.tol;
+        let floor = BUDGET_FLOOR * self.tol;
         [
             (0.9 * (c.object[0] + self.tol)).max(floor),
             (0.9 * (c.object[1] + self.tol)).max(floor),
@@ -919,13 +924,13 @@ impl Rolling {
         for i in 0..2 {
             if budget.allowed[i] - budget.used[i] <= 0.25 * budget.allowed[i] {
                 let c = self.check_object(next, i)?;
-                budget.allowed[i] = (0.9 * (c + self.tol)).max(0.5 * self.tol);
+                budget.allowed[i] = (0.9 * (c + self.tol)).max(BUDGET_FLOOR * self.tol);
                 budget.used[i] = 0.0;
             }
         }
         if budget.allowed[2] - budget.used[2] <= 0.25 * budget.allowed[2] {
             let gap = self.check_gap(next)?;
-            budget.allowed[2] = (0.9 * (gap - self.options.min_finger_gap)).max(0.5 * self.tol);
+            budget.allowed[2] = (0.9 * (gap - self.options.min_finger_gap)).max(BUDGET_FLOOR * self.tol);
             budget.used[2] = 0.0;
         }
         Ok(())

@@ -1,0 +1,164 @@
+//! Contact loss and collisions stop the motion with an error naming the time and the finger,
+//! at the start and in mid-motion, on both paths.
+
+use rollgrasp_geometry::{ClosedSpline, Disk, Ellipse, FIGURE6_POINTS, Shape};
+use rollgrasp_kinematics::{
+    Finger, Hand, Initial, KinematicsError, Motion, Profile, Rolling, RollingOptions,
+};
+
+fn figure6_object() -> Shape {
+    Shape::ClosedSpline(ClosedSpline::new(&FIGURE6_POINTS).expect("spline"))
+}
+
+fn disk(r: f64) -> Shape {
+    Shape::Disk(Disk::new(r).expect("disk"))
+}
+
+fn prescribed(w: f64, wb: f64, wo: f64) -> Motion {
+    Motion::Prescribed {
+        omega: Profile::Constant(w),
+        omega_bar: Profile::Constant(wb),
+        omega_object: Profile::Constant(wo),
+    }
+}
+
+fn init(s: f64, s_bar: f64) -> Initial {
+    Initial {
+        s,
+        s_bar,
+        u: 0.0,
+        u_bar: 0.0,
+        theta_object: 0.0,
+    }
+}
+
+/// A disk of radius 1.2 cannot stay in contact in the object's concave spot (curvature down to
+/// -1.0047 < -1/1.2): rolling finger 1 into it must fail there.
+fn big_finger_into_the_dent() -> Rolling {
+    let hand = Hand {
+        object: figure6_object(),
+        finger: disk(1.2),
+        finger_bar: disk(0.4),
+    };
+    // s decreases from 3.4 towards the dent at 2.78 (du/dt > 0 when omega_object > omega).
+    Rolling::new(hand, init(3.4, 6.41), prescribed(-0.5, 0.0, 0.0), RollingOptions::default())
+        .expect("valid at the start")
+}
+
+fn failure_time(e: &KinematicsError) -> (f64, Option<Finger>) {
+    match e {
+        KinematicsError::ContactLost { t, finger, .. }
+        | KinematicsError::FingerObjectCollision { t, finger, .. } => (*t, Some(*finger)),
+        KinematicsError::FingerFingerCollision { t, .. } | KinematicsError::Singular { t, .. } => {
+            (*t, None)
+        }
+        other => panic!("not a motion failure: {other}"),
+    }
+}
+
+#[test]
+fn contact_loss_in_a_concave_spot_names_time_and_finger() {
+    let rolling = big_finger_into_the_dent();
+    let err = rolling.exact(&[0.0, 5.0]).expect_err("must fail");
+    let (t, finger) = failure_time(&err);
+    assert_eq!(finger, Some(Finger::First), "{err}");
+    assert!(t > 0.0 && t < 5.0, "{err}");
+    assert!(err.to_string().contains("finger 1"), "{err}");
+    // Up to just before the reported time everything is valid; just after it is not.
+    let before = rolling.exact(&[t * (1.0 - 1e-9)]).expect("valid before the failure");
+    assert!(rolling.exact(&[t * (1.0 + 1e-6)]).is_err());
+    // And the failure is real where it is reported.
+    match err {
+        KinematicsError::ContactLost { .. } => {
+            let k = rolling.relative_curvatures(&before[0])[0];
+            assert!(k.abs() < 1e-3, "relative curvature {k} just before the loss");
+        }
+        KinematicsError::FingerObjectCollision { .. } => {
+            let c = rolling.object_clearances(&before[0])[0];
+            assert!(c < 0.0, "clearance {c} just before the collision");
+        }
+        _ => unreachable!(),
+    }
+    // The ODE path stops at the same place.
+    let err_ode = rolling.integrate(&[5.0], 1e-11, 1e-11).expect_err("must fail");
+    let (t_ode, finger_ode) = failure_time(&err_ode);
+    assert_eq!(finger_ode, Some(Finger::First));
+    assert!((t_ode - t).abs() < 1e-6, "{t_ode} vs {t}");
+}
+
+#[test]
+fn fingers_rolling_into_each_other_collide() {
+    let hand = Hand {
+        object: Shape::Ellipse(Ellipse::new(2.0, 1.0).expect("ellipse")),
+        finger: disk(0.4),
+        finger_bar: disk(0.4),
+    };
+    // Finger 1 on the upper right, finger 2 on the upper left; finger 1's contact moves
+    // counter-clockwise towards finger 2 (ds/dt > 0 when omega > omega_object).
+    let rolling =
+        Rolling::new(hand, init(1.0, 2.6), prescribed(1.0, 0.0, 0.0), RollingOptions::default())
+            .expect("apart at the start");
+    let err = rolling.exact(&[10.0]).expect_err("must collide");
+    let KinematicsError::FingerFingerCollision { t, gap } = err else {
+        panic!("unexpected {err}");
+    };
+    assert!(t > 0.0 && t < 10.0);
+    assert!(gap.abs() < 1e-9, "gap {gap} at the reported time {t}");
+    let before = rolling.exact(&[t * (1.0 - 1e-9)]).expect("apart just before");
+    assert!(rolling.finger_gap(&before[0]) > 0.0);
+    let KinematicsError::FingerFingerCollision { t: t_ode, .. } =
+        rolling.integrate(&[10.0], 1e-11, 1e-11).expect_err("must collide")
+    else {
+        panic!("the ODE path reports another failure");
+    };
+    assert!((t_ode - t).abs() < 1e-6);
+}
+
+#[test]
+fn invalid_starts_are_refused_at_t_0() {
+    // Overlapping fingers.
+    let hand = Hand {
+        object: Shape::Ellipse(Ellipse::new(2.0, 1.0).expect("ellipse")),
+        finger: disk(0.4),
+        finger_bar: disk(0.4),
+    };
+    let err = Rolling::new(hand.clone(), init(1.0, 1.3), prescribed(0.0, 0.0, 0.0), RollingOptions::default())
+        .expect_err("overlap");
+    assert!(matches!(err, KinematicsError::FingerFingerCollision { t, .. } if t == 0.0), "{err}");
+    // A contact that is not valid: the big disk in the object's dent.
+    let hand = Hand {
+        object: figure6_object(),
+        finger: disk(0.4),
+        finger_bar: disk(1.2),
+    };
+    let err = Rolling::new(hand, init(6.41, 2.78), prescribed(0.0, 0.0, 0.0), RollingOptions::default())
+        .expect_err("lost contact");
+    match err {
+        KinematicsError::ContactLost { t, finger, .. }
+        | KinematicsError::FingerObjectCollision { t, finger, .. } => {
+            assert_eq!(t, 0.0);
+            assert_eq!(finger, Finger::Second);
+        }
+        other => panic!("unexpected {other}"),
+    }
+    // Non-finite input names the field.
+    let hand = Hand {
+        object: figure6_object(),
+        finger: disk(0.4),
+        finger_bar: disk(0.4),
+    };
+    let err = Rolling::new(hand, init(f64::NAN, 6.41), prescribed(0.0, 0.0, 0.0), RollingOptions::default())
+        .expect_err("nan");
+    assert!(err.to_string().contains("initial.s "), "{err}");
+}
+
+#[test]
+fn times_must_not_decrease() {
+    let rolling = big_finger_into_the_dent();
+    assert!(matches!(
+        rolling.exact(&[0.2, 0.1]),
+        Err(KinematicsError::InvalidRequest(_))
+    ));
+    assert!(rolling.exact(&[f64::NAN]).is_err());
+    assert!(rolling.integrate(&[0.1], 0.0, 1e-9).is_err());
+}

@@ -138,50 +138,40 @@ fn mgh09_from_both_starts() {
     check_nist(NistModel::Mgh09, 1e-6, NormalSolver::Auto);
 }
 
-/// The same answers as the `levenberg-marquardt` crate (MINPACK's algorithm) on every problem
-/// of the benchmark.
+/// Solves `problem` from `start` with this solver and with the `levenberg-marquardt` crate
+/// (MINPACK's algorithm) and checks that both find the same minimum.
+fn same_as_minpack<P: LeastSquaresProblem + Clone>(name: &str, problem: &P, start: &[f64]) {
+    let ours = LevenbergMarquardt::new()
+        .minimize(&mut problem.clone(), start)
+        .expect("well-posed problem");
+    let (theirs, their_cost, ok) = Minpack::solve(problem.clone(), start);
+    assert!(ok, "{name}: the MINPACK port did not converge");
+    let our_cost = ours.report.final_cost;
+    let worst = ours
+        .x
+        .iter()
+        .zip(&theirs)
+        .map(|(a, b)| (a - b).abs() / b.abs().max(1e-300))
+        .fold(0.0, f64::max);
+    eprintln!(
+        "{name}: ours {our_cost:.12e}, minpack {their_cost:.12e}, worst rel diff {worst:.1e}"
+    );
+    assert!(worst < 1e-7, "{name}: {:?} vs {theirs:?}", ours.x);
+    assert!(
+        (our_cost - their_cost).abs() <= 1e-10 * their_cost || our_cost.max(their_cost) < 1e-20,
+        "{name}: cost {our_cost} vs {their_cost}"
+    );
+}
+
+/// The same answers as the MINPACK port on every problem of the benchmark.
 #[test]
 fn same_answers_as_the_minpack_port() {
-    let lm = LevenbergMarquardt::new();
-    let mut cases: Vec<(String, Box<dyn FnMut() -> (Vec<f64>, f64, Vec<f64>, f64, bool)>)> =
-        Vec::new();
-    cases.push((
-        "Rosenbrock".into(),
-        Box::new(move || {
-            let ours = lm.minimize(&mut Rosenbrock, &[-1.2, 1.0]).expect("ok");
-            let (x, c, ok) = Minpack::solve(Rosenbrock, &[-1.2, 1.0]);
-            (ours.x, ours.report.final_cost, x, c, ok)
-        }),
-    ));
+    same_as_minpack("Rosenbrock", &Rosenbrock, &[-1.2, 1.0]);
     for model in [NistModel::Misra1a, NistModel::Thurber] {
-        for which in 0..2 {
-            let p = Nist::load(model);
-            let start = p.starts()[which].1.to_vec();
-            cases.push((
-                format!("{} start {}", p.name, which + 1),
-                Box::new(move || {
-                    let mut q = p.clone();
-                    let ours = lm.minimize(&mut q, &start).expect("ok");
-                    let (x, c, ok) = Minpack::solve(p.clone(), &start);
-                    (ours.x, ours.report.final_cost, x, c, ok)
-                }),
-            ));
+        let p = Nist::load(model);
+        for (label, start) in p.starts() {
+            same_as_minpack(&format!("{} {label}", p.name), &p, start);
         }
-    }
-    for (name, mut run) in cases {
-        let (ours, our_cost, theirs, their_cost, ok) = run();
-        assert!(ok, "{name}: the MINPACK port did not converge");
-        let worst = ours
-            .iter()
-            .zip(&theirs)
-            .map(|(a, b)| (a - b).abs() / b.abs().max(1e-300))
-            .fold(0.0, f64::max);
-        eprintln!("{name}: ours {our_cost:.12e}, minpack {their_cost:.12e}, worst rel diff {worst:.1e}");
-        assert!(worst < 1e-7, "{name}: {ours:?} vs {theirs:?}");
-        assert!(
-            (our_cost - their_cost).abs() <= 1e-10 * their_cost.max(1e-300) || our_cost < 1e-20,
-            "{name}: cost {our_cost} vs {their_cost}"
-        );
     }
 }
 

@@ -1,3 +1,3 @@
 //! The kinematics types the simulation builds on, in one place.
 
-pub use crate::pending::{Hand, Initial, Rolling, RollingOptions, State};
+pub use rollgrasp_kinematics::{Hand, Initial, Rolling, RollingOptions, State};

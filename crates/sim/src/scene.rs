@@ -95,6 +95,27 @@ impl Sensing {
 const MAX_INTERVALS: f64 = 10_000_000.0;
 
 impl Scene {
+    /// A scene from the fields the contract requires; every optional field (those added after
+    /// the contract) takes its default. Code that builds scenes should use this rather than a
+    /// struct literal, so that adding an optional field does not break it.
+    pub fn new(
+        name: impl Into<String>,
+        object: ShapeSpec,
+        fingers: (ShapeSpec, ShapeSpec),
+        initial: Initial,
+        motion: Motion,
+        sensing: Sensing,
+    ) -> Scene {
+        Scene {
+            name: name.into(),
+            object,
+            fingers,
+            initial,
+            motion,
+            sensing,
+        }
+    }
+
     /// Parses a scene from RON text without checking its values; `origin` names the text in
     /// messages (usually the file's path).
     ///

@@ -27,18 +27,23 @@ pub struct SimulationOutput {
 /// Errors name the scene (`scene "<name>"`) and, for a motion that cannot be carried out, the
 /// time and the finger.
 pub fn simulate(scene: &Scene) -> Result<SimulationOutput, SimError> {
-    let origin = format!("scene {:?}", scene.name);
-    let hand = scene.hand(&origin)?;
+    simulate_named(scene, &format!("scene {:?}", scene.name))
+}
+
+/// [`simulate`], with errors naming `origin` (usually the scene file's path) instead of the
+/// scene's name.
+pub fn simulate_named(scene: &Scene, origin: &str) -> Result<SimulationOutput, SimError> {
+    let hand = scene.hand(origin)?;
     let perimeters = (hand.finger.perimeter(), hand.finger_bar.perimeter());
     let object_perimeter = hand.object.perimeter();
     let times = scene.sensing.sample_times();
     let motion_error = |error| SimError::Motion {
-        origin: origin.clone(),
+        origin: origin.to_string(),
         error,
     };
     let rolling = Rolling::new(
         hand,
-        scene.initial.clone(),
+        scene.initial,
         scene.motion.clone(),
         RollingOptions::default(),
     )

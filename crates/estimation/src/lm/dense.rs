@@ -34,17 +34,17 @@ pub enum NormalSolver {
     /// beyond.
     #[default]
     Auto,
-    /// faer's matrix product and Cholesky factorization.
+    /// faer's matrix product for `J^T J` and its Cholesky factorization.
     Faer,
-    /// Hand-written loops without per-call overhead, for a handful of parameters.
+    /// Hand-written Householder QR of `[J; sqrt(lambda D)]`, no per-call overhead.
     Small,
 }
 
-/// Largest number of parameters for which [`NormalSolver::Auto`] uses the hand-written loops.
+/// Largest number of parameters for which [`NormalSolver::Auto`] uses the hand-written QR.
 ///
-/// Below this size the `O(n^3)` factorization is a few hundred flops and faer's fixed per-call
-/// cost dominates; the 7-parameter Thurber problem still solves faster with the loops (see the
-/// benchmark group `normal_solver`).
+/// Up to this size the QR is a few thousand flops and faer's fixed per-call cost matters; at
+/// 7 parameters (Thurber) both paths already take about the same time (benchmark group
+/// `normal_solver`), so the limit is set by accuracy preference, not speed.
 pub const SMALL_MAX_PARAMS: usize = 16;
 
 impl NormalSolver {
@@ -148,7 +148,8 @@ impl FaerScratch {
             self.dim = n;
         }
         // Just filled above when it was empty.
-        self.buf.get_or_insert_with(|| MemBuffer::new(StackReq::EMPTY))
+        self.buf
+            .get_or_insert_with(|| MemBuffer::new(StackReq::EMPTY))
     }
 }
 
@@ -256,7 +257,9 @@ mod tests {
 
     /// A fixed full `m x n` matrix and vector.
     fn fixture(m: usize, n: usize) -> (Vec<f64>, Vec<f64>) {
-        let jac = (0..m * n).map(|k| ((k * 7 + 3) % 11) as f64 - 5.0).collect();
+        let jac = (0..m * n)
+            .map(|k| ((k * 7 + 3) % 11) as f64 - 5.0)
+            .collect();
         let r = (0..m).map(|i| (i as f64 * 0.37).sin()).collect();
         (jac, r)
     }
@@ -277,7 +280,12 @@ mod tests {
         for j in 0..n {
             a[j + j * n] += lambda * diag[j];
         }
-        assert!(cholesky_solve(&mut a, n, &mut chol, &mut FaerScratch::new()));
+        assert!(cholesky_solve(
+            &mut a,
+            n,
+            &mut chol,
+            &mut FaerScratch::new()
+        ));
 
         let mut aug = vec![0.0; (m + n) * n];
         let mut rhs = vec![0.0; m + n];
@@ -306,7 +314,16 @@ mod tests {
         let mut rhs = vec![0.0; 4];
         let mut dx = vec![0.0; 2];
         assert!(!damped_qr_solve(
-            &jac, &[1.0, 1.0], &[5.0, 0.0], 1.0, 0.0, 2, 2, &mut aug, &mut rhs, &mut dx
+            &jac,
+            &[1.0, 1.0],
+            &[5.0, 0.0],
+            1.0,
+            0.0,
+            2,
+            2,
+            &mut aug,
+            &mut rhs,
+            &mut dx
         ));
     }
 }

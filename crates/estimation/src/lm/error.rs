@@ -61,7 +61,9 @@ pub enum LmError {
     },
     /// A residual evaluated by a helper (not the solver's trial steps, which are simply
     /// rejected) is NaN or infinite.
-    #[error("residual {index} is not finite ({value}) at a finite-difference point of parameter {param}")]
+    #[error(
+        "residual {index} is not finite ({value}) at a finite-difference point of parameter {param}"
+    )]
     NonFiniteResidual {
         /// Index of the offending residual.
         index: usize,

@@ -43,21 +43,22 @@
 //! [`Termination::NoImprovement`]. Misuse (wrong dimensions, non-finite start, invalid
 //! settings) is an [`LmError`], never a panic.
 //!
-//! # Speed
+//! # Speed and accuracy of the linear algebra
 //!
 //! All buffers live in a [`Workspace`]; [`LevenbergMarquardt::minimize_in_place`] with a
-//! workspace of the right size performs no allocation. For a handful of parameters, faer's
-//! per-call overhead (measured: about 0.4 us for a 2x2 Cholesky solve through its high-level
-//! API) exceeds the arithmetic, so [`NormalSolver::Auto`] forms `J^T J` and solves with plain
-//! loops up to [`SMALL_MAX_PARAMS`] parameters and uses faer's `matmul` and blocked Cholesky
-//! beyond; both paths are selectable and compared in `benches/lm.rs`.
+//! workspace of the right size performs no allocation. For a handful of parameters faer's
+//! per-call overhead (about 0.4 us for a 2x2 Cholesky solve through its high-level API) exceeds
+//! the arithmetic, so [`NormalSolver::Auto`] uses a hand-written Householder QR of the stacked
+//! matrix `[J; sqrt(lambda D)]` (as MINPACK does) up to [`SMALL_MAX_PARAMS`] parameters, and
+//! faer beyond: `J^T J` and `J^T r` by faer's `matmul`, the damped system by faer's blocked
+//! Cholesky. QR works with the condition number of `J`; the normal equations square it, which
+//! on Powell's singular function stalls the iteration near `|x| ~ 1e-8`. On well-posed
+//! problems both paths give the same answers (the NIST tests run both); their speed is
+//! compared in `benches/lm.rs` (group `normal_solver`): on the 7-parameter Thurber problem they
+//! are within 10 % of each other.
 //!
-//! Cholesky on the normal equations squares the condition number of `J` compared with the QR
-//! factorization MINPACK uses. The damping bounds the damped system's condition number, a
-//! less accurate step only costs an iteration, and the converged point is defined by the
-//! gradient `J^T r`, which is computed directly: the ill-conditioned NIST Thurber problem is
-//! still solved to its certified digits. The [`covariance`] uses the SVD of `J` instead, where
-//! the squaring would lose digits of the answer itself.
+//! The [`covariance`] uses the SVD of `J`, never `(J^T J)^-1`, where squaring the condition
+//! number would cost digits of the answer itself.
 //!
 //! # Example
 //!

@@ -519,11 +519,17 @@ impl LevenbergMarquardt {
                 }
                 let mut dstep2 = 0.0;
                 let mut dx2 = 0.0;
-                for j in 0..n {
-                    let d = ws.diag[j].max(floor);
-                    ws.x_trial[j] = x[j] + ws.step[j];
-                    dstep2 += d * ws.step[j] * ws.step[j];
-                    dx2 += d * x[j] * x[j];
+                for (((xt, &xj), &sj), &dj) in ws
+                    .x_trial
+                    .iter_mut()
+                    .zip(x.iter())
+                    .zip(&ws.step)
+                    .zip(&ws.diag)
+                {
+                    let d = dj.max(floor);
+                    *xt = xj + sj;
+                    dstep2 += d * sj * sj;
+                    dx2 += d * xj * xj;
                 }
                 problem.residuals(&ws.x_trial, &mut ws.r_trial);
                 residual_evaluations += 1;

@@ -62,7 +62,7 @@ pub fn covariance(jacobian: MatRef<'_, f64>, sigma2: f64) -> Result<Mat<f64>, Lm
     let smax = s[0];
     let smin = s[n - 1];
     let ratio = if smax > 0.0 { smin / smax } else { 0.0 };
-    if !(ratio > threshold) {
+    if ratio.is_nan() || ratio <= threshold {
         return Err(LmError::RankDeficient { ratio, threshold });
     }
     let v = svd.V();

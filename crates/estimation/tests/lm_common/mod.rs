@@ -181,7 +181,13 @@ impl Nist {
             };
             if in_data {
                 let nums: Vec<f64> = words.map(parse).collect();
-                assert_eq!(nums.len(), 2, "{}:{}: want 'y x'", path.display(), lineno + 1);
+                assert_eq!(
+                    nums.len(),
+                    2,
+                    "{}:{}: want 'y x'",
+                    path.display(),
+                    lineno + 1
+                );
                 out.y.push(nums[0]);
                 out.x.push(nums[1]);
                 continue;
@@ -251,7 +257,8 @@ impl<P: LeastSquaresProblem> Minpack<P> {
     /// Minimizes with the crate's default settings (tolerances `30 eps`); returns the solution,
     /// the cost `|r|^2` and whether the crate reported success.
     pub fn solve(problem: P, x0: &[f64]) -> (Vec<f64>, f64, bool) {
-        let (done, report) = levenberg_marquardt::LevenbergMarquardt::new().minimize(Self::new(problem, x0));
+        let (done, report) =
+            levenberg_marquardt::LevenbergMarquardt::new().minimize(Self::new(problem, x0));
         (
             done.x.as_slice().to_vec(),
             2.0 * report.objective_function,
@@ -260,7 +267,9 @@ impl<P: LeastSquaresProblem> Minpack<P> {
     }
 }
 
-impl<P: LeastSquaresProblem> levenberg_marquardt::LeastSquaresProblem<f64, Dyn, Dyn> for Minpack<P> {
+impl<P: LeastSquaresProblem> levenberg_marquardt::LeastSquaresProblem<f64, Dyn, Dyn>
+    for Minpack<P>
+{
     type ResidualStorage = VecStorage<f64, Dyn, U1>;
     type JacobianStorage = VecStorage<f64, Dyn, Dyn>;
     type ParameterStorage = VecStorage<f64, Dyn, U1>;

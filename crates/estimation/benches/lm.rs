@@ -1,0 +1,88 @@
+//! Criterion benchmark of the LM solver against the `levenberg-marquardt` crate (a MINPACK
+//! port) on the reference problems, plus the two normal-equation paths of this solver.
+//!
+//! Run with `cargo bench -p rollgrasp-estimation --bench lm`. To add a problem, implement
+//! `LeastSquaresProblem` for it and call [`compare`] from `benches` below; `tests/lm_reference.rs`
+//! asserts that both solvers agree on the problems benchmarked here.
+
+#[path = "../tests/lm_common/mod.rs"]
+mod lm_common;
+
+use std::hint::black_box;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use lm_common::{Minpack, Nist, NistModel, Rosenbrock};
+use rollgrasp_estimation::{LeastSquaresProblem, LevenbergMarquardt, NormalSolver, Workspace};
+
+/// Benchmarks one problem from one start with this solver (reusing a workspace, as a caller
+/// solving many problems would) and with the MINPACK port, in a group named `group`.
+pub fn compare<P: LeastSquaresProblem + Clone>(
+    c: &mut Criterion,
+    group: &str,
+    problem: &P,
+    x0: &[f64],
+) {
+    let mut g = c.benchmark_group(group);
+    let lm = LevenbergMarquardt::new();
+    let mut ws = Workspace::new();
+    let mut p = problem.clone();
+    let mut x = x0.to_vec();
+    g.bench_function("rollgrasp", |b| {
+        b.iter(|| {
+            x.copy_from_slice(x0);
+            let report = lm.minimize_in_place(&mut p, &mut x, &mut ws);
+            black_box((x[0], report.map(|r| r.final_cost).unwrap_or(f64::NAN)))
+        })
+    });
+    g.bench_function("levenberg-marquardt", |b| {
+        b.iter(|| black_box(Minpack::solve(problem.clone(), x0)))
+    });
+    g.finish();
+}
+
+/// This solver with each normal-equation implementation.
+fn normal_solvers<P: LeastSquaresProblem + Clone>(
+    c: &mut Criterion,
+    name: &str,
+    problem: &P,
+    x0: &[f64],
+) {
+    let mut g = c.benchmark_group(format!("normal_solver/{name}"));
+    for (label, solver) in [
+        ("small_qr", NormalSolver::Small),
+        ("faer_cholesky", NormalSolver::Faer),
+    ] {
+        let lm = LevenbergMarquardt::new().with_normal_solver(solver);
+        let mut ws = Workspace::new();
+        let mut p = problem.clone();
+        let mut x = x0.to_vec();
+        g.bench_function(label, |b| {
+            b.iter(|| {
+                x.copy_from_slice(x0);
+                black_box(
+                    lm.minimize_in_place(&mut p, &mut x, &mut ws)
+                        .map(|r| r.final_cost)
+                        .ok(),
+                )
+            })
+        });
+    }
+    g.finish();
+}
+
+fn benches(c: &mut Criterion) {
+    compare(c, "rosenbrock", &Rosenbrock, &[-1.2, 1.0]);
+    let misra = Nist::load(NistModel::Misra1a);
+    let thurber = Nist::load(NistModel::Thurber);
+    for p in [&misra, &thurber] {
+        for (label, start) in p.starts() {
+            let group = format!("{}/{}", p.name.to_lowercase(), label.replace(' ', ""));
+            compare(c, &group, p, start);
+        }
+    }
+    normal_solvers(c, "misra1a", &misra, &misra.start2);
+    normal_solvers(c, "thurber", &thurber, &thurber.start2);
+}
+
+criterion_group!(lm_benches, benches);
+criterion_main!(lm_benches);

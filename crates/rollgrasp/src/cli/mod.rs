@@ -1,0 +1,168 @@
+//! The command line: parsing, the shared output conventions, exit codes, one module per
+//! subcommand.
+//!
+//! Adding a subcommand takes one variant of [`Command`] (its doc comment is the help text, its
+//! payload the module's `Args`), one arm in [`dispatch`], and one module with
+//! `pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status>`. The module prints
+//! results through [`Context::result`] (text or JSON, to stdout) and messages through
+//! [`Context::note`] / [`Context::warn`] (stderr), and returns an error for bad input or a
+//! procedure that cannot complete; the error's message must name the file and the place (line
+//! and column, or time and finger) -- the library errors already do.
+//!
+//! Exit codes: 0 success, 1 error (bad input, failed procedure), 2 bad usage (clap's own
+//! code), 3 grasp check failed ([`Status::GraspCheckFailed`]).
+
+use anyhow::Context as _;
+use clap::{Parser, Subcommand, ValueEnum};
+use std::io::Write;
+use std::process::ExitCode;
+
+mod simulate;
+
+/// Find and grasp a planar curved object by rolling two fingers on it.
+#[derive(Debug, Parser)]
+#[command(name = "rollgrasp", version, about, long_about = None)]
+struct Cli {
+    /// How results are printed on stdout; messages always go to stderr.
+    #[arg(long, global = true, value_enum, default_value_t = Format::Text)]
+    format: Format,
+    #[command(subcommand)]
+    command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Simulate a scene's sensing phase; writes DIR/measurements.ron and DIR/truth.ron.
+    Simulate(simulate::Args),
+}
+
+/// Runs the subcommand.
+fn dispatch(command: &Command, ctx: &Context) -> anyhow::Result<Status> {
+    match command {
+        Command::Simulate(args) => simulate::run(args, ctx),
+    }
+}
+
+/// How printed results look.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Format {
+    /// Lines for people.
+    Text,
+    /// One JSON document on stdout, nothing else there.
+    Json,
+}
+
+/// How a subcommand that did not fail ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Status {
+    /// Everything worked: exit 0.
+    Success,
+    /// `run` / `demo` finished and wrote the report, but the grasp check failed: exit 3.
+    #[allow(dead_code)] // returned by `run` and `demo`, which come with a later issue
+    GraspCheckFailed,
+}
+
+impl Status {
+    fn exit_code(self) -> ExitCode {
+        match self {
+            Status::Success => ExitCode::SUCCESS,
+            Status::GraspCheckFailed => ExitCode::from(3),
+        }
+    }
+}
+
+/// What every subcommand gets: the output format and the printing conventions.
+#[derive(Debug)]
+pub struct Context {
+    /// The `--format` flag.
+    pub format: Format,
+}
+
+impl Context {
+    /// Prints the result: `text` in text mode, `json` (pretty, one document) in JSON mode, on
+    /// stdout. `text` is built lazily, and may be empty to print nothing.
+    pub fn result(
+        &self,
+        text: impl FnOnce() -> String,
+        json: &serde_json::Value,
+    ) -> anyhow::Result<()> {
+        let out = match self.format {
+            Format::Text => text(),
+            Format::Json => {
+                let mut s = serde_json::to_string_pretty(json).context("formatting JSON")?;
+                s.push('\n');
+                s
+            }
+        };
+        let mut stdout = std::io::stdout().lock();
+        match stdout.write_all(out.as_bytes()).and_then(|()| stdout.flush()) {
+            // A closed pipe (`| head`) is the reader's choice, not a failure.
+            Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+            other => other.context("writing to stdout"),
+        }
+    }
+
+    #[allow(dead_code)] // for the progress messages of the subcommands still to come
+    /// A progress or information message (stderr), in text mode only so that scripts reading
+    /// JSON get a quiet stderr unless something is wrong.
+    pub fn note(&self, message: impl std::fmt::Display) {
+        if self.format == Format::Text {
+            eprintln_safe(format_args!("{message}"));
+        }
+    }
+
+    /// A warning (stderr), in every format.
+    pub fn warn(&self, message: impl std::fmt::Display) {
+        eprintln_safe(format_args!("warning: {message}"));
+    }
+}
+
+/// `eprintln!` panics when stderr is gone; a message we cannot show is not worth a panic.
+fn eprintln_safe(args: std::fmt::Arguments<'_>) {
+    let mut stderr = std::io::stderr().lock();
+    let _ = stderr.write_fmt(args).and_then(|()| stderr.write_all(b"\n"));
+}
+
+/// Parses the command line, runs the subcommand and turns the outcome into the exit code.
+pub fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            // Help and version exit 0, usage errors 2 (clap's codes).
+            let _ = e.print();
+            return ExitCode::from(u8::try_from(e.exit_code()).unwrap_or(2));
+        }
+    };
+    let ctx = Context { format: cli.format };
+    match dispatch(&cli.command, &ctx) {
+        Ok(status) => status.exit_code(),
+        Err(e) => {
+            eprintln_safe(format_args!("error: {e:#}"));
+            ExitCode::from(1)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    #[test]
+    fn the_command_line_definition_is_consistent() {
+        Cli::command().debug_assert();
+    }
+
+    #[test]
+    fn format_is_global_and_text_by_default() {
+        let cli = Cli::try_parse_from(["rollgrasp", "simulate", "s.ron", "--out", "d"])
+            .expect("parses");
+        assert_eq!(cli.format, Format::Text);
+        let cli = Cli::try_parse_from(["rollgrasp", "--format", "json", "simulate", "s.ron", "--out", "d"])
+            .expect("parses");
+        assert_eq!(cli.format, Format::Json);
+        let e = Cli::try_parse_from(["rollgrasp", "simulate", "s.ron"]).expect_err("no --out");
+        assert_eq!(e.exit_code(), 2);
+    }
+}

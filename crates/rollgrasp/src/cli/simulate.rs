@@ -1,0 +1,46 @@
+//! `rollgrasp simulate SCENE --out DIR`: the sensing phase of a scene, written as
+//! `DIR/measurements.ron` and `DIR/truth.ron`.
+
+use super::{Context, Status};
+use rollgrasp::sim::{Scene, simulate_named};
+use std::path::PathBuf;
+
+/// Arguments of `simulate`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The scene file (RON, CONTRACT section 4).
+    pub scene: PathBuf,
+    /// The directory to write measurements.ron and truth.ron into (created if needed).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+}
+
+/// Loads and validates the scene, simulates it, then writes both files atomically: on any
+/// error nothing is written.
+pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
+    let scene = Scene::load(&args.scene)?;
+    let output = simulate_named(&scene, &args.scene.display().to_string())?;
+    for warning in &output.warnings {
+        ctx.warn(warning);
+    }
+    let (measurements, truth) = output.write_to(&args.out)?;
+    let samples = output.measurements.samples.len();
+    ctx.result(
+        || {
+            format!(
+                "simulated {} ({samples} samples): wrote {} and {}\n",
+                scene.name,
+                measurements.display(),
+                truth.display()
+            )
+        },
+        &serde_json::json!({
+            "scene": scene.name,
+            "samples": samples,
+            "measurements": measurements.display().to_string(),
+            "truth": truth.display().to_string(),
+            "warnings": output.warnings.iter().map(ToString::to_string).collect::<Vec<_>>(),
+        }),
+    )?;
+    Ok(Status::Success)
+}

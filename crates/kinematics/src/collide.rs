@@ -202,7 +202,8 @@ impl Collider {
         for (g, group) in self.groups.iter().enumerate() {
             let lo = g * GROUP;
             let hi = (lo + GROUP).min(n);
-            let bound = (group.center - center_of_finger).norm() - group.radius - finger.circumradius;
+            let bound =
+                (group.center - center_of_finger).norm() - group.radius - finger.circumradius;
             if bound >= best {
                 continue;
             }

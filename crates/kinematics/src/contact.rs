@@ -239,7 +239,9 @@ mod tests {
     #[test]
     fn both_forms_of_a_agree() {
         // A = (g x dg/du) / (K1 |g|^2) with d/du moving s by -du, against g.(p1 - c1)/|g|^2.
-        let object = ShapeSpec::Ellipse { a: 2.0, b: 1.2 }.build().expect("ellipse");
+        let object = ShapeSpec::Ellipse { a: 2.0, b: 1.2 }
+            .build()
+            .expect("ellipse");
         let finger = Ellipse::new(0.4, 0.3).expect("ellipse");
         let finger_bar = Ellipse::new(0.35, 0.5).expect("ellipse");
         let (u, s, ub, sb) = (0.2, 0.5, 1.0, 4.1);

@@ -55,7 +55,9 @@ pub enum KinematicsError {
         relative_curvature: f64,
     },
     /// A finger passes through the object away from its contact.
-    #[error("{finger} penetrates the object away from its contact at t = {t:.6} s (depth {depth:.3e})")]
+    #[error(
+        "{finger} penetrates the object away from its contact at t = {t:.6} s (depth {depth:.3e})"
+    )]
     FingerObjectCollision {
         /// When.
         t: f64,
@@ -73,7 +75,9 @@ pub enum KinematicsError {
         gap: f64,
     },
     /// `1 + A + B` vanishes in the gripper model.
-    #[error("the gripper configuration is singular at t = {t:.6} s (1 + A + B = {denominator:.3e})")]
+    #[error(
+        "the gripper configuration is singular at t = {t:.6} s (1 + A + B = {denominator:.3e})"
+    )]
     Singular {
         /// When.
         t: f64,

@@ -190,7 +190,11 @@ mod tests {
         let n = 240_000; // aligns the grid with the step breakpoints below
         let h = t_end / n as f64;
         let q: f64 = (0..n).map(|i| p.rate((i as f64 + 0.5) * h) * h).sum();
-        assert!((q - p.angle(t_end)).abs() < 1e-8, "{p:?}: {q} vs {}", p.angle(t_end));
+        assert!(
+            (q - p.angle(t_end)).abs() < 1e-8,
+            "{p:?}: {q} vs {}",
+            p.angle(t_end)
+        );
     }
 
     #[test]
@@ -205,7 +209,10 @@ mod tests {
             },
             3.0,
         );
-        check_integral(&Profile::Steps(vec![(0.5, 1.0), (1.0, -2.0), (0.25, 0.5)]), 3.0);
+        check_integral(
+            &Profile::Steps(vec![(0.5, 1.0), (1.0, -2.0), (0.25, 0.5)]),
+            3.0,
+        );
     }
 
     #[test]

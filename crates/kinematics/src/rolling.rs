@@ -25,7 +25,11 @@ pub struct Hand {
 
 impl Hand {
     fn finger_shape(&self, i: usize) -> &Shape {
-        if i == 0 { &self.finger } else { &self.finger_bar }
+        if i == 0 {
+            &self.finger
+        } else {
+            &self.finger_bar
+        }
     }
 }
 
@@ -116,7 +120,11 @@ impl Default for RollingOptions {
 impl RollingOptions {
     fn validate(&self) -> Result<(), KinematicsError> {
         let checks = [
-            ("contact_margin", self.contact_margin, self.contact_margin >= 0.0),
+            (
+                "contact_margin",
+                self.contact_margin,
+                self.contact_margin >= 0.0,
+            ),
             (
                 "collision_tolerance",
                 self.collision_tolerance,
@@ -347,7 +355,11 @@ enum Solve {
 const BUDGET_FLOOR: f64 = 1e-9;
 
 fn finger_of(i: usize) -> Finger {
-    if i == 0 { Finger::First } else { Finger::Second }
+    if i == 0 {
+        Finger::First
+    } else {
+        Finger::Second
+    }
 }
 
 fn wrap_pi(x: f64) -> f64 {
@@ -646,8 +658,25 @@ impl Rolling {
         )
     }
 
+    /// The error for a march that cannot advance. Contact loss is caught before the contacts
+    /// speed up without bound, so under `Gripper` the cause is the approach of a singular
+    /// configuration, where `omega_object ~ 1 / (1 + A + B)` diverges.
+    fn stall_error(&self, cur: &Snap, t: f64, what: &'static str) -> KinematicsError {
+        if self.is_gripper() {
+            KinematicsError::Singular {
+                t,
+                denominator: cur.terms.map_or(f64::NAN, |g| g.denominator()),
+            }
+        } else {
+            KinematicsError::NoConvergence { what, t }
+        }
+    }
+
     fn finger_in_object(&self, i: usize, u: f64, s: f64) -> Isometry2<f64> {
-        pose_from_points(&self.hand.finger_shape(i).eval(u), &self.hand.object.eval(s))
+        pose_from_points(
+            &self.hand.finger_shape(i).eval(u),
+            &self.hand.object.eval(s),
+        )
     }
 
     // ---------------------------------------------------------------------------------------
@@ -658,8 +687,14 @@ impl Rolling {
         Reference {
             u: [st.u, st.u_bar],
             s: [st.s, st.s_bar],
-            phi_a: [f.finger.tangent_angle(st.u), f.finger_bar.tangent_angle(st.u_bar)],
-            phi_b: [f.object.tangent_angle(st.s), f.object.tangent_angle(st.s_bar)],
+            phi_a: [
+                f.finger.tangent_angle(st.u),
+                f.finger_bar.tangent_angle(st.u_bar),
+            ],
+            phi_b: [
+                f.object.tangent_angle(st.s),
+                f.object.tangent_angle(st.s_bar),
+            ],
             theta: [st.theta, st.theta_bar, st.theta_object],
         }
     }
@@ -773,10 +808,7 @@ impl Rolling {
         } else {
             w[2]
         };
-        let ud = [
-            (wo - w[0]) / snap.cp[0].k(),
-            (wo - w[1]) / snap.cp[1].k(),
-        ];
+        let ud = [(wo - w[0]) / snap.cp[0].k(), (wo - w[1]) / snap.cp[1].k()];
         ([w[0], w[1]], wo, ud)
     }
 
@@ -854,10 +886,7 @@ impl Rolling {
                                 continue;
                             }
                             Err(StepFail::TooFar) => {
-                                return Err(KinematicsError::NoConvergence {
-                                    what: "contact continuation",
-                                    t: t_next,
-                                });
+                                return Err(self.stall_error(&cur, t_next, "contact continuation"));
                             }
                             Err(StepFail::Error(err)) => {
                                 return Err(self.refine(&drive, &r, &cur, t_next, path, mid, err));
@@ -918,8 +947,8 @@ impl Rolling {
         if self.is_gripper() {
             self.check_singular(next, cur.terms.map(|g| g.denominator()))?;
         }
-        for j in 0..3 {
-            budget.used[j] += inc[j];
+        for (used, add) in budget.used.iter_mut().zip(inc) {
+            *used += add;
         }
         for i in 0..2 {
             if budget.allowed[i] - budget.used[i] <= 0.25 * budget.allowed[i] {
@@ -930,7 +959,8 @@ impl Rolling {
         }
         if budget.allowed[2] - budget.used[2] <= 0.25 * budget.allowed[2] {
             let gap = self.check_gap(next)?;
-            budget.allowed[2] = (0.9 * (gap - self.options.min_finger_gap)).max(BUDGET_FLOOR * self.tol);
+            budget.allowed[2] =
+                (0.9 * (gap - self.options.min_finger_gap)).max(BUDGET_FLOOR * self.tol);
             budget.used[2] = 0.0;
         }
         Ok(())
@@ -1108,7 +1138,11 @@ impl Rolling {
                 un = x.u + self.du.copysign(step);
             }
             if let Some(a) = &after {
-                let (lo, hi) = if before.u < a.u { (before.u, a.u) } else { (a.u, before.u) };
+                let (lo, hi) = if before.u < a.u {
+                    (before.u, a.u)
+                } else {
+                    (a.u, before.u)
+                };
                 if !(un > lo && un < hi) {
                     un = 0.5 * (before.u + a.u);
                 }
@@ -1144,7 +1178,11 @@ impl Rolling {
                 let Some(a) = after else {
                     return Solve::Lost { k: bad.k() };
                 };
-                x = if g_before.abs() < g(&a).abs() { before } else { a };
+                x = if g_before.abs() < g(&a).abs() {
+                    before
+                } else {
+                    a
+                };
                 gx = g(&x);
                 continue;
             }
@@ -1322,10 +1360,11 @@ impl Rolling {
             return Err(StepFail::Error(e));
         }
         if res.is_err() {
-            return Err(StepFail::Error(KinematicsError::NoConvergence {
-                what: "Dop853 integration",
-                t: x_last,
-            }));
+            return Err(StepFail::Error(self.stall_error(
+                cur,
+                x_last,
+                "Dop853 integration",
+            )));
         }
         if x_last != t && (x_last - t).abs() > 1e-12 * (1.0 + t.abs()) {
             // Stopped early by the event check in `solout` (singularity).
@@ -1462,7 +1501,11 @@ fn check_times(times: &[f64], t0: f64, forward: bool) -> Result<(), KinematicsEr
         if !t.is_finite() || !ordered {
             return Err(KinematicsError::InvalidRequest(format!(
                 "times[{k}] = {t} must be finite and {} (previous {prev})",
-                if forward { "not before the previous time" } else { "not after the previous time" }
+                if forward {
+                    "not before the previous time"
+                } else {
+                    "not after the previous time"
+                }
             )));
         }
         prev = t;
@@ -1478,4 +1521,3 @@ fn check_tolerances(rtol: f64, atol: f64) -> Result<(), KinematicsError> {
     }
     Ok(())
 }
-

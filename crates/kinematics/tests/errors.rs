@@ -41,8 +41,13 @@ fn big_finger_into_the_dent() -> Rolling {
         finger_bar: disk(0.4),
     };
     // s decreases from 3.4 towards the dent at 2.78 (du/dt > 0 when omega_object > omega).
-    Rolling::new(hand, init(3.4, 6.41), prescribed(-0.5, 0.0, 0.0), RollingOptions::default())
-        .expect("valid at the start")
+    Rolling::new(
+        hand,
+        init(3.4, 6.41),
+        prescribed(-0.5, 0.0, 0.0),
+        RollingOptions::default(),
+    )
+    .expect("valid at the start")
 }
 
 fn failure_time(e: &KinematicsError) -> (f64, Option<Finger>) {
@@ -65,13 +70,18 @@ fn contact_loss_in_a_concave_spot_names_time_and_finger() {
     assert!(t > 0.0 && t < 5.0, "{err}");
     assert!(err.to_string().contains("finger 1"), "{err}");
     // Up to just before the reported time everything is valid; just after it is not.
-    let before = rolling.exact(&[t * (1.0 - 1e-9)]).expect("valid before the failure");
+    let before = rolling
+        .exact(&[t * (1.0 - 1e-9)])
+        .expect("valid before the failure");
     assert!(rolling.exact(&[t * (1.0 + 1e-6)]).is_err());
     // And the failure is real where it is reported.
     match err {
         KinematicsError::ContactLost { .. } => {
             let k = rolling.relative_curvatures(&before[0])[0];
-            assert!(k.abs() < 1e-3, "relative curvature {k} just before the loss");
+            assert!(
+                k.abs() < 1e-3,
+                "relative curvature {k} just before the loss"
+            );
         }
         KinematicsError::FingerObjectCollision { .. } => {
             let c = rolling.object_clearances(&before[0])[0];
@@ -80,7 +90,9 @@ fn contact_loss_in_a_concave_spot_names_time_and_finger() {
         _ => unreachable!(),
     }
     // The ODE path stops at the same place.
-    let err_ode = rolling.integrate(&[5.0], 1e-11, 1e-11).expect_err("must fail");
+    let err_ode = rolling
+        .integrate(&[5.0], 1e-11, 1e-11)
+        .expect_err("must fail");
     let (t_ode, finger_ode) = failure_time(&err_ode);
     assert_eq!(finger_ode, Some(Finger::First));
     assert!((t_ode - t).abs() < 1e-6, "{t_ode} vs {t}");
@@ -95,19 +107,26 @@ fn fingers_rolling_into_each_other_collide() {
     };
     // Finger 1 on the upper right, finger 2 on the upper left; finger 1's contact moves
     // counter-clockwise towards finger 2 (ds/dt > 0 when omega > omega_object).
-    let rolling =
-        Rolling::new(hand, init(1.0, 2.6), prescribed(1.0, 0.0, 0.0), RollingOptions::default())
-            .expect("apart at the start");
+    let rolling = Rolling::new(
+        hand,
+        init(1.0, 2.6),
+        prescribed(1.0, 0.0, 0.0),
+        RollingOptions::default(),
+    )
+    .expect("apart at the start");
     let err = rolling.exact(&[10.0]).expect_err("must collide");
     let KinematicsError::FingerFingerCollision { t, gap } = err else {
         panic!("unexpected {err}");
     };
     assert!(t > 0.0 && t < 10.0);
     assert!(gap.abs() < 1e-9, "gap {gap} at the reported time {t}");
-    let before = rolling.exact(&[t * (1.0 - 1e-9)]).expect("apart just before");
+    let before = rolling
+        .exact(&[t * (1.0 - 1e-9)])
+        .expect("apart just before");
     assert!(rolling.finger_gap(&before[0]) > 0.0);
-    let KinematicsError::FingerFingerCollision { t: t_ode, .. } =
-        rolling.integrate(&[10.0], 1e-11, 1e-11).expect_err("must collide")
+    let KinematicsError::FingerFingerCollision { t: t_ode, .. } = rolling
+        .integrate(&[10.0], 1e-11, 1e-11)
+        .expect_err("must collide")
     else {
         panic!("the ODE path reports another failure");
     };
@@ -122,17 +141,30 @@ fn invalid_starts_are_refused_at_t_0() {
         finger: disk(0.4),
         finger_bar: disk(0.4),
     };
-    let err = Rolling::new(hand.clone(), init(1.0, 1.3), prescribed(0.0, 0.0, 0.0), RollingOptions::default())
-        .expect_err("overlap");
-    assert!(matches!(err, KinematicsError::FingerFingerCollision { t, .. } if t == 0.0), "{err}");
+    let err = Rolling::new(
+        hand.clone(),
+        init(1.0, 1.3),
+        prescribed(0.0, 0.0, 0.0),
+        RollingOptions::default(),
+    )
+    .expect_err("overlap");
+    assert!(
+        matches!(err, KinematicsError::FingerFingerCollision { t, .. } if t == 0.0),
+        "{err}"
+    );
     // A contact that is not valid: the big disk in the object's dent.
     let hand = Hand {
         object: figure6_object(),
         finger: disk(0.4),
         finger_bar: disk(1.2),
     };
-    let err = Rolling::new(hand, init(6.41, 2.78), prescribed(0.0, 0.0, 0.0), RollingOptions::default())
-        .expect_err("lost contact");
+    let err = Rolling::new(
+        hand,
+        init(6.41, 2.78),
+        prescribed(0.0, 0.0, 0.0),
+        RollingOptions::default(),
+    )
+    .expect_err("lost contact");
     match err {
         KinematicsError::ContactLost { t, finger, .. }
         | KinematicsError::FingerObjectCollision { t, finger, .. } => {
@@ -147,8 +179,13 @@ fn invalid_starts_are_refused_at_t_0() {
         finger: disk(0.4),
         finger_bar: disk(0.4),
     };
-    let err = Rolling::new(hand, init(f64::NAN, 6.41), prescribed(0.0, 0.0, 0.0), RollingOptions::default())
-        .expect_err("nan");
+    let err = Rolling::new(
+        hand,
+        init(f64::NAN, 6.41),
+        prescribed(0.0, 0.0, 0.0),
+        RollingOptions::default(),
+    )
+    .expect_err("nan");
     assert!(err.to_string().contains("initial.s "), "{err}");
 }
 

@@ -45,14 +45,24 @@ fn eq10_residuals(rolling: &Rolling, a: &State, b: &State) -> [f64; 2] {
 #[test]
 fn end_state_matches_the_independent_computation() {
     let rolling = figure6();
-    let states = rolling.exact(&sample_times()).expect("figure 6 rolls without errors");
+    let states = rolling
+        .exact(&sample_times())
+        .expect("figure 6 rolls without errors");
     assert_eq!(states.len(), 19);
     let end = states[18];
     assert_eq!(end.t, 3.0);
     assert!((end.u - -1.381661605975867).abs() < 1e-9, "u = {}", end.u);
-    assert!((end.u_bar - -4.86909710884172).abs() < 1e-9, "u_bar = {}", end.u_bar);
+    assert!(
+        (end.u_bar - -4.86909710884172).abs() < 1e-9,
+        "u_bar = {}",
+        end.u_bar
+    );
     assert!((end.s - 3.821661605975867).abs() < 1e-9, "s = {}", end.s);
-    assert!((end.s_bar - 11.27909710884172).abs() < 1e-9, "s_bar = {}", end.s_bar);
+    assert!(
+        (end.s_bar - 11.27909710884172).abs() < 1e-9,
+        "s_bar = {}",
+        end.s_bar
+    );
     assert!((end.theta - 3.0 * PI / 4.0).abs() < 1e-15);
     assert!((end.theta_object - -1.2).abs() < 1e-15);
 }
@@ -106,7 +116,10 @@ fn smallest_relative_curvature_and_finger_gap_along_the_way() {
     // The issue quotes 1.4978; the object's own curvature minimum (-1.00466, inside the swept
     // arc, and -1.004619 in the issue's own figures) bounds it by 2.5 - 1.0046 = 1.4954, so
     // the quoted digit cannot be reproduced; we hold it to within 3e-3.
-    assert!((kmin - 1.4978).abs() < 3e-3, "smallest relative curvature {kmin}");
+    assert!(
+        (kmin - 1.4978).abs() < 3e-3,
+        "smallest relative curvature {kmin}"
+    );
 }
 
 #[test]
@@ -118,7 +131,13 @@ fn ode_path_agrees_with_the_exact_path() {
     let l = rolling.hand().object.perimeter();
     for (a, b) in exact.iter().zip(&ode) {
         assert_eq!(a.t, b.t);
-        assert!((a.u - b.u).abs() < 1e-8 * l, "t = {}: {} vs {}", a.t, a.u, b.u);
+        assert!(
+            (a.u - b.u).abs() < 1e-8 * l,
+            "t = {}: {} vs {}",
+            a.t,
+            a.u,
+            b.u
+        );
         assert!((a.u_bar - b.u_bar).abs() < 1e-8 * l, "t = {}", a.t);
     }
 }

@@ -98,8 +98,7 @@ fn eq10(rolling: &Rolling, a: &State, b: &State) -> [f64; 2] {
         h.finger.total_curvature(a.u, b.u) - h.object.total_curvature(a.s, b.s)
             + (b.theta - a.theta)
             - d_obj,
-        h.finger_bar.total_curvature(a.u_bar, b.u_bar)
-            - h.object.total_curvature(a.s_bar, b.s_bar)
+        h.finger_bar.total_curvature(a.u_bar, b.u_bar) - h.object.total_curvature(a.s_bar, b.s_bar)
             + (b.theta_bar - a.theta_bar)
             - d_obj,
     ]
@@ -115,9 +114,19 @@ fn ode_path_agrees_with_the_exact_path() {
     let mut moved: f64 = 0.0;
     for (a, b) in exact.iter().zip(&ode) {
         assert_eq!(a.t, b.t);
-        assert!((a.u - b.u).abs() < 1e-8 * l, "t = {}: u {} vs {}", a.t, a.u, b.u);
+        assert!(
+            (a.u - b.u).abs() < 1e-8 * l,
+            "t = {}: u {} vs {}",
+            a.t,
+            a.u,
+            b.u
+        );
         assert!((a.u_bar - b.u_bar).abs() < 1e-8 * l, "t = {}", a.t);
-        assert!((a.theta_object - b.theta_object).abs() < 1e-8, "t = {}", a.t);
+        assert!(
+            (a.theta_object - b.theta_object).abs() < 1e-8,
+            "t = {}",
+            a.t
+        );
         for r in eq10(&rolling, &exact[0], a) {
             assert!(r.abs() < 1e-12, "exact t = {}: {r:e}", a.t);
         }
@@ -143,7 +152,10 @@ fn object_rate_follows_the_closed_form() {
     let w = rolling
         .gripper_omega_object(&st[1], omega.rate(t0), omega_bar.rate(t0))
         .expect("regular");
-    assert!((fd - w).abs() < 1e-7, "finite difference {fd} vs formula {w}");
+    assert!(
+        (fd - w).abs() < 1e-7,
+        "finite difference {fd} vs formula {w}"
+    );
 }
 
 #[test]
@@ -176,7 +188,9 @@ fn singular_denominator_is_an_error() {
         b: -0.4,
     };
     assert_eq!(terms.denominator(), 0.0);
-    let err = terms.omega_object(0.3, 0.1, 1e-9, 2.5).expect_err("singular");
+    let err = terms
+        .omega_object(0.3, 0.1, 1e-9, 2.5)
+        .expect_err("singular");
     match err {
         KinematicsError::Singular { t, denominator } => {
             assert_eq!(t, 2.5);
@@ -184,7 +198,11 @@ fn singular_denominator_is_an_error() {
         }
         other => panic!("unexpected {other}"),
     }
-    let ok = GripperTerms { a: -0.6, b: -0.3, ..terms };
+    let ok = GripperTerms {
+        a: -0.6,
+        b: -0.3,
+        ..terms
+    };
     let w = ok.omega_object(0.3, 0.1, 1e-9, 0.0).expect("regular");
     assert!((w - (-0.6 * 0.3 - 0.3 * 0.1) / 0.1).abs() < 1e-12);
 }

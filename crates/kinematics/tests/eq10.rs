@@ -1,0 +1,394 @@
+//! The property suite of equation (10) (issue 3): random objects (ellipses and smooth splines
+//! with mild concave parts), random disk and ellipse fingers, random `Constant`, `Sine` and
+//! `Steps` profiles, both motion models. For every case the simulator accepts:
+//!
+//! * along the integrated (ODE) path, for each finger,
+//!   `Phi_alpha(u0, u1) - Phi_beta(s0, s1) + (theta(t1) - theta(t0)) = theta_object(t1) - theta_object(t0)`
+//!   within 1e-8 rad (and within 1e-11 along the exact path);
+//! * the integrated path agrees with the exact configurations within 1e-8 of the perimeter;
+//! * `s(t) = s0 - (u(t) - u0)`;
+//! * integrating back in time from the integrated end returns to the start within 1e-9.
+//!
+//! Both ODE runs use rtol = atol = 1e-13: the spline objects' curvature has corners at the
+//! knots (a C2 cubic's third derivative jumps), which costs the integrator's error estimate
+//! some reliability, and the round trip adds the two runs' errors.
+//!
+//! Cases that break the contact condition or collide are rejected by the simulator with an
+//! error; they are counted and printed (`cargo test -- --nocapture`), and the ODE path must
+//! reject them too. The case count comes from `PROPTEST_CASES` (default 48 here);
+//! `cargo xtask proptest --cases N` sets it.
+
+use proptest::prelude::*;
+use proptest::test_runner::{Config, RngAlgorithm, TestCaseError, TestRng, TestRunner};
+use rollgrasp_geometry::{ClosedSpline, Curve, Disk, Ellipse, Shape};
+use rollgrasp_kinematics::{
+    Hand, Initial, KinematicsError, Motion, Profile, Rolling, RollingOptions, State,
+};
+use std::cell::Cell;
+use std::f64::consts::TAU;
+
+#[derive(Debug, Clone)]
+enum ObjectSpec {
+    Ellipse(f64, f64),
+    /// Radii of a star-shaped spline at evenly spaced angles.
+    Spline(Vec<f64>),
+}
+
+#[derive(Debug, Clone)]
+enum FingerSpec {
+    Disk(f64),
+    Ellipse(f64, f64),
+}
+
+#[derive(Debug, Clone)]
+struct Case {
+    object: ObjectSpec,
+    fingers: (FingerSpec, FingerSpec),
+    s: f64,
+    s_bar_offset: f64,
+    u: f64,
+    u_bar: f64,
+    theta_object: f64,
+    gripper: bool,
+    profiles: (Profile, Profile, Profile),
+    duration: f64,
+    samples: usize,
+}
+
+fn object_strategy() -> impl Strategy<Value = ObjectSpec> {
+    prop_oneof![
+        (1.0..2.5f64, 0.7..1.6f64).prop_map(|(a, b)| ObjectSpec::Ellipse(a, b)),
+        // A circle of radius 1.5 with a few harmonics: mild bumps and dents, some concave.
+        (
+            8usize..13,
+            0.0..0.2f64,
+            2usize..5,
+            0.0..TAU,
+            0.0..0.06f64,
+            5usize..7,
+        )
+            .prop_map(|(n, a1, k1, p1, a2, k2)| {
+                let radii = (0..n)
+                    .map(|i| {
+                        let th = TAU * i as f64 / n as f64;
+                        1.5 * (1.0 + a1 * (k1 as f64 * th + p1).cos() + a2 * (k2 as f64 * th).sin())
+                    })
+                    .collect();
+                ObjectSpec::Spline(radii)
+            }),
+    ]
+}
+
+fn finger_strategy() -> impl Strategy<Value = FingerSpec> {
+    prop_oneof![
+        (0.2..1.0f64).prop_map(FingerSpec::Disk),
+        (0.2..0.6f64, 0.15..0.5f64).prop_map(|(a, b)| FingerSpec::Ellipse(a, b)),
+    ]
+}
+
+fn profile_strategy() -> impl Strategy<Value = Profile> {
+    prop_oneof![
+        (-1.0..1.0f64).prop_map(Profile::Constant),
+        (-0.8..0.8f64, 0.0..0.5f64, 0.1..1.0f64, 0.0..TAU).prop_map(|(m, a, f, p)| Profile::Sine {
+            mean: m,
+            amplitude: a,
+            frequency: f,
+            phase: p,
+        }),
+        prop::collection::vec((0.15..0.9f64, -1.0..1.0f64), 1..4).prop_map(Profile::Steps),
+    ]
+}
+
+fn case_strategy() -> impl Strategy<Value = Case> {
+    (
+        object_strategy(),
+        (finger_strategy(), finger_strategy()),
+        (
+            0.0..1.0f64,
+            0.35..0.65f64,
+            0.0..1.0f64,
+            0.0..1.0f64,
+            -3.0..3.0f64,
+        ),
+        any::<bool>(),
+        (profile_strategy(), profile_strategy(), profile_strategy()),
+        (0.5..2.0f64, 4usize..10),
+    )
+        .prop_map(
+            |(object, fingers, (s, off, u, ub, th), gripper, profiles, (d, n))| Case {
+                object,
+                fingers,
+                s,
+                s_bar_offset: off,
+                u,
+                u_bar: ub,
+                theta_object: th,
+                gripper,
+                profiles,
+                duration: d,
+                samples: n,
+            },
+        )
+}
+
+fn build_finger(f: &FingerSpec) -> Shape {
+    match f {
+        FingerSpec::Disk(r) => Shape::Disk(Disk::new(*r).expect("positive radius")),
+        FingerSpec::Ellipse(a, b) => Shape::Ellipse(Ellipse::new(*a, *b).expect("positive axes")),
+    }
+}
+
+fn build(case: &Case) -> Result<Rolling, KinematicsError> {
+    let object = match &case.object {
+        ObjectSpec::Ellipse(a, b) => Shape::Ellipse(Ellipse::new(*a, *b).expect("positive axes")),
+        ObjectSpec::Spline(radii) => {
+            let n = radii.len();
+            let pts: Vec<(f64, f64)> = radii
+                .iter()
+                .enumerate()
+                .map(|(i, r)| {
+                    let th = TAU * i as f64 / n as f64;
+                    (r * th.cos(), r * th.sin())
+                })
+                .collect();
+            Shape::ClosedSpline(ClosedSpline::new(&pts).expect("a star-shaped CCW spline"))
+        }
+    };
+    let finger = build_finger(&case.fingers.0);
+    let finger_bar = build_finger(&case.fingers.1);
+    let l = object.perimeter();
+    let initial = Initial {
+        s: case.s * l,
+        s_bar: (case.s + case.s_bar_offset) * l,
+        u: case.u * finger.perimeter(),
+        u_bar: case.u_bar * finger_bar.perimeter(),
+        theta_object: case.theta_object,
+    };
+    let (w, wb, wo) = case.profiles.clone();
+    let motion = if case.gripper {
+        Motion::Gripper {
+            omega: w,
+            omega_bar: wb,
+        }
+    } else {
+        Motion::Prescribed {
+            omega: w,
+            omega_bar: wb,
+            omega_object: wo,
+        }
+    };
+    Rolling::new(
+        Hand {
+            object,
+            finger,
+            finger_bar,
+        },
+        initial,
+        motion,
+        RollingOptions::default(),
+    )
+}
+
+fn eq10(rolling: &Rolling, a: &State, b: &State) -> [f64; 2] {
+    let h = rolling.hand();
+    let d_obj = b.theta_object - a.theta_object;
+    [
+        h.finger.total_curvature(a.u, b.u) - h.object.total_curvature(a.s, b.s)
+            + (b.theta - a.theta)
+            - d_obj,
+        h.finger_bar.total_curvature(a.u_bar, b.u_bar) - h.object.total_curvature(a.s_bar, b.s_bar)
+            + (b.theta_bar - a.theta_bar)
+            - d_obj,
+    ]
+}
+
+fn is_motion_failure(e: &KinematicsError) -> bool {
+    matches!(
+        e,
+        KinematicsError::ContactLost { .. }
+            | KinematicsError::FingerObjectCollision { .. }
+            | KinematicsError::FingerFingerCollision { .. }
+            | KinematicsError::Singular { .. }
+    )
+}
+
+fn failure_time(e: &KinematicsError) -> f64 {
+    match e {
+        KinematicsError::ContactLost { t, .. }
+        | KinematicsError::FingerObjectCollision { t, .. }
+        | KinematicsError::FingerFingerCollision { t, .. }
+        | KinematicsError::Singular { t, .. } => *t,
+        _ => f64::NAN,
+    }
+}
+
+/// ODE tolerances of the suite (see the module docs).
+const TOL: f64 = 1e-13;
+
+#[derive(Default)]
+struct Counts {
+    accepted: Cell<usize>,
+    rejected_at_start: Cell<usize>,
+    rejected_in_motion: Cell<usize>,
+}
+
+fn bump(c: &Cell<usize>) {
+    c.set(c.get() + 1);
+}
+
+fn check_case(case: &Case, counts: &Counts) -> Result<(), TestCaseError> {
+    let rolling = match build(case) {
+        Ok(r) => r,
+        Err(e) => {
+            prop_assert!(is_motion_failure(&e), "unexpected error at the start: {e}");
+            prop_assert_eq!(failure_time(&e), 0.0);
+            bump(&counts.rejected_at_start);
+            return Ok(());
+        }
+    };
+    let n = case.samples;
+    let times: Vec<f64> = (0..=n)
+        .map(|k| case.duration * k as f64 / n as f64)
+        .collect();
+    let exact = match rolling.exact(&times) {
+        Ok(x) => x,
+        Err(e) => {
+            prop_assert!(is_motion_failure(&e), "unexpected error in motion: {e}");
+            let t = failure_time(&e);
+            prop_assert!(t > 0.0 && t <= case.duration, "failure time {t}");
+            // The ODE path must refuse the same motion (unless the failure is at the very end,
+            // where tolerances may decide).
+            let ode = rolling.integrate(&times, TOL, TOL);
+            if t < case.duration - 1e-6 {
+                let eo = ode.err();
+                prop_assert!(
+                    eo.is_some(),
+                    "exact path failed at {t} ({e}), ODE path did not"
+                );
+                if let Some(eo) = eo {
+                    prop_assert!(is_motion_failure(&eo), "ODE error {eo}");
+                }
+            }
+            bump(&counts.rejected_in_motion);
+            return Ok(());
+        }
+    };
+    let ode = rolling.integrate(&times, TOL, TOL);
+    prop_assert!(
+        ode.is_ok(),
+        "exact path valid, ODE path failed: {:?}",
+        ode.as_ref().err()
+    );
+    let ode = ode.unwrap_or_default();
+    let l = rolling.hand().object.perimeter();
+    let s0 = exact[0];
+    for (a, b) in exact.iter().zip(&ode) {
+        prop_assert_eq!(a.t, b.t);
+        prop_assert!(
+            (a.u - b.u).abs() <= 1e-8 * l,
+            "t = {}: u {} vs {}",
+            a.t,
+            a.u,
+            b.u
+        );
+        prop_assert!(
+            (a.u_bar - b.u_bar).abs() <= 1e-8 * l,
+            "t = {}: u_bar {} vs {}",
+            a.t,
+            a.u_bar,
+            b.u_bar
+        );
+        for st in [a, b] {
+            prop_assert!((st.s - (s0.s - (st.u - s0.u))).abs() <= 1e-12 * (1.0 + st.s.abs()));
+            prop_assert!(
+                (st.s_bar - (s0.s_bar - (st.u_bar - s0.u_bar))).abs()
+                    <= 1e-12 * (1.0 + st.s_bar.abs())
+            );
+        }
+        for r in eq10(&rolling, &ode[0], b) {
+            prop_assert!(
+                r.abs() <= 1e-8,
+                "ODE path, t = {}: eq. (10) residual {r:e}",
+                b.t
+            );
+        }
+        for r in eq10(&rolling, &exact[0], a) {
+            prop_assert!(
+                r.abs() <= 1e-11,
+                "exact path, t = {}: eq. (10) residual {r:e}",
+                a.t
+            );
+        }
+    }
+    for w in ode.windows(2) {
+        for r in eq10(&rolling, &w[0], &w[1]) {
+            prop_assert!(
+                r.abs() <= 1e-8,
+                "ODE path, [{}, {}]: residual {r:e}",
+                w[0].t,
+                w[1].t
+            );
+        }
+    }
+    // Back in time from the integrated end to t = 0.
+    let end = ode[ode.len() - 1];
+    let back_times: Vec<f64> = times.iter().rev().skip(1).copied().collect();
+    let back = rolling.integrate_from(&end, &back_times, TOL, TOL);
+    prop_assert!(
+        back.is_ok(),
+        "backward integration failed: {:?}",
+        back.as_ref().err()
+    );
+    let back = back.unwrap_or_default();
+    let start = back[back.len() - 1];
+    prop_assert_eq!(start.t, 0.0);
+    prop_assert!(
+        (start.u - s0.u).abs() <= 1e-9,
+        "back to u {} from {}",
+        start.u,
+        s0.u
+    );
+    prop_assert!(
+        (start.u_bar - s0.u_bar).abs() <= 1e-9,
+        "back to u_bar {} from {}",
+        start.u_bar,
+        s0.u_bar
+    );
+    prop_assert!((start.theta_object - s0.theta_object).abs() <= 1e-9);
+    bump(&counts.accepted);
+    Ok(())
+}
+
+#[test]
+fn equation_10_property_suite() {
+    let cases = std::env::var("PROPTEST_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(48);
+    let config = Config {
+        cases,
+        failure_persistence: None,
+        ..Config::default()
+    };
+    // Seeded: the same cases on every run and machine.
+    let rng = TestRng::deterministic_rng(RngAlgorithm::ChaCha);
+    let mut runner = TestRunner::new_with_rng(config, rng);
+    let counts = Counts::default();
+    let result = runner.run(&case_strategy(), |case| check_case(&case, &counts));
+    eprintln!(
+        "equation (10) suite: {} cases accepted and checked, {} rejected at the start, {} rejected in motion",
+        counts.accepted.get(),
+        counts.rejected_at_start.get(),
+        counts.rejected_in_motion.get()
+    );
+    if let Err(e) = result {
+        panic!("{e}");
+    }
+    // The generator is tuned so that most motions are valid: a suite that only ever rejects
+    // would test nothing.
+    assert!(
+        counts.accepted.get() * 4 >= cases as usize,
+        "too few valid cases: {}",
+        counts.accepted.get()
+    );
+}

@@ -51,6 +51,7 @@ mod data;
 mod error;
 mod kin;
 mod output;
+mod procedure;
 mod ronfmt;
 mod scene;
 mod sensing;
@@ -59,6 +60,11 @@ mod simulate;
 pub use data::{MeasurementSample, Measurements, Truth, TruthSample};
 pub use error::SimError;
 pub use output::{create_output_dir, read_text, write_all_atomic, write_atomic};
+pub use procedure::{
+    ControlRun, ControlStep, GraspSettings, Outcome, ProcedureError, ProcedureOptions, RandomGuess,
+    SensingRun, Stage, Timings, equivalents, kind_name, pair_distance, run_procedure,
+    symmetry_order,
+};
 pub use scene::{Noise, Scene, Sensing};
 pub use sensing::{SensorWarning, sense, truth};
 pub use simulate::{SimulationOutput, simulate, simulate_named};

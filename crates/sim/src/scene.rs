@@ -2,6 +2,7 @@
 
 use crate::error::SimError;
 use crate::kin::{Hand, Initial};
+use crate::procedure::GraspSettings;
 use crate::ronfmt;
 use rollgrasp_geometry::ShapeSpec;
 use rollgrasp_kinematics::Motion;
@@ -45,6 +46,10 @@ pub struct Scene {
     pub motion: Motion,
     /// When the sensors are read, and how noisy they are.
     pub sensing: Sensing,
+    /// How `run` and `demo` localize, plan, control and check the grasp (optional: every
+    /// field has a default).
+    #[serde(default, skip_serializing_if = "GraspSettings::is_default")]
+    pub grasp: GraspSettings,
 }
 
 /// The sensing phase: duration, sampling interval, sensor noise and the noise seed.
@@ -113,6 +118,7 @@ impl Scene {
             initial,
             motion,
             sensing,
+            grasp: GraspSettings::default(),
         }
     }
 
@@ -234,6 +240,7 @@ impl Scene {
                 ));
             }
         }
+        self.grasp.validate(origin)?;
         Ok(Hand {
             object,
             finger,

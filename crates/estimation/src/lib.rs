@@ -33,6 +33,7 @@
 
 pub mod lm;
 pub mod localization;
+pub mod online;
 
 pub use lm::{
     JacobianCheck, LeastSquaresProblem, LevenbergMarquardt, LmError, Loss, NormalSolver, Report,
@@ -40,6 +41,8 @@ pub use lm::{
     finite_difference_jacobian, residual_variance,
 };
 pub use localization::{
+    FusedOptions, FusedProblem, localize_fused, localize_fused_from,
     Localization, LocalizationError, LocalizationProblem, LocalizationWarning, LocalizeOptions,
     Localizer, NoiseModel, Placement, Sample, Strategy, localize,
 };
+pub use online::{Estimate, OnlineLocalizer, OnlineOptions, Update, symmetry_order};

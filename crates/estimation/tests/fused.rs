@@ -1,0 +1,218 @@
+//! Fused localization (equation 12 plus the measured finger offsets) on data from the exact
+//! kinematics: the symmetries it keeps, its Jacobian, and its uncertainty.
+
+use rollgrasp_estimation::{
+    FusedOptions, FusedProblem, LeastSquaresProblem, LocalizeOptions, NoiseModel, Sample, Strategy,
+    check_jacobian, localize, localize_fused,
+};
+use rollgrasp_geometry::{Curve, Shape, ShapeSpec, periodic_distance, wrap};
+use rollgrasp_kinematics::{Hand, Initial, Motion, Profile, Rolling, RollingOptions};
+
+struct Data {
+    object: Shape,
+    finger: Shape,
+    finger_bar: Shape,
+    samples: Vec<Sample>,
+    offsets: Vec<(f64, f64)>,
+    truth: (f64, f64),
+}
+
+/// The ellipse fixture's scene: exact samples every 1/8 s for 2 s, with exact offsets.
+fn ellipse() -> Data {
+    let hand = Hand {
+        object: ShapeSpec::Ellipse { a: 2.0, b: 1.2 }
+            .build()
+            .expect("ellipse"),
+        finger: ShapeSpec::Disk { radius: 0.4 }.build().expect("disk"),
+        finger_bar: ShapeSpec::Ellipse { a: 0.5, b: 0.35 }
+            .build()
+            .expect("finger"),
+    };
+    let initial = Initial {
+        s: 1.0,
+        s_bar: 6.0,
+        u: 0.0,
+        u_bar: 0.3,
+        theta_object: 0.3,
+    };
+    let motion = Motion::Prescribed {
+        omega: Profile::Constant(0.6),
+        omega_bar: Profile::Constant(1.1),
+        omega_object: Profile::Constant(-0.3),
+    };
+    let rolling = Rolling::new(hand.clone(), initial, motion, RollingOptions::default())
+        .expect("valid scene");
+    let times: Vec<f64> = (0..=16).map(|k| k as f64 * 0.125).collect();
+    let states = rolling.exact(&times).expect("rolls");
+    let (l1, l2) = (hand.finger.perimeter(), hand.finger_bar.perimeter());
+    let samples = states
+        .iter()
+        .map(|s| Sample {
+            t: s.t,
+            u: wrap(s.u, l1),
+            u_bar: wrap(s.u_bar, l2),
+            theta: s.theta - states[0].theta,
+            theta_bar: s.theta_bar - states[0].theta_bar,
+        })
+        .collect();
+    let offsets = states
+        .iter()
+        .map(|s| {
+            let o = rolling.offset(s);
+            (o.x, o.y)
+        })
+        .collect();
+    Data {
+        object: hand.object,
+        finger: hand.finger,
+        finger_bar: hand.finger_bar,
+        samples,
+        offsets,
+        truth: (initial.s, initial.s_bar),
+    }
+}
+
+fn close(a: (f64, f64), b: (f64, f64), l: f64) -> bool {
+    periodic_distance(a.0, b.0, l) < 1e-8 * l && periodic_distance(a.1, b.1, l) < 1e-8 * l
+}
+
+#[test]
+fn fused_keeps_only_the_true_symmetries_of_an_ellipse() {
+    let d = ellipse();
+    let options = LocalizeOptions::default();
+    let plain = localize(
+        &d.object,
+        &d.finger,
+        &d.finger_bar,
+        &d.samples,
+        &Strategy::Global,
+        &options,
+    )
+    .expect("localizes");
+    let l = plain.perimeter;
+    assert_eq!(plain.equivalent, 4, "{:?}", plain.solutions);
+    let fused = localize_fused(
+        &d.object,
+        &d.finger,
+        &d.finger_bar,
+        &d.samples,
+        &d.offsets,
+        &FusedOptions::default(),
+        &options,
+    )
+    .expect("localizes");
+    assert_eq!(fused.equivalent, 2, "{:?}", fused.solutions);
+    let (s, sb) = d.truth;
+    let images = [(s, sb), (s + 0.5 * l, sb + 0.5 * l)];
+    for image in images {
+        assert!(
+            fused
+                .equivalents()
+                .iter()
+                .any(|p| close((p.s0, p.s0_bar), image, l)),
+            "{image:?} missing from {:?}",
+            fused.equivalents()
+        );
+    }
+    // The two placements eq. (12) cannot tell apart but the offsets can: one finger moved by
+    // half the perimeter. Their fused cost is far above the best.
+    for bad in [(s + 0.5 * l, sb), (s, sb + 0.5 * l)] {
+        if let Some(p) = fused
+            .solutions
+            .iter()
+            .find(|p| close((p.s0, p.s0_bar), bad, l))
+        {
+            assert!(p.cost > 1e3 * (fused.cost + 1e-12), "{p:?}");
+        }
+    }
+}
+
+#[test]
+fn fused_jacobian_matches_central_differences() {
+    let d = ellipse();
+    let mut problem = FusedProblem::new(
+        &d.object,
+        &d.finger,
+        &d.finger_bar,
+        &d.samples,
+        &d.offsets,
+        &FusedOptions { offset_noise: 0.01 },
+        &LocalizeOptions {
+            noise: NoiseModel {
+                u: 0.01,
+                theta: 0.01,
+            },
+            ..LocalizeOptions::default()
+        },
+        Some(d.truth),
+    )
+    .expect("problem");
+    assert_eq!(problem.num_residuals(), 16 + 2 * 17);
+    for x in [[1.3, 5.1], [7.0, 0.2], [d.truth.0, d.truth.1]] {
+        let check = check_jacobian(&mut problem, &x, 1e-6).expect("check");
+        assert!(check.max_abs_error < 1e-6, "{x:?}: {check:?}");
+    }
+    // The predicted offsets at the truth are the measured ones.
+    for k in [0, 7, 16] {
+        let o = problem.predicted_offset(k, d.truth.0, d.truth.1);
+        let m = d.offsets[k];
+        assert!(
+            (o.x - m.0).abs() < 1e-9 && (o.y - m.1).abs() < 1e-9,
+            "{k}: {o:?} {m:?}"
+        );
+    }
+}
+
+#[test]
+fn offsets_shrink_the_uncertainty() {
+    let d = ellipse();
+    let noise = NoiseModel {
+        u: 0.002,
+        theta: 0.001,
+    };
+    let options = LocalizeOptions {
+        noise,
+        ..LocalizeOptions::default()
+    };
+    let plain = localize(
+        &d.object,
+        &d.finger,
+        &d.finger_bar,
+        &d.samples,
+        &Strategy::Global,
+        &options,
+    )
+    .expect("localizes");
+    let fused = localize_fused(
+        &d.object,
+        &d.finger,
+        &d.finger_bar,
+        &d.samples,
+        &d.offsets,
+        &FusedOptions {
+            offset_noise: 0.002,
+        },
+        &options,
+    )
+    .expect("localizes");
+    let (a, b) = plain.std.expect("plain std");
+    let (fa, fb) = fused.std.expect("fused std");
+    // More independent equations about the same two unknowns: never less certain.
+    assert!(fa < a && fb < b, "plain {a:e} {b:e}, fused {fa:e} {fb:e}");
+}
+
+#[test]
+fn fused_refuses_a_mismatched_offset_list() {
+    let d = ellipse();
+    let e = localize_fused(
+        &d.object,
+        &d.finger,
+        &d.finger_bar,
+        &d.samples,
+        &d.offsets[1..],
+        &FusedOptions::default(),
+        &LocalizeOptions::default(),
+    )
+    .expect_err("one offset short");
+    assert!(e.to_string().contains("offsets"), "{e}");
+}

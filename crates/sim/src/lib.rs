@@ -50,6 +50,7 @@
 mod data;
 mod error;
 mod kin;
+pub mod online;
 mod output;
 mod procedure;
 mod ronfmt;
@@ -59,6 +60,7 @@ mod simulate;
 
 pub use data::{MeasurementSample, Measurements, Truth, TruthSample};
 pub use error::SimError;
+pub use online::{OnlineError, OnlineRun, StopOptions, add_offsets, sense_until_certain};
 pub use output::{create_output_dir, read_text, write_all_atomic, write_atomic};
 pub use procedure::{
     ControlRun, ControlStep, GraspSettings, Outcome, ProcedureError, ProcedureOptions, RandomGuess,

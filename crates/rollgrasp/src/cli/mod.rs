@@ -17,7 +17,10 @@ use clap::{Parser, Subcommand, ValueEnum};
 use std::io::Write;
 use std::process::ExitCode;
 
+mod antipodal;
+mod localize;
 mod simulate;
+mod track;
 
 /// Find and grasp a planar curved object by rolling two fingers on it.
 #[derive(Debug, Parser)]
@@ -35,12 +38,21 @@ struct Cli {
 enum Command {
     /// Simulate a scene's sensing phase; writes DIR/measurements.ron and DIR/truth.ron.
     Simulate(simulate::Args),
+    /// Localize the fingers at t_0 from a measurements file and the scene's shapes alone.
+    Localize(localize::Args),
+    /// List every antipodal pair of the scene's object.
+    Antipodal(antipodal::Args),
+    /// Localize online from samples streamed as JSON lines on stdin, one JSON line out per sample.
+    Track(track::Args),
 }
 
 /// Runs the subcommand.
 fn dispatch(command: &Command, ctx: &Context) -> anyhow::Result<Status> {
     match command {
         Command::Simulate(args) => simulate::run(args, ctx),
+        Command::Localize(args) => localize::run(args, ctx),
+        Command::Antipodal(args) => antipodal::run(args, ctx),
+        Command::Track(args) => track::run(args, ctx),
     }
 }
 

@@ -1,0 +1,265 @@
+//! `rollgrasp localize SCENE MEASUREMENTS`: where the fingers touched the object at `t_0`, from
+//! the measurements and the scene's shapes alone (CONTRACT sections 3 and 5).
+//!
+//! The scene is parsed but not validated: only its three shapes are built, so a scene whose
+//! fingers overlap or whose motion is invalid still localizes (a real hand's data need no
+//! simulated motion).
+
+use super::{Context, Status};
+use anyhow::Context as _;
+use rollgrasp::estimation::{
+    FusedOptions, Localization, LocalizeOptions, Localizer, NoiseModel, Sample, Strategy,
+    localize_fused,
+};
+use rollgrasp::geometry::Shape;
+use rollgrasp::sim::{Measurements, Scene};
+use std::path::{Path, PathBuf};
+
+/// How the minimum is searched for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum StrategyName {
+    /// Levenberg-Marquardt from one guess (`--guess`, or a seeded random one), as in the paper.
+    Single,
+    /// The best of `--starts` seeded random guesses.
+    Multi,
+    /// A grid search that cannot miss the answer's basin, then Levenberg-Marquardt.
+    Global,
+    /// As `global`, with the measured finger offsets as two more equations per sample (needs
+    /// an `offset` in every sample).
+    Fused,
+}
+
+/// Search settings shared by `localize` and `track`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct SearchArgs {
+    /// Search strategy; default `fused` when every sample has an offset, else `global`.
+    #[arg(long, value_enum)]
+    pub strategy: Option<StrategyName>,
+    /// `multi`: number of random starts.
+    #[arg(long, default_value_t = 20, value_name = "N")]
+    pub starts: usize,
+    /// `single` / `multi`: seed of the random starts.
+    #[arg(long, default_value_t = 0, value_name = "S")]
+    pub seed: u64,
+    /// `single`: the initial guess `S0,S0_BAR` (random when absent).
+    #[arg(long, value_name = "S0,S0_BAR", value_parser = parse_pair)]
+    pub guess: Option<(f64, f64)>,
+    /// Standard deviation of the tactile readings (arc length), for the uncertainty; 0 =
+    /// estimate it from the residuals.
+    #[arg(long, default_value_t = 0.0, value_name = "SIGMA")]
+    pub noise_u: f64,
+    /// Standard deviation of the finger rotations (radians).
+    #[arg(long, default_value_t = 0.0, value_name = "SIGMA")]
+    pub noise_theta: f64,
+    /// Standard deviation of each offset coordinate (length), for `fused`.
+    #[arg(long, default_value_t = 0.0, value_name = "SIGMA")]
+    pub noise_offset: f64,
+}
+
+/// Arguments of `localize`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The scene file (RON): only its shapes are used.
+    pub scene: PathBuf,
+    /// The measurements file (RON, as `simulate` writes it).
+    pub measurements: PathBuf,
+    #[command(flatten)]
+    pub search: SearchArgs,
+}
+
+fn parse_pair(text: &str) -> Result<(f64, f64), String> {
+    let (a, b) = text
+        .split_once(',')
+        .ok_or_else(|| format!("expected two numbers `S0,S0_BAR`, got `{text}`"))?;
+    let num = |s: &str| {
+        s.trim()
+            .parse::<f64>()
+            .map_err(|e| format!("`{s}` is not a number: {e}"))
+    };
+    Ok((num(a)?, num(b)?))
+}
+
+/// The object and the two fingers of a scene file, parsed leniently (see the module docs).
+pub struct Shapes {
+    /// The object.
+    pub object: Shape,
+    /// Finger 1.
+    pub finger: Shape,
+    /// Finger 2.
+    pub finger_bar: Shape,
+}
+
+/// Parses `path` as a scene without validating anything but its shapes, and builds them.
+pub fn load_shapes(path: &Path) -> anyhow::Result<Shapes> {
+    let scene = Scene::load_unvalidated(path)?;
+    let origin = path.display();
+    let build = |field: &str, spec: &rollgrasp::geometry::ShapeSpec| {
+        spec.build()
+            .with_context(|| format!("{origin}: field {field}"))
+    };
+    Ok(Shapes {
+        object: build("object", &scene.object)?,
+        finger: build("fingers.0", &scene.fingers.0)?,
+        finger_bar: build("fingers.1", &scene.fingers.1)?,
+    })
+}
+
+/// The strategy named on the command line, and whether the offsets are used.
+pub fn strategy(search: &SearchArgs, all_offsets: bool) -> (Strategy, bool) {
+    let name = search.strategy.unwrap_or(if all_offsets {
+        StrategyName::Fused
+    } else {
+        StrategyName::Global
+    });
+    match name {
+        StrategyName::Single => (
+            Strategy::SingleStart {
+                guess: search.guess,
+                seed: search.seed,
+            },
+            false,
+        ),
+        StrategyName::Multi => (
+            Strategy::MultiStart {
+                starts: search.starts,
+                seed: search.seed,
+            },
+            false,
+        ),
+        StrategyName::Global => (Strategy::Global, false),
+        StrategyName::Fused => (Strategy::Global, true),
+    }
+}
+
+/// The localization options of the command-line flags.
+pub fn options(search: &SearchArgs) -> LocalizeOptions {
+    LocalizeOptions {
+        noise: NoiseModel {
+            u: search.noise_u,
+            theta: search.noise_theta,
+        },
+        ..LocalizeOptions::default()
+    }
+}
+
+/// Localizes `samples` (each with its optional offset) as the flags say.
+pub fn localize_samples(
+    shapes: &Shapes,
+    samples: &[Sample],
+    offsets: &[Option<(f64, f64)>],
+    search: &SearchArgs,
+) -> anyhow::Result<(Localization, &'static str)> {
+    let all_offsets = !offsets.is_empty() && offsets.iter().all(Option::is_some);
+    let (strategy, fused) = strategy(search, all_offsets);
+    let options = options(search);
+    if fused {
+        let Some(offsets) = offsets.iter().copied().collect::<Option<Vec<_>>>() else {
+            let missing = offsets.iter().position(Option::is_none).unwrap_or(0);
+            anyhow::bail!(
+                "strategy fused needs an offset in every sample; sample {missing} has none"
+            );
+        };
+        let fused_options = FusedOptions {
+            offset_noise: search.noise_offset,
+        };
+        let found = localize_fused(
+            &shapes.object,
+            &shapes.finger,
+            &shapes.finger_bar,
+            samples,
+            &offsets,
+            &fused_options,
+            &options,
+        )?;
+        return Ok((found, "fused"));
+    }
+    let name = match strategy {
+        Strategy::SingleStart { .. } => "single",
+        Strategy::MultiStart { .. } => "multi",
+        _ => "global",
+    };
+    let found = Localizer::new(options)?.localize(
+        &shapes.object,
+        &shapes.finger,
+        &shapes.finger_bar,
+        samples,
+        &strategy,
+    )?;
+    Ok((found, name))
+}
+
+/// The measurements file's samples as the estimation layer's, and their offsets.
+pub fn split_samples(m: &Measurements) -> (Vec<Sample>, Vec<Option<(f64, f64)>>) {
+    m.samples
+        .iter()
+        .map(|s| {
+            (
+                Sample {
+                    t: s.t,
+                    u: s.u,
+                    u_bar: s.u_bar,
+                    theta: s.theta,
+                    theta_bar: s.theta_bar,
+                },
+                s.offset,
+            )
+        })
+        .unzip()
+}
+
+/// The contract's JSON of a localization, with a few extras (`equivalent`, `std`, `strategy`,
+/// `warnings`).
+pub fn to_json(found: &Localization, strategy: &str) -> serde_json::Value {
+    serde_json::json!({
+        "s0": found.s0,
+        "s0_bar": found.s0_bar,
+        "cost": found.cost,
+        "perimeter": found.perimeter,
+        "solutions": found.solutions.iter().map(|p| serde_json::json!({
+            "s0": p.s0, "s0_bar": p.s0_bar, "cost": p.cost,
+        })).collect::<Vec<_>>(),
+        "equivalent": found.equivalent,
+        "std": found.std.map(|(a, b)| [a, b]),
+        "strategy": strategy,
+        "warnings": found.warnings.iter().map(ToString::to_string).collect::<Vec<_>>(),
+    })
+}
+
+fn to_text(found: &Localization, strategy: &str) -> String {
+    let mut out = format!(
+        "s0 = {:.9}, s0_bar = {:.9} (perimeter {:.9}, cost {:.3e}, strategy {strategy})\n",
+        found.s0, found.s0_bar, found.perimeter, found.cost
+    );
+    if let Some((a, b)) = found.std {
+        out += &format!("1-sigma: {a:.3e}, {b:.3e}\n");
+    }
+    out += &format!(
+        "{} solution(s), the first {} equally good:\n",
+        found.solutions.len(),
+        found.equivalent
+    );
+    for (i, p) in found.solutions.iter().enumerate() {
+        out += &format!(
+            "  {:>3}  s0 = {:.9}  s0_bar = {:.9}  cost = {:.3e}\n",
+            i + 1,
+            p.s0,
+            p.s0_bar,
+            p.cost
+        );
+    }
+    out
+}
+
+/// Runs `localize`.
+pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
+    let shapes = load_shapes(&args.scene)?;
+    let measurements = Measurements::load(&args.measurements)?;
+    let (samples, offsets) = split_samples(&measurements);
+    let (found, strategy) = localize_samples(&shapes, &samples, &offsets, &args.search)
+        .with_context(|| format!("localizing {}", args.measurements.display()))?;
+    for w in &found.warnings {
+        ctx.warn(w);
+    }
+    ctx.result(|| to_text(&found, strategy), &to_json(&found, strategy))?;
+    Ok(Status::Success)
+}

@@ -1,0 +1,137 @@
+//! `rollgrasp track SCENE`: the online localizer for a real hand's sensor stream.
+//!
+//! Reads one JSON object per line on stdin with the fields of a measurements sample (`t`, `u`,
+//! `u_bar`, `theta`, `theta_bar`, optionally `offset` as `[x, y]` or `null`) and prints one
+//! JSON line per accepted sample on stdout, flushed at once: `samples`, `t`, `s0`, `s0_bar`,
+//! `std`, `certain`, and `alternatives`, `fused`, `global`, `update_us`. Before three samples
+//! (or while no finger has rolled) the estimate fields are `null`. A malformed line, or a
+//! sample the localizer refuses (a time that does not increase, a non-finite value), is
+//! reported on stderr with its line number and skipped. The output is JSON lines whatever
+//! `--format` says.
+
+use super::{Context, Status};
+use anyhow::Context as _;
+use rollgrasp::estimation::{
+    FusedOptions, LocalizeOptions, NoiseModel, OnlineLocalizer, OnlineOptions, Sample,
+};
+use rollgrasp::sim::Scene;
+use serde::Deserialize;
+use std::io::{BufRead, Write};
+use std::path::PathBuf;
+
+/// Arguments of `track`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The scene file (RON): its shapes, and its sensing noise as the default noise model.
+    pub scene: PathBuf,
+    /// The 1-sigma uncertainty (arc length) below which the answer counts as certain.
+    #[arg(long, default_value_t = 0.01, value_name = "TOL")]
+    pub tol: f64,
+    /// After certification, repeat the global search every N updates.
+    #[arg(long, default_value_t = rollgrasp::estimation::online::DEFAULT_RECHECK_EVERY, value_name = "N")]
+    pub recheck: usize,
+    /// Standard deviation of the tactile readings (default: the scene's `sensing.noise.u`).
+    #[arg(long, value_name = "SIGMA")]
+    pub noise_u: Option<f64>,
+    /// Standard deviation of the finger rotations (default: the scene's `sensing.noise.theta`).
+    #[arg(long, value_name = "SIGMA")]
+    pub noise_theta: Option<f64>,
+    /// Standard deviation of each offset coordinate (0 = unknown).
+    #[arg(long, value_name = "SIGMA")]
+    pub noise_offset: Option<f64>,
+    /// Ignore the offsets even when every sample has one.
+    #[arg(long)]
+    pub no_offsets: bool,
+}
+
+/// One input line.
+#[derive(Debug, Deserialize)]
+struct Line {
+    t: f64,
+    u: f64,
+    u_bar: f64,
+    theta: f64,
+    theta_bar: f64,
+    #[serde(default)]
+    offset: Option<[f64; 2]>,
+}
+
+/// Runs `track`.
+pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
+    let scene = Scene::load_unvalidated(&args.scene)?;
+    let shapes = super::localize::load_shapes(&args.scene)?;
+    let noise = &scene.sensing.noise;
+    let options = OnlineOptions {
+        tolerance: args.tol,
+        recheck_every: args.recheck,
+        use_offsets: !args.no_offsets,
+        localize: LocalizeOptions {
+            noise: NoiseModel {
+                u: args.noise_u.unwrap_or(noise.u),
+                theta: args.noise_theta.unwrap_or(noise.theta),
+            },
+            ..LocalizeOptions::default()
+        },
+        fused: FusedOptions {
+            offset_noise: args.noise_offset.unwrap_or(0.0),
+        },
+        ..OnlineOptions::default()
+    };
+    let mut online =
+        OnlineLocalizer::new(&shapes.object, &shapes.finger, &shapes.finger_bar, options)
+            .with_context(|| format!("{}: cannot track this object", args.scene.display()))?;
+    let stdin = std::io::stdin();
+    let mut stdout = std::io::stdout().lock();
+    for (index, line) in stdin.lock().lines().enumerate() {
+        let number = index + 1;
+        let line = line.with_context(|| format!("reading stdin line {number}"))?;
+        if line.trim().is_empty() {
+            continue;
+        }
+        let parsed: Line = match serde_json::from_str(&line) {
+            Ok(p) => p,
+            Err(e) => {
+                ctx.warn(format_args!("stdin line {number}: skipped: {e}"));
+                continue;
+            }
+        };
+        let sample = Sample {
+            t: parsed.t,
+            u: parsed.u,
+            u_bar: parsed.u_bar,
+            theta: parsed.theta,
+            theta_bar: parsed.theta_bar,
+        };
+        let update = match online.push(sample, parsed.offset.map(|[x, y]| (x, y))) {
+            Ok(u) => u,
+            Err(e) => {
+                ctx.warn(format_args!("stdin line {number}: skipped: {e}"));
+                continue;
+            }
+        };
+        let e = update.estimate;
+        let json = serde_json::json!({
+            "samples": update.samples,
+            "t": sample.t,
+            "s0": e.map(|e| e.s0),
+            "s0_bar": e.map(|e| e.s0_bar),
+            "std": e.and_then(|e| e.std).map(|(a, b)| [a, b]),
+            "certain": update.certain,
+            "alternatives": e.map(|e| e.alternatives),
+            "fused": e.map(|e| e.fused),
+            "global": update.global,
+            "update_us": update.elapsed.as_secs_f64() * 1e6,
+        });
+        let mut text = serde_json::to_string(&json).context("formatting JSON")?;
+        text.push('\n');
+        match stdout
+            .write_all(text.as_bytes())
+            .and_then(|()| stdout.flush())
+        {
+            // The reader went away: nothing more to say.
+            Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => return Ok(Status::Success),
+            other => other.context("writing to stdout")?,
+        }
+    }
+    Ok(Status::Success)
+}

@@ -210,7 +210,8 @@ impl Scene {
             }
         }
         let n = sensing.intervals();
-        if !(n >= 2.0) {
+        // `n` is not NaN: duration and interval are finite and positive here.
+        if n < 2.0 {
             return Err(invalid(
                 "sensing",
                 format!(

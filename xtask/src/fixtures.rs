@@ -191,7 +191,7 @@ pub fn definitions() -> Vec<Definition> {
                     Profile::Constant(-0.3),
                 ),
                 exact_sensing(2.0, 0.125),
-                    ),
+            ),
         },
         Definition {
             about: "A parallel gripper (finger 1 pinned, finger 2 sliding on the x-axis) \
@@ -212,7 +212,7 @@ pub fn definitions() -> Vec<Definition> {
                     omega_bar: Profile::Constant(0.5),
                 },
                 exact_sensing(2.0, 0.1),
-                    ),
+            ),
         },
         Definition {
             about: "Time-varying rates: a Sine for finger 1 and Steps for finger 2 (samples \
@@ -239,7 +239,7 @@ pub fn definitions() -> Vec<Definition> {
                     Profile::Constant(-0.4),
                 ),
                 exact_sensing(3.0, 0.25),
-                    ),
+            ),
         },
     ]
 }
@@ -413,9 +413,15 @@ mod tests {
         let defs = definitions();
         let names: Vec<&str> = defs.iter().map(|d| d.scene.name.as_str()).collect();
         assert!(names.contains(&"figure6"));
-        assert!(defs.iter().any(|d| matches!(d.scene.object, ShapeSpec::Ellipse { .. })));
+        assert!(
+            defs.iter()
+                .any(|d| matches!(d.scene.object, ShapeSpec::Ellipse { .. }))
+        );
         assert!(defs.iter().any(|d| d.scene.sensing.noise.u > 0.0));
-        assert!(defs.iter().any(|d| matches!(d.scene.motion, Motion::Gripper { .. })));
+        assert!(
+            defs.iter()
+                .any(|d| matches!(d.scene.motion, Motion::Gripper { .. }))
+        );
         let uses = |f: fn(&Profile) -> bool| {
             defs.iter().any(|d| {
                 let m = &d.scene.motion;

@@ -51,9 +51,14 @@ fn fixtures(check: bool) -> ExitCode {
 fn proptest(cases: Option<u32>) -> ExitCode {
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
     let mut command = std::process::Command::new(cargo);
-    command
-        .current_dir(xtask::workspace_root())
-        .args(["test", "--release", "-p", "rollgrasp-kinematics", "--test", "eq10"]);
+    command.current_dir(xtask::workspace_root()).args([
+        "test",
+        "--release",
+        "-p",
+        "rollgrasp-kinematics",
+        "--test",
+        "eq10",
+    ]);
     if let Some(n) = cases {
         command.env("PROPTEST_CASES", n.to_string());
     }

@@ -55,7 +55,11 @@ fn simulate_writes_the_fixtures_data() {
         ("truth.ron", "figure6.truth.ron"),
     ] {
         let got = std::fs::read_to_string(out_dir.join(written)).expect("written");
-        assert_eq!(got, without_preamble(&root().join("fixtures").join(fixture)), "{written}");
+        assert_eq!(
+            got,
+            without_preamble(&root().join("fixtures").join(fixture)),
+            "{written}"
+        );
     }
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.contains("19 samples"), "{stdout}");
@@ -65,14 +69,28 @@ fn simulate_writes_the_fixtures_data() {
 fn json_format_prints_one_document_and_nothing_else() {
     let tmp = tempfile::tempdir().expect("tempdir");
     let out_arg = tmp.path().to_str().expect("utf-8 path");
-    let out = rollgrasp(&["--format", "json", "simulate", "fixtures/ellipse.ron", "--out", out_arg]);
+    let out = rollgrasp(&[
+        "--format",
+        "json",
+        "simulate",
+        "fixtures/ellipse.ron",
+        "--out",
+        out_arg,
+    ]);
     assert_eq!(code(&out), 0, "{}", stderr(&out));
     let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("stdout is JSON");
     assert_eq!(json["samples"], 17);
     assert_eq!(json["scene"], "ellipse");
     assert!(json["warnings"].as_array().expect("warnings").is_empty());
     // The global flag also works after the subcommand.
-    let out = rollgrasp(&["simulate", "fixtures/ellipse.ron", "--out", out_arg, "--format", "json"]);
+    let out = rollgrasp(&[
+        "simulate",
+        "fixtures/ellipse.ron",
+        "--out",
+        out_arg,
+        "--format",
+        "json",
+    ]);
     assert_eq!(code(&out), 0, "{}", stderr(&out));
     serde_json::from_slice::<serde_json::Value>(&out.stdout).expect("stdout is JSON");
 }
@@ -85,7 +103,11 @@ fn bad_input_exits_1_naming_the_file_and_position() {
 
     let out = rollgrasp(&["simulate", "fixtures/no-such-scene.ron", "--out", out_arg]);
     assert_eq!(code(&out), 1);
-    assert!(stderr(&out).contains("fixtures/no-such-scene.ron"), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("fixtures/no-such-scene.ron"),
+        "{}",
+        stderr(&out)
+    );
 
     let scene = tmp.path().join("typo.ron");
     let text = std::fs::read_to_string(root().join("fixtures/figure6.ron")).expect("fixture");
@@ -94,15 +116,29 @@ fn bad_input_exits_1_naming_the_file_and_position() {
     let out = rollgrasp(&["simulate", scene_arg, "--out", out_arg]);
     assert_eq!(code(&out), 1);
     let message = stderr(&out);
-    let line = text.lines().position(|l| l.contains("seed: 1")).expect("line") + 1;
-    assert!(message.contains(&format!("{scene_arg}:{line}:")), "{message}");
+    let line = text
+        .lines()
+        .position(|l| l.contains("seed: 1"))
+        .expect("line")
+        + 1;
+    assert!(
+        message.contains(&format!("{scene_arg}:{line}:")),
+        "{message}"
+    );
     assert!(message.contains("seeed"), "{message}");
 
-    std::fs::write(&scene, text.replace("interval: 0.16666666666666666", "interval: -1.0"))
-        .expect("write");
+    std::fs::write(
+        &scene,
+        text.replace("interval: 0.16666666666666666", "interval: -1.0"),
+    )
+    .expect("write");
     let out = rollgrasp(&["simulate", scene_arg, "--out", out_arg]);
     assert_eq!(code(&out), 1);
-    assert!(stderr(&out).contains("sensing.interval"), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("sensing.interval"),
+        "{}",
+        stderr(&out)
+    );
     assert!(!out_dir.exists(), "nothing is created for a bad scene");
 }
 
@@ -133,7 +169,10 @@ fn a_failing_motion_exits_1_naming_time_and_finger_and_writes_nothing() {
     assert!(message.contains("t = "), "{message}");
     assert!(message.contains("finger"), "{message}");
     assert_eq!(listing(&out_dir), ["truth.ron"]);
-    assert_eq!(std::fs::read_to_string(out_dir.join("truth.ron")).expect("old"), "old");
+    assert_eq!(
+        std::fs::read_to_string(out_dir.join("truth.ron")).expect("old"),
+        "old"
+    );
 }
 
 #[test]
@@ -161,7 +200,14 @@ fn bad_usage_exits_2() {
         &["simulate"][..],
         &["simulate", "fixtures/figure6.ron"][..],
         &["simulate", "fixtures/figure6.ron", "--out", "x", "--bogus"][..],
-        &["--format", "xml", "simulate", "fixtures/figure6.ron", "--out", "x"][..],
+        &[
+            "--format",
+            "xml",
+            "simulate",
+            "fixtures/figure6.ron",
+            "--out",
+            "x",
+        ][..],
     ] {
         let out = rollgrasp(args);
         assert_eq!(code(&out), 2, "{args:?}: {}", stderr(&out));

@@ -55,7 +55,11 @@ fn every_fixture_satisfies_equation_10_to_1e_12() {
                 );
             }
             // Rolling without slipping: arc lengths on finger and object match.
-            assert!((k.s - first.s + (k.u - first.u)).abs() < 1e-12, "{}", scene.name);
+            assert!(
+                (k.s - first.s + (k.u - first.u)).abs() < 1e-12,
+                "{}",
+                scene.name
+            );
             assert!((k.s_bar - first.s_bar + (k.u_bar - first.u_bar)).abs() < 1e-12);
         }
     }
@@ -75,10 +79,18 @@ fn exact_measurements_are_the_wrapped_truth() {
             // Six standard deviations (zero for exact sensors), measured the short way.
             let du = rollgrasp_geometry::periodic_distance(x.u, y.u, l);
             let du_bar = rollgrasp_geometry::periodic_distance(x.u_bar, y.u_bar, l_bar);
-            assert!(du <= 6.0 * sigma.u && du_bar <= 6.0 * sigma.u, "{}: {k}", scene.name);
+            assert!(
+                du <= 6.0 * sigma.u && du_bar <= 6.0 * sigma.u,
+                "{}: {k}",
+                scene.name
+            );
             let bound = if k == 0 { 0.0 } else { 6.0 * sigma.theta };
             assert!((x.theta - y.theta).abs() <= bound, "{}: {k}", scene.name);
-            assert!((x.theta_bar - y.theta_bar).abs() <= bound, "{}: {k}", scene.name);
+            assert!(
+                (x.theta_bar - y.theta_bar).abs() <= bound,
+                "{}: {k}",
+                scene.name
+            );
             if sigma.u == 0.0 {
                 assert_eq!(x.u, wrap(y.u, l));
                 assert_eq!(x.u_bar, wrap(y.u_bar, l_bar));

@@ -36,13 +36,7 @@ fn replace(text: &str, from: &str, to: &str) -> String {
 /// with `file:line:column:`.
 fn parse_error(text: &str) -> (usize, usize, String) {
     match Scene::parse_ron_str(text, "scenes/s.ron") {
-        Err(
-            e @ SimError::Parse {
-                line,
-                column,
-                ..
-            },
-        ) => {
+        Err(e @ SimError::Parse { line, column, .. }) => {
             let msg = e.to_string();
             assert!(
                 msg.starts_with(&format!("scenes/s.ron:{line}:{column}: ")),
@@ -89,7 +83,10 @@ fn writing_and_reading_back_gives_the_same_scene() {
         let scene = Scene::from_ron_str(text, "s").expect("valid");
         let written = scene.to_ron_string().expect("formats");
         assert!(written.starts_with("Scene(\n    name: "), "{written}");
-        assert_eq!(Scene::from_ron_str(&written, "again").expect("reads"), scene);
+        assert_eq!(
+            Scene::from_ron_str(&written, "again").expect("reads"),
+            scene
+        );
     }
     // The contract's own layout is what we write, line for line.
     let scene = Scene::from_ron_str(CONTRACT_EXAMPLE, "s").expect("valid");
@@ -98,7 +95,10 @@ fn writing_and_reading_back_gives_the_same_scene() {
         "    initial: (s: 2.44, s_bar: 6.41, u: 0.0, u_bar: 0.0, theta_object: 0.0),",
         "    fingers: (Disk(radius: 0.4), Disk(radius: 0.4)),",
     ] {
-        assert!(written.lines().any(|l| l == line), "{line} not in\n{written}");
+        assert!(
+            written.lines().any(|l| l == line),
+            "{line} not in\n{written}"
+        );
     }
 }
 
@@ -180,9 +180,17 @@ fn semantic_error(text: &str) -> String {
 #[test]
 fn semantic_errors_name_the_field() {
     let cases = [
-        ("Ellipse(a: 2.0, b: 1.2)", "Ellipse(a: 2.0, b: -1.2)", "object"),
+        (
+            "Ellipse(a: 2.0, b: 1.2)",
+            "Ellipse(a: 2.0, b: -1.2)",
+            "object",
+        ),
         ("Disk(radius: 0.4)", "Disk(radius: 0.0)", "fingers.0"),
-        ("Ellipse(a: 0.5, b: 0.3)", "ClosedSpline(points: [(0.0, 0.0), (1.0, 0.0)])", "fingers.1"),
+        (
+            "Ellipse(a: 0.5, b: 0.3)",
+            "ClosedSpline(points: [(0.0, 0.0), (1.0, 0.0)])",
+            "fingers.1",
+        ),
         ("duration: 2.0", "duration: 0.0", "sensing.duration"),
         ("duration: 2.0", "duration: inf", "sensing.duration"),
         ("interval: 0.25", "interval: -0.25", "sensing.interval"),
@@ -191,9 +199,21 @@ fn semantic_errors_name_the_field() {
         ("u: 0.001", "u: -0.001", "sensing.noise.u"),
         ("theta: 0.002", "theta: inf", "sensing.noise.theta"),
         ("s: 1.0", "s: NaN", "initial.s"),
-        ("u_bar: 0.2", "u_bar: 0.2, theta_object: -inf", "initial.theta_object"),
-        ("Steps([(1.0, 0.5), (2.0, -0.3)])", "Steps([(1.0, 0.5), (0.0, -0.3)])", "motion.omega_bar.Steps[1].duration"),
-        ("Steps([(1.0, 0.5), (2.0, -0.3)])", "Steps([])", "motion.omega_bar"),
+        (
+            "u_bar: 0.2",
+            "u_bar: 0.2, theta_object: -inf",
+            "initial.theta_object",
+        ),
+        (
+            "Steps([(1.0, 0.5), (2.0, -0.3)])",
+            "Steps([(1.0, 0.5), (0.0, -0.3)])",
+            "motion.omega_bar.Steps[1].duration",
+        ),
+        (
+            "Steps([(1.0, 0.5), (2.0, -0.3)])",
+            "Steps([])",
+            "motion.omega_bar",
+        ),
         ("mean: 0.5", "mean: NaN", "motion.omega.mean"),
     ];
     for (from, to, field) in cases {
@@ -212,9 +232,15 @@ fn the_number_of_intervals_rounds_half_away_from_zero() {
     };
     let times = scene("1.25").expect("valid").sensing.sample_times();
     assert_eq!(times, vec![0.0, 0.5, 1.0, 1.5]);
-    assert_eq!(scene("0.75").expect("valid").sensing.sample_times().len(), 3);
+    assert_eq!(
+        scene("0.75").expect("valid").sensing.sample_times().len(),
+        3
+    );
     let msg = scene("0.7").expect_err("one interval").to_string();
-    assert!(msg.contains("sensing") && msg.contains("at least 2"), "{msg}");
+    assert!(
+        msg.contains("sensing") && msg.contains("at least 2"),
+        "{msg}"
+    );
 }
 
 #[test]

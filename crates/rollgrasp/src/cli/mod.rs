@@ -19,7 +19,9 @@ use std::process::ExitCode;
 
 mod antipodal;
 mod localize;
+mod run;
 mod simulate;
+mod study;
 mod track;
 
 /// Find and grasp a planar curved object by rolling two fingers on it.
@@ -44,6 +46,14 @@ enum Command {
     Antipodal(antipodal::Args),
     /// Localize online from samples streamed as JSON lines on stdin, one JSON line out per sample.
     Track(track::Args),
+    /// A Monte Carlo study over random scenes (tables and figures in DIR); `study merge`
+    /// combines the shards of one.
+    Study(study::Args),
+    /// The whole procedure on a scene: sense, localize, roll to an antipodal grasp, check it;
+    /// writes DIR/report.json and the figures. Exit 3 when the grasp check fails.
+    Run(run::Args),
+    /// `run` on the built-in scene of the paper's Figure 6.
+    Demo(run::DemoArgs),
 }
 
 /// Runs the subcommand.
@@ -53,6 +63,9 @@ fn dispatch(command: &Command, ctx: &Context) -> anyhow::Result<Status> {
         Command::Localize(args) => localize::run(args, ctx),
         Command::Antipodal(args) => antipodal::run(args, ctx),
         Command::Track(args) => track::run(args, ctx),
+        Command::Study(args) => study::run(args, ctx),
+        Command::Run(args) => run::run(args, ctx),
+        Command::Demo(args) => run::demo(args, ctx),
     }
 }
 
@@ -71,7 +84,6 @@ pub enum Status {
     /// Everything worked: exit 0.
     Success,
     /// `run` / `demo` finished and wrote the report, but the grasp check failed: exit 3.
-    #[allow(dead_code)] // returned by `run` and `demo`, which come with a later issue
     GraspCheckFailed,
 }
 
@@ -108,7 +120,10 @@ impl Context {
             }
         };
         let mut stdout = std::io::stdout().lock();
-        match stdout.write_all(out.as_bytes()).and_then(|()| stdout.flush()) {
+        match stdout
+            .write_all(out.as_bytes())
+            .and_then(|()| stdout.flush())
+        {
             // A closed pipe (`| head`) is the reader's choice, not a failure.
             Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
             other => other.context("writing to stdout"),
@@ -133,7 +148,9 @@ impl Context {
 /// `eprintln!` panics when stderr is gone; a message we cannot show is not worth a panic.
 fn eprintln_safe(args: std::fmt::Arguments<'_>) {
     let mut stderr = std::io::stderr().lock();
-    let _ = stderr.write_fmt(args).and_then(|()| stderr.write_all(b"\n"));
+    let _ = stderr
+        .write_fmt(args)
+        .and_then(|()| stderr.write_all(b"\n"));
 }
 
 /// Parses the command line, runs the subcommand and turns the outcome into the exit code.
@@ -168,11 +185,19 @@ mod tests {
 
     #[test]
     fn format_is_global_and_text_by_default() {
-        let cli = Cli::try_parse_from(["rollgrasp", "simulate", "s.ron", "--out", "d"])
-            .expect("parses");
+        let cli =
+            Cli::try_parse_from(["rollgrasp", "simulate", "s.ron", "--out", "d"]).expect("parses");
         assert_eq!(cli.format, Format::Text);
-        let cli = Cli::try_parse_from(["rollgrasp", "--format", "json", "simulate", "s.ron", "--out", "d"])
-            .expect("parses");
+        let cli = Cli::try_parse_from([
+            "rollgrasp",
+            "--format",
+            "json",
+            "simulate",
+            "s.ron",
+            "--out",
+            "d",
+        ])
+        .expect("parses");
         assert_eq!(cli.format, Format::Json);
         let e = Cli::try_parse_from(["rollgrasp", "simulate", "s.ron"]).expect_err("no --out");
         assert_eq!(e.exit_code(), 2);

@@ -34,7 +34,12 @@ fn study(scene: &Scene, tol: f64, offsets: bool) -> Option<(usize, f64, bool, f6
     let options = StopOptions {
         tolerance: tol,
         offsets,
-        offset_noise: if offsets { OFFSET_NOISE } else { 0.0 },
+        // Exact scenes get exact offsets too.
+        offset_noise: if offsets && scene.sensing.noise.u > 0.0 {
+            OFFSET_NOISE
+        } else {
+            0.0
+        },
         ..StopOptions::default()
     };
     let run = sense_until_certain(scene, &scene.name, &options).ok()?;
@@ -133,7 +138,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "| scene | noise | tol | localization | samples to certain | seconds | error | mean update (us) | max update (us) |"
     );
     println!("|---|---|---|---|---|---|---|---|---|");
-    row("figure6", "none", 1e-3, &figure6);
+    row("figure6", "none (offsets exact)", 1e-3, &figure6);
     row(
         "figure6_noisy",
         "u 0.002, theta 0.001, offset 0.002",

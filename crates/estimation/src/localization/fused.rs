@@ -70,6 +70,8 @@ pub struct FusedProblem<'a> {
     /// Variance of the equation-(12) residuals from the noise model (0 when unknown).
     sigma12_sq: f64,
     noise: NoiseModel,
+    offset_noise: f64,
+    samples: Vec<Sample>,
 }
 
 fn unwrap(readings: impl Iterator<Item = f64>, period: f64) -> Vec<f64> {
@@ -154,6 +156,8 @@ impl<'a> FusedProblem<'a> {
             variance,
             sigma12_sq,
             noise: options.noise,
+            offset_noise: fused.offset_noise,
+            samples: samples.to_vec(),
         })
     }
 
@@ -211,6 +215,84 @@ impl<'a> FusedProblem<'a> {
         let d_s0 = -b1.curvature * rot90(o) - inv * dp(&b1, &p1);
         let d_s0_bar = inv * dp(&b2, &p2);
         (d_s0, d_s0_bar)
+    }
+
+    /// The residuals at `x` of the same problem (same weight) on perturbed data; `None` when
+    /// the perturbed data are refused.
+    fn residuals_for(
+        &self,
+        samples: &[Sample],
+        offsets: &[Vector2<f64>],
+        x: [f64; 2],
+    ) -> Option<Vec<f64>> {
+        let base = LocalizationProblem::new(self.object, self.finger, self.finger_bar, samples).ok()?;
+        let mut p = FusedProblem {
+            base,
+            u: unwrap(samples.iter().map(|s| s.u), self.finger.perimeter()),
+            u_bar: unwrap(samples.iter().map(|s| s.u_bar), self.finger_bar.perimeter()),
+            offsets: offsets.to_vec(),
+            samples: Vec::new(),
+            ..self.clone()
+        };
+        let mut out = vec![0.0; p.num_residuals()];
+        p.residuals(&x, &mut out);
+        Some(out)
+    }
+
+    /// `J^T dr/dm` for every noisy measurement `m` (readings, rotations after the first
+    /// sample, offset coordinates), by central differences of the residuals under a change of
+    /// the measurement, with the measurement's variance. Every residual depends on the shared
+    /// first readings and each offset residual on its sample's readings too, so the residuals
+    /// are correlated and the covariance must come from the measurements themselves.
+    fn measurement_terms(&self, x: [f64; 2], rows: &[[f64; 2]]) -> Vec<([f64; 2], f64)> {
+        const H: f64 = 1e-6;
+        let mut terms = Vec::new();
+        let mut push = |plus: Option<Vec<f64>>, minus: Option<Vec<f64>>, variance: f64| {
+            if let (Some(p), Some(m)) = (plus, minus) {
+                let mut v = [0.0; 2];
+                for (i, row) in rows.iter().enumerate() {
+                    let g = (p[i] - m[i]) / (2.0 * H);
+                    v[0] += row[0] * g;
+                    v[1] += row[1] * g;
+                }
+                terms.push((v, variance));
+            }
+        };
+        let (su2, st2) = (self.noise.u * self.noise.u, self.noise.theta * self.noise.theta);
+        for k in 0..self.samples.len() {
+            for field in 0..4 {
+                let variance = if field < 2 { su2 } else { st2 };
+                if variance == 0.0 || (field >= 2 && k == 0) {
+                    continue;
+                }
+                let shifted = |d: f64| {
+                    let mut samples = self.samples.clone();
+                    let s = &mut samples[k];
+                    match field {
+                        0 => s.u += d,
+                        1 => s.u_bar += d,
+                        2 => s.theta += d,
+                        _ => s.theta_bar += d,
+                    }
+                    self.residuals_for(&samples, &self.offsets, x)
+                };
+                push(shifted(H), shifted(-H), variance);
+            }
+        }
+        let so2 = self.offset_noise * self.offset_noise;
+        if so2 > 0.0 {
+            for k in 0..self.offsets.len() {
+                for axis in 0..2 {
+                    let shifted = |d: f64| {
+                        let mut offsets = self.offsets.clone();
+                        offsets[k][axis] += d;
+                        self.residuals_for(&self.samples, &offsets, x)
+                    };
+                    push(shifted(H), shifted(-H), so2);
+                }
+            }
+        }
+        terms
     }
 
     fn jacobian_rows(&self, s0: f64, s0_bar: f64) -> Vec<[f64; 2]> {
@@ -498,9 +580,9 @@ fn finish(
     }
 }
 
-/// First-order covariance: `A^-1 (J_12^T S_12 J_12 + w^2 sigma_o^2 J_o^T J_o) A^-1` with a noise
-/// model (the equation-(12) residuals share `u_0`, so `S_12` is not diagonal), else
-/// `sigma^2 A^-1` with `sigma^2` from the residuals.
+/// First-order covariance: the sandwich `A^-1 (sum_m sigma_m^2 J^T g_m g_m^T J) A^-1`,
+/// `A = J^T J`, `g_m` the change of the residuals per unit of measurement `m`, with a noise
+/// model; else `sigma^2 A^-1` with `sigma^2` estimated from the residuals.
 fn uncertainty(
     problem: &FusedProblem<'_>,
     best: &Placement,
@@ -530,30 +612,12 @@ fn uncertainty(
     if problem.variance == 0.0 {
         return Some(inv.map(|row| row.map(|v| v * variance)));
     }
-    let n = problem.base.num_equations();
-    // The offset block: each weighted offset residual has variance w^2 sigma_o^2 = sigma_12^2.
     let mut mid = [[0.0; 2]; 2];
-    for row in &rows[n..] {
+    for (v, variance) in problem.measurement_terms([best.s0, best.s0_bar], &rows) {
         for a in 0..2 {
             for b in 0..2 {
-                mid[a][b] += problem.variance * row[a] * row[b];
+                mid[a][b] += variance * v[a] * v[b];
             }
-        }
-    }
-    let s = problem
-        .base
-        .residual_covariance(best.s0, best.s0_bar, &problem.noise);
-    for a in 0..2 {
-        for b in 0..2 {
-            let mut acc = 0.0;
-            for i in 0..n {
-                let mut inner = 0.0;
-                for k in 0..n {
-                    inner += s[(i, k)] * rows[k][b];
-                }
-                acc += rows[i][a] * inner;
-            }
-            mid[a][b] += acc;
         }
     }
     let mut out = [[0.0; 2]; 2];

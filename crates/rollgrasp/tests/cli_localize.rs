@@ -163,15 +163,6 @@ fn text_output_is_the_default() {
     assert!(serde_json::from_str::<Value>(&text).is_err());
 }
 
-fn figure6_variant(from: &str, to: &str) -> tempfile::NamedTempFile {
-    let text = std::fs::read_to_string(root().join("fixtures/figure6.ron")).expect("fixture");
-    assert!(text.contains(from), "fixture changed: {from}");
-    let mut f = tempfile::NamedTempFile::new().expect("temp");
-    f.write_all(text.replace(from, to).as_bytes())
-        .expect("write");
-    f
-}
-
 #[test]
 fn only_the_shapes_of_the_scene_are_used() {
     // Fingers on the same spot, an empty Steps profile and a zero sampling interval: all
@@ -212,12 +203,6 @@ fn only_the_shapes_of_the_scene_are_used() {
 
 #[test]
 fn a_disk_cannot_be_localized_nor_give_antipodal_pairs() {
-    let f = figure6_variant(
-        "object: ClosedSpline(",
-        "object: Disk(radius: 1.5), unused: ClosedSpline(",
-    );
-    // An unknown field is a parse error; write a proper disk scene instead.
-    drop(f);
     let text = std::fs::read_to_string(root().join("fixtures/figure6.ron")).expect("fixture");
     let start = text.find("object:").expect("object");
     let end = start + text[start..].find("\n").expect("line end");
@@ -454,4 +439,71 @@ fn track_never_calls_an_ellipse_certain_without_offsets() {
         let v: Value = serde_json::from_str(line).expect("json");
         assert_eq!(v["certain"], false, "{v}");
     }
+}
+
+#[test]
+fn offsets_make_fused_the_default_and_leave_only_true_symmetries() {
+    let scene = rollgrasp::sim::Scene::load(root().join("fixtures/ellipse.ron")).expect("scene");
+    // The whole sensing phase with exact offsets (a tolerance no estimate reaches).
+    let options = rollgrasp::sim::StopOptions {
+        tolerance: 1e-300,
+        offsets: true,
+        ..rollgrasp::sim::StopOptions::default()
+    };
+    let run = rollgrasp::sim::sense_until_certain(&scene, "ellipse", &options).expect("runs");
+    assert!(!run.certain);
+    assert!(run.measurements.samples.iter().all(|s| s.offset.is_some()));
+    let mut f = tempfile::NamedTempFile::new().expect("temp");
+    f.write_all(run.measurements.to_ron_string().expect("ron").as_bytes())
+        .expect("write");
+    let path = f.path().to_str().expect("utf-8");
+    let v = json(&rollgrasp(&[
+        "--format",
+        "json",
+        "localize",
+        "fixtures/ellipse.ron",
+        path,
+    ]));
+    let l = check_contract(&v);
+    assert_eq!(v["strategy"], "fused");
+    assert_eq!(v["equivalent"], 2, "{v}");
+    let ((s, sb), _) = truth("ellipse");
+    for image in [(s, sb), (s + 0.5 * l, sb + 0.5 * l)] {
+        let found = v["solutions"].as_array().expect("solutions")[..2]
+            .iter()
+            .any(|p| {
+                let (a, b) = pair(p);
+                dist(a, image.0, l) < 1e-9 * l && dist(b, image.1, l) < 1e-9 * l
+            });
+        assert!(found, "{image:?} not in {v}");
+    }
+    // Forcing the plain search on the same file brings back all four.
+    let v = json(&rollgrasp(&[
+        "--format",
+        "json",
+        "localize",
+        "fixtures/ellipse.ron",
+        path,
+        "--strategy",
+        "global",
+    ]));
+    assert_eq!(v["equivalent"], 4, "{v}");
+    // And the stream with offsets becomes certain.
+    let input: String = run
+        .measurements
+        .samples
+        .iter()
+        .map(|m| {
+            let (x, y) = m.offset.expect("offset");
+            let line = serde_json::json!({"t": m.t, "u": m.u, "u_bar": m.u_bar,
+                "theta": m.theta, "theta_bar": m.theta_bar, "offset": [x, y]});
+            format!("{line}\n")
+        })
+        .collect();
+    let out = track("fixtures/ellipse.ron", &input, &["--tol", "0.001"]);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    let last: Value = serde_json::from_str(text.lines().last().expect("lines")).expect("json");
+    assert_eq!(last["certain"], true, "{last}");
+    assert_eq!(last["fused"], true);
 }

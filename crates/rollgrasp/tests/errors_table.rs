@@ -41,8 +41,7 @@ fn rows(doc: &str) -> Vec<Row> {
     let mut lines = doc.lines().skip_while(|l| !l.starts_with("| case |"));
     let header = lines.next().expect("docs/errors.md has a `| case |` table");
     assert_eq!(
-        header,
-        "| case | input | command | exit | message contains |",
+        header, "| case | input | command | exit | message contains |",
         "the table's columns changed; update this test"
     );
     lines
@@ -121,7 +120,11 @@ fn every_documented_bad_input_gives_the_documented_exit_status_and_message() {
                 }
             })
             .collect();
-        assert_eq!(args[0], "rollgrasp", "{}: commands start with rollgrasp", row.case);
+        assert_eq!(
+            args[0], "rollgrasp",
+            "{}: commands start with rollgrasp",
+            row.case
+        );
         let output = run(args[1..].to_vec(), &row.case);
         let stderr = String::from_utf8_lossy(&output.stderr);
         let code = output.status.code();
@@ -159,7 +162,8 @@ fn every_bad_input_file_is_in_the_table_and_every_named_file_exists() {
     let dir = root().join(BAD_INPUTS);
     for name in files_in(&dir) {
         assert!(
-            rows.iter().any(|r| r.command.contains(&format!("B/{name}"))),
+            rows.iter()
+                .any(|r| r.command.contains(&format!("B/{name}"))),
             "{name} in {BAD_INPUTS} is used by no row of docs/errors.md"
         );
     }

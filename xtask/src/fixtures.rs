@@ -370,11 +370,12 @@ pub fn check(root: &Path) -> Result<usize, FixtureError> {
         };
         if on_disk != file.contents.as_bytes() {
             let on_disk = String::from_utf8_lossy(&on_disk);
-            let line = first_difference(&on_disk, &file.contents);
-            return Err(FixtureError::Stale {
-                path: file.path.clone(),
-                line,
-            });
+            if let Some(line) = first_real_difference(&on_disk, &file.contents) {
+                return Err(FixtureError::Stale {
+                    path: file.path.clone(),
+                    line,
+                });
+            }
         }
     }
     if let Some(extra) = leftovers(root, &files)?.into_iter().next() {
@@ -383,17 +384,90 @@ pub fn check(root: &Path) -> Result<usize, FixtureError> {
     Ok(files.len())
 }
 
-/// The one-based number of the first line where `a` and `b` differ.
-fn first_difference(a: &str, b: &str) -> usize {
+/// Numbers that differ by less than this (relative to `max(1, |a|, |b|)`) are the same
+/// fixture value.
+///
+/// Generation is byte-for-byte deterministic for one build, but the last bits of a
+/// floating-point result can depend on the optimization level (LLVM may, for example, turn a
+/// `sin` and a `cos` of the same angle into one `sincos` call, or expand `powi` differently),
+/// so `cargo xtask` (dev profile) and `cargo test` (test profile) can disagree by an ulp. Such
+/// a file is not stale; any real change (a different scene, sample, model or layout) is far
+/// above this.
+pub const ROUNDING: f64 = 1e-12;
+
+/// The one-based line of the first real difference between `a` and `b`: text that differs,
+/// or a number that differs by more than [`ROUNDING`]; `None` when they agree.
+fn first_real_difference(a: &str, b: &str) -> Option<usize> {
     let mut la = a.split_inclusive('\n');
     let mut lb = b.split_inclusive('\n');
     let mut n = 1;
     loop {
         match (la.next(), lb.next()) {
-            (Some(x), Some(y)) if x == y => n += 1,
-            _ => return n,
+            (None, None) => return None,
+            (Some(x), Some(y)) if same_up_to_rounding(x, y) => n += 1,
+            _ => return Some(n),
         }
     }
+}
+
+/// A line cut into text and numbers: `(t: 0.5, u: -1e-3)` gives `"(t: "`, `0.5`, `", u: "`,
+/// `-0.001`, `")"`.
+#[derive(Debug, PartialEq)]
+enum Token<'a> {
+    Text(&'a str),
+    Number(f64),
+}
+
+fn tokens(line: &str) -> Vec<Token<'_>> {
+    let bytes = line.as_bytes();
+    let mut out = Vec::new();
+    let (mut i, mut text_start) = (0, 0);
+    while i < bytes.len() {
+        let after_word = i > 0 && (bytes[i - 1].is_ascii_alphanumeric() || bytes[i - 1] == b'_');
+        let digit_at = |j: usize| bytes.get(j).is_some_and(u8::is_ascii_digit);
+        let starts = !after_word && (digit_at(i) || (bytes[i] == b'-' && digit_at(i + 1)));
+        if !starts {
+            i += 1;
+            continue;
+        }
+        let mut j = i + 1;
+        while j < bytes.len() {
+            let c = bytes[j];
+            let exponent_sign = (c == b'-' || c == b'+') && matches!(bytes[j - 1], b'e' | b'E');
+            if c.is_ascii_digit() || c == b'.' || c == b'e' || c == b'E' || exponent_sign {
+                j += 1;
+            } else {
+                break;
+            }
+        }
+        if let Ok(x) = line[i..j].parse::<f64>() {
+            if text_start < i {
+                out.push(Token::Text(&line[text_start..i]));
+            }
+            out.push(Token::Number(x));
+            text_start = j;
+        }
+        i = j;
+    }
+    if text_start < line.len() {
+        out.push(Token::Text(&line[text_start..]));
+    }
+    out
+}
+
+fn same_up_to_rounding(a: &str, b: &str) -> bool {
+    if a == b {
+        return true;
+    }
+    let (ta, tb) = (tokens(a), tokens(b));
+    ta.len() == tb.len()
+        && ta.iter().zip(&tb).all(|pair| match pair {
+            (Token::Text(x), Token::Text(y)) => x == y,
+            (Token::Number(x), Token::Number(y)) => {
+                (x - y).abs() <= ROUNDING * 1f64.max(x.abs()).max(y.abs())
+            }
+            _ => false,
+        })
 }
 
 #[cfg(test)]
@@ -401,11 +475,36 @@ mod tests {
     use super::*;
 
     #[test]
-    fn first_difference_counts_lines_from_one() {
-        assert_eq!(first_difference("a\nb\nc\n", "a\nb\nd\n"), 3);
-        assert_eq!(first_difference("a\n", "b\n"), 1);
-        assert_eq!(first_difference("a\nb\n", "a\nb\nc\n"), 3);
-        assert_eq!(first_difference("a\nb", "a\nb\n"), 2);
+    fn numbers_may_differ_by_rounding_only() {
+        let line = "        (t: 0.5, u: 1.3801366764028997, u_bar: -2e-7, name: \"x1\"),\n";
+        let ulp = "        (t: 0.5, u: 1.3801366764029, u_bar: -2e-7, name: \"x1\"),\n";
+        assert!(same_up_to_rounding(line, ulp));
+        assert!(!same_up_to_rounding(
+            line,
+            &line.replace("1.38013667640", "1.38013667641")
+        ));
+        assert!(!same_up_to_rounding(line, &line.replace("-2e-7", "2e-7")));
+        assert!(!same_up_to_rounding(line, &line.replace("x1", "x2")));
+        assert!(!same_up_to_rounding(line, &line.replace("u_bar", "u_baz")));
+        assert!(!same_up_to_rounding(
+            line,
+            &line.replace("(t: 0.5, ", "(t: 0.5, t: 0.5, ")
+        ));
+        let file = format!("a\n{line}b\n");
+        assert_eq!(first_real_difference(&file, &format!("a\n{ulp}b\n")), None);
+        assert_eq!(
+            first_real_difference(&file, &format!("a\n{ulp}c\n")),
+            Some(3)
+        );
+        assert_eq!(first_real_difference(&file, &format!("a\n{ulp}")), Some(3));
+        assert_eq!(
+            tokens("(x: -1.5e-3)"),
+            vec![
+                Token::Text("(x: "),
+                Token::Number(-1.5e-3),
+                Token::Text(")")
+            ]
+        );
     }
 
     #[test]

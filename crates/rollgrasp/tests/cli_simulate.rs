@@ -42,6 +42,24 @@ fn listing(dir: &Path) -> Vec<String> {
     names
 }
 
+/// All numbers of a RON text, in order, and the text with every number replaced by `#`.
+fn numbers_and_shape(text: &str) -> (Vec<f64>, String) {
+    let mut numbers = Vec::new();
+    let mut shape = String::new();
+    for token in text.split_inclusive([' ', ',', '(', ')', '[', ']', '\n']) {
+        let end = token.trim_end_matches([' ', ',', '(', ')', '[', ']', '\n']);
+        match end.parse::<f64>() {
+            Ok(x) if !end.is_empty() => {
+                numbers.push(x);
+                shape.push('#');
+                shape.push_str(&token[end.len()..]);
+            }
+            _ => shape.push_str(token),
+        }
+    }
+    (numbers, shape)
+}
+
 #[test]
 fn simulate_writes_the_fixtures_data() {
     let tmp = tempfile::tempdir().expect("tempdir");
@@ -55,14 +73,44 @@ fn simulate_writes_the_fixtures_data() {
         ("truth.ron", "figure6.truth.ron"),
     ] {
         let got = std::fs::read_to_string(out_dir.join(written)).expect("written");
-        assert_eq!(
-            got,
-            without_preamble(&root().join("fixtures").join(fixture)),
-            "{written}"
+        let want = without_preamble(&root().join("fixtures").join(fixture));
+        // Same layout; the same numbers up to the last bits, which may depend on the build's
+        // optimization level (the fixtures come from `cargo xtask`, this binary from the test
+        // profile; see `xtask::fixtures::ROUNDING`).
+        let (got_numbers, got_shape) = numbers_and_shape(&got);
+        let (want_numbers, want_shape) = numbers_and_shape(&want);
+        assert_eq!(got_shape, want_shape, "{written}");
+        assert_eq!(got_numbers.len(), want_numbers.len());
+        assert!(
+            got_numbers.len() > 90,
+            "{written}: {} numbers",
+            got_numbers.len()
         );
+        for (a, b) in got_numbers.iter().zip(&want_numbers) {
+            assert!(
+                (a - b).abs() <= 1e-12 * a.abs().max(1.0),
+                "{written}: {a} vs {b}"
+            );
+        }
     }
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.contains("19 samples"), "{stdout}");
+
+    // One build gives the same bytes every time (noise included).
+    for scene in ["fixtures/figure6.ron", "fixtures/figure6_noisy.ron"] {
+        let runs: Vec<Vec<u8>> = ["a", "b"]
+            .iter()
+            .map(|sub| {
+                let dir = tmp.path().join(sub);
+                let out = rollgrasp(&["simulate", scene, "--out", dir.to_str().expect("utf-8")]);
+                assert_eq!(code(&out), 0, "{}", stderr(&out));
+                let mut bytes = std::fs::read(dir.join("measurements.ron")).expect("m");
+                bytes.extend(std::fs::read(dir.join("truth.ron")).expect("t"));
+                bytes
+            })
+            .collect();
+        assert_eq!(runs[0], runs[1], "{scene}");
+    }
 }
 
 #[test]

@@ -76,14 +76,12 @@ fn exact_measurements_are_the_wrapped_truth() {
         for (k, (x, y)) in m.samples.iter().zip(&truth.samples).enumerate() {
             assert_eq!(x.t, y.t);
             assert!((0.0..l).contains(&x.u) && (0.0..l_bar).contains(&x.u_bar));
-            // Six standard deviations (zero for exact sensors), measured the short way.
+            // Six standard deviations (zero for exact sensors, up to the rounding of the
+            // wrap), measured the short way.
             let du = rollgrasp_geometry::periodic_distance(x.u, y.u, l);
             let du_bar = rollgrasp_geometry::periodic_distance(x.u_bar, y.u_bar, l_bar);
-            assert!(
-                du <= 6.0 * sigma.u && du_bar <= 6.0 * sigma.u,
-                "{}: {k}",
-                scene.name
-            );
+            let bound_u = 6.0 * sigma.u + 1e-12;
+            assert!(du <= bound_u && du_bar <= bound_u, "{}: {k}", scene.name);
             let bound = if k == 0 { 0.0 } else { 6.0 * sigma.theta };
             assert!((x.theta - y.theta).abs() <= bound, "{}: {k}", scene.name);
             assert!(

@@ -37,7 +37,8 @@ fn too_few_samples_is_an_error() {
 fn non_finite_values_name_the_sample_and_field() {
     let scene = common::figure6();
     let clean = common::samples(&scene).expect("valid");
-    let cases: [(&str, fn(&mut Sample)); 5] = [
+    type Spoil = fn(&mut Sample);
+    let cases: [(&str, Spoil); 5] = [
         ("t", |s| s.t = f64::NAN),
         ("u", |s| s.u = f64::INFINITY),
         ("u_bar", |s| s.u_bar = f64::NAN),
@@ -321,4 +322,31 @@ fn nearly_disk_objects_and_little_rolling_are_flagged() {
     assert!(found.warnings.is_empty(), "{:?}", found.warnings);
     let (a, b) = found.std.expect("an uncertainty");
     assert!(a.is_finite() && b.is_finite());
+}
+
+#[test]
+fn same_answer_as_the_minpack_port() {
+    #[path = "lm_common/mod.rs"]
+    mod lm_common;
+    use rollgrasp_estimation::{LevenbergMarquardt, Workspace};
+
+    let scene = common::figure6();
+    let samples = common::samples(&scene).expect("valid");
+    let mut problem =
+        LocalizationProblem::new(&scene.object, &scene.finger, &scene.finger_bar, &samples)
+            .expect("problem");
+    for start in [(2.54, 6.31), (2.3, 6.6), (2.6, 6.2)] {
+        let mut x = [start.0, start.1];
+        let report = LevenbergMarquardt::new()
+            .minimize_in_place(&mut problem, &mut x, &mut Workspace::new())
+            .expect("solves");
+        assert!(report.termination.is_converged());
+        let (xm, cost, ok) = lm_common::Minpack::solve(problem.clone(), &[start.0, start.1]);
+        assert!(ok, "the MINPACK port failed from {start:?}");
+        assert!(cost < 1e-20 && report.final_cost < 1e-20);
+        for (a, b) in x.iter().zip(&xm) {
+            assert!((a - b).abs() < 1e-9, "from {start:?}: {x:?} vs {xm:?}");
+        }
+        assert!((x[0] - scene.s0).abs() < 1e-9 && (x[1] - scene.s0_bar).abs() < 1e-9);
+    }
 }

@@ -29,26 +29,10 @@ fn figure6_global_finds_the_truth() {
         &found.solutions,
         found.warnings
     );
-    for r in &found.reports {
-        eprintln!("{r:?}");
-    }
     let err = common::error_to_truth(&scene, found.s0, found.s0_bar);
     assert!(err <= 1e-9 * l, "error {err}");
     assert_eq!(found.equivalent, 1);
     assert!(found.cost < 1e-20, "cost {}", found.cost);
-    let t = std::time::Instant::now();
-    let mut loc = Localizer::new(LocalizeOptions::default()).expect("options");
-    for _ in 0..100 {
-        loc.localize(
-            &scene.object,
-            &scene.finger,
-            &scene.finger_bar,
-            &samples,
-            &Strategy::Global,
-        )
-        .expect("localizes");
-    }
-    eprintln!("rough time per Global: {:?}", t.elapsed() / 100);
 }
 
 /// Every symmetric equivalent of the truth is among the reported equivalents, each within
@@ -185,94 +169,4 @@ fn random_scenes_global_always_succeeds() {
         multi + scenes / 20 >= single,
         "single {single}, multi {multi}"
     );
-}
-
-fn cpu_ns() -> u64 {
-    std::fs::read_to_string("/proc/thread-self/schedstat")
-        .ok()
-        .and_then(|t| t.split_whitespace().next().and_then(|v| v.parse().ok()))
-        .unwrap_or(0)
-}
-
-#[test]
-fn timing_probe() {
-    use rollgrasp_estimation::{LeastSquaresProblem, LocalizationProblem};
-    let scene = common::figure6();
-    let samples = common::samples(&scene).expect("valid");
-    let t = cpu_ns();
-    let mut acc = 0.0;
-    for k in 0..100000 {
-        acc += scene.object.tangent_angle(k as f64 * 0.0001);
-    }
-    eprintln!("phi: {} ns ({acc})", (cpu_ns() - t) / 100000);
-    let t = cpu_ns();
-    for k in 0..100000 {
-        acc += scene.object.eval(k as f64 * 0.0001).angle;
-    }
-    eprintln!("eval: {} ns ({acc})", (cpu_ns() - t) / 100000);
-    let mut p = LocalizationProblem::new(&scene.object, &scene.finger, &scene.finger_bar, &samples)
-        .expect("ok");
-    let mut r = vec![0.0; 18];
-    let mut j = faer::Mat::<f64>::zeros(18, 2);
-    let t = cpu_ns();
-    for k in 0..10000 {
-        p.residuals(&[2.44 + k as f64 * 1e-6, 6.41], &mut r);
-        p.jacobian(&[2.44 + k as f64 * 1e-6, 6.41], j.as_mut());
-    }
-    eprintln!("r+J: {} ns", (cpu_ns() - t) / 10000);
-    let mut loc = Localizer::new(LocalizeOptions::default()).expect("options");
-    let t = cpu_ns();
-    for _ in 0..1000 {
-        loc.solve(
-            &mut p,
-            &Strategy::SingleStart {
-                guess: Some((2.5, 6.3)),
-                seed: 0,
-            },
-        )
-        .expect("ok");
-    }
-    eprintln!("single near: {} ns", (cpu_ns() - t) / 1000);
-    let t = cpu_ns();
-    let mut evals = 0;
-    for _ in 0..1000 {
-        let f = loc.solve(&mut p, &Strategy::Global).expect("ok");
-        evals = f
-            .reports
-            .iter()
-            .map(|r| r.residual_evaluations)
-            .sum::<usize>();
-    }
-    eprintln!("global: {} ns, {evals} evaluations", (cpu_ns() - t) / 1000);
-    let f = loc.solve(&mut p, &Strategy::Global).expect("ok");
-    for r in &f.reports {
-        eprintln!("{r:?}");
-    }
-    let f = loc
-        .solve(
-            &mut p,
-            &Strategy::SingleStart {
-                guess: Some((2.5, 6.3)),
-                seed: 0,
-            },
-        )
-        .expect("ok");
-    eprintln!("single: {:?}", f.reports);
-    let t = cpu_ns();
-    for _ in 0..1000 {
-        let _ = p.cost(2.44, 6.41);
-    }
-    eprintln!("cost: {} ns", (cpu_ns() - t) / 1000);
-    let t = cpu_ns();
-    for _ in 0..1000 {
-        let _ = p.residual_covariance(
-            2.44,
-            6.41,
-            &rollgrasp_estimation::NoiseModel {
-                u: 0.01,
-                theta: 0.01,
-            },
-        );
-    }
-    eprintln!("rescov: {} ns", (cpu_ns() - t) / 1000);
 }

@@ -44,15 +44,14 @@ pub(crate) struct GridScratch {
     /// `h` times the curvature, for Hermite interpolation at any shift.
     ext_phi: Vec<f64>,
     ext_hk: Vec<f64>,
-    /// `F~[j, i] = F_i(a_j) - d_i` and `G[l, i] = G_i(b_l)`, column-major `M x n`.
+    /// `[F~ | |F~_j|^2 | 1]` and `[-2 G | 1 | |G_l|^2]`, column-major `M x (n + 2)`, with
+    /// `F~[j, i] = F_i(a_j) - d_i` and `G[l, i] = G_i(b_l)`.
     f: Vec<f64>,
     g: Vec<f64>,
-    nf: Vec<f64>,
-    ng: Vec<f64>,
     /// The cost, column-major `M x M`: `cost[j + l M] = C(a_j, b_l)`.
     cost: Vec<f64>,
-    /// One column's "minimum along the column" flags.
-    flags: Vec<u8>,
+    /// The smallest cost of each column.
+    column_min: Vec<f64>,
 }
 
 /// Writes `out[j] = phi(a_j + delta) - phi(a_j)` for every node `a_j = j h` by cubic Hermite
@@ -82,13 +81,53 @@ fn shifted_angles(ext_phi: &[f64], ext_hk: &[f64], m: usize, h: f64, delta: f64,
     }
 }
 
-/// Evaluates the cost on the `m x m` grid and returns its local minima (each node compared
-/// with its 8 neighbours, periodically), cheapest first.
+/// The largest `|k(a_j + delta) - k(a_j)|` over the nodes, `k` interpolated linearly between
+/// nodes (`ext_hk` holds `h k`, so the result is divided by `h`).
+fn curvature_change(ext_hk: &[f64], m: usize, h: f64, delta: f64) -> f64 {
+    let q = delta / h;
+    let whole = q.floor();
+    let tau = q - whole;
+    let start = (whole as i64).rem_euclid(m as i64) as usize;
+    let k0 = &ext_hk[start..start + m];
+    let k1 = &ext_hk[start + 1..start + 1 + m];
+    let base = &ext_hk[..m];
+    let mut worst = 0.0f64;
+    for j in 0..m {
+        let shifted = (1.0 - tau) * k0[j] + tau * k1[j];
+        worst = worst.max((shifted - base[j]).abs());
+    }
+    worst / h
+}
+
+/// The grid's local minima and the band half-width of the module documentation.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct GridSearch {
+    /// Local minima (each node below its 8 neighbours, periodically), cheapest first.
+    pub(crate) minima: Vec<GridMinimum>,
+    /// Bound on `|r(x) - r(node)|` for the node nearest to any `x`.
+    pub(crate) band: f64,
+}
+
+/// Evaluates the cost on the `m x m` grid and returns all its local minima, cheapest first.
 pub(crate) fn grid_minima(
     problem: &LocalizationProblem<'_>,
     m: usize,
     scratch: &mut GridScratch,
 ) -> Vec<GridMinimum> {
+    grid_search(problem, m, None, scratch).minima
+}
+
+/// Evaluates the cost on the `m x m` grid and returns the band and its local minima: with
+/// `keep = Some(k)`, those that can lie in the band and at least the `k` cheapest; with
+/// `None`, all of them.
+pub(crate) fn grid_search(
+    problem: &LocalizationProblem<'_>,
+    m: usize,
+    keep: Option<usize>,
+    scratch: &mut GridScratch,
+) -> GridSearch {
+    let (k_min, k_max) = problem.object().curvature_range();
+    let spread = k_max - k_min;
     let object = problem.object();
     let l = problem.perimeter();
     let h = l / m as f64;
@@ -109,118 +148,170 @@ pub(crate) fn grid_minima(
     s.ext_phi[2 * m] = s.ext_phi[0] + 2.0 * TAU;
     s.ext_hk[2 * m] = s.ext_hk[0];
 
-    s.f.resize(m * n, 0.0);
-    s.g.resize(m * n, 0.0);
+    // Per residual, how fast it can change: |dr_i/da| = |k(a - du_i) - k(a)|, at most the
+    // curvature spread, measured over the nodes; `step` (the largest change of k from one node
+    // to the next) covers what happens between nodes.
+    let step = s.ext_hk[..=m]
+        .windows(2)
+        .fold(0.0f64, |w, p| w.max((p[1] - p[0]).abs()))
+        / h;
+    let mut band2 = 0.0;
     for i in 0..n {
-        let col = &mut s.f[i * m..(i + 1) * m];
-        shifted_angles(&s.ext_phi, &s.ext_hk, m, h, -du[i], col);
-        for v in col.iter_mut() {
-            *v -= d[i];
-        }
-        let col = &mut s.g[i * m..(i + 1) * m];
-        shifted_angles(&s.ext_phi, &s.ext_hk, m, h, -du_bar[i], col);
+        let a = (curvature_change(&s.ext_hk, m, h, -du[i]) + step).min(spread);
+        let b = (curvature_change(&s.ext_hk, m, h, -du_bar[i]) + step).min(spread);
+        let e = 0.5 * h * (a + b);
+        band2 += e * e;
     }
-    s.nf.clear();
-    s.nf.resize(m, 0.0);
-    s.ng.clear();
-    s.ng.resize(m, 0.0);
+
+    // F' = [F~ | |F~_j|^2 | 1] and G' = [-2 G | 1 | |G_l|^2], so that the single product
+    // F' G'^T is the whole cost |F~_j|^2 + |G_l|^2 - 2 F~_j . G_l, with no pass to add norms.
+    let k = n + 2;
+    s.f.resize(m * k, 0.0);
+    s.g.resize(m * k, 0.0);
+    let (f_main, f_norm) = s.f.split_at_mut(m * n);
+    let (g_main, g_norm) = s.g.split_at_mut(m * n);
+    let (nf, f_one) = f_norm.split_at_mut(m);
+    let (g_one, ng) = g_norm.split_at_mut(m);
+    nf.fill(0.0);
+    ng.fill(0.0);
+    f_one.fill(1.0);
+    g_one.fill(1.0);
     for i in 0..n {
-        for j in 0..m {
-            let a = s.f[i * m + j];
-            let b = s.g[i * m + j];
-            s.nf[j] += a * a;
-            s.ng[j] += b * b;
+        let col = &mut f_main[i * m..(i + 1) * m];
+        shifted_angles(&s.ext_phi, &s.ext_hk, m, h, -du[i], col);
+        for (v, acc) in col.iter_mut().zip(nf.iter_mut()) {
+            *v -= d[i];
+            *acc += *v * *v;
+        }
+        let col = &mut g_main[i * m..(i + 1) * m];
+        shifted_angles(&s.ext_phi, &s.ext_hk, m, h, -du_bar[i], col);
+        for (v, acc) in col.iter_mut().zip(ng.iter_mut()) {
+            *acc += *v * *v;
+            *v *= -2.0;
         }
     }
 
-    // C = |F~_j|^2 + |G_l|^2 - 2 F~ G^T: the only O(M^2 n) work, one matrix product.
+    // The only O(M^2 n) work: one matrix product.
     s.cost.resize(m * m, 0.0);
     matmul(
         MatMut::from_column_major_slice_mut(&mut s.cost, m, m),
         Accum::Replace,
-        MatRef::from_column_major_slice(&s.f, m, n),
-        MatRef::from_column_major_slice(&s.g, m, n).transpose(),
-        -2.0,
+        MatRef::from_column_major_slice(&s.f, m, k),
+        MatRef::from_column_major_slice(&s.g, m, k).transpose(),
+        1.0,
         Par::Seq,
     );
-    for (col, &gl) in s.cost.chunks_exact_mut(m).zip(&s.ng) {
-        for (c, &fj) in col.iter_mut().zip(&s.nf) {
-            // Rounding in the expansion can dip just below zero at an exact fit.
-            *c = (*c + fj + gl).max(0.0);
+    s.column_min.clear();
+    s.column_min.extend(s.cost.chunks_exact(m).map(minimum));
+    let c = &s.cost;
+    let column_min = &s.column_min;
+    let lowest = minimum(column_min);
+    let band = band2.sqrt();
+
+    // Only minima with a cost below `(sqrt(lowest) + band)^2` can be in the band (the best
+    // refined cost is at most `lowest`); `keep` cheapest ones are wanted whatever their cost,
+    // so the threshold is raised until that many are found (or everything is scanned).
+    let mut threshold = match keep {
+        None => f64::INFINITY,
+        Some(_) => {
+            let t = lowest.max(0.0).sqrt() + band;
+            t * t
+        }
+    };
+    let mut minima = Vec::new();
+    loop {
+        minima.clear();
+        local_minima(c, m, column_min, threshold, |j, lc, v| {
+            minima.push(GridMinimum {
+                s0: j as f64 * h,
+                s0_bar: lc as f64 * h,
+                // Rounding in the expansion can dip just below zero at an exact fit.
+                cost: v.max(0.0),
+            });
+        });
+        let enough = keep.is_none_or(|want| minima.len() >= want);
+        if enough || threshold == f64::INFINITY {
+            break;
+        }
+        threshold = if threshold > 0.0 {
+            4.0 * threshold
+        } else {
+            f64::INFINITY
+        };
+        if !threshold.is_finite() || threshold > 1e300 {
+            threshold = f64::INFINITY;
         }
     }
-
-    let mut minima = Vec::new();
-    local_minima(&s.cost, m, &mut s.flags, |j, lc, v| {
-        minima.push(GridMinimum {
-            s0: j as f64 * h,
-            s0_bar: lc as f64 * h,
-            cost: v,
-        });
-    });
-    let c = &s.cost;
     if minima.is_empty() {
         // A perfectly flat grid (no strict minimum anywhere): its first cheapest node stands in.
-        let (k, &v) = c
+        let (idx, &v) = c
             .iter()
             .enumerate()
             .min_by(|a, b| a.1.total_cmp(b.1))
             .unwrap_or((0, &f64::INFINITY));
         minima.push(GridMinimum {
-            s0: (k % m) as f64 * h,
-            s0_bar: (k / m) as f64 * h,
-            cost: v,
+            s0: (idx % m) as f64 * h,
+            s0_bar: (idx / m) as f64 * h,
+            cost: v.max(0.0),
         });
     }
     minima.sort_by(|a, b| a.cost.total_cmp(&b.cost));
-    minima
+    GridSearch { minima, band }
+}
+
+/// The smallest value, four lanes at a time (a plain fold would not vectorize).
+fn minimum(c: &[f64]) -> f64 {
+    let mut lanes = [f64::INFINITY; 4];
+    let mut chunks = c.chunks_exact(4);
+    for chunk in &mut chunks {
+        for (lane, &v) in lanes.iter_mut().zip(chunk) {
+            *lane = if v < *lane { v } else { *lane };
+        }
+    }
+    let tail = chunks
+        .remainder()
+        .iter()
+        .fold(f64::INFINITY, |a, &b| a.min(b));
+    lanes.iter().fold(tail, |a, &b| a.min(b))
 }
 
 /// Calls `found(j, l, cost)` for every node of the periodic `m x m` grid `c` (column-major)
-/// that is below its 8 neighbours (ties go to the first node in scan order, so a flat pair
-/// yields one minimum).
+/// with a cost at most `threshold` that is below its 8 neighbours (ties go to the first node
+/// in scan order, so a flat pair yields one minimum).
 ///
-/// Most nodes fail already along their column; that test runs branch-free over whole columns
-/// (it vectorizes), and only the rare survivors are compared across columns.
+/// Whole columns above the threshold are skipped by their minimum `column_min`; within a
+/// column, the test against the threshold is a branch that is almost never taken.
 fn local_minima(
     c: &[f64],
     m: usize,
-    flags: &mut Vec<u8>,
+    column_min: &[f64],
+    threshold: f64,
     mut found: impl FnMut(usize, usize, f64),
 ) {
-    flags.clear();
-    flags.resize(m, 0);
     for lc in 0..m {
         let col = &c[lc * m..][..m];
-        flags[0] = u8::from(col[0] < col[m - 1] && col[0] <= col[1]);
-        flags[m - 1] = u8::from(col[m - 1] < col[m - 2] && col[m - 1] <= col[0]);
-        for (f, w) in flags[1..m - 1].iter_mut().zip(col.windows(3)) {
-            *f = u8::from(w[1] < w[0]) & u8::from(w[1] <= w[2]);
+        if column_min[lc] > threshold {
+            continue;
         }
         let lp = if lc == 0 { m - 1 } else { lc - 1 };
         let ln = if lc + 1 == m { 0 } else { lc + 1 };
         let (prev, next) = (&c[lp * m..][..m], &c[ln * m..][..m]);
-        for (chunk_index, chunk) in flags.chunks(8).enumerate() {
-            if chunk.iter().all(|&f| f == 0) {
+        for (j, &v) in col.iter().enumerate() {
+            if v > threshold {
                 continue;
             }
-            for (k, &f) in chunk.iter().enumerate() {
-                if f == 0 {
-                    continue;
-                }
-                let j = chunk_index * 8 + k;
-                let v = col[j];
-                let jp = if j == 0 { m - 1 } else { j - 1 };
-                let jn = if j + 1 == m { 0 } else { j + 1 };
-                if v < prev[j]
-                    && v <= next[j]
-                    && v < prev[jp]
-                    && v < prev[jn]
-                    && v <= next[jp]
-                    && v <= next[jn]
-                {
-                    found(j, lc, v);
-                }
+            let jp = if j == 0 { m - 1 } else { j - 1 };
+            let jn = if j + 1 == m { 0 } else { j + 1 };
+            if v < col[jp]
+                && v <= col[jn]
+                && v < prev[j]
+                && v <= next[j]
+                && v < prev[jp]
+                && v < prev[jn]
+                && v <= next[jp]
+                && v <= next[jn]
+            {
+                found(j, lc, v);
             }
         }
     }

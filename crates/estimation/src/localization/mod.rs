@@ -45,23 +45,36 @@
 //! `h / 2` in each coordinate, where each residual differs from `r_i(x)` by at most
 //! `eps = Dk h`. The grid side is chosen as `M = ceil(L Dk / eps)` for a target `eps`
 //! ([`LocalizeOptions::grid_resolution`], default [`DEFAULT_GRID_RESOLUTION`] rad), clamped to
-//! `[32, 1024]`.
+//! `[32, 1024]`. Once the grid is built, the band below uses the rate of each residual as
+//! measured on it, `A_i = max_j |k(a_j - du_i) - k(a_j)|` plus the largest change of `k` from
+//! one node to the next (for what happens between nodes), capped at `Dk`: a finger that rolled
+//! little moves its residuals slowly. With `B_i` the same for the second finger, the residual
+//! vector at the nearest node is within `band = (h / 2) sqrt(sum_i (A_i + B_i)^2)` of `r(x)`.
 //!
 //! **No hiding.** Let `C*` be the lowest cost after refinement. Any point with cost at most
 //! `C*`, in particular the global minimum and each of its symmetric copies, has a node with
-//! `sqrt(C) <= sqrt(C*) + sqrt(n) eps` next to it (the residual vectors differ by at most
-//! `sqrt(n) eps` in norm). Descending on the grid from that node never leaves this band, and
-//! ends at a grid local minimum inside the band. Every grid local minimum of the band is
-//! refined (in order of grid cost; the band is re-evaluated as `C*` drops), as are the
+//! `sqrt(C) <= sqrt(C*) + band` next to it. Descending on the grid from that node never leaves
+//! this band, and ends at a grid local minimum inside the band. Every grid local minimum of
+//! the band is refined (in order of grid cost; the band shrinks as `C*` drops), as are the
 //! [`LocalizeOptions::refine`] cheapest ones regardless of the band, so that other local
 //! minima are reported too. So an answer as good as the best cannot sit unrefined between grid
 //! points; it could only be missed by a refinement from inside its band that wanders off,
 //! which needs a basin narrower than a few grid cells, far below the tenth of the perimeter
 //! observed. If the band holds more than [`LocalizeOptions::max_refine`] grid minima (the grid
-//! is too coarse for the data), a warning says so.
+//! is too coarse for the data), a warning says so. In practice the refinements cost more than
+//! the grid, which is why `eps` is as small as the default: on the Figure 6 scene `M = 160`,
+//! the band admits 4 of the grid's 16 local minima, and 4 refinements (3 of which end at the
+//! truth) plus one polish take about two thirds of the time.
 //!
-//! On the Figure 6 scene (18 equations) the whole search takes about a hundred microseconds
-//! (see `benches/localization.rs`).
+//! Each refinement first runs with [`LocalizeOptions::screening`] (loose tolerances: in a
+//! basin whose minimum has a non-zero cost Levenberg-Marquardt converges only linearly), and
+//! the candidates that may be as good as the best are then polished with
+//! [`LocalizeOptions::solver`].
+//!
+//! On the Figure 6 scene (18 equations) the whole search takes about 160 us of CPU time on
+//! the shared 2-core development machine (`benches/localization.rs`), against 2 ms for 20
+//! random starts; most of the rest of a refinement is the curve evaluations (38 per residual
+//! evaluation).
 //!
 //! # Output
 //!
@@ -72,6 +85,18 @@
 //! may each move by `L / 2`), and the data cannot tell them apart. The 1-sigma uncertainty
 //! comes from the Jacobian and the [`NoiseModel`] (or from the residuals when the noise model
 //! is zero), and [`LocalizationWarning`]s flag nearly unobservable problems.
+//!
+//! # Noise
+//!
+//! Every equation compares sample `i` with sample 0, so the noise of the first readings `u_0`,
+//! `u_bar_0` enters all of them: the residuals are correlated, with the covariance
+//! [`LocalizationProblem::residual_covariance`]. When the noise model is given, the equally
+//! good answers are therefore moved to the generalized least-squares estimate (residuals
+//! whitened by that covariance), whose spread is the Cramer-Rao bound `(J^T S^-1 J)^-1`; the
+//! plain minimum of equation (12) spreads 1.5 to 1.9 times wider on the Figure 6 scene
+//! (`tests/localization_noise.rs`). The reported `cost` is always equation (12) at the
+//! reported placement. Without a noise model the estimate is the minimum of equation (12) and
+//! the uncertainty `sigma^2 (J^T J)^-1`, with `sigma^2 = cost / (n - 2)`.
 //!
 //! ```
 //! use rollgrasp_estimation::{LocalizeOptions, Sample, Strategy, localize};
@@ -122,7 +147,7 @@ pub use fused::{FusedOptions, FusedProblem, localize_fused, localize_fused_from}
 pub use problem::LocalizationProblem;
 
 use crate::lm::{LevenbergMarquardt, Report, Workspace};
-use grid::{GridScratch, grid_minima, grid_side};
+use grid::{GridScratch, GridSearch, grid_search, grid_side};
 
 /// Default [`LocalizeOptions::grid_resolution`]: the largest change of any residual between a
 /// point and its nearest grid node, in radians.
@@ -135,6 +160,8 @@ pub const DEFAULT_MAX_REFINE: usize = 48;
 /// Two placements closer than this fraction of the perimeter (in both coordinates, the short
 /// way round) are the same minimum found twice.
 const SAME_MINIMUM: f64 = 1e-6;
+/// The same for a screened candidate (looser tolerances) against a polished answer.
+const SCREENED_SAME: f64 = 1e-3;
 /// Per-equation cost below which two answers count as equally good even without noise: the
 /// residuals are then at the level of the arc-length tables' rounding.
 const COST_FLOOR_PER_EQUATION: f64 = 1e-16;
@@ -461,6 +488,8 @@ pub struct Localizer {
     options: LocalizeOptions,
     grid: GridScratch,
     ws: Workspace,
+    /// Reports of the solves of the current localization.
+    log: Vec<Report>,
 }
 
 impl Localizer {
@@ -475,6 +504,7 @@ impl Localizer {
             options,
             grid: GridScratch::default(),
             ws: Workspace::new(),
+            log: Vec::new(),
         })
     }
 
@@ -512,7 +542,7 @@ impl Localizer {
     ) -> Result<Localization, LocalizationError> {
         let l = problem.perimeter();
         let mut found = Vec::new();
-        let mut reports = Vec::new();
+        self.log.clear();
         let mut warnings = Vec::new();
         let mut grid_size = None;
         match *strategy {
@@ -564,8 +594,7 @@ impl Localizer {
                 });
             }
         }
-        reports.extend(found.iter().map(|(_, r)| *r));
-        self.finish(problem, found, reports, warnings, grid_size)
+        self.finish(problem, found, warnings, grid_size)
     }
 
     /// The grid stage and the refinements of [`Strategy::Global`]; returns the grid side.
@@ -582,9 +611,8 @@ impl Localizer {
             .grid_size
             .unwrap_or_else(|| grid_side(l, spread, self.options.grid_resolution));
         let h = l / m as f64;
-        let minima = grid_minima(problem, m, &mut self.grid);
-        // The band of the module documentation: sqrt(C) <= sqrt(C*) + sqrt(n) eps.
-        let band = (problem.num_equations() as f64).sqrt() * spread * h;
+        let GridSearch { minima, band } =
+            grid_search(problem, m, Some(self.options.refine), &mut self.grid);
         let mut best = f64::INFINITY;
         for (rank, gm) in minima.iter().enumerate() {
             let in_band = gm.cost.sqrt() <= best.sqrt() + band;
@@ -617,17 +645,15 @@ impl Localizer {
     }
 
     /// Refines again, with the full-precision solver, the screened candidates that may be as
-    /// good as the best; their reports are appended.
+    /// good as the best, replacing them; a screened candidate that lands next to an answer
+    /// already polished is the same minimum and is dropped.
     fn polish(
         &mut self,
         problem: &mut LocalizationProblem<'_>,
         found: &mut Vec<(Placement, Report)>,
     ) -> Result<(), LocalizationError> {
-        let best = found
-            .iter()
-            .map(|(p, _)| *p)
-            .min_by(|a, b| a.cost.total_cmp(&b.cost));
-        let Some(best) = best else {
+        found.sort_by(|a, b| a.0.cost.total_cmp(&b.0.cost));
+        let Some(&(best, _)) = found.first() else {
             return Ok(());
         };
         let (tolerance, _) = self.equivalence_tolerance(problem, &best);
@@ -635,14 +661,24 @@ impl Localizer {
         let limit = 2.0 * best.cost + 4.0 * tolerance;
         let solver = self.options.solver;
         let l = problem.perimeter();
-        let mut polished: Vec<(Placement, Report)> = Vec::new();
-        for (p, _) in found.iter() {
-            let seen = polished.iter().any(|(q, _)| same_place(p, q, l));
-            if p.cost <= limit && !seen {
-                polished.push(self.refine(solver, problem, (p.s0, p.s0_bar))?);
+        let mut kept: Vec<(Placement, Report)> = Vec::with_capacity(found.len());
+        let mut polished = 0;
+        for &(p, r) in found.iter() {
+            if p.cost > limit {
+                kept.push((p, r));
+                continue;
+            }
+            let duplicate = kept[..polished].iter().any(|(q, _)| {
+                periodic_distance(p.s0, q.s0, l) <= SCREENED_SAME * l
+                    && periodic_distance(p.s0_bar, q.s0_bar, l) <= SCREENED_SAME * l
+            });
+            if !duplicate {
+                // Costs are sorted, so the polished ones come first in `kept`.
+                kept.insert(polished, self.refine(solver, problem, (p.s0, p.s0_bar))?);
+                polished += 1;
             }
         }
-        found.extend(polished);
+        *found = kept;
         Ok(())
     }
 
@@ -682,6 +718,7 @@ impl Localizer {
         // order of L even for a start near 0 (positions are periodic).
         let mut x = [wrap(start.0, l) + l, wrap(start.1, l) + l];
         let report = solver.minimize_in_place(problem, &mut x, &mut self.ws)?;
+        self.log.push(report);
         let cost = self.ws.residuals().iter().map(|r| r * r).sum();
         Ok((
             Placement {
@@ -698,7 +735,6 @@ impl Localizer {
         &mut self,
         problem: &mut LocalizationProblem<'_>,
         mut found: Vec<(Placement, Report)>,
-        mut reports: Vec<Report>,
         mut warnings: Vec<LocalizationWarning>,
         grid_size: Option<usize>,
     ) -> Result<Localization, LocalizationError> {
@@ -735,9 +771,8 @@ impl Localizer {
             // least-squares estimate, which discounts the error that the shared readings u_0,
             // u_bar_0 put into every equation.
             for k in 0..equivalent.min(solutions.len()) {
-                if let Some((p, r)) = self.generalized(problem, &solutions[k])? {
+                if let Some(p) = self.generalized(problem, &solutions[k])? {
                     solutions[k] = p;
-                    reports.push(r);
                 }
             }
             solutions.sort_by(|a, b| a.cost.total_cmp(&b.cost));
@@ -778,7 +813,7 @@ impl Localizer {
             residual_variance,
             warnings,
             grid_size,
-            reports,
+            reports: std::mem::take(&mut self.log),
         })
     }
 
@@ -788,7 +823,7 @@ impl Localizer {
         &mut self,
         problem: &mut LocalizationProblem<'_>,
         p: &Placement,
-    ) -> Result<Option<(Placement, Report)>, LocalizationError> {
+    ) -> Result<Option<Placement>, LocalizationError> {
         let cov = problem.residual_covariance(p.s0, p.s0_bar, &self.options.noise);
         let Some(factor) = problem::cholesky(&cov) else {
             return Ok(None);
@@ -804,15 +839,13 @@ impl Localizer {
             .options
             .solver
             .minimize_in_place(&mut whitened, &mut x, &mut self.ws)?;
+        self.log.push(report);
         let (s0, s0_bar) = (wrap(x[0], l), wrap(x[1], l));
-        Ok(Some((
-            Placement {
-                s0,
-                s0_bar,
-                cost: problem.cost(s0, s0_bar),
-            },
-            report,
-        )))
+        Ok(Some(Placement {
+            s0,
+            s0_bar,
+            cost: problem.cost(s0, s0_bar),
+        }))
     }
 
     /// First-order covariance of the estimate. With a noise model it is `(J^T S^-1 J)^-1`,
@@ -864,7 +897,7 @@ impl Localizer {
         let root = (0.25 * (p - r) * (p - r) + q * q).sqrt();
         let (lmax, lmin) = (mean + root, mean - root);
         let ratio = if lmax > 0.0 { lmin / lmax } else { 0.0 };
-        if !(ratio > ILL_CONDITIONED) {
+        if ratio.partial_cmp(&ILL_CONDITIONED) != Some(std::cmp::Ordering::Greater) {
             warnings.push(LocalizationWarning::IllConditioned { ratio });
             return None;
         }

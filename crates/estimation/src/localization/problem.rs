@@ -32,7 +32,7 @@ pub(crate) fn validate_samples(samples: &[Sample]) -> Result<(), LocalizationErr
         }
     }
     for (index, w) in samples.windows(2).enumerate() {
-        if !(w[1].t > w[0].t) {
+        if w[1].t.partial_cmp(&w[0].t) != Some(std::cmp::Ordering::Greater) {
             return Err(LocalizationError::TimeNotIncreasing {
                 index: index + 1,
                 previous: w[0].t,
@@ -252,11 +252,16 @@ impl<'a> LocalizationProblem<'a> {
         let kb = tail;
         match out {
             Some(out) => {
+                // One finger's contacts after the other: consecutive positions are close, so
+                // the curve's piece lookups repeat their path.
                 for i in 0..n {
                     let qa = self.object.eval(a - self.du[i]);
-                    let qb = self.object.eval(b - self.du_bar[i]);
-                    out[i] = (qa.angle - pa.angle) - (qb.angle - pb.angle) - self.d[i];
+                    out[i] = qa.angle - pa.angle - self.d[i];
                     ka[i] = qa.curvature;
+                }
+                for i in 0..n {
+                    let qb = self.object.eval(b - self.du_bar[i]);
+                    out[i] -= qb.angle - pb.angle;
                     kb[i] = qb.curvature;
                 }
             }
@@ -309,7 +314,7 @@ pub(crate) fn cholesky(a: &Mat<f64>) -> Option<Vec<f64>> {
                 sum -= c[i * n + k] * c[j * n + k];
             }
             if i == j {
-                if !(sum > 0.0) {
+                if sum.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
                     return None;
                 }
                 c[i * n + i] = sum.sqrt();

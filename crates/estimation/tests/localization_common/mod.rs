@@ -62,12 +62,10 @@ pub fn figure6() -> Scene {
 fn advance(
     alpha: &Shape,
     beta: &Shape,
-    u0: f64,
-    s0: f64,
+    (u0, s0): (f64, f64),
     u_prev: f64,
     target: f64,
-    step: f64,
-    margin: f64,
+    (step, margin): (f64, f64),
 ) -> Option<f64> {
     let h = |u: f64| alpha.total_curvature(u0, u) - beta.total_curvature(s0, s0 - (u - u0));
     let valid = |u: f64| alpha.curvature(u) + beta.curvature(s0 - (u - u0)) >= margin;
@@ -129,7 +127,7 @@ fn readings(
     for k in 1..count {
         let t = k as f64 * interval;
         let prev = *out.last()?;
-        let u = advance(alpha, beta, u0, s0, prev, rate * t, step, 0.05 * scale)?;
+        let u = advance(alpha, beta, (u0, s0), prev, rate * t, (step, 0.05 * scale))?;
         // A sensor could not unwrap a step of half the finger or more.
         if (u - prev).abs() >= 0.45 * lf {
             return None;

@@ -57,6 +57,7 @@ mod ronfmt;
 mod scene;
 mod sensing;
 mod simulate;
+pub mod study;
 
 pub use data::{MeasurementSample, Measurements, Truth, TruthSample};
 pub use error::SimError;
@@ -70,3 +71,4 @@ pub use procedure::{
 pub use scene::{Noise, Scene, Sensing};
 pub use sensing::{SensorWarning, sense, truth};
 pub use simulate::{SimulationOutput, simulate, simulate_named};
+pub use study::{Row, Shard, StudyConfig, StudyError, Summary, TrialRunner};

@@ -266,3 +266,36 @@ fn bad_usage_exits_2() {
     assert_eq!(code(&out), 0);
     assert!(String::from_utf8_lossy(&out.stdout).contains("simulate"));
 }
+
+#[test]
+fn readings_too_far_apart_warn_on_stderr_and_still_succeed() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let scene = tmp.path().join("sparse.ron");
+    let text = std::fs::read_to_string(root().join("fixtures/figure6.ron")).expect("fixture");
+    // One sample a second: finger 2's reading moves by about 1.6 per sample, more than half
+    // its perimeter (0.4 pi = 1.26).
+    std::fs::write(
+        &scene,
+        text.replace("interval: 0.16666666666666666", "interval: 1.0"),
+    )
+    .expect("write");
+    let out_dir = tmp.path().join("out");
+    let out = rollgrasp(&[
+        "--format",
+        "json",
+        "simulate",
+        scene.to_str().expect("utf-8"),
+        "--out",
+        out_dir.to_str().expect("utf-8"),
+    ]);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let message = stderr(&out);
+    assert!(
+        message.contains("warning:") && message.contains("finger 2"),
+        "{message}"
+    );
+    assert!(!message.contains("finger 1"), "{message}");
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("stdout is JSON");
+    assert!(!json["warnings"].as_array().expect("warnings").is_empty());
+    assert_eq!(listing(&out_dir), ["measurements.ron", "truth.ron"]);
+}

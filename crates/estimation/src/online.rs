@@ -416,7 +416,8 @@ fn check_sample(
         }
     }
     if let Some(p) = previous {
-        if !(s.t > p.t) {
+        // Both times are finite (checked above).
+        if s.t <= p.t {
             return Err(LocalizationError::TimeNotIncreasing {
                 index,
                 previous: p.t,

@@ -55,6 +55,8 @@ fn study(scene: &Scene, tol: f64, offsets: bool) -> Option<(usize, f64, bool, f6
 }
 
 fn random_scene(rng: &mut ChaCha8Rng, index: usize, noisy: bool) -> Option<Scene> {
+    // Random phases; 6.28 rather than TAU keeps the published scenes (any spread would do).
+    #[allow(clippy::approx_constant)]
     let (p1, p2): (f64, f64) = (rng.random::<f64>() * 6.28, rng.random::<f64>() * 6.28);
     let (a1, a2) = (0.05 + 0.15 * rng.random::<f64>(), 0.1 * rng.random::<f64>());
     let points: Vec<String> = (0..12)

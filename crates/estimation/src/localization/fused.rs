@@ -95,6 +95,7 @@ impl<'a> FusedProblem<'a> {
     /// As [`LocalizationProblem::new`]; [`LocalizationError::InvalidOption`] when the number
     /// of offsets differs from the number of samples or the offset noise is negative or not
     /// finite; [`LocalizationError::NonFinite`] for a non-finite offset.
+    #[allow(clippy::too_many_arguments)] // the shapes, the data, two option sets, the weight point
     pub fn new(
         object: &'a Shape,
         finger: &'a Shape,
@@ -225,7 +226,8 @@ impl<'a> FusedProblem<'a> {
         offsets: &[Vector2<f64>],
         x: [f64; 2],
     ) -> Option<Vec<f64>> {
-        let base = LocalizationProblem::new(self.object, self.finger, self.finger_bar, samples).ok()?;
+        let base =
+            LocalizationProblem::new(self.object, self.finger, self.finger_bar, samples).ok()?;
         let mut p = FusedProblem {
             base,
             u: unwrap(samples.iter().map(|s| s.u), self.finger.perimeter()),
@@ -258,7 +260,10 @@ impl<'a> FusedProblem<'a> {
                 terms.push((v, variance));
             }
         };
-        let (su2, st2) = (self.noise.u * self.noise.u, self.noise.theta * self.noise.theta);
+        let (su2, st2) = (
+            self.noise.u * self.noise.u,
+            self.noise.theta * self.noise.theta,
+        );
         for k in 0..self.samples.len() {
             for field in 0..4 {
                 let variance = if field < 2 { su2 } else { st2 };
@@ -603,7 +608,7 @@ fn uncertainty(
     let root = (0.25 * (p - r) * (p - r) + q * q).sqrt();
     let (lmax, lmin) = (mean + root, mean - root);
     let ratio = if lmax > 0.0 { lmin / lmax } else { 0.0 };
-    if !(ratio > ILL_CONDITIONED) {
+    if ratio.is_nan() || ratio <= ILL_CONDITIONED {
         warnings.push(LocalizationWarning::IllConditioned { ratio });
         return None;
     }

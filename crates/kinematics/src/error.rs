@@ -92,6 +92,17 @@ pub enum KinematicsError {
         /// When.
         t: f64,
     },
+    /// The motion needs more steps than one call may take: the rates are far too fast for the
+    /// shapes (the contact would sweep the boundary an absurd number of times).
+    #[error(
+        "the motion is too fast to follow: more than {steps} steps were needed by t = {t:.6} s (check the angular velocities)"
+    )]
+    TooManySteps {
+        /// When the budget ran out.
+        t: f64,
+        /// The step budget.
+        steps: usize,
+    },
     /// A geometry-layer failure (building a shape or a query).
     #[error(transparent)]
     Geometry(#[from] rollgrasp_geometry::GeometryError),

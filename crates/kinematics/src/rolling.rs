@@ -353,6 +353,9 @@ enum Solve {
 /// tolerance: small, so that a violation cannot slip in unchecked before the step that reports
 /// it (the report's time is then exact), yet positive, so that a march near contact advances.
 const BUDGET_FLOOR: f64 = 1e-9;
+/// The most step attempts one call of the marching loop may make (see `march`); a legitimate
+/// motion takes a few hundred per second of rolling.
+const MAX_STEP_ATTEMPTS: usize = 250_000;
 
 fn finger_of(i: usize) -> Finger {
     if i == 0 {
@@ -840,6 +843,9 @@ impl Rolling {
         let reach = [self.collider.reach(0), self.collider.reach(1)];
         let m2 = drive.rate_change_bound();
         let mut out = Vec::with_capacity(times.len());
+        // Bounds the work of one call: absurd rates (say 1e12 rad/s) would otherwise shrink the
+        // steps to rounding level and march for hours.
+        let mut attempts: usize = 0;
         for &target in times {
             let mut ends = drive.breakpoints(cur.st.t, target);
             ends.push(target);
@@ -873,6 +879,13 @@ impl Rolling {
                         dt = dt_min;
                     }
                     loop {
+                        attempts += 1;
+                        if attempts > MAX_STEP_ATTEMPTS {
+                            return Err(KinematicsError::TooManySteps {
+                                t: cur.st.t,
+                                steps: MAX_STEP_ATTEMPTS,
+                            });
+                        }
                         let t_next = if dt >= span.abs() * (1.0 - 1e-12) {
                             e
                         } else {

@@ -199,3 +199,45 @@ fn times_must_not_decrease() {
     assert!(rolling.exact(&[f64::NAN]).is_err());
     assert!(rolling.integrate(&[0.1], 0.0, 1e-9).is_err());
 }
+
+#[test]
+fn absurd_rates_are_an_error_not_a_hang() {
+    use rollgrasp_geometry::{FIGURE6_POINTS, ShapeSpec};
+    use rollgrasp_kinematics::{Hand, Initial, KinematicsError, Motion, Profile, Rolling};
+    let object = ShapeSpec::ClosedSpline {
+        points: FIGURE6_POINTS.to_vec(),
+    }
+    .build()
+    .expect("object");
+    let disk = ShapeSpec::Disk { radius: 0.4 }.build().expect("disk");
+    let hand = Hand {
+        object,
+        finger: disk.clone(),
+        finger_bar: disk,
+    };
+    let initial = Initial {
+        s: 2.44,
+        s_bar: 6.41,
+        u: 0.0,
+        u_bar: 0.0,
+        theta_object: 0.0,
+    };
+    let motion = Motion::Prescribed {
+        omega: Profile::Constant(0.7),
+        omega_bar: Profile::Constant(4.7),
+        omega_object: Profile::Constant(1e12),
+    };
+    let rolling = Rolling::new(hand, initial, motion, Default::default()).expect("valid start");
+    let err = rolling.exact(&[0.0, 0.5, 1.0]).expect_err("cannot follow");
+    // Either the budget or a contact/collision failure must stop it; never a hang.
+    assert!(
+        matches!(
+            err,
+            KinematicsError::TooManySteps { .. }
+                | KinematicsError::ContactLost { .. }
+                | KinematicsError::FingerObjectCollision { .. }
+                | KinematicsError::FingerFingerCollision { .. }
+        ),
+        "{err}"
+    );
+}

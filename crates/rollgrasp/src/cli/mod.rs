@@ -20,6 +20,7 @@ use std::process::ExitCode;
 mod antipodal;
 mod localize;
 mod simulate;
+mod study;
 mod track;
 
 /// Find and grasp a planar curved object by rolling two fingers on it.
@@ -44,6 +45,9 @@ enum Command {
     Antipodal(antipodal::Args),
     /// Localize online from samples streamed as JSON lines on stdin, one JSON line out per sample.
     Track(track::Args),
+    /// A Monte Carlo study over random scenes (tables and figures in DIR); `study merge`
+    /// combines the shards of one.
+    Study(study::Args),
 }
 
 /// Runs the subcommand.
@@ -53,6 +57,7 @@ fn dispatch(command: &Command, ctx: &Context) -> anyhow::Result<Status> {
         Command::Localize(args) => localize::run(args, ctx),
         Command::Antipodal(args) => antipodal::run(args, ctx),
         Command::Track(args) => track::run(args, ctx),
+        Command::Study(args) => study::run(args, ctx),
     }
 }
 

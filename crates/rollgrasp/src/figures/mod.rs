@@ -25,12 +25,14 @@ mod cost;
 mod history;
 mod residuals;
 mod scene;
+mod study;
 
 pub use backend::{FigureError, Written};
 pub use cost::CostMap;
 pub use history::{ContactHistory, FingerHistory, Phase, Series};
 pub use residuals::ResidualPlot;
 pub use scene::{Cone, Configuration, Figure6, GraspPicture, ScenePanel};
+pub use study::{BarChart, Line, LinePlot};
 
 /// A point `[x, y]` in the world frame (or in a plot's data coordinates).
 pub type P2 = [f64; 2];

@@ -1,0 +1,550 @@
+//! `rollgrasp study`: a Monte Carlo study over random scenes, on all cores, writing its rows
+//! as they come (`DIR/rows.csv`), then tables (`DIR/study.md`, `DIR/*.csv`) and figures
+//! (`DIR/study_*.png` and `.svg`) computed from the rows alone; `rollgrasp study merge`
+//! combines shards (`--shard I/N`) into the same tables as one unsharded run.
+//!
+//! The trials themselves, the rows and the tables are the library's
+//! ([`rollgrasp::sim::study`]); this module schedules trials on a rayon pool in batches (so
+//! memory holds one batch of rows, whatever the number of trials), writes rows in trial order,
+//! shows a progress bar on a terminal, and draws the figures.
+
+use super::{Context, Status};
+use anyhow::{Context as _, bail};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use rayon::prelude::*;
+use rollgrasp::figures::{BarChart, Line, LinePlot};
+use rollgrasp::sim::study::{
+    LogHistogram, Manifest, ROW_HEADER, Row, RowReader, Shard, StudyConfig, Summary, TrialRunner,
+    merge_rows,
+};
+use std::fs::File;
+use std::io::{BufReader, BufWriter, IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Arguments of `study`.
+#[derive(Debug, clap::Args)]
+#[command(args_conflicts_with_subcommands = true)]
+pub struct Args {
+    /// Combine shard outputs instead of running trials.
+    #[command(subcommand)]
+    pub action: Option<Action>,
+    /// Number of trials (the whole study's, also when running one shard).
+    #[arg(long, default_value_t = StudyConfig::default().trials)]
+    pub trials: u64,
+    /// The study's seed: trial i's scene comes from a seed derived from (seed, i).
+    #[arg(long, default_value_t = StudyConfig::default().seed)]
+    pub seed: u64,
+    /// Trials with index below this also run the whole procedure (grasp) with both laws.
+    #[arg(long, default_value_t = StudyConfig::default().grasp_trials)]
+    pub grasp_trials: u64,
+    /// Leave out the fused strategy (readings plus measured finger offsets).
+    #[arg(long)]
+    pub no_fused: bool,
+    /// The folder to write rows, tables and figures into (created if needed).
+    #[arg(long, value_name = "DIR", default_value = "study")]
+    pub out: PathBuf,
+    /// Run only shard I of N: the trials whose index is I modulo N.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
+    /// Worker threads (default: every core).
+    #[arg(long, value_name = "K")]
+    pub threads: Option<usize>,
+}
+
+/// The `study` sub-actions.
+#[derive(Debug, clap::Subcommand)]
+pub enum Action {
+    /// Merge shard folders (each written by `study --shard I/N`) into one study's tables.
+    Merge(MergeArgs),
+}
+
+/// Arguments of `study merge`.
+#[derive(Debug, clap::Args)]
+pub struct MergeArgs {
+    /// The folder for the merged rows, tables and figures.
+    #[arg(long, value_name = "OUT")]
+    pub out: PathBuf,
+    /// The shard folders, every shard of one study exactly once.
+    #[arg(required = true, value_name = "SHARD_DIR")]
+    pub shards: Vec<PathBuf>,
+}
+
+/// Trials scheduled at once: enough to keep every core busy, few enough that a batch's rows are
+/// a few megabytes.
+const BATCH: usize = 1024;
+
+/// Runs the study (or the merge).
+pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
+    if let Some(Action::Merge(m)) = &args.action {
+        return merge(m, ctx);
+    }
+    let shard = match &args.shard {
+        Some(s) => Shard::parse(s)?,
+        None => Shard::WHOLE,
+    };
+    let config = StudyConfig {
+        trials: args.trials,
+        seed: args.seed,
+        grasp_trials: args.grasp_trials,
+        fused: !args.no_fused,
+        ..StudyConfig::default()
+    };
+    config.validate()?;
+    if args.threads == Some(0) {
+        bail!("--threads: must be at least 1");
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads.unwrap_or(0))
+        .build()
+        .context("starting the worker threads")?;
+    let threads = pool.current_num_threads();
+    rollgrasp::sim::create_output_dir(&args.out)?;
+    let manifest = Manifest {
+        config: config.clone(),
+        shard,
+    };
+
+    let indices: Vec<u64> = shard.trials(config.trials).collect();
+    let progress = progress_bar(indices.len() as u64);
+    let rows_path = args.out.join("rows.csv");
+    let mut rows = AtomicFile::create(&rows_path)?;
+    let mut summary = Summary::default();
+    let clock = Instant::now();
+    for batch in indices.chunks(BATCH) {
+        let results: Vec<Vec<Row>> = pool.install(|| {
+            batch
+                .par_iter()
+                .map_init(
+                    // The config was validated above, so a runner always builds.
+                    || TrialRunner::new(&config).ok(),
+                    |runner, &i| {
+                        let out = runner.as_mut().map(|r| r.run(i)).unwrap_or_default();
+                        progress.inc(1);
+                        out
+                    },
+                )
+                .collect()
+        });
+        for row in results.iter().flatten() {
+            rows.line(&row.to_csv())?;
+            summary.add(row);
+        }
+    }
+    let elapsed = clock.elapsed().as_secs_f64();
+    progress.finish_and_clear();
+    rows.commit()?;
+    let manifest_path = args.out.join("study.ron");
+    rollgrasp::sim::write_atomic(&manifest_path, manifest.to_ron_string()?.as_bytes())?;
+    let written = write_outputs(&summary, &args.out)?;
+    let per_minute = indices.len() as f64 / elapsed * 60.0;
+    ctx.result(
+        || {
+            format!(
+                "study seed {} shard {shard}: {} trials ({} accepted, {} rejected) in {elapsed:.1} s \
+                 on {threads} threads ({per_minute:.0} trials/minute); wrote {} and {} more files in {}\n",
+                config.seed,
+                summary.trials,
+                summary.accepted(),
+                summary.trials - summary.accepted(),
+                rows_path.display(),
+                written.len(),
+                args.out.display()
+            )
+        },
+        &serde_json::json!({
+            "seed": config.seed,
+            "shard": shard.to_string(),
+            "trials": summary.trials,
+            "accepted": summary.accepted(),
+            "rejected": summary.trials - summary.accepted(),
+            "threads": threads,
+            "elapsed_s": elapsed,
+            "trials_per_minute": per_minute,
+            "out": args.out.display().to_string(),
+            "files": written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
+        }),
+    )?;
+    Ok(Status::Success)
+}
+
+fn progress_bar(len: u64) -> ProgressBar {
+    // On stderr, and only on a terminal: logs and pipes get no control characters.
+    let target = if std::io::stderr().is_terminal() {
+        ProgressDrawTarget::stderr()
+    } else {
+        ProgressDrawTarget::hidden()
+    };
+    let bar = ProgressBar::with_draw_target(Some(len), target);
+    if let Ok(style) = ProgressStyle::with_template(
+        "{elapsed_precise} [{bar:40}] {pos}/{len} trials ({per_sec}, eta {eta})",
+    ) {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar
+}
+
+/// `study merge`: checks that the shards belong to one study and cover it exactly once, then
+/// streams their rows in trial order into the merged rows file and tables.
+fn merge(args: &MergeArgs, ctx: &Context) -> anyhow::Result<Status> {
+    let mut manifests = Vec::new();
+    for dir in &args.shards {
+        let path = dir.join("study.ron");
+        let text = rollgrasp::sim::read_text(&path)?;
+        manifests.push((
+            dir,
+            Manifest::from_ron_str(&text, &path.display().to_string())?,
+        ));
+    }
+    let (first_dir, first) = &manifests[0];
+    let count = first.shard.count;
+    let mut seen = vec![None; usize::try_from(count).unwrap_or(usize::MAX).min(1 << 20)];
+    if seen.len() as u64 != count {
+        bail!(
+            "{}: {count} shards is more than a merge supports",
+            first_dir.display()
+        );
+    }
+    for (dir, m) in &manifests {
+        if m.config != first.config || m.shard.count != count {
+            bail!(
+                "{} is from a different study than {} (the configurations or shard counts differ)",
+                dir.display(),
+                first_dir.display()
+            );
+        }
+        let slot = &mut seen[m.shard.index as usize];
+        if let Some(other) = slot.replace(*dir) {
+            bail!(
+                "shard {} is given twice: {} and {}",
+                m.shard,
+                other.display(),
+                dir.display()
+            );
+        }
+    }
+    let missing: Vec<String> = seen
+        .iter()
+        .enumerate()
+        .filter(|(_, d)| d.is_none())
+        .map(|(i, _)| format!("{i}/{count}"))
+        .collect();
+    if !missing.is_empty() {
+        bail!("shards missing from the merge: {}", missing.join(", "));
+    }
+
+    let mut readers = Vec::new();
+    for (dir, _) in &manifests {
+        let path = dir.join("rows.csv");
+        let file = File::open(&path).with_context(|| format!("cannot read {}", path.display()))?;
+        readers.push(RowReader::new(
+            BufReader::new(file),
+            &path.display().to_string(),
+        )?);
+    }
+    rollgrasp::sim::create_output_dir(&args.out)?;
+    let rows_path = args.out.join("rows.csv");
+    let mut rows = AtomicFile::create(&rows_path)?;
+    let mut summary = Summary::default();
+    let mut io_error = None;
+    merge_rows(readers, &mut |row| {
+        summary.add(row);
+        if let Err(e) = rows.line(&row.to_csv()) {
+            io_error.get_or_insert(e);
+        }
+        Ok(())
+    })?;
+    if let Some(e) = io_error {
+        return Err(e);
+    }
+    if summary.trials != first.config.trials {
+        bail!(
+            "the shards hold {} trials, the study has {}: a shard folder is incomplete",
+            summary.trials,
+            first.config.trials
+        );
+    }
+    rows.commit()?;
+    let manifest = Manifest {
+        config: first.config.clone(),
+        shard: Shard::WHOLE,
+    };
+    rollgrasp::sim::write_atomic(
+        &args.out.join("study.ron"),
+        manifest.to_ron_string()?.as_bytes(),
+    )?;
+    let written = write_outputs(&summary, &args.out)?;
+    ctx.result(
+        || {
+            format!(
+                "merged {} shards: {} trials; wrote {} and {} more files in {}\n",
+                manifests.len(),
+                summary.trials,
+                rows_path.display(),
+                written.len(),
+                args.out.display()
+            )
+        },
+        &serde_json::json!({
+            "shards": manifests.len(),
+            "trials": summary.trials,
+            "out": args.out.display().to_string(),
+            "files": written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
+        }),
+    )?;
+    Ok(Status::Success)
+}
+
+/// A file written line by line under a temporary name and renamed into place by
+/// [`commit`](Self::commit), so that an interrupted study leaves no half-written rows file.
+struct AtomicFile {
+    tmp: PathBuf,
+    path: PathBuf,
+    out: Option<BufWriter<File>>,
+}
+
+impl AtomicFile {
+    fn create(path: &Path) -> anyhow::Result<AtomicFile> {
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let tmp = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
+        let file =
+            File::create(&tmp).with_context(|| format!("cannot write {}", path.display()))?;
+        let mut f = AtomicFile {
+            tmp,
+            path: path.to_path_buf(),
+            out: Some(BufWriter::new(file)),
+        };
+        f.line(ROW_HEADER)?;
+        Ok(f)
+    }
+
+    fn line(&mut self, text: &str) -> anyhow::Result<()> {
+        if let Some(out) = &mut self.out {
+            out.write_all(text.as_bytes())
+                .and_then(|()| out.write_all(b"\n"))
+                .with_context(|| format!("cannot write {}", self.path.display()))?;
+        }
+        Ok(())
+    }
+
+    fn commit(mut self) -> anyhow::Result<()> {
+        if let Some(out) = self.out.take() {
+            out.into_inner()
+                .map_err(|e| e.into_error())
+                .and_then(|f| f.sync_all())
+                .with_context(|| format!("cannot write {}", self.path.display()))?;
+        }
+        std::fs::rename(&self.tmp, &self.path)
+            .with_context(|| format!("cannot write {}", self.path.display()))
+    }
+}
+
+impl Drop for AtomicFile {
+    fn drop(&mut self) {
+        // Not committed (an error on the way): take the temporary file away.
+        if self.out.is_some() {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
+}
+
+/// Writes the tables (Markdown and CSV) and the figures; returns every path written.
+fn write_outputs(summary: &Summary, dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
+    let mut written = Vec::new();
+    let md = dir.join("study.md");
+    rollgrasp::sim::write_atomic(
+        &md,
+        format!("## Study\n\n{}", summary.markdown()).as_bytes(),
+    )?;
+    written.push(md);
+    for (stem, text) in summary.csv_tables() {
+        let path = dir.join(format!("{stem}.csv"));
+        rollgrasp::sim::write_atomic(&path, text.as_bytes())?;
+        written.push(path);
+    }
+    if summary.accepted() == 0 {
+        return Ok(written);
+    }
+    // A figure with nothing to draw (no completed grasp in a small shard) is left out.
+    let drawable = |fig: &Figure| match fig {
+        Figure::Bars(_) => true,
+        Figure::Lines(l) => l.lines.iter().any(|l| !l.points.is_empty()),
+    };
+    for w in figures(summary)
+        .into_iter()
+        .filter(|(_, fig)| drawable(fig))
+        .map(|(stem, fig)| fig.write(dir, stem))
+    {
+        let w = w?;
+        written.push(w.png);
+        written.push(w.svg);
+    }
+    Ok(written)
+}
+
+enum Figure {
+    Bars(BarChart),
+    Lines(LinePlot),
+}
+
+impl Figure {
+    fn write(
+        &self,
+        dir: &Path,
+        stem: &str,
+    ) -> Result<rollgrasp::figures::Written, rollgrasp::figures::FigureError> {
+        match self {
+            Figure::Bars(b) => b.write(dir, stem),
+            Figure::Lines(l) => l.write(dir, stem),
+        }
+    }
+}
+
+/// Error levels at which the cumulative curves are evaluated: 8 per decade from 1e-16 to 1.
+fn cdf_points(h: &LogHistogram) -> Vec<(f64, f64)> {
+    (0..=128)
+        .map(|k| {
+            let x = 10f64.powf(-16.0 + f64::from(k) / 8.0);
+            (x, h.fraction_below(x))
+        })
+        .filter(|p| p.1.is_finite())
+        .collect()
+}
+
+fn figures(summary: &Summary) -> Vec<(&'static str, Figure)> {
+    let mut out = Vec::new();
+    let mut names: Vec<String> = Vec::new();
+    for ((name, _), _) in &summary.localization {
+        if !names.contains(name) {
+            names.push(name.clone());
+        }
+    }
+    let rate = |name: &str, noisy: bool| {
+        summary
+            .localization
+            .iter()
+            .find(|e| e.0.0 == name && e.0.1 == noisy)
+            .map_or(f64::NAN, |e| e.1.successes as f64 / e.1.trials as f64)
+    };
+    out.push((
+        "study_success",
+        Figure::Bars(BarChart {
+            title: format!("Localization success over {} random scenes", summary.accepted()),
+            y_desc: "success rate (%)".into(),
+            categories: names.clone(),
+            series: vec![
+                ("exact data".into(), names.iter().map(|n| rate(n, false)).collect()),
+                ("noisy data".into(), names.iter().map(|n| rate(n, true)).collect()),
+            ],
+            caption: vec![
+                "success: error within 1e-6 L plus 5 reported sigma of the nearest equally good answer"
+                    .into(),
+            ],
+        }),
+    ));
+    let cdf = |noisy: bool| -> Vec<Line> {
+        summary
+            .localization
+            .iter()
+            .filter(|e| e.0.1 == noisy)
+            .map(|((name, _), g)| Line {
+                label: name.clone(),
+                points: cdf_points(&g.error),
+                dashed: false,
+                markers: false,
+            })
+            .collect()
+    };
+    for (stem, noisy, what) in [
+        ("study_errors_exact", false, "exact data"),
+        ("study_errors_noisy", true, "noisy data"),
+    ] {
+        out.push((
+            stem,
+            Figure::Lines(LinePlot {
+                title: format!("Cumulative localization error, {what}"),
+                x_desc: "error / perimeter".into(),
+                y_desc: "fraction of trials with at most this error".into(),
+                log_y: false,
+                lines: cdf(noisy),
+                caption: vec![
+                    "a curve that stays below 1 at large errors: trials in a wrong basin".into(),
+                ],
+            }),
+        ));
+    }
+    let mut crb_lines = Vec::new();
+    for name in &names {
+        let pts = |f: &dyn Fn(&rollgrasp::sim::study::CrbGroup) -> f64| -> Vec<(f64, f64)> {
+            let mut v: Vec<(f64, f64)> = summary
+                .crb
+                .iter()
+                .filter(|e| &e.0.0 == name && e.1.compared > 0)
+                .map(|e| (e.0.1, f(&e.1)))
+                .filter(|p| p.1 > 0.0 && p.1.is_finite())
+                .collect();
+            v.sort_by(|a, b| a.0.total_cmp(&b.0));
+            v
+        };
+        crb_lines.push(Line {
+            label: format!("{name}: RMSE"),
+            points: pts(&|c| c.rmse()),
+            dashed: false,
+            markers: true,
+        });
+        crb_lines.push(Line {
+            label: format!("{name}: Cramer-Rao bound"),
+            points: pts(&|c| c.bound()),
+            dashed: true,
+            markers: false,
+        });
+    }
+    if crb_lines.iter().any(|l| !l.points.is_empty()) {
+        out.push((
+            "study_crb",
+            Figure::Lines(LinePlot {
+                title: "Noisy localization: RMSE against the Cramer-Rao bound".into(),
+                x_desc: "noise sigma (readings and rotations)".into(),
+                y_desc: "RMS error per coordinate (arc length)".into(),
+                log_y: true,
+                lines: crb_lines,
+                caption: vec![
+                    "successful localizations only; bound from the Jacobian and the noise model"
+                        .into(),
+                ],
+            }),
+        ));
+    }
+    if !summary.grasp.is_empty() {
+        let mut laws: Vec<(String, LogHistogram)> = Vec::new();
+        for ((law, _), g) in &summary.grasp {
+            match laws.iter_mut().find(|l| &l.0 == law) {
+                Some(l) => l.1.merge(&g.error),
+                None => laws.push((law.clone(), g.error.clone())),
+            }
+        }
+        out.push((
+            "study_grasp",
+            Figure::Lines(LinePlot {
+                title: "Grasp error per control law (all noise levels)".into(),
+                x_desc: "grasp error / perimeter".into(),
+                y_desc: "fraction of completed runs with at most this error".into(),
+                log_y: false,
+                lines: laws
+                    .into_iter()
+                    .map(|(law, h)| Line {
+                        label: law,
+                        points: cdf_points(&h),
+                        dashed: false,
+                        markers: false,
+                    })
+                    .collect(),
+                caption: vec![],
+            }),
+        ));
+    }
+    out
+}

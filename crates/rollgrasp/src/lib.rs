@@ -35,3 +35,4 @@ pub use rollgrasp_kinematics as kinematics;
 pub use rollgrasp_sim as sim;
 
 pub mod figures;
+pub mod report;

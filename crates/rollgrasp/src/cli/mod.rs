@@ -19,6 +19,7 @@ use std::process::ExitCode;
 
 mod antipodal;
 mod localize;
+mod run;
 mod simulate;
 mod study;
 mod track;
@@ -48,6 +49,11 @@ enum Command {
     /// A Monte Carlo study over random scenes (tables and figures in DIR); `study merge`
     /// combines the shards of one.
     Study(study::Args),
+    /// The whole procedure on a scene: sense, localize, roll to an antipodal grasp, check it;
+    /// writes DIR/report.json and the figures. Exit 3 when the grasp check fails.
+    Run(run::Args),
+    /// `run` on the built-in scene of the paper's Figure 6.
+    Demo(run::DemoArgs),
 }
 
 /// Runs the subcommand.
@@ -58,6 +64,8 @@ fn dispatch(command: &Command, ctx: &Context) -> anyhow::Result<Status> {
         Command::Antipodal(args) => antipodal::run(args, ctx),
         Command::Track(args) => track::run(args, ctx),
         Command::Study(args) => study::run(args, ctx),
+        Command::Run(args) => run::run(args, ctx),
+        Command::Demo(args) => run::demo(args, ctx),
     }
 }
 
@@ -76,7 +84,6 @@ pub enum Status {
     /// Everything worked: exit 0.
     Success,
     /// `run` / `demo` finished and wrote the report, but the grasp check failed: exit 3.
-    #[allow(dead_code)] // returned by `run` and `demo`, which come with a later issue
     GraspCheckFailed,
 }
 

@@ -24,6 +24,7 @@ mod color;
 mod cost;
 mod history;
 mod residuals;
+mod run;
 mod scene;
 mod study;
 
@@ -31,6 +32,7 @@ pub use backend::{FigureError, Written};
 pub use cost::CostMap;
 pub use history::{ContactHistory, FingerHistory, Phase, Series};
 pub use residuals::ResidualPlot;
+pub use run::{FIGURE_STEMS, write_run_figures};
 pub use scene::{Cone, Configuration, Figure6, GraspPicture, ScenePanel};
 pub use study::{BarChart, Line, LinePlot};
 

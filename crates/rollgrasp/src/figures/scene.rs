@@ -74,12 +74,14 @@ pub struct Cone {
 pub struct ScenePanel {
     /// The panel's title, e.g. `"(a) initial configuration"`.
     pub title: String,
-    /// A second, smaller line under the title: the numbers a reader needs.
+    /// Smaller lines under the title (separated by `\n`): the numbers a reader needs.
     pub subtitle: String,
     /// The configuration drawn solid.
     pub config: Configuration,
     /// A configuration drawn dashed underneath (the truth, when `config` is an estimate).
     pub reference: Option<Configuration>,
+    /// The legend's words for the dashed reference (empty: `"truth (dashed)"`).
+    pub reference_label: String,
     /// Contact points collected on the object so far, per finger, drawn as small dots.
     pub traces: [Vec<P2>; 2],
     /// Friction cones at the two contacts, with the chord between them.
@@ -179,7 +181,7 @@ impl Plot for Figure6 {
 
 impl Plot for GraspPicture {
     fn size(&self) -> (u32, u32) {
-        (900, 860 + 22 * self.caption.len() as u32)
+        (1100, 900 + 22 * self.caption.len() as u32)
     }
 
     fn check(&self) -> Result<(), String> {
@@ -280,11 +282,10 @@ fn draw_panel<DB: DrawingBackend>(
     view: [f64; 4],
 ) -> Result<(), DrawError> {
     let area = cell.titled(&panel.title, title_font(19.0))?;
-    let area = if panel.subtitle.is_empty() {
-        area
-    } else {
-        area.titled(&panel.subtitle, font(15.0))?
-    };
+    let mut area = area;
+    for line in panel.subtitle.lines().filter(|l| !l.is_empty()) {
+        area = area.titled(line, font(14.0))?;
+    }
     let (w, h) = area.dim_in_pixel();
     let (xr, yr) = equal_aspect(
         view,
@@ -467,17 +468,25 @@ fn legend_for<'a>(panels: impl Iterator<Item = &'a ScenePanel> + Clone) -> Vec<(
     {
         v.push((Swatch::Dot(FINGER[0], 3), "sensed contacts".to_string()));
     }
-    if panels.clone().any(|p| p.reference.is_some()) {
-        v.push((Swatch::Dashed(REFERENCE), "truth (dashed)".to_string()));
+    let mut labels: Vec<String> = Vec::new();
+    for p in panels.clone().filter(|p| p.reference.is_some()) {
+        let label = if p.reference_label.is_empty() {
+            "truth (dashed)".to_string()
+        } else {
+            p.reference_label.clone()
+        };
+        if !labels.contains(&label) {
+            labels.push(label);
+        }
+    }
+    for label in labels {
+        v.push((Swatch::Dashed(REFERENCE), label));
     }
     if panels.clone().any(|p| p.cones.is_some()) {
         v.push((Swatch::Fill(GOOD), "friction cone".to_string()));
         v.push((Swatch::Dashed(BLACK), "chord".to_string()));
     }
-    v.push((
-        Swatch::Line(SPOKE),
-        "spoke to origin point (rotation)".to_string(),
-    ));
+    v.push((Swatch::Line(SPOKE), "spoke (rotation)".to_string()));
     v
 }
 
@@ -527,6 +536,26 @@ fn draw_legend<DB: DrawingBackend>(
     Ok(())
 }
 
+/// Splits `text` into lines of at most `width` characters at spaces (a word longer than that
+/// keeps its own line), so that captions fit the figure.
+pub(crate) fn wrap_words(text: &str, width: usize) -> Vec<String> {
+    let mut lines = Vec::new();
+    let mut line = String::new();
+    for word in text.split_whitespace() {
+        if !line.is_empty() && line.chars().count() + 1 + word.chars().count() > width {
+            lines.push(std::mem::take(&mut line));
+        }
+        if !line.is_empty() {
+            line.push(' ');
+        }
+        line.push_str(word);
+    }
+    if !line.is_empty() {
+        lines.push(line);
+    }
+    lines
+}
+
 /// Lines of text, left-aligned, starting `top` pixels down `area`.
 pub(crate) fn draw_caption<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
@@ -543,6 +572,13 @@ pub(crate) fn draw_caption<DB: DrawingBackend>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn words_wrap_at_spaces_within_the_width() {
+        let lines = wrap_words("aa bb cc dddddddd e", 5);
+        assert_eq!(lines, vec!["aa bb", "cc", "dddddddd", "e"]);
+        assert!(wrap_words("", 5).is_empty());
+    }
 
     #[test]
     fn equal_aspect_keeps_units_square_and_covers_the_box() {

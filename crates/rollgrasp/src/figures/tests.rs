@@ -54,6 +54,7 @@ fn panel(title: &str, rot: f64) -> ScenePanel {
         subtitle: format!("object turned {rot:.2} rad"),
         config: config(rot, [rot, 2.0 * rot]),
         reference: None,
+        reference_label: String::new(),
         traces: [ellipse(2.0, 1.0, rot, 9), vec![]],
         cones: None,
     }

@@ -1,0 +1,199 @@
+//! `rollgrasp run SCENE --out DIR` and `rollgrasp demo --out DIR`: the whole procedure
+//! (sense, localize, plan, roll to the grasp, check it), then `DIR/report.json` and the
+//! figures (CONTRACT section 5). `demo` runs the built-in Figure 6 scene.
+
+use super::{Context, Format, Status};
+use anyhow::Context as _;
+use indicatif::{ProgressBar, ProgressStyle};
+use rollgrasp::control::ControlKind;
+use rollgrasp::estimation::Strategy;
+use rollgrasp::figures::write_run_figures;
+use rollgrasp::report::{ExtraTimings, report_json, report_text};
+use rollgrasp::sim::{ProcedureOptions, Scene, create_output_dir, run_procedure, write_atomic};
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+/// Arguments of `run`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The scene file (RON, CONTRACT section 4; the optional `grasp: (...)` block sets the
+    /// controller, tau, control rate, friction and speed limit).
+    pub scene: PathBuf,
+    #[command(flatten)]
+    pub common: Common,
+}
+
+/// Arguments of `demo`.
+#[derive(Debug, clap::Args)]
+pub struct DemoArgs {
+    #[command(flatten)]
+    pub common: Common,
+}
+
+/// What `run` and `demo` share.
+#[derive(Debug, clap::Args)]
+pub struct Common {
+    /// The directory for report.json and the figures (created if needed).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Also run the other control law from the same start and report both final errors.
+    #[arg(long)]
+    pub compare_control: bool,
+    /// The control law, instead of the scene's (default: feedback).
+    #[arg(long, value_enum)]
+    pub controller: Option<Law>,
+    /// The localization search, instead of the scene's (default: global).
+    #[arg(long, value_enum)]
+    pub strategy: Option<Search>,
+    /// Random starts of `--strategy multi-start`.
+    #[arg(long, default_value_t = 20)]
+    pub starts: usize,
+}
+
+/// The control laws.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Law {
+    /// Time-to-go feedback on the tactile readings.
+    Feedback,
+    /// The paper's open-loop law (corrected).
+    OpenLoop,
+}
+
+/// The localization searches.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Search {
+    /// A grid over all placements, then Levenberg-Marquardt: cannot miss the answer.
+    Global,
+    /// The best of several seeded random starts (the paper's remedy).
+    MultiStart,
+    /// One seeded random start (the paper's first attempt).
+    SingleStart,
+}
+
+/// `rollgrasp run`.
+pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
+    let started = Instant::now();
+    let scene = Scene::load(&args.scene)?;
+    procedure(
+        &scene,
+        &args.scene.display().to_string(),
+        &args.common,
+        ctx,
+        started,
+    )
+}
+
+/// `rollgrasp demo`.
+pub fn demo(args: &DemoArgs, ctx: &Context) -> anyhow::Result<Status> {
+    let started = Instant::now();
+    procedure(
+        &Scene::figure6(),
+        "the built-in Figure 6 scene",
+        &args.common,
+        ctx,
+        started,
+    )
+}
+
+fn procedure(
+    scene: &Scene,
+    origin: &str,
+    common: &Common,
+    ctx: &Context,
+    started: Instant,
+) -> anyhow::Result<Status> {
+    let options = ProcedureOptions {
+        strategy: common.strategy.map(|s| match s {
+            Search::Global => Strategy::Global,
+            Search::MultiStart => Strategy::MultiStart {
+                starts: common.starts,
+                seed: scene.sensing.seed,
+            },
+            Search::SingleStart => Strategy::SingleStart {
+                guess: None,
+                seed: scene.sensing.seed,
+            },
+        }),
+        controller: common.controller.map(|c| match c {
+            Law::Feedback => ControlKind::Feedback,
+            Law::OpenLoop => ControlKind::OpenLoop,
+        }),
+        compare_control: common.compare_control,
+    };
+    // Create the directory first: a run that cannot write its results should fail before it
+    // spends any time.
+    create_output_dir(&common.out)?;
+    let progress = Progress::new();
+    let outcome = run_procedure(scene, origin, &options, &mut |stage| {
+        progress.stage(&stage.to_string())
+    });
+    let outcome = match outcome {
+        Ok(o) => o,
+        Err(e) => {
+            progress.finish();
+            return Err(e.into());
+        }
+    };
+    for w in &outcome.sensing.warnings {
+        ctx.warn(w);
+    }
+    for w in &outcome.localization.warnings {
+        ctx.warn(w);
+    }
+    progress.stage("drawing the figures");
+    let clock = Instant::now();
+    let figures = write_run_figures(&outcome, &common.out);
+    progress.finish();
+    let figures =
+        figures.with_context(|| format!("writing the figures into {}", common.out.display()))?;
+    let mut extra = ExtraTimings {
+        figures: clock.elapsed().as_secs_f64(),
+        total: 0.0,
+    };
+    extra.total = started.elapsed().as_secs_f64();
+    let report = report_json(&outcome, &figures, &common.out, extra);
+    let path = common.out.join("report.json");
+    let mut text = serde_json::to_string_pretty(&report).context("formatting the report")?;
+    text.push('\n');
+    write_atomic(&path, text.as_bytes())?;
+    ctx.result(|| report_text(&outcome, &path, extra), &report)?;
+    if outcome.check.holds {
+        Ok(Status::Success)
+    } else {
+        if ctx.format == Format::Text {
+            ctx.warn(format!("the grasp check failed: {}", outcome.check.reason));
+        }
+        Ok(Status::GraspCheckFailed)
+    }
+}
+
+/// A spinner with the current phase on stderr, only when stderr is a terminal (pipes and
+/// tests stay clean).
+struct Progress(Option<ProgressBar>);
+
+impl Progress {
+    fn new() -> Progress {
+        if !std::io::stderr().is_terminal() {
+            return Progress(None);
+        }
+        let bar = ProgressBar::new_spinner();
+        if let Ok(style) = ProgressStyle::with_template("{spinner} {elapsed_precise} {msg}") {
+            bar.set_style(style);
+        }
+        bar.enable_steady_tick(Duration::from_millis(100));
+        Progress(Some(bar))
+    }
+
+    fn stage(&self, what: &str) {
+        if let Some(bar) = &self.0 {
+            bar.set_message(what.to_string());
+        }
+    }
+
+    fn finish(&self) {
+        if let Some(bar) = &self.0 {
+            bar.finish_and_clear();
+        }
+    }
+}

@@ -52,8 +52,9 @@ fn proptest(cases: Option<u32>) -> ExitCode {
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
     let mut command = std::process::Command::new(cargo);
     command.current_dir(xtask::workspace_root()).args([
+        // The dev profile is optimized (root Cargo.toml), so the suite reuses the test build
+        // instead of compiling the tree a second time in release.
         "test",
-        "--release",
         "-p",
         "rollgrasp-kinematics",
         "--test",

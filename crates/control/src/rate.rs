@@ -67,15 +67,24 @@ pub fn object_orientation(
     theta_bar: f64,
 ) -> f64 {
     let psi = relative_orientation(&hand.object, &hand.finger, contacts.u, contacts.s);
-    let psi_bar =
-        relative_orientation(&hand.object, &hand.finger_bar, contacts.u_bar, contacts.s_bar);
+    let psi_bar = relative_orientation(
+        &hand.object,
+        &hand.finger_bar,
+        contacts.u_bar,
+        contacts.s_bar,
+    );
     0.5 * ((theta - psi) + (theta_bar - psi_bar))
 }
 
 /// The gripper model's coefficients `(A, B)` at the given contacts (module docs).
 pub fn gripper_coefficients(hand: &Hand, contacts: &ContactEstimate) -> (f64, f64) {
     let p1 = finger_pose(&hand.object, &hand.finger, contacts.u, contacts.s);
-    let p2 = finger_pose(&hand.object, &hand.finger_bar, contacts.u_bar, contacts.s_bar);
+    let p2 = finger_pose(
+        &hand.object,
+        &hand.finger_bar,
+        contacts.u_bar,
+        contacts.s_bar,
+    );
     let o1 = p1.translation.vector;
     let o2 = p2.translation.vector;
     let c1 = hand.object.point(contacts.s).coords;

@@ -41,8 +41,8 @@ pub use lm::{
     finite_difference_jacobian, residual_variance,
 };
 pub use localization::{
-    FusedOptions, FusedProblem, localize_fused, localize_fused_from,
-    Localization, LocalizationError, LocalizationProblem, LocalizationWarning, LocalizeOptions,
-    Localizer, NoiseModel, Placement, Sample, Strategy, localize,
+    FusedOptions, FusedProblem, Localization, LocalizationError, LocalizationProblem,
+    LocalizationWarning, LocalizeOptions, Localizer, NoiseModel, Placement, Sample, Strategy,
+    localize, localize_fused, localize_fused_from,
 };
 pub use online::{Estimate, OnlineLocalizer, OnlineOptions, Update, symmetry_order};

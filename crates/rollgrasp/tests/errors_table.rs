@@ -173,7 +173,7 @@ fn every_bad_input_file_is_in_the_table_and_every_named_file_exists() {
                 continue;
             };
             // The rows about missing files name files that must stay missing.
-            let missing = row.case.starts_with("missing");
+            let missing = row.case.starts_with("missing") && row.case.ends_with("file");
             assert_eq!(
                 dir.join(name).exists(),
                 !missing,

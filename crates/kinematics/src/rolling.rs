@@ -1320,18 +1320,7 @@ impl Rolling {
             let mut dy = Vector4::zeros();
             sys.system(cur.st.t, &y0, &mut dy);
             let y = y0 + dy * (t - cur.st.t);
-            let ang = drive.angles(t);
-            let st = State {
-                t,
-                u: y[0],
-                u_bar: y[1],
-                s: r.s[0] - (y[0] - r.u[0]),
-                s_bar: r.s[1] - (y[1] - r.u[1]),
-                theta: ang[0],
-                theta_bar: ang[1],
-                theta_object: if gripper { y[2] } else { ang[2] },
-            };
-            return Ok(self.snap(r, st));
+            return Ok(self.snap(r, ode_state(drive, r, t, &y, gripper)));
         }
         let mut solver = Dop853::new(sys, cur.st.t, t, t - cur.st.t, y0, rtol, atol);
         solver.set_output(OutputType::Sparse);
@@ -1395,18 +1384,24 @@ impl Rolling {
                 denominator: snap.terms.map_or(f64::NAN, |g| g.denominator()),
             }));
         }
-        let ang = drive.angles(t);
-        let st = State {
-            t,
-            u: y[0],
-            u_bar: y[1],
-            s: r.s[0] - (y[0] - r.u[0]),
-            s_bar: r.s[1] - (y[1] - r.u[1]),
-            theta: ang[0],
-            theta_bar: ang[1],
-            theta_object: if gripper { y[2] } else { ang[2] },
-        };
-        Ok(self.snap(r, st))
+        Ok(self.snap(r, ode_state(drive, r, t, &y, gripper)))
+    }
+}
+
+/// The state at `t` from the ODE vector `(u, u_bar, theta_object, t)`: the object contacts follow
+/// from `s = s0 - (u - u0)` and the rotations from the closed-form profile angles (the object's
+/// only under `Prescribed`; under `Gripper` it is integrated).
+fn ode_state(drive: &Drive, r: &Reference, t: f64, y: &Vector4<f64>, gripper: bool) -> State {
+    let ang = drive.angles(t);
+    State {
+        t,
+        u: y[0],
+        u_bar: y[1],
+        s: r.s[0] - (y[0] - r.u[0]),
+        s_bar: r.s[1] - (y[1] - r.u[1]),
+        theta: ang[0],
+        theta_bar: ang[1],
+        theta_object: if gripper { y[2] } else { ang[2] },
     }
 }
 

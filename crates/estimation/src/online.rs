@@ -38,7 +38,7 @@
 //!     let object_turn = finger.total_curvature(0.0, u_bar)
 //!         - object.total_curvature(s0_bar, s0_bar - u_bar);
 //!     let theta = object_turn - finger.total_curvature(0.0, u) + object.total_curvature(s0, s0 - u);
-//!     let update = online.push(Sample { t: k as f64, u, u_bar, theta, theta_bar: 0.0 }, None)?;
+//!     let update = online.push(Sample { t: k as f64, u, u_bar, theta, theta_bar: 0.0, offset: None }, None)?;
 //!     assert_eq!(update.samples, k + 1);
 //!     assert_eq!(update.estimate.is_some(), k >= 2);
 //!     // Without offsets an ellipse keeps four indistinguishable answers, only two of which

@@ -53,6 +53,7 @@ fn ellipse() -> Data {
             u_bar: wrap(s.u_bar, l2),
             theta: s.theta - states[0].theta,
             theta_bar: s.theta_bar - states[0].theta_bar,
+            offset: None,
         })
         .collect();
     let offsets = states

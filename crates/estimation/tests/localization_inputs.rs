@@ -100,6 +100,7 @@ fn no_rolling_at_all_is_an_error() {
             u_bar: 1.2,
             theta: 0.0,
             theta_bar: 0.0,
+            offset: None,
         })
         .collect();
     let err = run(&scene, &samples, Strategy::Global).expect_err("no rolling");

@@ -124,6 +124,7 @@ fn samples_of(m: &rollgrasp_sim::Measurements) -> (Vec<Sample>, Vec<(f64, f64)>)
                     u_bar: s.u_bar,
                     theta: s.theta,
                     theta_bar: s.theta_bar,
+                    offset: s.offset,
                 },
                 s.offset.unwrap_or((f64::NAN, f64::NAN)),
             )

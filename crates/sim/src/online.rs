@@ -203,6 +203,7 @@ pub fn sense_until_certain(
             u_bar: m.u_bar,
             theta: m.theta,
             theta_bar: m.theta_bar,
+            offset: m.offset,
         };
         let update = online.push(sample, m.offset).map_err(localization_error)?;
         updates.push(update);

@@ -518,6 +518,7 @@ pub fn run_procedure(
             u_bar: m.u_bar,
             theta: m.theta,
             theta_bar: m.theta_bar,
+            offset: m.offset,
         })
         .collect();
     let localize_options = LocalizeOptions {

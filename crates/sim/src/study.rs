@@ -803,6 +803,7 @@ fn to_samples(m: &Measurements) -> Vec<Sample> {
             u_bar: m.u_bar,
             theta: m.theta,
             theta_bar: m.theta_bar,
+            offset: m.offset,
         })
         .collect()
 }

@@ -115,7 +115,7 @@
 //!             - object.total_curvature(s0_bar, s0_bar - u_bar);
 //!         let theta = object_turn - finger.total_curvature(0.0, u)
 //!             + object.total_curvature(s0, s0 - u);
-//!         Sample { t: k as f64, u, u_bar, theta, theta_bar: 0.0 }
+//!         Sample { t: k as f64, u, u_bar, theta, theta_bar: 0.0, offset: None }
 //!     })
 //!     .collect();
 //! let found = localize(&object, &finger, &finger, &samples, &Strategy::Global,
@@ -194,6 +194,10 @@ pub struct Sample {
     pub theta: f64,
     /// Rotation of the second finger since the first sample, radians, cumulative.
     pub theta_bar: f64,
+    /// Finger 2's frame origin in finger 1's frame, from the hand's joint encoders, when the
+    /// hand measures it; [`Strategy::Fused`] uses it (absent in files = `None`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub offset: Option<(f64, f64)>,
 }
 
 /// Standard deviations of the measurement noise (CONTRACT section 3): `u` on every reading,

@@ -170,6 +170,7 @@ pub fn samples(scene: &Scene) -> Option<Vec<Sample>> {
                     u_bar: wrap(u_bar[k], lfb),
                     theta: scene.omega * t,
                     theta_bar: scene.omega_bar * t,
+                    offset: None,
                 }
             })
             .collect(),

@@ -200,6 +200,7 @@ pub fn split_samples(m: &Measurements) -> (Vec<Sample>, Vec<Option<(f64, f64)>>)
                     u_bar: s.u_bar,
                     theta: s.theta,
                     theta_bar: s.theta_bar,
+                    offset: s.offset,
                 },
                 s.offset,
             )

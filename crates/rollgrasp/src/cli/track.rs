@@ -101,6 +101,7 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
             u_bar: parsed.u_bar,
             theta: parsed.theta,
             theta_bar: parsed.theta_bar,
+            offset: parsed.offset.map(|[x, y]| (x, y)),
         };
         let update = match online.push(sample, parsed.offset.map(|[x, y]| (x, y))) {
             Ok(u) => u,

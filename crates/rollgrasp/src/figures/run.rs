@@ -39,6 +39,7 @@ pub fn write_run_figures(outcome: &Outcome, dir: &Path) -> Result<Vec<Written>, 
             u_bar: m.u_bar,
             theta: m.theta,
             theta_bar: m.theta_bar,
+            offset: m.offset,
         })
         .collect();
     let hand = outcome.rolling.hand();

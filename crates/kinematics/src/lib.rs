@@ -38,7 +38,11 @@
 //!
 //! **ODE path.** Equations (4) to (8) integrated by `ode_solvers`' Dop853 (order 8, error
 //! controlled), piece by piece between sample times and `Steps` breakpoints, so it lands
-//! exactly on both. ode_solvers 0.6.2's DOP853 tableau has `c12 = 0` where Hairer's has 1,
+//! exactly on both. It also stops wherever a contact crosses a knot of a spline (object or
+//! finger), where the curvature has a corner: a step across a corner is only second-order
+//! accurate and its error estimate can miss it (measured: 8.6e-9 at rtol 1e-13). The crossing
+//! is located by Newton's method in time on short integrations, and the integration restarts
+//! there. ode_solvers 0.6.2's DOP853 tableau has `c12 = 0` where Hairer's has 1,
 //! which evaluates one stage of a time-dependent system at the wrong time (measured: 659 steps
 //! instead of one over 0.01 s with a `Sine` rate, and a 1e-9 error at rtol 1e-12); the system
 //! is therefore integrated in autonomous form, time being a fourth state component.
@@ -96,6 +100,7 @@
 mod collide;
 mod contact;
 mod error;
+mod knots;
 mod motion;
 mod profile;
 mod rolling;

@@ -4,12 +4,14 @@
 use crate::collide::Collider;
 use crate::contact::{GripperTerms, gripper_terms_from, omega_object_from_terms, pose_from_points};
 use crate::error::{Finger, KinematicsError};
+use crate::knots::{KNOT_SLACK, first_crossing, knot_positions};
 use crate::motion::Motion;
 use crate::profile::Profile;
 use nalgebra::{Isometry2, Point2, Vector2, Vector4};
 use ode_solvers::{Dop853, OutputType, System};
 use rollgrasp_geometry::{Curve, CurvePoint, Shape};
 use serde::{Deserialize, Serialize};
+use std::cell::Cell;
 use std::f64::consts::{PI, TAU};
 
 /// The three boundaries: the object and the two fingers, each in its own body frame.
@@ -168,6 +170,9 @@ pub struct Rolling {
     tol: f64,
     /// Clearances at the initial state.
     init_clear: Clearances,
+    /// Knot positions (curvature corners) of the object, finger 1 and finger 2, where the ODE
+    /// path stops and restarts.
+    knots: [Vec<f64>; 3],
 }
 
 /// Where the `exact` path differs from the ODE path.
@@ -411,6 +416,11 @@ impl Rolling {
             hand.finger.perimeter().min(hand.finger_bar.perimeter())
         };
         let du = options.scan_fraction * scale;
+        let knots = [
+            knot_positions(&hand.object),
+            knot_positions(&hand.finger),
+            knot_positions(&hand.finger_bar),
+        ];
         let mut rolling = Rolling {
             hand,
             initial,
@@ -433,6 +443,7 @@ impl Rolling {
                 object: [0.0; 2],
                 gap: 0.0,
             },
+            knots,
         };
         let r = rolling.reference(&rolling.init);
         let mut snap = rolling.snap(&r, rolling.init);
@@ -1293,6 +1304,10 @@ impl Rolling {
         Ok(Snap { st, cp, terms })
     }
 
+    /// The ODE path from `cur` to `t`: Dop853 runs that stop after the first step carrying a
+    /// contact across a knot of a spline (a curvature corner, see `knots`), locate the crossing
+    /// and restart there, so that no step straddles a corner (as no step straddles a `Steps`
+    /// breakpoint).
     #[allow(clippy::too_many_arguments)]
     fn step_ode(
         &self,
@@ -1304,25 +1319,123 @@ impl Rolling {
         rtol: f64,
         atol: f64,
     ) -> Result<Snap, StepFail> {
-        let gripper = self.is_gripper();
-        let sys = OdeSystem {
-            rolling: self,
+        let run = OdeRun {
             drive,
             r,
             mid,
-            gripper,
-            last_d: cur.terms.map(|g| g.denominator()),
+            rtol,
+            atol,
         };
-        let y0 = Vector4::new(cur.st.u, cur.st.u_bar, cur.st.theta_object, cur.st.t);
-        if (t - cur.st.t).abs() <= 1e-12 * (1.0 + t.abs()) {
+        let knot_stop = self.knots.iter().any(|k| !k.is_empty());
+        let mut x = cur.st.t;
+        let mut y = Vector4::new(cur.st.u, cur.st.u_bar, cur.st.theta_object, cur.st.t);
+        let mut last_d = cur.terms.map(|g| g.denominator());
+        let mut crossings = 0usize;
+        loop {
+            match self.ode_run(&run, cur, x, y, t, last_d, knot_stop)? {
+                Run::Reached(y_end) => {
+                    return Ok(self.snap(r, ode_state(drive, r, t, &y_end, self.is_gripper())));
+                }
+                Run::Knot(c) => {
+                    crossings += 1;
+                    if crossings > MAX_KNOT_CROSSINGS {
+                        return Err(StepFail::Error(KinematicsError::NoConvergence {
+                            what: "knot crossing location",
+                            t: c.xc,
+                        }));
+                    }
+                    let (xs, mut ys) = self.locate_knot(&run, cur, &c)?;
+                    ys[3] = xs;
+                    x = xs;
+                    y = ys;
+                    last_d = self.ode_denominator(r, &y);
+                }
+            }
+        }
+    }
+
+    /// Finds the time a contact reaches the knot of `c` (to within half the knot slack of its
+    /// position) by Newton's method in time, each iterate integrated from the latest point
+    /// known to lie before the knot and kept inside the bracket the crossing step gives.
+    fn locate_knot(
+        &self,
+        run: &OdeRun,
+        cur: &Snap,
+        c: &KnotCrossing,
+    ) -> Result<(f64, Vector4<f64>), StepFail> {
+        let pos = |y: &Vector4<f64>| ode_position(run.r, c.comp, y);
+        let before = (pos(&c.yp) - c.q).signum();
+        let (mut xb, mut yb) = (c.xp, c.yp);
+        let (mut xa, mut ya) = (c.xc, c.yc);
+        let (pb, pa) = (pos(&yb), pos(&ya));
+        let mut tau = xb + (xa - xb) * (c.q - pb) / (pa - pb);
+        for _ in 0..60 {
+            let (lo, hi) = (xb.min(xa), xb.max(xa));
+            if !(tau > lo && tau < hi) {
+                tau = 0.5 * (xb + xa);
+                if !(tau > lo && tau < hi) {
+                    // The bracket is down to rounding: restart just past the knot.
+                    break;
+                }
+            }
+            let last_d = self.ode_denominator(run.r, &yb);
+            let Run::Reached(y) = self.ode_run(run, cur, xb, yb, tau, last_d, false)? else {
+                return Err(StepFail::TooFar);
+            };
+            let g = pos(&y) - c.q;
+            if g.abs() <= 0.5 * c.slack {
+                return Ok((tau, y));
+            }
+            if g.signum() == before {
+                xb = tau;
+                yb = y;
+            } else {
+                xa = tau;
+                ya = y;
+            }
+            let (ud, _, _) = self.ode_rhs(run, &y);
+            let rate = match c.comp {
+                0 => ud[0],
+                1 => ud[1],
+                2 => -ud[0],
+                _ => -ud[1],
+            };
+            tau -= g / rate;
+        }
+        Ok((xa, ya))
+    }
+
+    /// One Dop853 run from `(x0, y0)` to `t`; with `knot_stop`, it stops after the first step
+    /// that carries a contact across a knot.
+    #[allow(clippy::too_many_arguments)]
+    fn ode_run(
+        &self,
+        run: &OdeRun,
+        cur: &Snap,
+        x0: f64,
+        y0: Vector4<f64>,
+        t: f64,
+        last_d: Option<f64>,
+        knot_stop: bool,
+    ) -> Result<Run, StepFail> {
+        let r = run.r;
+        let crossing = Cell::new(None);
+        let sys = OdeSystem {
+            rolling: self,
+            run,
+            last_d,
+            knot_stop,
+            prev: (x0, y0),
+            crossing: &crossing,
+        };
+        if (t - x0).abs() <= 1e-12 * (1.0 + t.abs()) {
             // A sliver between a breakpoint and a sample time that rounding put next to it: one
             // Euler step is exact to rounding there, and Dop853 would refuse the step size.
             let mut dy = Vector4::zeros();
-            sys.system(cur.st.t, &y0, &mut dy);
-            let y = y0 + dy * (t - cur.st.t);
-            return Ok(self.snap(r, ode_state(drive, r, t, &y, gripper)));
+            sys.system(x0, &y0, &mut dy);
+            return Ok(Run::Reached(y0 + dy * (t - x0)));
         }
-        let mut solver = Dop853::new(sys, cur.st.t, t, t - cur.st.t, y0, rtol, atol);
+        let mut solver = Dop853::new(sys, x0, t, t - x0, y0, run.rtol, run.atol);
         solver.set_output(OutputType::Sparse);
         let res = solver.integrate();
         let ys = solver.y_out();
@@ -1333,6 +1446,9 @@ impl Rolling {
                 t,
             }));
         };
+        if let Some(c) = crossing.get() {
+            return Ok(Run::Knot(c));
+        }
         let fail = {
             // The system was moved into the solver; re-check the last output ourselves.
             let st = State {
@@ -1384,7 +1500,60 @@ impl Rolling {
                 denominator: snap.terms.map_or(f64::NAN, |g| g.denominator()),
             }));
         }
-        Ok(self.snap(r, ode_state(drive, r, t, &y, gripper)))
+        Ok(Run::Reached(y))
+    }
+
+    /// The gripper's `1 + A + B` at an ODE vector (`None` under `Prescribed`).
+    fn ode_denominator(&self, r: &Reference, y: &Vector4<f64>) -> Option<f64> {
+        if !self.is_gripper() {
+            return None;
+        }
+        let cp = [self.cp(0, r, y[0]), self.cp(1, r, y[1])];
+        Self::terms(&cp).map(|g| g.denominator())
+    }
+
+    /// Equations (4) to (8) at the ODE vector `y = (u, u_bar, theta_object, t)`: the contact
+    /// rates, the object's rate and (under `Gripper`) the terms behind it.
+    fn ode_rhs(&self, run: &OdeRun, y: &Vector4<f64>) -> ([f64; 2], f64, Option<GripperTerms>) {
+        let cp = [self.cp(0, run.r, y[0]), self.cp(1, run.r, y[1])];
+        let w = run.drive.rates(y[3], run.mid);
+        let (wo, terms) = if self.is_gripper() {
+            let terms = Self::terms(&cp);
+            (
+                terms.map_or(0.0, |g| (g.a * w[0] + g.b * w[1]) / g.denominator()),
+                terms,
+            )
+        } else {
+            (w[2], None)
+        };
+        // Past a lost contact the rates do not exist; keep them finite so that the step is
+        // completed and the event check rejects it.
+        let floor = self.options.contact_margin.max(1e-300);
+        let k = [cp[0].k().max(floor), cp[1].k().max(floor)];
+        ([(wo - w[0]) / k[0], (wo - w[1]) / k[1]], wo, terms)
+    }
+
+    /// The knots a position component of the ODE vector can cross and their period:
+    /// components 0 and 1 are the contacts on the fingers, 2 and 3 those on the object.
+    fn knot_set(&self, comp: usize) -> (&[f64], f64) {
+        match comp {
+            0 => (&self.knots[1], self.hand.finger.perimeter()),
+            1 => (&self.knots[2], self.hand.finger_bar.perimeter()),
+            _ => (&self.knots[0], self.hand.object.perimeter()),
+        }
+    }
+}
+
+/// The most knot crossings one ODE step may locate: a legitimate step crosses a few.
+const MAX_KNOT_CROSSINGS: usize = 10_000;
+
+/// Position component `comp` of the ODE vector: `u`, `u_bar`, `s`, `s_bar`.
+fn ode_position(r: &Reference, comp: usize, y: &Vector4<f64>) -> f64 {
+    match comp {
+        0 => y[0],
+        1 => y[1],
+        2 => r.s[0] - (y[0] - r.u[0]),
+        _ => r.s[1] - (y[1] - r.u[1]),
     }
 }
 
@@ -1405,6 +1574,38 @@ fn ode_state(drive: &Drive, r: &Reference, t: f64, y: &Vector4<f64>, gripper: bo
     }
 }
 
+/// What one ODE run integrates with.
+struct OdeRun<'a> {
+    drive: &'a Drive<'a>,
+    r: &'a Reference,
+    mid: f64,
+    rtol: f64,
+    atol: f64,
+}
+
+/// A Dop853 step that carried position component `comp` across the knot at `q` (unwrapped).
+#[derive(Debug, Clone, Copy)]
+struct KnotCrossing {
+    comp: usize,
+    q: f64,
+    /// The knot slack of that curve (length).
+    slack: f64,
+    /// The step's start, before the knot.
+    xp: f64,
+    yp: Vector4<f64>,
+    /// The step's end, past it.
+    xc: f64,
+    yc: Vector4<f64>,
+}
+
+/// The outcome of one ODE run.
+enum Run {
+    /// The end time was reached with this ODE vector.
+    Reached(Vector4<f64>),
+    /// Stopped after a step across a knot.
+    Knot(KnotCrossing),
+}
+
 /// Equations (4) to (8) for Dop853: `y = (u, u_bar, theta_object, t)`.
 ///
 /// Time is carried as a state component with rate 1 (the system is made autonomous) because
@@ -1414,57 +1615,72 @@ fn ode_state(drive: &Drive, r: &Reference, t: f64, y: &Vector4<f64>, gripper: bo
 /// and a 1e-9 error at rtol 1e-12). An autonomous system only sees the `a` coefficients.
 struct OdeSystem<'a> {
     rolling: &'a Rolling,
-    drive: &'a Drive<'a>,
-    r: &'a Reference,
-    mid: f64,
-    gripper: bool,
+    run: &'a OdeRun<'a>,
     last_d: Option<f64>,
-}
-
-impl OdeSystem<'_> {
-    fn eval(&self, y: &Vector4<f64>) -> ([f64; 2], f64, Option<GripperTerms>) {
-        let rl = self.rolling;
-        let cp = [rl.cp(0, self.r, y[0]), rl.cp(1, self.r, y[1])];
-        let w = self.drive.rates(y[3], self.mid);
-        let (wo, terms) = if self.gripper {
-            let terms = Rolling::terms(&cp);
-            (
-                terms.map_or(0.0, |g| (g.a * w[0] + g.b * w[1]) / g.denominator()),
-                terms,
-            )
-        } else {
-            (w[2], None)
-        };
-        // Past a lost contact the rates do not exist; keep them finite so that the step is
-        // completed and the event check rejects it.
-        let floor = rl.options.contact_margin.max(1e-300);
-        let k = [cp[0].k().max(floor), cp[1].k().max(floor)];
-        ([(wo - w[0]) / k[0], (wo - w[1]) / k[1]], wo, terms)
-    }
+    /// Stop after a step across a knot (and record it in `crossing`).
+    knot_stop: bool,
+    /// The last accepted step's end.
+    prev: (f64, Vector4<f64>),
+    crossing: &'a Cell<Option<KnotCrossing>>,
 }
 
 impl System<f64, Vector4<f64>> for OdeSystem<'_> {
     fn system(&self, _t: f64, y: &Vector4<f64>, dy: &mut Vector4<f64>) {
-        let (ud, wo, _) = self.eval(y);
+        let (ud, wo, _) = self.rolling.ode_rhs(self.run, y);
         dy[0] = ud[0];
         dy[1] = ud[1];
         dy[2] = wo;
         dy[3] = 1.0;
     }
 
-    fn solout(&mut self, _t: f64, y: &Vector4<f64>, _dy: &Vector4<f64>) -> bool {
+    fn solout(&mut self, t: f64, y: &Vector4<f64>, _dy: &Vector4<f64>) -> bool {
         let rl = self.rolling;
-        let cp = [rl.cp(0, self.r, y[0]), rl.cp(1, self.r, y[1])];
+        let r = self.run.r;
+        let cp = [rl.cp(0, r, y[0]), rl.cp(1, r, y[1])];
         if !(cp[0].k() > rl.options.contact_margin && cp[1].k() > rl.options.contact_margin) {
             return true;
         }
-        if self.gripper {
+        if rl.is_gripper() {
             let d = Rolling::terms(&cp).map_or(f64::NAN, |g| g.denominator());
             let flipped = self.last_d.is_some_and(|b| b.signum() != d.signum());
             if !(d.abs() > rl.options.singular_tolerance) || flipped {
                 return true;
             }
             self.last_d = Some(d);
+        }
+        if self.knot_stop {
+            let (xp, yp) = self.prev;
+            // The crossing met first along the step (by linear interpolation), of all four
+            // contact positions.
+            let mut first: Option<(f64, KnotCrossing)> = None;
+            for comp in 0..4 {
+                let (knots, period) = rl.knot_set(comp);
+                let a = ode_position(r, comp, &yp);
+                let b = ode_position(r, comp, y);
+                let slack = KNOT_SLACK * period;
+                if let Some(q) = first_crossing(knots, period, a, b, slack) {
+                    let frac = (q - a) / (b - a);
+                    if first.as_ref().is_none_or(|(f, _)| frac < *f) {
+                        first = Some((
+                            frac,
+                            KnotCrossing {
+                                comp,
+                                q,
+                                slack,
+                                xp,
+                                yp,
+                                xc: t,
+                                yc: *y,
+                            },
+                        ));
+                    }
+                }
+            }
+            if let Some((_, c)) = first {
+                self.crossing.set(Some(c));
+                return true;
+            }
+            self.prev = (t, *y);
         }
         false
     }

@@ -9,9 +9,11 @@
 //! * `s(t) = s0 - (u(t) - u0)`;
 //! * integrating back in time from the integrated end returns to the start within 1e-9.
 //!
-//! Both ODE runs use rtol = atol = 1e-13: the spline objects' curvature has corners at the
-//! knots (a C2 cubic's third derivative jumps), which costs the integrator's error estimate
-//! some reliability, and the round trip adds the two runs' errors.
+//! Both ODE runs use rtol = atol = 1e-13, since the round trip adds the two runs' errors. The
+//! spline objects' curvature has corners at the knots (a C2 cubic's third derivative jumps);
+//! the ODE path stops and restarts wherever a contact crosses one, since a Dop853 step across
+//! a corner is only second-order accurate and its error estimate can miss it (the regression
+//! case below left 2.4e-8 when it did not).
 //!
 //! Cases that break the contact condition or collide are rejected by the simulator with an
 //! error; they are counted and printed (`cargo test -- --nocapture`), and the ODE path must
@@ -391,4 +393,56 @@ fn equation_10_property_suite() {
         "too few valid cases: {}",
         counts.accepted.get()
     );
+}
+
+/// A case the suite found at 2000 cases before the ODE path stopped at knots: finger 2's
+/// object contact crosses a knot of the spline inside one long Dop853 step.
+#[test]
+fn knot_crossing_inside_one_ode_step() {
+    let case = Case {
+        object: ObjectSpec::Spline(vec![
+            1.7478051364080303,
+            1.5426223634536609,
+            1.2258527942967559,
+            1.626809927591753,
+            1.6957743603406275,
+            1.2521948635919695,
+            1.4573776365463391,
+            1.7741472057032441,
+            1.373190072408247,
+            1.3042256396593723,
+        ]),
+        fingers: (
+            FingerSpec::Ellipse(0.509258997786088, 0.1721273434008477),
+            FingerSpec::Disk(0.893328073880485),
+        ),
+        s: 0.022322414411283558,
+        s_bar_offset: 0.537454123549217,
+        u: 0.3090354877300969,
+        u_bar: 0.8800867916774121,
+        theta_object: 0.0,
+        gripper: false,
+        profiles: (
+            Profile::Sine {
+                mean: 0.0,
+                amplitude: 0.0,
+                frequency: 0.1,
+                phase: 0.0,
+            },
+            Profile::Sine {
+                mean: -0.6576772837389547,
+                amplitude: 0.4703894797100079,
+                frequency: 0.637229987900322,
+                phase: 6.227396058866382,
+            },
+            Profile::Steps(vec![(0.15, 0.8498439459817652)]),
+        ),
+        duration: 1.5038831747584185,
+        samples: 7,
+    };
+    let counts = Counts::default();
+    if let Err(e) = check_case(&case, &counts) {
+        panic!("{e}");
+    }
+    assert_eq!(counts.accepted.get(), 1, "the case must be a valid motion");
 }

@@ -6,9 +6,18 @@
 //! disk, [`ShapeQuery::signed_distance`] otherwise). Vertices are grouped in runs with a bounding
 //! circle, so a check skips every run that cannot beat the clearance found so far: for a disk
 //! finger a check costs a few dozen distance evaluations, not one per vertex.
+//!
+//! The contact's own neighbourhood (its basin) touches the finger by construction and is left
+//! out, but a dip next to the contact must not hide in it: where the object bends towards a
+//! convex finger more tightly than the finger's smallest curvature, the finger can pass into
+//! it right beside the contact (a disk rolling into a tightening dent does, before its contact
+//! condition fails). The basin points that no comparison argument protects are watched: their
+//! distances enter the clearance, which then shrinks continuously as such a dip forms, instead
+//! of jumping when the basin splits, so the checks between which the motion is budgeted
+//! cannot step over it.
 
-use nalgebra::{Isometry2, Point2};
-use rollgrasp_geometry::{Curve, GeometryError, Shape, ShapeQuery, polygonize, wrap};
+use nalgebra::{Isometry2, Point2, Vector2};
+use rollgrasp_geometry::{Curve, CurvePoint, GeometryError, Shape, ShapeQuery, polygonize, wrap};
 
 /// Vertices per bounding circle.
 const GROUP: usize = 16;
@@ -28,6 +37,10 @@ pub(crate) struct FingerSolid {
     pub query: Option<ShapeQuery>,
     /// The largest distance of the boundary from the frame origin.
     pub circumradius: f64,
+    /// The smallest curvature of a convex finger (`None` for a non-convex one): the finger
+    /// then lies inside the disk of radius `1 / kappa` tangent to it at any boundary point
+    /// (Blaschke's rolling theorem), and on its side of its tangent line there.
+    pub convex_curvature: Option<f64>,
 }
 
 impl FingerSolid {
@@ -53,10 +66,15 @@ impl FingerSolid {
             }
             (None, None) => 0.0,
         };
+        let convex_curvature = match disk {
+            Some(r) => Some(1.0 / r),
+            None => Some(shape.curvature_range().0).filter(|k| *k > 0.0),
+        };
         Ok(FingerSolid {
             disk,
             query,
             circumradius,
+            convex_curvature,
         })
     }
 
@@ -86,6 +104,11 @@ pub(crate) struct Collider {
     positions: Vec<f64>,
     groups: Vec<Group>,
     perimeter: f64,
+    /// The object's unit tangent at each vertex.
+    tangents: Vec<Vector2<f64>>,
+    /// The object's smallest curvature around each vertex (at it and half-way to each
+    /// neighbour).
+    kmin: Vec<f64>,
     pub fingers: [FingerSolid; 2],
 }
 
@@ -131,11 +154,32 @@ impl Collider {
                 Group { center, radius }
             })
             .collect();
+        let l = object.perimeter();
+        let n = polygon.positions.len();
+        let mut tangents = Vec::with_capacity(n);
+        let mut at_vertex = Vec::with_capacity(n);
+        let mut half_way = Vec::with_capacity(n);
+        for (j, &p) in polygon.positions.iter().enumerate() {
+            let next = if j + 1 < n {
+                polygon.positions[j + 1]
+            } else {
+                polygon.positions[0] + l
+            };
+            let e = object.eval(p);
+            tangents.push(e.tangent);
+            at_vertex.push(e.curvature);
+            half_way.push(object.curvature(0.5 * (p + next)));
+        }
+        let kmin = (0..n)
+            .map(|j| at_vertex[j].min(half_way[j]).min(half_way[(j + n - 1) % n]))
+            .collect();
         Ok(Collider {
             vertices: polygon.vertices,
             positions: polygon.positions,
             groups,
-            perimeter: object.perimeter(),
+            perimeter: l,
+            tangents,
+            kmin,
             fingers: [f0, f1],
         })
     }
@@ -154,9 +198,27 @@ impl Collider {
     /// The basin is the run of boundary points around the contact along which the distance
     /// to the finger keeps growing: the contact's own neighbourhood, which touches the finger
     /// by construction. A second approach of the boundary to the finger, however close to the
-    /// contact, starts where that growth stops.
-    pub fn object_clearance(&self, i: usize, pose: &Isometry2<f64>, s: f64) -> f64 {
+    /// contact, starts where that growth stops. Basin points are still watched (their
+    /// distances count) unless the finger is convex and either the arc from the contact to
+    /// them bends towards the finger less than the finger's smallest curvature and turns by
+    /// less than a right angle (then the arc stays outside the finger's enclosing disk), or
+    /// they lie beyond the contact's tangent line; `contact` is the object's point at `s`.
+    pub fn object_clearance(
+        &self,
+        i: usize,
+        pose: &Isometry2<f64>,
+        contact: &CurvePoint,
+        s: f64,
+    ) -> f64 {
         let finger = &self.fingers[i];
+        let guard = Guard {
+            kappa: finger.convex_curvature,
+            point: contact.point,
+            tangent: contact.tangent,
+            normal: contact.normal(),
+        };
+        // The smallest distance of a watched basin point.
+        let mut near = f64::INFINITY;
         let n = self.vertices.len();
         let cap = self.reach(i);
         let sd = |j: usize| {
@@ -169,6 +231,10 @@ impl Collider {
         // Walk forward from j1 and backward from j0 while the distance grows.
         let mut fwd = 0; // vertices after j1 in the basin
         let mut prev = sd(j1);
+        let mut safe = true;
+        if self.watched(&guard, j1, &mut safe) {
+            near = near.min(prev);
+        }
         while fwd + 2 < n {
             let v = sd(j1 + fwd + 1);
             if v < prev || prev > cap {
@@ -176,9 +242,16 @@ impl Collider {
             }
             prev = v;
             fwd += 1;
+            if self.watched(&guard, (j1 + fwd) % n, &mut safe) {
+                near = near.min(v);
+            }
         }
         let mut bwd = 0;
         let mut prev = sd(j0);
+        let mut safe = true;
+        if self.watched(&guard, j0, &mut safe) {
+            near = near.min(prev);
+        }
         while bwd + fwd + 2 < n {
             let v = sd(j0 + n - bwd - 1);
             if v < prev || prev > cap {
@@ -186,10 +259,13 @@ impl Collider {
             }
             prev = v;
             bwd += 1;
+            if self.watched(&guard, (j0 + n - bwd) % n, &mut safe) {
+                near = near.min(v);
+            }
         }
         let basin = fwd + bwd + 2;
         if basin >= n {
-            return f64::INFINITY;
+            return near;
         }
         // Non-basin vertices: from j1 + fwd + 1 forward, count n - basin.
         let start = (j1 + fwd + 1) % n;
@@ -198,7 +274,7 @@ impl Collider {
         let center_of_finger = Point2::from(pose.translation.vector);
         // The vertices just outside the basin are usually the nearest: they seed the bound that
         // lets whole runs be skipped.
-        let mut best = sd(start).min(sd(start + count - 1));
+        let mut best = sd(start).min(sd(start + count - 1)).min(near);
         for (g, group) in self.groups.iter().enumerate() {
             let lo = g * GROUP;
             let hi = (lo + GROUP).min(n);
@@ -214,6 +290,26 @@ impl Collider {
             }
         }
         best
+    }
+
+    /// Whether basin vertex `j`, met walking away from the contact, is watched; `safe` says
+    /// whether the arc walked so far is protected by the comparison with the finger's
+    /// enclosing disk, and is cleared for good at the first vertex that breaks it.
+    ///
+    /// Comparison: seen from the contact's tangent line, an object arc that turns by less than
+    /// a right angle is a graph `y(x)` whose slope grows by `d(sin theta)/dx = k`; while
+    /// `k > -kappa` it stays below the disk of curvature `kappa` tangent at the contact, which
+    /// holds the finger.
+    #[inline]
+    fn watched(&self, g: &Guard, j: usize, safe: &mut bool) -> bool {
+        let Some(kappa) = g.kappa else {
+            return false;
+        };
+        if *safe && (self.kmin[j] <= -kappa || self.tangents[j].dot(&g.tangent) <= 0.0) {
+            *safe = false;
+        }
+        // A convex finger lies on its side of the common tangent line.
+        !*safe && (self.vertices[j] - g.point).dot(&g.normal) <= 0.0
     }
 
     /// The gap between the two fingers (posed in the object frame): negative for disks that
@@ -233,4 +329,13 @@ impl Collider {
             }
         }
     }
+}
+
+/// What decides which basin points of one contact are watched (see `Collider::watched`).
+struct Guard {
+    kappa: Option<f64>,
+    point: Point2<f64>,
+    tangent: Vector2<f64>,
+    /// The object's inward normal at the contact, pointing away from the finger.
+    normal: Vector2<f64>,
 }

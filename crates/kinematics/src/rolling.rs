@@ -635,8 +635,14 @@ impl Rolling {
         let f1 = self.finger_in_object(0, state.u, state.s);
         let f2 = self.finger_in_object(1, state.u_bar, state.s_bar);
         [
-            self.collider.object_clearance(0, &f1, state.s),
-            self.collider.object_clearance(1, &f2, state.s_bar),
+            self.collider
+                .object_clearance(0, &f1, &self.hand.object.eval(state.s), state.s),
+            self.collider.object_clearance(
+                1,
+                &f2,
+                &self.hand.object.eval(state.s_bar),
+                state.s_bar,
+            ),
         ]
     }
 
@@ -782,7 +788,7 @@ impl Rolling {
     fn check_object(&self, snap: &Snap, i: usize) -> Result<f64, KinematicsError> {
         let c = self
             .collider
-            .object_clearance(i, &snap.cp[i].pose(), snap.cp[i].s);
+            .object_clearance(i, &snap.cp[i].pose(), &snap.cp[i].b, snap.cp[i].s);
         if c < -self.tol {
             return Err(KinematicsError::FingerObjectCollision {
                 t: snap.st.t,

@@ -7,7 +7,10 @@
 //!   within 1e-8 rad (and within 1e-11 along the exact path);
 //! * the integrated path agrees with the exact configurations within 1e-8 of the perimeter;
 //! * `s(t) = s0 - (u(t) - u0)`;
-//! * integrating back in time from the integrated end returns to the start within 1e-9.
+//! * integrating back in time from the integrated end returns to the start within 1e-9;
+//! * an accepted motion is valid at every point of a denser time grid (contact condition,
+//!   penetration within the collision tolerance, fingers apart): the checks along the motion
+//!   miss nothing between their own check points.
 //!
 //! Both ODE runs use rtol = atol = 1e-13, since the round trip adds the two runs' errors. The
 //! spline objects' curvature has corners at the knots (a C2 cubic's third derivative jumps);
@@ -226,6 +229,8 @@ fn failure_time(e: &KinematicsError) -> f64 {
 
 /// ODE tolerances of the suite (see the module docs).
 const TOL: f64 = 1e-13;
+/// Intervals of the dense validity pass over each accepted motion.
+const DENSE: usize = 60;
 
 #[derive(Default)]
 struct Counts {
@@ -275,6 +280,38 @@ fn check_case(case: &Case, counts: &Counts) -> Result<(), TestCaseError> {
             return Ok(());
         }
     };
+    // An accepted motion is valid all along, not only where the simulator checked it: an
+    // independent, denser pass in time finds no contact loss, penetration or finger contact.
+    let opts = rolling.options();
+    let depth_tol = opts.collision_tolerance * rolling.hand().object.perimeter();
+    let dense: Vec<f64> = (0..=DENSE)
+        .map(|k| case.duration * k as f64 / DENSE as f64)
+        .collect();
+    let dense_states = rolling.exact(&dense);
+    prop_assert!(
+        dense_states.is_ok(),
+        "the same motion fails on a denser grid: {:?}",
+        dense_states.as_ref().err()
+    );
+    for st in dense_states.unwrap_or_default() {
+        for k in rolling.relative_curvatures(&st) {
+            prop_assert!(
+                k > opts.contact_margin,
+                "t = {}: relative curvature {k}",
+                st.t
+            );
+        }
+        for c in rolling.object_clearances(&st) {
+            prop_assert!(
+                c >= -depth_tol,
+                "t = {}: penetration {} unreported",
+                st.t,
+                -c
+            );
+        }
+        let gap = rolling.finger_gap(&st);
+        prop_assert!(gap > opts.min_finger_gap, "t = {}: finger gap {gap}", st.t);
+    }
     let ode = rolling.integrate(&times, TOL, TOL);
     prop_assert!(
         ode.is_ok(),
@@ -445,4 +482,68 @@ fn knot_crossing_inside_one_ode_step() {
         panic!("{e}");
     }
     assert_eq!(counts.accepted.get(), 1, "the case must be a valid motion");
+}
+
+/// A case the suite found at 6,000 cases: a disk rolls into a tightening dent and dips into
+/// the object right beside its contact (depth 10 times the tolerance at the end) while the
+/// clearance away from the contact, measured outside the contact's basin, still read 1.8.
+/// Both paths must stop it.
+#[test]
+fn dip_beside_the_contact_is_a_collision() {
+    let case = Case {
+        object: ObjectSpec::Spline(vec![
+            1.2627679715642501,
+            1.5450232002567597,
+            1.6729928369348146,
+            1.2385199939792413,
+            1.6553327347286189,
+            1.5750570018427177,
+            1.2278435058030803,
+            1.7999121940722143,
+            1.3623354419761948,
+            1.3945304385853396,
+            1.765684680256768,
+        ]),
+        fingers: (FingerSpec::Disk(0.2), FingerSpec::Disk(0.9050959918631504)),
+        s: 0.1196837456113064,
+        s_bar_offset: 0.47246723870216967,
+        u: 0.0,
+        u_bar: 0.0,
+        theta_object: 0.0,
+        gripper: false,
+        profiles: (
+            Profile::Constant(0.0),
+            Profile::Steps(vec![
+                (0.8959423259973115, 0.7558350766660203),
+                (0.15, -0.3096132835256637),
+            ]),
+            Profile::Constant(0.6505627028978956),
+        ),
+        duration: 1.4670523621189457,
+        samples: 4,
+    };
+    let counts = Counts::default();
+    if let Err(e) = check_case(&case, &counts) {
+        panic!("{e}");
+    }
+    assert_eq!(
+        counts.rejected_in_motion.get(),
+        1,
+        "the motion must be refused"
+    );
+    let rolling = build(&case).expect("valid at the start");
+    let err = rolling.exact(&[case.duration]).expect_err("a collision");
+    let KinematicsError::FingerObjectCollision { t, finger, .. } = err else {
+        panic!("unexpected error {err}");
+    };
+    assert_eq!(finger, rollgrasp_kinematics::Finger::Second);
+    let tol = rolling.options().collision_tolerance * rolling.hand().object.perimeter();
+    let before = rolling
+        .exact(&[t * (1.0 - 1e-9)])
+        .expect("valid just before");
+    let c = rolling.object_clearances(&before[0])[1];
+    assert!(
+        c < 0.0 && c > -tol * (1.0 + 1e-6),
+        "clearance {c} just before t = {t}"
+    );
 }

@@ -163,3 +163,39 @@ fn poses_put_the_contact_points_together() {
         assert!(diff.min(2.0 * PI - diff) < 1e-12);
     }
 }
+
+#[test]
+fn both_paths_return_to_the_start_back_in_time() {
+    let rolling = figure6();
+    let times = sample_times();
+    let back: Vec<f64> = times.iter().rev().skip(1).copied().collect();
+    let exact = rolling.exact(&times).expect("exact");
+    let exact_back = rolling
+        .exact_from(&exact[18], &back)
+        .expect("exact path back in time");
+    let ode = rolling.integrate(&times, 1e-12, 1e-12).expect("ode");
+    let ode_back = rolling
+        .integrate_from(&ode[18], &back, 1e-12, 1e-12)
+        .expect("ODE path back in time");
+    for path in [&exact_back, &ode_back] {
+        assert_eq!(path.len(), 18);
+        let start = path[17];
+        assert_eq!(start.t, 0.0);
+        for (got, want) in [
+            (start.u, 0.0),
+            (start.u_bar, 0.0),
+            (start.s, 2.44),
+            (start.s_bar, 6.41),
+            (start.theta, 0.0),
+            (start.theta_bar, 0.0),
+            (start.theta_object, 0.0),
+        ] {
+            assert!((got - want).abs() < 1e-9, "{got} vs {want}");
+        }
+    }
+    // On the way back the exact path passes through the forward samples.
+    for (b, f) in exact_back.iter().zip(exact.iter().rev().skip(1)) {
+        assert_eq!(b.t, f.t);
+        assert!((b.u - f.u).abs() < 1e-12 && (b.u_bar - f.u_bar).abs() < 1e-12);
+    }
+}

@@ -2,37 +2,18 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use rollgrasp_control::{
-    ContactEstimate, ControlLaw, ControlOptions, ControlStart, Feedback, GraspPlanner,
-    ObjectMotion, Observation, PlanOptions,
+    ControlLaw, ControlOptions, ControlStart, Feedback, GraspPlanner, ObjectMotion, Observation,
+    PlanOptions,
 };
-use rollgrasp_geometry::{FIGURE6_POINTS, ShapeSpec};
-use rollgrasp_kinematics::Hand;
 use std::hint::black_box;
+use test_support::{FIGURE6_CONTACTS, figure6};
 
-fn figure6() -> Hand {
-    let object = ShapeSpec::ClosedSpline {
-        points: FIGURE6_POINTS.to_vec(),
-    }
-    .build()
-    .unwrap_or_else(|e| panic!("{e}"));
-    let d = ShapeSpec::Disk { radius: 0.4 }
-        .build()
-        .unwrap_or_else(|e| panic!("{e}"));
-    Hand {
-        object,
-        finger: d.clone(),
-        finger_bar: d,
-    }
-}
+#[path = "../src/test_support.rs"]
+mod test_support;
 
 fn benches(c: &mut Criterion) {
     let hand = figure6();
-    let contacts = ContactEstimate {
-        u: 1.9,
-        u_bar: 0.7,
-        s: 3.1,
-        s_bar: 8.0,
-    };
+    let contacts = FIGURE6_CONTACTS;
     c.bench_function("planner_new_figure6", |b| {
         b.iter(|| GraspPlanner::new(black_box(&hand), PlanOptions::default()))
     });
@@ -60,8 +41,8 @@ fn benches(c: &mut Criterion) {
             t += 1e-3;
             law.command(black_box(&Observation {
                 t,
-                u: 1.9,
-                u_bar: 0.7,
+                u: FIGURE6_CONTACTS.u,
+                u_bar: FIGURE6_CONTACTS.u_bar,
                 theta: 0.0,
                 theta_bar: 0.0,
             }))

@@ -426,23 +426,8 @@ pub fn control_law(
 mod tests {
     use super::*;
     use crate::plan::{GraspPlanner, PlanOptions};
-    use rollgrasp_geometry::{FIGURE6_POINTS, ShapeSpec, periodic_distance, wrap};
-
-    fn figure6() -> Hand {
-        let object = ShapeSpec::ClosedSpline {
-            points: FIGURE6_POINTS.to_vec(),
-        }
-        .build()
-        .unwrap_or_else(|e| panic!("{e}"));
-        let d = ShapeSpec::Disk { radius: 0.4 }
-            .build()
-            .unwrap_or_else(|e| panic!("{e}"));
-        Hand {
-            object,
-            finger: d.clone(),
-            finger_bar: d,
-        }
-    }
+    use crate::test_support::{FIGURE6_CONTACTS, figure6};
+    use rollgrasp_geometry::{periodic_distance, wrap};
 
     /// The exact effect of holding the relative rate `w` for `dt` on one contact under
     /// `Prescribed`: the displacement `d` with `Phi_beta(s, s + d) + Phi_alpha(u - d, u) = w dt`,
@@ -514,10 +499,10 @@ mod tests {
     fn setup(offset: f64) -> (Hand, GraspPlan, ControlStart, Truth) {
         let hand = figure6();
         let truth = Truth {
-            u: 1.9,
-            u_bar: 0.7,
-            s: 3.1,
-            s_bar: 8.0,
+            u: FIGURE6_CONTACTS.u,
+            u_bar: FIGURE6_CONTACTS.u_bar,
+            s: FIGURE6_CONTACTS.s,
+            s_bar: FIGURE6_CONTACTS.s_bar,
             theta: 5.0,
             theta_bar: -2.0,
         };
@@ -599,8 +584,8 @@ mod tests {
         .unwrap_or_else(|e| panic!("{e}"));
         let obs = Observation {
             t: 0.0,
-            u: 1.9,
-            u_bar: 0.7,
+            u: FIGURE6_CONTACTS.u,
+            u_bar: FIGURE6_CONTACTS.u_bar,
             theta: 0.0,
             theta_bar: 0.0,
         };

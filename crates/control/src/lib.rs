@@ -89,6 +89,11 @@ mod error;
 mod law;
 mod plan;
 mod rate;
+#[cfg(test)]
+mod test_support;
+// So that `test_support` can name this crate as `tests/` and `benches/` do.
+#[cfg(test)]
+extern crate self as rollgrasp_control;
 
 pub use check::{GraspCheck, GraspCheckOptions, check_grasp};
 pub use contact::{ContactEstimate, ContactTracker};

@@ -537,19 +537,28 @@ pub fn plan_grasp(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rollgrasp_geometry::{FIGURE6_POINTS, ShapeSpec, periodic_distance};
-
-    fn shape(spec: ShapeSpec) -> Shape {
-        spec.build().unwrap_or_else(|e| panic!("{e}"))
-    }
+    use crate::test_support::{disk_hand, figure6, shape};
+    use rollgrasp_geometry::{ShapeSpec, periodic_distance};
 
     fn ellipse_hand() -> Hand {
-        let d = shape(ShapeSpec::Disk { radius: 0.4 });
-        Hand {
-            object: shape(ShapeSpec::Ellipse { a: 2.0, b: 1.0 }),
-            finger: d.clone(),
-            finger_bar: d,
-        }
+        disk_hand(shape(ShapeSpec::Ellipse { a: 2.0, b: 1.0 }))
+    }
+
+    /// The planner on [`ellipse_hand`] with the ellipse's four axis pairs, and its plan from
+    /// contacts `s`, `s_bar` (the finger positions do not matter on disks).
+    fn ellipse_plan(s: f64, s_bar: f64) -> (Hand, GraspPlan) {
+        let hand = ellipse_hand();
+        let l = hand.object.perimeter();
+        let planner = GraspPlanner::with_pairs(&hand, ellipse_pairs(l), PlanOptions::default())
+            .unwrap_or_else(|e| panic!("{e}"));
+        let c = ContactEstimate {
+            u: 0.0,
+            u_bar: 0.0,
+            s,
+            s_bar,
+        };
+        let plan = planner.plan(&c).unwrap_or_else(|e| panic!("{e}"));
+        (hand, plan)
     }
 
     fn ellipse_pairs(l: f64) -> Vec<PairTarget> {
@@ -569,17 +578,8 @@ mod tests {
 
     #[test]
     fn nearest_pair_is_chosen_with_the_time_the_speed_limit_allows() {
-        let hand = ellipse_hand();
-        let l = hand.object.perimeter();
-        let planner = GraspPlanner::with_pairs(&hand, ellipse_pairs(l), PlanOptions::default())
-            .unwrap_or_else(|e| panic!("{e}"));
-        let c = ContactEstimate {
-            u: 0.0,
-            u_bar: 0.0,
-            s: 0.3,
-            s_bar: 0.5 * l + 0.2,
-        };
-        let plan = planner.plan(&c).unwrap_or_else(|e| panic!("{e}"));
+        let l = ellipse_hand().object.perimeter();
+        let (_, plan) = ellipse_plan(0.3, 0.5 * l + 0.2);
         assert!(periodic_distance(plan.target.0, 0.0, l) < 1e-12, "{plan:?}");
         assert!(periodic_distance(plan.target.1, 0.5 * l, l) < 1e-12);
         assert!((plan.delta.0 + 0.3).abs() < 1e-12 && (plan.delta.1 + 0.2).abs() < 1e-12);
@@ -596,17 +596,8 @@ mod tests {
 
     #[test]
     fn paths_that_make_the_fingers_cross_are_rejected() {
-        let hand = ellipse_hand();
+        let (hand, plan) = ellipse_plan(0.3, 1.2);
         let l = hand.object.perimeter();
-        let planner = GraspPlanner::with_pairs(&hand, ellipse_pairs(l), PlanOptions::default())
-            .unwrap_or_else(|e| panic!("{e}"));
-        let c = ContactEstimate {
-            u: 0.0,
-            u_bar: 0.0,
-            s: 0.3,
-            s_bar: 1.2,
-        };
-        let plan = planner.plan(&c).unwrap_or_else(|e| panic!("{e}"));
         let crossing = plan
             .candidates
             .iter()
@@ -689,12 +680,7 @@ mod tests {
 
     #[test]
     fn disk_objects_have_no_finite_target_list() {
-        let d = shape(ShapeSpec::Disk { radius: 0.4 });
-        let hand = Hand {
-            object: shape(ShapeSpec::Disk { radius: 1.0 }),
-            finger: d.clone(),
-            finger_bar: d,
-        };
+        let hand = disk_hand(shape(ShapeSpec::Disk { radius: 1.0 }));
         let c = ContactEstimate {
             u: 0.0,
             u_bar: 0.0,
@@ -707,15 +693,7 @@ mod tests {
 
     #[test]
     fn figure6_rejects_chords_that_leave_the_object_and_plans_a_holding_grasp() {
-        let object = shape(ShapeSpec::ClosedSpline {
-            points: FIGURE6_POINTS.to_vec(),
-        });
-        let d = shape(ShapeSpec::Disk { radius: 0.4 });
-        let hand = Hand {
-            object,
-            finger: d.clone(),
-            finger_bar: d,
-        };
+        let hand = figure6();
         let planner =
             GraspPlanner::new(&hand, PlanOptions::default()).unwrap_or_else(|e| panic!("{e}"));
         let q = ShapeQuery::new(&hand.object, 1e-4).unwrap_or_else(|e| panic!("{e}"));

@@ -209,23 +209,7 @@ impl ObjectRateEstimator {
 mod tests {
     use super::*;
     use crate::contact::relative_curvature;
-    use rollgrasp_geometry::{FIGURE6_POINTS, ShapeSpec};
-
-    fn figure6() -> Hand {
-        let object = ShapeSpec::ClosedSpline {
-            points: FIGURE6_POINTS.to_vec(),
-        }
-        .build()
-        .unwrap_or_else(|e| panic!("{e}"));
-        let d = ShapeSpec::Disk { radius: 0.4 }
-            .build()
-            .unwrap_or_else(|e| panic!("{e}"));
-        Hand {
-            object,
-            finger: d.clone(),
-            finger_bar: d,
-        }
-    }
+    use crate::test_support::figure6;
 
     /// Rolls both contacts exactly (constant relative rates on disk fingers: the contact speed
     /// follows from `K ds = w dt`) and checks that the estimator recovers the object's rate.

@@ -9,22 +9,13 @@ use rollgrasp_control::{
     GraspPlan, GraspPlanner, ObjectMotion, ObjectRateEstimator, Observation, PlanOptions,
     check_grasp, control_law,
 };
-use rollgrasp_geometry::{Curve, FIGURE6_POINTS, Shape, ShapeSpec, periodic_distance, wrap};
+use rollgrasp_geometry::{Curve, ShapeSpec, periodic_distance, wrap};
 use rollgrasp_kinematics::{Hand, Initial, Motion, Profile, Rolling, RollingOptions, State};
 use std::f64::consts::PI;
 
-fn shape(spec: ShapeSpec) -> Shape {
-    spec.build().unwrap_or_else(|e| panic!("{e}"))
-}
-
-fn hand(object: Shape) -> Hand {
-    let d = shape(ShapeSpec::Disk { radius: 0.4 });
-    Hand {
-        object,
-        finger: d.clone(),
-        finger_bar: d,
-    }
-}
+#[path = "../src/test_support.rs"]
+mod test_support;
+use test_support::{disk_hand as hand, shape};
 
 /// What the sensors report in `x`, at control time `t`.
 fn observe(hand: &Hand, x: &State, t: f64) -> Observation {
@@ -85,10 +76,7 @@ struct Figure6 {
 
 /// The paper's Figure 6 run up to the end of its 3 s sensing phase.
 fn figure6() -> Figure6 {
-    let object = shape(ShapeSpec::ClosedSpline {
-        points: FIGURE6_POINTS.to_vec(),
-    });
-    let hand = hand(object);
+    let hand = test_support::figure6();
     let kin = hand.clone();
     let rolling = Rolling::new(
         kin,

@@ -9,8 +9,8 @@
 //!
 //! The contact's own neighbourhood (its basin) touches the finger by construction and is left
 //! out, but a dip next to the contact must not hide in it: where the object bends towards a
-//! convex finger more tightly than the finger's smallest curvature, the finger can pass into
-//! it right beside the contact (a disk rolling into a tightening dent does, before its contact
+//! convex finger more tightly than the finger curves there, the finger can pass into it right
+//! beside the contact (a disk rolling into a tightening dent does, before its contact
 //! condition fails). The basin points that no comparison argument protects are watched: their
 //! distances enter the clearance, which then shrinks continuously as such a dip forms, instead
 //! of jumping when the basin splits, so the checks between which the motion is budgeted
@@ -37,10 +37,56 @@ pub(crate) struct FingerSolid {
     pub query: Option<ShapeQuery>,
     /// The largest distance of the boundary from the frame origin.
     pub circumradius: f64,
-    /// The smallest curvature of a convex finger (`None` for a non-convex one): the finger
-    /// then lies inside the disk of radius `1 / kappa` tangent to it at any boundary point
-    /// (Blaschke's rolling theorem), and on its side of its tangent line there.
-    pub convex_curvature: Option<f64>,
+    /// Lower bounds of a convex finger's curvature over bins of its boundary (`None` for a
+    /// non-convex finger, whose basin is not watched).
+    pub curvature_bins: Option<CurvatureBins>,
+}
+
+/// Lower bounds of a curve's curvature over equal bins of arc length.
+#[derive(Debug, Clone)]
+pub(crate) struct CurvatureBins {
+    width: f64,
+    mins: Vec<f64>,
+}
+
+/// Bins of a non-disk finger's curvature table.
+const CURVATURE_BINS: usize = 128;
+/// Curvature samples per bin (ends included).
+const BIN_SAMPLES: usize = 5;
+
+impl CurvatureBins {
+    fn new(shape: &Shape) -> CurvatureBins {
+        let l = shape.perimeter();
+        if let Shape::Disk(d) = shape {
+            return CurvatureBins {
+                width: l,
+                mins: vec![1.0 / d.radius()],
+            };
+        }
+        let width = l / CURVATURE_BINS as f64;
+        let mins = (0..CURVATURE_BINS)
+            .map(|b| {
+                let k: Vec<f64> = (0..BIN_SAMPLES)
+                    .map(|m| {
+                        let x = width * (b as f64 + m as f64 / (BIN_SAMPLES - 1) as f64);
+                        shape.curvature(x)
+                    })
+                    .collect();
+                // Between samples the curvature can dip below them by about their spread.
+                let spread = k
+                    .windows(2)
+                    .map(|w| (w[1] - w[0]).abs())
+                    .fold(0.0, f64::max);
+                k.iter().copied().fold(f64::INFINITY, f64::min) - spread
+            })
+            .collect();
+        CurvatureBins { width, mins }
+    }
+
+    #[inline]
+    fn bin(&self, b: i64) -> f64 {
+        self.mins[b.rem_euclid(self.mins.len() as i64) as usize]
+    }
 }
 
 impl FingerSolid {
@@ -66,15 +112,12 @@ impl FingerSolid {
             }
             (None, None) => 0.0,
         };
-        let convex_curvature = match disk {
-            Some(r) => Some(1.0 / r),
-            None => Some(shape.curvature_range().0).filter(|k| *k > 0.0),
-        };
+        let convex = disk.is_some() || shape.curvature_range().0 > 0.0;
         Ok(FingerSolid {
             disk,
             query,
             circumradius,
-            convex_curvature,
+            curvature_bins: convex.then(|| CurvatureBins::new(shape)),
         })
     }
 
@@ -200,22 +243,25 @@ impl Collider {
     /// by construction. A second approach of the boundary to the finger, however close to the
     /// contact, starts where that growth stops. Basin points are still watched (their
     /// distances count) unless the finger is convex and either the arc from the contact to
-    /// them bends towards the finger less than the finger's smallest curvature and turns by
-    /// less than a right angle (then the arc stays outside the finger's enclosing disk), or
-    /// they lie beyond the contact's tangent line; `contact` is the object's point at `s`.
+    /// them turns by less than a right angle and bends towards the finger less than the finger
+    /// curves on the part facing it (then the arc stays outside the finger), or they lie beyond
+    /// the contact's tangent line; `contact` is the object's point at `s`, `u` the contact's
+    /// position on the finger.
     pub fn object_clearance(
         &self,
         i: usize,
         pose: &Isometry2<f64>,
         contact: &CurvePoint,
         s: f64,
+        u: f64,
     ) -> f64 {
         let finger = &self.fingers[i];
         let guard = Guard {
-            kappa: finger.convex_curvature,
+            bins: finger.curvature_bins.as_ref(),
             point: contact.point,
             tangent: contact.tangent,
             normal: contact.normal(),
+            u,
         };
         // The smallest distance of a watched basin point.
         let mut near = f64::INFINITY;
@@ -228,11 +274,16 @@ impl Collider {
         let sw = wrap(s, self.perimeter);
         let j1 = self.positions.partition_point(|&p| p <= sw) % n;
         let j0 = (j1 + n - 1) % n;
-        // Walk forward from j1 and backward from j0 while the distance grows.
+        // Arc length from the contact to vertex j, walking forward or backward.
+        let l = self.perimeter;
+        let ahead = |j: usize| (self.positions[j] - sw).rem_euclid(l);
+        let behind = |j: usize| (sw - self.positions[j]).rem_euclid(l);
+        // Walk forward from j1 and backward from j0 while the distance grows. The object's
+        // points ahead meet the finger's points behind its contact (rolling: s - d meets u + d).
         let mut fwd = 0; // vertices after j1 in the basin
         let mut prev = sd(j1);
-        let mut safe = true;
-        if self.watched(&guard, j1, &mut safe) {
+        let mut walk = guard.start(-1);
+        if self.watched(&guard, j1, ahead(j1), &mut walk) {
             near = near.min(prev);
         }
         while fwd + 2 < n {
@@ -242,14 +293,15 @@ impl Collider {
             }
             prev = v;
             fwd += 1;
-            if self.watched(&guard, (j1 + fwd) % n, &mut safe) {
+            let j = (j1 + fwd) % n;
+            if self.watched(&guard, j, ahead(j), &mut walk) {
                 near = near.min(v);
             }
         }
         let mut bwd = 0;
         let mut prev = sd(j0);
-        let mut safe = true;
-        if self.watched(&guard, j0, &mut safe) {
+        let mut walk = guard.start(1);
+        if self.watched(&guard, j0, behind(j0), &mut walk) {
             near = near.min(prev);
         }
         while bwd + fwd + 2 < n {
@@ -259,7 +311,8 @@ impl Collider {
             }
             prev = v;
             bwd += 1;
-            if self.watched(&guard, (j0 + n - bwd) % n, &mut safe) {
+            let j = (j0 + n - bwd) % n;
+            if self.watched(&guard, j, behind(j), &mut walk) {
                 near = near.min(v);
             }
         }
@@ -292,24 +345,37 @@ impl Collider {
         best
     }
 
-    /// Whether basin vertex `j`, met walking away from the contact, is watched; `safe` says
-    /// whether the arc walked so far is protected by the comparison with the finger's
-    /// enclosing disk, and is cleared for good at the first vertex that breaks it.
+    /// Whether basin vertex `j`, at arc length `sigma` from the contact, met walking away
+    /// from it, is watched. `walk.safe` says whether the arc walked so far is protected by the
+    /// comparison below, and is cleared for good at the first vertex that breaks it.
     ///
-    /// Comparison: seen from the contact's tangent line, an object arc that turns by less than
-    /// a right angle is a graph `y(x)` whose slope grows by `d(sin theta)/dx = k`; while
-    /// `k > -kappa` it stays below the disk of curvature `kappa` tangent at the contact, which
-    /// holds the finger.
+    /// Comparison: seen from the contact's tangent line, object and finger arcs that turn by
+    /// less than a right angle are graphs whose slopes grow by `d(sin theta)/dx = k`, so the
+    /// object stays below the finger while its curvature stays above minus the finger's over
+    /// the same abscissas. Those finger points lie within arc length `2 sigma` of the finger's
+    /// contact on the matching side while the finger turns by up to 60 degrees there (an arc
+    /// is then at most twice its abscissa; exact for disks, whose curvature is constant, and
+    /// an approximation for other fingers), whose curvature bound `walk.kf` is widened as the
+    /// walk goes on.
     #[inline]
-    fn watched(&self, g: &Guard, j: usize, safe: &mut bool) -> bool {
-        let Some(kappa) = g.kappa else {
+    fn watched(&self, g: &Guard, j: usize, sigma: f64, walk: &mut Walk) -> bool {
+        let Some(bins) = g.bins else {
             return false;
         };
-        if *safe && (self.kmin[j] <= -kappa || self.tangents[j].dot(&g.tangent) <= 0.0) {
-            *safe = false;
+        if walk.safe {
+            let reach = g.u + walk.dir as f64 * 2.0 * sigma;
+            let last = (reach / bins.width).floor() as i64;
+            while (last - walk.next) * walk.dir >= 0 && walk.taken < bins.mins.len() {
+                walk.kf = walk.kf.min(bins.bin(walk.next));
+                walk.next += walk.dir;
+                walk.taken += 1;
+            }
+            if self.kmin[j] + walk.kf <= 0.0 || self.tangents[j].dot(&g.tangent) <= 0.0 {
+                walk.safe = false;
+            }
         }
         // A convex finger lies on its side of the common tangent line.
-        !*safe && (self.vertices[j] - g.point).dot(&g.normal) <= 0.0
+        !walk.safe && (self.vertices[j] - g.point).dot(&g.normal) <= 0.0
     }
 
     /// The gap between the two fingers (posed in the object frame): negative for disks that
@@ -332,10 +398,76 @@ impl Collider {
 }
 
 /// What decides which basin points of one contact are watched (see `Collider::watched`).
-struct Guard {
-    kappa: Option<f64>,
+struct Guard<'a> {
+    bins: Option<&'a CurvatureBins>,
     point: Point2<f64>,
     tangent: Vector2<f64>,
     /// The object's inward normal at the contact, pointing away from the finger.
     normal: Vector2<f64>,
+    /// The contact's position on the finger.
+    u: f64,
+}
+
+impl Guard<'_> {
+    /// A walk whose finger window grows in direction `dir` (+1 or -1) from the contact.
+    fn start(&self, dir: i64) -> Walk {
+        let (kf, next) = match self.bins {
+            Some(b) => {
+                let first = (self.u / b.width).floor() as i64;
+                (b.bin(first), first + dir)
+            }
+            None => (f64::INFINITY, 0),
+        };
+        Walk {
+            safe: true,
+            kf,
+            next,
+            dir,
+            taken: 1,
+        }
+    }
+}
+
+/// One direction of the basin walk (see `Collider::watched`).
+struct Walk {
+    safe: bool,
+    /// Lower bound of the finger's curvature over the window so far.
+    kf: f64,
+    /// The next finger bin to take into the window.
+    next: i64,
+    dir: i64,
+    /// Bins taken so far.
+    taken: usize,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rollgrasp_geometry::{Disk, Ellipse};
+
+    #[test]
+    fn curvature_bins_bound_the_curvature_from_below() {
+        for shape in [
+            Shape::Ellipse(Ellipse::new(0.6, 0.15).expect("ellipse")),
+            Shape::Ellipse(Ellipse::new(0.2, 0.5).expect("ellipse")),
+            Shape::Disk(Disk::new(0.4).expect("disk")),
+        ] {
+            let bins = CurvatureBins::new(&shape);
+            let (kmin, _) = shape.curvature_range();
+            let l = shape.perimeter();
+            let n = 20_000;
+            for m in 0..n {
+                let x = l * (m as f64 + 0.5) / n as f64;
+                let b = (x / bins.width).floor() as i64;
+                let k = shape.curvature(x);
+                assert!(
+                    bins.bin(b) <= k,
+                    "{shape:?} at {x}: bin {} above {k}",
+                    bins.bin(b)
+                );
+                // Tight enough to be useful: within a few percent of the curvature's range.
+                assert!(bins.bin(b) >= kmin - 0.1 * kmin.abs().max(1.0));
+            }
+        }
+    }
 }

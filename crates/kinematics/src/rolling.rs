@@ -635,13 +635,19 @@ impl Rolling {
         let f1 = self.finger_in_object(0, state.u, state.s);
         let f2 = self.finger_in_object(1, state.u_bar, state.s_bar);
         [
-            self.collider
-                .object_clearance(0, &f1, &self.hand.object.eval(state.s), state.s),
+            self.collider.object_clearance(
+                0,
+                &f1,
+                &self.hand.object.eval(state.s),
+                state.s,
+                state.u,
+            ),
             self.collider.object_clearance(
                 1,
                 &f2,
                 &self.hand.object.eval(state.s_bar),
                 state.s_bar,
+                state.u_bar,
             ),
         ]
     }
@@ -786,9 +792,13 @@ impl Rolling {
     }
 
     fn check_object(&self, snap: &Snap, i: usize) -> Result<f64, KinematicsError> {
-        let c = self
-            .collider
-            .object_clearance(i, &snap.cp[i].pose(), &snap.cp[i].b, snap.cp[i].s);
+        let c = self.collider.object_clearance(
+            i,
+            &snap.cp[i].pose(),
+            &snap.cp[i].b,
+            snap.cp[i].s,
+            snap.cp[i].u,
+        );
         if c < -self.tol {
             return Err(KinematicsError::FingerObjectCollision {
                 t: snap.st.t,

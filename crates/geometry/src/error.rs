@@ -32,6 +32,15 @@ pub enum GeometryError {
         /// Number of points after dropping a repeated closing point.
         count: usize,
     },
+    /// More spline points than [`ClosedSpline::MAX_POINTS`](crate::ClosedSpline::MAX_POINTS):
+    /// the self-intersection check grows with the square of the count.
+    #[error("ClosedSpline has {count} points; at most {max} are supported")]
+    TooManyPoints {
+        /// Number of points given.
+        count: usize,
+        /// The largest number accepted.
+        max: usize,
+    },
     /// Two consecutive spline points coincide, which makes the curve stop or loop.
     #[error("ClosedSpline points {first} and {second} coincide at ({x}, {y})")]
     DuplicatePoint {

@@ -40,12 +40,24 @@ pub struct ClosedSpline {
 }
 
 impl ClosedSpline {
+    /// The most points a spline may have: far more than any drawn outline needs, and few
+    /// enough that validation (quadratic in the count) stays within a second; a file with
+    /// more is refused before any work.
+    pub const MAX_POINTS: usize = 10_000;
+
     /// Builds and validates the spline.
     ///
-    /// A last point equal to the first is dropped. Errors: fewer than 3 points, a non-finite
+    /// A last point equal to the first is dropped. Errors: fewer than 3 or more than
+    /// [`MAX_POINTS`](Self::MAX_POINTS) points, a non-finite
     /// coordinate, two consecutive equal points, clockwise order, a cusp or stop (not regular),
     /// or a self-intersection; each names the points involved.
     pub fn new(points: &[(f64, f64)]) -> Result<ClosedSpline, GeometryError> {
+        if points.len() > Self::MAX_POINTS {
+            return Err(GeometryError::TooManyPoints {
+                count: points.len(),
+                max: Self::MAX_POINTS,
+            });
+        }
         for (index, &(x, y)) in points.iter().enumerate() {
             if !(x.is_finite() && y.is_finite()) {
                 return Err(GeometryError::NonFinitePoint { index, x, y });

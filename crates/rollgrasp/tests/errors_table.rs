@@ -3,7 +3,7 @@
 //! from the document itself, so the document and the program cannot drift apart.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::{Command, Output, Stdio};
 use std::sync::mpsc;
 use std::time::Duration;
 
@@ -71,12 +71,20 @@ fn rows(doc: &str) -> Vec<Row> {
         .collect()
 }
 
-/// Runs `args` from the repository root, giving up after [`TIMEOUT`].
-fn run(args: Vec<String>, case: &str) -> Output {
+/// Runs `args` from the repository root with `stdin` (a file relative to the root) as its
+/// standard input, or none, giving up after [`TIMEOUT`].
+fn run(args: Vec<String>, stdin: Option<String>, case: &str) -> Output {
     let (send, receive) = mpsc::channel();
     std::thread::spawn(move || {
+        let input = match &stdin {
+            Some(file) => std::fs::File::open(root().join(file))
+                .map(Stdio::from)
+                .unwrap_or_else(|e| panic!("stdin file {file}: {e}")),
+            None => Stdio::null(),
+        };
         let out = Command::new(env!("CARGO_BIN_EXE_rollgrasp"))
             .args(&args)
+            .stdin(input)
             .current_dir(root())
             .output();
         let _ = send.send(out);
@@ -108,8 +116,12 @@ fn every_documented_bad_input_gives_the_documented_exit_status_and_message() {
     for row in &rows {
         let out_dir = tempfile::tempdir().expect("tempdir");
         let out = out_dir.path().join("out");
-        let args: Vec<String> = row
-            .command
+        // `< FILE` at the end of a command feeds FILE to its stdin (for `track`).
+        let (command, stdin) = match row.command.split_once(" < ") {
+            Some((command, file)) => (command, Some(file.trim().replace("B/", BAD_INPUTS))),
+            None => (row.command.as_str(), None),
+        };
+        let args: Vec<String> = command
             .split_whitespace()
             .map(|w| {
                 let w = w.replace("B/", BAD_INPUTS);
@@ -125,7 +137,7 @@ fn every_documented_bad_input_gives_the_documented_exit_status_and_message() {
             "{}: commands start with rollgrasp",
             row.case
         );
-        let output = run(args[1..].to_vec(), &row.case);
+        let output = run(args[1..].to_vec(), stdin, &row.case);
         let stderr = String::from_utf8_lossy(&output.stderr);
         let code = output.status.code();
         if code != Some(row.exit) {
@@ -140,6 +152,9 @@ fn every_documented_bad_input_gives_the_documented_exit_status_and_message() {
                 "{}: stderr lacks `{}`; it says: {stderr}",
                 row.case, row.message
             ));
+        }
+        if stderr.contains("panicked") {
+            failures.push(format!("{}: panicked: {stderr}", row.case));
         }
         if row.exit == 1 {
             // The message is one `error:` line, not a panic or a backtrace.

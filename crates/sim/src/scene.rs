@@ -96,8 +96,9 @@ impl Sensing {
     }
 }
 
-/// More samples than this is surely a typo (and would exhaust memory), not a sensing plan.
-const MAX_INTERVALS: f64 = 10_000_000.0;
+/// More samples than this is surely a typo, not a sensing plan: a million samples already make
+/// measurement and truth files of a few hundred megabytes (see `docs/errors.md`).
+const MAX_INTERVALS: f64 = 1_000_000.0;
 
 impl Scene {
     /// A scene from the fields the contract requires; every optional field (those added after

@@ -275,3 +275,36 @@ fn a_huge_sample_count_is_rejected_before_anything_is_allocated() {
     assert!(scene.sensing.sample_times().is_empty());
     assert!(simulate(&scene).is_err());
 }
+
+#[test]
+fn the_sample_cap_is_a_million_intervals() {
+    // Just above the cap is refused by validation; at the cap the times are listed lazily
+    // only by `sample_times`, which the refusal keeps from running.
+    let over = SCENES[1].replace(
+        "duration: 2.0, interval: 0.125",
+        "duration: 1000.001, interval: 0.001",
+    );
+    let e = Scene::from_ron_str(&over, "over.ron").expect_err("1,000,001 intervals");
+    assert!(e.to_string().contains("at most 1e6"), "{e}");
+    let at = SCENES[1].replace(
+        "duration: 2.0, interval: 0.125",
+        "duration: 1000.0, interval: 0.001",
+    );
+    assert!(Scene::from_ron_str(&at, "at.ron").is_ok());
+}
+
+#[test]
+fn a_huge_spline_is_refused_before_it_is_built() {
+    // Validation of a spline is quadratic in its points: a million would take hours, so the
+    // count alone must refuse it, at once (the points are not even a valid curve).
+    let points = vec!["(0,0)"; 1_000_000].join(",");
+    let text = SCENES[1].replace(
+        "Ellipse(a: 2.0, b: 1.2)",
+        &format!("ClosedSpline(points: [{points}])"),
+    );
+    let outcome = bounded(move || Scene::from_ron_str(&text, "huge_spline.ron").map(drop));
+    let e = outcome
+        .expect("returns in time")
+        .expect_err("a million points");
+    assert!(e.to_string().contains("at most 10000"), "{e}");
+}

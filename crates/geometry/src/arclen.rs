@@ -61,12 +61,63 @@ const MAX_TURN: f64 = 1.5;
 
 #[derive(Debug, Clone)]
 struct Piece {
-    /// The inverse `t(y)` in the power basis of `y = local * scale - 1` in [-1, 1].
-    t: [f64; INVERSE_TERMS],
-    /// The lifted tangent angle `phi(y)`, same variable.
-    phi: [f64; ANGLE_TERMS],
+    /// Coefficient `k` of the two power series in `y = local * scale - 1` in [-1, 1], side by
+    /// side: `[t_k, phi_k]` for the inverse `t(y)` and the lifted tangent angle `phi(y)`, so
+    /// that a query touches one run of memory for both.
+    c: [[f64; 2]; INVERSE_TERMS],
     /// Maps local position to [-1, 1].
     scale: f64,
+}
+
+impl Piece {
+    /// `[t(y), phi(y)]`, each exactly as [`estrin`] would give it: two independent chains that
+    /// the CPU overlaps.
+    #[inline(always)]
+    fn both(&self, y: f64) -> [f64; 2] {
+        [estrin16_lane(&self.c, 0, y), estrin16_lane(&self.c, 1, y)]
+    }
+
+    /// `phi(y)` alone, as [`estrin`] would give it.
+    #[inline(always)]
+    fn phi(&self, y: f64) -> f64 {
+        estrin16_lane(&self.c, 1, y)
+    }
+
+    /// `t(y)` alone, as [`estrin`] would give it.
+    #[inline(always)]
+    fn t(&self, y: f64) -> f64 {
+        estrin16_lane(&self.c, 0, y)
+    }
+}
+
+// The unrolled evaluators below spell out the tree of `estrin::<16>`; a compile-time check
+// keeps the two in step.
+const _: () = assert!(INVERSE_TERMS == 16 && ANGLE_TERMS == 16);
+
+/// Estrin's tree for 16 terms on one lane of the pairs, fully unrolled: the generic [`estrin`]
+/// is not unrolled by the compiler (it keeps a loop over a stack copy of the coefficients).
+/// Same operations in the same order, so the values are bit-identical to `estrin`.
+#[inline(always)]
+fn estrin16_lane(c: &[[f64; 2]; 16], lane: usize, y: f64) -> f64 {
+    let a = |k: usize| c[k][lane];
+    let y2 = y * y;
+    let y4 = y2 * y2;
+    let y8 = y4 * y4;
+    let l0 = a(0) + a(1) * y;
+    let l1 = a(2) + a(3) * y;
+    let l2 = a(4) + a(5) * y;
+    let l3 = a(6) + a(7) * y;
+    let l4 = a(8) + a(9) * y;
+    let l5 = a(10) + a(11) * y;
+    let l6 = a(12) + a(13) * y;
+    let l7 = a(14) + a(15) * y;
+    let m0 = l0 + l1 * y2;
+    let m1 = l2 + l3 * y2;
+    let m2 = l4 + l5 * y2;
+    let m3 = l6 + l7 * y2;
+    let h0 = m0 + m1 * y4;
+    let h1 = m2 + m3 * y4;
+    h0 + h1 * y8
 }
 
 /// One accepted piece before assembly.
@@ -86,12 +137,16 @@ struct RawPiece {
 #[derive(Debug, Clone)]
 pub(crate) struct ArcLengthMap<P> {
     pub(crate) param: P,
+    /// The position where each piece starts, then `+inf` (one more entry than `pieces`).
     starts: Vec<f64>,
     pieces: Vec<Piece>,
     /// `buckets[b]` is the piece holding position `b * L / buckets.len()`: a lookup replaces a
-    /// branchy binary search (a query then scans at most a piece or two forward).
+    /// branchy binary search (the buckets are narrower than any piece, so a query then steps
+    /// at most one piece forward).
     buckets: Vec<u32>,
     perimeter: f64,
+    /// `buckets.len() / perimeter`.
+    buckets_per_length: f64,
     kmin: f64,
     kmax: f64,
 }
@@ -152,8 +207,7 @@ impl<P: Parametric> ArcLengthMap<P> {
             pin_ends(&mut a, phi, phi + rp.turn);
             starts.push(s);
             pieces.push(Piece {
-                t,
-                phi: a,
+                c: std::array::from_fn(|k| [t[k], a[k]]),
                 scale: 2.0 / rp.len,
             });
             s += rp.len;
@@ -167,19 +221,30 @@ impl<P: Parametric> ArcLengthMap<P> {
                 t: 0.0,
             });
         }
-        let nb = 4 * pieces.len();
+        // Buckets narrower than the shortest piece, so that a bucket holds at most one piece
+        // start and a query needs at most one (branch-free) step forward from its bucket's
+        // piece: a data-dependent scan loop would mispredict on a good share of queries.
+        let shortest = starts
+            .iter()
+            .zip(starts.iter().skip(1).chain([s].iter()))
+            .map(|(a, b)| b - a)
+            .fold(f64::INFINITY, f64::min);
+        let nb = ((1.25 * s / shortest).ceil() as usize).clamp(4 * pieces.len(), 64 * pieces.len());
         let buckets = (0..nb)
             .map(|b| {
                 let x = s * b as f64 / nb as f64;
                 (starts.partition_point(|&v| v <= x).saturating_sub(1)) as u32
             })
             .collect();
+        // A sentinel past the last piece: the forward step needs no bounds test.
+        starts.push(f64::INFINITY);
         Ok(ArcLengthMap {
             param,
             starts,
             pieces,
             buckets,
             perimeter: s,
+            buckets_per_length: nb as f64 / s,
             kmin,
             kmax,
         })
@@ -194,20 +259,35 @@ impl<P: Parametric> ArcLengthMap<P> {
     }
 
     /// Piece index, parameter t, and number of laps for position s.
-    #[inline]
+    #[inline(always)]
     fn locate(&self, s: f64) -> (usize, f64, f64) {
-        let laps = (s / self.perimeter).floor();
-        let mut r = s - laps * self.perimeter;
-        if r >= self.perimeter {
-            r -= self.perimeter;
-        }
-        if r < 0.0 {
-            r = 0.0;
-        }
+        // Most queries are already in [0, L): no lap count to find (no division, no floor).
+        // For those, `floor(s / L)` is 0 (`s / L < 1` for `s < L`), so this is the same result.
+        let (r, laps) = if s >= 0.0 && s < self.perimeter {
+            (s, 0.0)
+        } else {
+            let mut laps = (s / self.perimeter).floor();
+            let mut r = s - laps * self.perimeter;
+            if r >= self.perimeter {
+                // `s` sat within an ulp below a lap boundary: it is the next lap's start.
+                r -= self.perimeter;
+                laps += 1.0;
+            }
+            if r < 0.0 {
+                r = 0.0;
+            }
+            (r, laps)
+        };
         let nb = self.buckets.len();
-        let b = ((r * (nb as f64 / self.perimeter)) as usize).min(nb - 1);
+        let b = ((r * self.buckets_per_length) as usize).min(nb - 1);
         let mut j = self.buckets[b] as usize;
-        while j + 1 < self.starts.len() && self.starts[j + 1] <= r {
+        if self.starts[j + 1] <= r {
+            j += 1;
+        }
+        // Neither loop runs with the buckets built above (narrower than every piece), except
+        // the second one when the rounding of `b` lands on the next bucket: kept for safety,
+        // and predictable as not taken.
+        while self.starts[j + 1] <= r {
             j += 1;
         }
         while j > 0 && self.starts[j] > r {
@@ -221,16 +301,14 @@ impl<P: Parametric> ArcLengthMap<P> {
     #[inline]
     pub(crate) fn param_at(&self, s: f64) -> f64 {
         let (j, y, _) = self.locate(s);
-        estrin(&self.pieces[j].t, y)
+        self.pieces[j].t(y)
     }
 
     #[inline]
     pub(crate) fn eval(&self, s: f64) -> CurvePoint {
         let (j, y, laps) = self.locate(s);
-        let piece = &self.pieces[j];
-        // Two independent series: the CPU overlaps them.
-        let t = estrin(&piece.t, y);
-        let angle = estrin(&piece.phi, y) + laps * TAU;
+        let [t, phi] = self.pieces[j].both(y);
+        let angle = phi + laps * TAU;
         let (p, d1, d2) = self.param.derivs(t);
         let sp = d1.norm();
         CurvePoint {
@@ -244,7 +322,7 @@ impl<P: Parametric> ArcLengthMap<P> {
     #[inline]
     pub(crate) fn tangent_angle(&self, s: f64) -> f64 {
         let (j, y, laps) = self.locate(s);
-        estrin(&self.pieces[j].phi, y) + laps * TAU
+        self.pieces[j].phi(y) + laps * TAU
     }
 }
 
@@ -385,4 +463,33 @@ fn try_piece<P: Parametric>(param: &P, t0: f64, t1: f64, tol: f64) -> Option<(Ra
         kmin,
         kmax,
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The unrolled evaluator is the generic Estrin tree, bit for bit, on both lanes (the
+    /// builder pins pieces with `estrin`, queries use the unrolled form).
+    #[test]
+    fn unrolled_estrin_matches_the_generic_tree_exactly() {
+        let mut c = [[0.0; 2]; 16];
+        for (k, pair) in c.iter_mut().enumerate() {
+            let k = k as f64;
+            *pair = [
+                (0.37 * k + 0.1).sin() / (1.0 + k),
+                (1.3 * k - 0.2).cos() * 0.5f64.powf(k),
+            ];
+        }
+        for lane in 0..2 {
+            let a: [f64; 16] = std::array::from_fn(|k| c[k][lane]);
+            for i in 0..=64 {
+                let y = -1.0 + i as f64 / 32.0 + 1e-3 * (i % 3) as f64;
+                assert_eq!(
+                    estrin16_lane(&c, lane, y).to_bits(),
+                    estrin(&a, y).to_bits()
+                );
+            }
+        }
+    }
 }

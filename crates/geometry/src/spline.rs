@@ -20,7 +20,9 @@ impl Parametric for SplineParam {
     #[inline]
     fn derivs(&self, t: f64) -> (Point2<f64>, Vector2<f64>, Vector2<f64>) {
         let n = self.pieces.len();
-        let i = (t.floor().max(0.0) as usize).min(n - 1);
+        // Truncation is the floor for t >= 0, without the libm call that `f64::floor` becomes
+        // on baseline x86-64; the clamp sends negative t and NaN to piece 0 as before.
+        let i = (t as i64).clamp(0, n as i64 - 1) as usize;
         let tau = t - i as f64;
         let [c0, c1, c2, c3] = self.pieces[i].c;
         let p = c0 + (c1 + (c2 + c3 * tau) * tau) * tau;

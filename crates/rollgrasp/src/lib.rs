@@ -36,3 +36,9 @@ pub use rollgrasp_sim as sim;
 
 pub mod figures;
 pub mod report;
+
+/// The README's examples, compiled and run as doctests of this crate so that the front page
+/// cannot drift from the library.
+#[doc = include_str!("../../../README.md")]
+#[cfg(doctest)]
+pub struct ReadmeDoctests;

@@ -58,9 +58,18 @@
 //! the band is refined (in order of grid cost; the band shrinks as `C*` drops), as are the
 //! [`LocalizeOptions::refine`] cheapest ones regardless of the band, so that other local
 //! minima are reported too. So an answer as good as the best cannot sit unrefined between grid
-//! points; it could only be missed by a refinement from inside its band that wanders off,
-//! which needs a basin narrower than a few grid cells, far below the tenth of the perimeter
-//! observed. If the band holds more than [`LocalizeOptions::max_refine`] grid minima (the grid
+//! points. It can still be missed by a refinement from inside its band that wanders off, and
+//! that does happen: when a finger rolled little, one direction is weakly determined, the
+//! basin of the answer is a thin valley narrower than a grid cell, and another local minimum
+//! can lie on the valley floor a fraction of a cell to a few cells away (4 in 1,000 of the
+//! study's noise-free scenes). The node next to the answer then descends into that neighbour,
+//! and so does its refinement; a finer uniform grid only moves the problem to other scenes.
+//! So the answers that may be as good as the best are searched once more on a fine window
+//! (spacing `h / 8`, 3 cells either side, exact cost, separated as above) and every local
+//! minimum of the window is refined; a narrow basin beside an answer that is not among the
+//! best can still be missed.
+//!
+//! If the band holds more than [`LocalizeOptions::max_refine`] grid minima (the grid
 //! is too coarse for the data), a warning says so. In practice the refinements cost more than
 //! the grid, which is why `eps` is as small as the default: on the Figure 6 scene `M = 160`,
 //! the band admits 4 of the grid's 16 local minima, and 4 refinements (3 of which end at the
@@ -156,6 +165,12 @@ pub const DEFAULT_GRID_RESOLUTION: f64 = 0.15;
 pub const DEFAULT_REFINE: usize = 2;
 /// Default [`LocalizeOptions::max_refine`].
 pub const DEFAULT_MAX_REFINE: usize = 48;
+
+/// The fine window of [`Localizer::narrow_basins`]: spacing `h / NARROW_SUBDIVISION`, half-width
+/// `NARROW_HALF_WIDTH` grid cells (the study's narrow basins lay 0.3 to 2.5 cells from their
+/// neighbour).
+const NARROW_SUBDIVISION: usize = 8;
+const NARROW_HALF_WIDTH: usize = 3;
 
 /// Two placements closer than this fraction of the perimeter (in both coordinates, the short
 /// way round) are the same minimum found twice.
@@ -589,6 +604,7 @@ impl Localizer {
                 let m = self.global(problem, &mut found, &mut warnings)?;
                 grid_size = Some(m);
                 self.polish(problem, &mut found)?;
+                self.narrow_basins(problem, m, &mut found)?;
             }
             Strategy::Fused => {
                 return Err(LocalizationError::InvalidOption {
@@ -646,6 +662,53 @@ impl Localizer {
             found.push((p, r));
         }
         Ok(m)
+    }
+
+    /// Searches a fine window around each answer that may be as good as the best, and refines
+    /// from every fine local minimum there. A basin narrower than a grid cell can sit next to
+    /// another minimum (along the valley of a weakly determined direction, when a finger
+    /// rolled little): the grid then descends, and the refinement slides, into the neighbour,
+    /// and the finer basin is only seen at a finer spacing.
+    fn narrow_basins(
+        &mut self,
+        problem: &mut LocalizationProblem<'_>,
+        m: usize,
+        found: &mut Vec<(Placement, Report)>,
+    ) -> Result<(), LocalizationError> {
+        let Some(&(best, _)) = found.first() else {
+            return Ok(());
+        };
+        let l = problem.perimeter();
+        let h = l / m as f64;
+        let (tolerance, _) = self.equivalence_tolerance(problem, &best);
+        let limit = 2.0 * best.cost + 4.0 * tolerance;
+        let centers: Vec<Placement> = found
+            .iter()
+            .map(|(p, _)| *p)
+            .filter(|p| p.cost <= limit)
+            .collect();
+        let step = h / NARROW_SUBDIVISION as f64;
+        let mut added = false;
+        for c in centers {
+            let starts = window_minima(problem, &c, step, NARROW_HALF_WIDTH * NARROW_SUBDIVISION);
+            for start in starts {
+                let known = found.iter().any(|(q, _)| {
+                    periodic_distance(q.s0, start.0, l) < 1.5 * step
+                        && periodic_distance(q.s0_bar, start.1, l) < 1.5 * step
+                });
+                if known {
+                    continue;
+                }
+                let solver = self.options.solver;
+                let (p, r) = self.refine(solver, problem, start)?;
+                found.push((p, r));
+                added = true;
+            }
+        }
+        if added {
+            found.sort_by(|a, b| a.0.cost.total_cmp(&b.0.cost));
+        }
+        Ok(())
     }
 
     /// Refines again, with the full-precision solver, the screened candidates that may be as
@@ -935,6 +998,59 @@ pub fn localize(
 fn same_place(p: &Placement, q: &Placement, l: f64) -> bool {
     periodic_distance(p.s0, q.s0, l) <= SAME_MINIMUM * l
         && periodic_distance(p.s0_bar, q.s0_bar, l) <= SAME_MINIMUM * l
+}
+
+/// The interior local minima of the exact cost on the `(2 k + 1)^2` window of spacing `step`
+/// centred on `c`, except the node at the centre (the basin of `c` itself). The cost
+/// separates (`r_i = F_i(a) - G_i(b)`), so the window needs `2 (2 k + 1) (n + 1)` curve
+/// evaluations, not `(2 k + 1)^2 (2 n + 2)`.
+fn window_minima(
+    problem: &LocalizationProblem<'_>,
+    c: &Placement,
+    step: f64,
+    k: usize,
+) -> Vec<(f64, f64)> {
+    let object = problem.object();
+    let (du, du_bar) = problem.rolled();
+    let d = problem.measured();
+    let n = d.len();
+    let p = 2 * k + 1;
+    let offset = |j: usize| (j as f64 - k as f64) * step;
+    let mut f = vec![0.0; p * n];
+    let mut g = vec![0.0; p * n];
+    for j in 0..p {
+        let a = c.s0 + offset(j);
+        let b = c.s0_bar + offset(j);
+        let (ta, tb) = (object.tangent_angle(a), object.tangent_angle(b));
+        for i in 0..n {
+            f[j * n + i] = object.tangent_angle(a - du[i]) - ta - d[i];
+            g[j * n + i] = object.tangent_angle(b - du_bar[i]) - tb;
+        }
+    }
+    let mut cost = vec![0.0; p * p];
+    for ja in 0..p {
+        let fa = &f[ja * n..][..n];
+        for jb in 0..p {
+            let gb = &g[jb * n..][..n];
+            cost[ja * p + jb] = fa.iter().zip(gb).map(|(x, y)| (x - y) * (x - y)).sum();
+        }
+    }
+    let mut out = Vec::new();
+    for ja in 1..p - 1 {
+        for jb in 1..p - 1 {
+            if ja.abs_diff(k) <= 1 && jb.abs_diff(k) <= 1 {
+                continue;
+            }
+            let v = cost[ja * p + jb];
+            let lowest = (0..3).all(|x| {
+                (0..3).all(|y| (x, y) == (1, 1) || v < cost[(ja + x - 1) * p + (jb + y - 1)])
+            });
+            if lowest {
+                out.push((c.s0 + offset(ja), c.s0_bar + offset(jb)));
+            }
+        }
+    }
+    out
 }
 
 fn random_start(rng: &mut ChaCha8Rng, l: f64) -> (f64, f64) {

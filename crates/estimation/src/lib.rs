@@ -41,7 +41,7 @@ pub use lm::{
     finite_difference_jacobian, residual_variance,
 };
 pub use localization::{
-    FusedOptions, FusedProblem, Localization, LocalizationError, LocalizationProblem,
+    FusedOptions, FusedProblem, Localizable, Localization, LocalizationError, LocalizationProblem,
     LocalizationWarning, LocalizeOptions, Localizer, NoiseModel, Placement, Sample, Strategy,
     localize, localize_fused, localize_fused_from,
 };

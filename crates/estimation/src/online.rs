@@ -38,7 +38,7 @@
 //!     let object_turn = finger.total_curvature(0.0, u_bar)
 //!         - object.total_curvature(s0_bar, s0_bar - u_bar);
 //!     let theta = object_turn - finger.total_curvature(0.0, u) + object.total_curvature(s0, s0 - u);
-//!     let update = online.push(Sample { t: k as f64, u, u_bar, theta, theta_bar: 0.0, offset: None }, None)?;
+//!     let update = online.push(Sample { t: k as f64, u, u_bar, theta, theta_bar: 0.0, offset: None })?;
 //!     assert_eq!(update.samples, k + 1);
 //!     assert_eq!(update.estimate.is_some(), k >= 2);
 //!     // Without offsets an ellipse keeps four indistinguishable answers, only two of which
@@ -53,8 +53,7 @@ use std::time::{Duration, Instant};
 use rollgrasp_geometry::{Curve, Shape, periodic_distance};
 
 use crate::localization::{
-    FusedOptions, Localization, LocalizationError, LocalizeOptions, Localizer, Sample, Strategy,
-    localize_fused_from,
+    Localization, LocalizationError, LocalizeOptions, Localizer, Sample, Strategy,
 };
 
 /// Default [`OnlineOptions::recheck_every`].
@@ -76,10 +75,8 @@ pub struct OnlineOptions {
     pub min_samples: usize,
     /// Use the offsets (fused localization) when every sample so far has one.
     pub use_offsets: bool,
-    /// The localization settings (noise model, grid, solver).
+    /// The localization settings (noise model, offset noise, grid, solver).
     pub localize: LocalizeOptions,
-    /// The fused settings (offset noise).
-    pub fused: FusedOptions,
 }
 
 impl Default for OnlineOptions {
@@ -90,7 +87,6 @@ impl Default for OnlineOptions {
             min_samples: DEFAULT_MIN_SAMPLES,
             use_offsets: true,
             localize: LocalizeOptions::default(),
-            fused: FusedOptions::default(),
         }
     }
 }
@@ -138,7 +134,6 @@ pub struct OnlineLocalizer<'a> {
     options: OnlineOptions,
     localizer: Localizer,
     samples: Vec<Sample>,
-    offsets: Vec<Option<(f64, f64)>>,
     symmetry: usize,
     last: Option<Estimate>,
     /// The last global search found a unique answer.
@@ -194,7 +189,6 @@ impl<'a> OnlineLocalizer<'a> {
             localizer: Localizer::new(options.localize)?,
             options,
             samples: Vec::new(),
-            offsets: Vec::new(),
             symmetry: symmetry_order(object),
             last: None,
             unique: false,
@@ -221,22 +215,18 @@ impl<'a> OnlineLocalizer<'a> {
         self.symmetry
     }
 
-    /// Adds one sample (with its measured offset, if the hand reports one) and updates the
-    /// answer.
+    /// Adds one sample (with its measured [`offset`](Sample::offset), if the hand reports
+    /// one) and updates the answer. The offsets are used once every sample so far has one
+    /// (and [`OnlineOptions::use_offsets`]).
     ///
     /// # Errors
     /// [`LocalizationError::NonFinite`] or [`LocalizationError::TimeNotIncreasing`] for a bad
     /// sample, which is then *not* kept (the stream can go on); solver failures.
-    pub fn push(
-        &mut self,
-        sample: Sample,
-        offset: Option<(f64, f64)>,
-    ) -> Result<Update, LocalizationError> {
+    pub fn push(&mut self, sample: Sample) -> Result<Update, LocalizationError> {
         let start = Instant::now();
         let index = self.samples.len();
-        check_sample(index, &sample, offset, self.samples.last())?;
+        check_sample(index, &sample, self.samples.last())?;
         self.samples.push(sample);
-        self.offsets.push(offset);
         let mut global = false;
         let estimate = if self.samples.len() < 3 {
             None
@@ -247,7 +237,6 @@ impl<'a> OnlineLocalizer<'a> {
                 Err(LocalizationError::NoRolling) => None,
                 Err(e) => {
                     self.samples.pop();
-                    self.offsets.pop();
                     return Err(e);
                 }
             }
@@ -270,25 +259,29 @@ impl<'a> OnlineLocalizer<'a> {
         })
     }
 
-    fn fused_offsets(&self) -> Option<Vec<(f64, f64)>> {
-        if !self.options.use_offsets {
-            return None;
-        }
-        self.offsets.iter().copied().collect()
+    /// The offsets are used now.
+    fn fused_now(&self) -> bool {
+        self.options.use_offsets && Strategy::for_samples(&self.samples) == Strategy::Fused
     }
 
     fn run(&mut self, warm: Option<(f64, f64)>) -> Result<(Localization, bool), LocalizationError> {
-        if let Some(offsets) = self.fused_offsets() {
-            let found = localize_fused_from(
-                self.object,
-                self.finger,
-                self.finger_bar,
-                &self.samples,
-                &offsets,
-                &self.options.fused,
-                &self.options.localize,
-                warm,
-            )?;
+        if self.fused_now() {
+            let found = match warm {
+                Some(guess) => self.localizer.localize_fused_near(
+                    self.object,
+                    self.finger,
+                    self.finger_bar,
+                    &self.samples,
+                    guess,
+                )?,
+                None => self.localizer.localize(
+                    self.object,
+                    self.finger,
+                    self.finger_bar,
+                    &self.samples,
+                    &Strategy::Fused,
+                )?,
+            };
             return Ok((found, true));
         }
         let strategy = match warm {
@@ -309,7 +302,7 @@ impl<'a> OnlineLocalizer<'a> {
     }
 
     fn update(&mut self, global: &mut bool) -> Result<Estimate, LocalizationError> {
-        let fused_now = self.fused_offsets().is_some();
+        let fused_now = self.fused_now();
         let previous = self.last.filter(|e| e.fused == fused_now);
         let n_eq = (self.samples.len() - 1) as f64;
         let mut found = None;
@@ -392,7 +385,6 @@ fn std_of(found: &Localization) -> (f64, f64) {
 fn check_sample(
     index: usize,
     s: &Sample,
-    offset: Option<(f64, f64)>,
     previous: Option<&Sample>,
 ) -> Result<(), LocalizationError> {
     let mut fields = vec![
@@ -402,7 +394,7 @@ fn check_sample(
         ("theta", s.theta),
         ("theta_bar", s.theta_bar),
     ];
-    if let Some((x, y)) = offset {
+    if let Some((x, y)) = s.offset {
         fields.push(("offset.x", x));
         fields.push(("offset.y", y));
     }

@@ -2,8 +2,9 @@
 //! kinematics: the symmetries it keeps, its Jacobian, and its uncertainty.
 
 use rollgrasp_estimation::{
-    FusedOptions, FusedProblem, LeastSquaresProblem, LocalizeOptions, NoiseModel, Sample, Strategy,
-    check_jacobian, localize, localize_fused,
+    FusedOptions, FusedProblem, LeastSquaresProblem, LocalizationError, LocalizationProblem,
+    LocalizeOptions, Localizer, NoiseModel, Sample, Strategy, check_jacobian, localize,
+    localize_fused,
 };
 use rollgrasp_geometry::{Curve, Shape, ShapeSpec, periodic_distance, wrap};
 use rollgrasp_kinematics::{Hand, Initial, Motion, Profile, Rolling, RollingOptions};
@@ -12,9 +13,24 @@ struct Data {
     object: Shape,
     finger: Shape,
     finger_bar: Shape,
+    /// The samples without their offsets.
     samples: Vec<Sample>,
     offsets: Vec<(f64, f64)>,
     truth: (f64, f64),
+}
+
+impl Data {
+    /// The samples with their offsets, as a measurements file with offsets gives them.
+    fn with_offsets(&self) -> Vec<Sample> {
+        self.samples
+            .iter()
+            .zip(&self.offsets)
+            .map(|(s, &o)| Sample {
+                offset: Some(o),
+                ..*s
+            })
+            .collect()
+    }
 }
 
 /// The ellipse fixture's scene: exact samples every 1/8 s for 2 s, with exact offsets.
@@ -135,14 +151,13 @@ fn fused_jacobian_matches_central_differences() {
         &d.object,
         &d.finger,
         &d.finger_bar,
-        &d.samples,
-        &d.offsets,
-        &FusedOptions { offset_noise: 0.01 },
+        &d.with_offsets(),
         &LocalizeOptions {
             noise: NoiseModel {
                 u: 0.01,
                 theta: 0.01,
             },
+            offset_noise: 0.01,
             ..LocalizeOptions::default()
         },
         Some(d.truth),
@@ -216,4 +231,170 @@ fn fused_refuses_a_mismatched_offset_list() {
     )
     .expect_err("one offset short");
     assert!(e.to_string().contains("offsets"), "{e}");
+}
+
+#[test]
+fn fused_runs_through_localize_and_solve_with_the_samples_offsets() {
+    let d = ellipse();
+    let samples = d.with_offsets();
+    let options = LocalizeOptions {
+        noise: NoiseModel {
+            u: 0.002,
+            theta: 0.001,
+        },
+        offset_noise: 0.002,
+        ..LocalizeOptions::default()
+    };
+    assert_eq!(Strategy::for_samples(&samples), Strategy::Fused);
+    assert_eq!(Strategy::for_samples(&d.samples), Strategy::Global);
+    let through_localize = localize(
+        &d.object,
+        &d.finger,
+        &d.finger_bar,
+        &samples,
+        &Strategy::Fused,
+        &options,
+    )
+    .expect("localizes");
+    let through_fused = localize_fused(
+        &d.object,
+        &d.finger,
+        &d.finger_bar,
+        &d.samples,
+        &d.offsets,
+        &FusedOptions {
+            offset_noise: 0.002,
+        },
+        &options,
+    )
+    .expect("localizes");
+    assert_eq!(through_localize, through_fused);
+    assert_eq!(through_localize.equivalent, 2);
+
+    let mut localizer = Localizer::new(options).expect("options");
+    let mut problem = FusedProblem::new(
+        &d.object,
+        &d.finger,
+        &d.finger_bar,
+        &samples,
+        &options,
+        None,
+    )
+    .expect("problem");
+    let solved = localizer
+        .solve(&mut problem, &Strategy::Fused)
+        .expect("solves");
+    assert_eq!(solved.s0, through_localize.s0);
+    assert_eq!(solved.s0_bar, through_localize.s0_bar);
+    // The other strategies on a fused problem solve equation (12) alone: four answers again.
+    let plain = localizer
+        .solve(&mut problem, &Strategy::Global)
+        .expect("solves");
+    assert_eq!(plain.equivalent, 4);
+    // An equation-(12) problem has no offsets to fuse.
+    let mut bare =
+        LocalizationProblem::new(&d.object, &d.finger, &d.finger_bar, &samples).expect("problem");
+    let e = localizer
+        .solve(&mut bare, &Strategy::Fused)
+        .expect_err("no offsets");
+    assert!(e.to_string().contains("offsets"), "{e}");
+}
+
+#[test]
+fn fused_names_the_first_sample_without_an_offset() {
+    let d = ellipse();
+    let mut samples = d.with_offsets();
+    samples[5].offset = None;
+    samples[9].offset = None;
+    let e = localize(
+        &d.object,
+        &d.finger,
+        &d.finger_bar,
+        &samples,
+        &Strategy::Fused,
+        &LocalizeOptions::default(),
+    )
+    .expect_err("sample 5 has no offset");
+    assert_eq!(e, LocalizationError::MissingOffset { index: 5 });
+    assert!(e.to_string().contains("sample 5"), "{e}");
+    assert_eq!(Strategy::for_samples(&samples), Strategy::Global);
+    samples[5].offset = Some((f64::NAN, 0.0));
+    let e = localize(
+        &d.object,
+        &d.finger,
+        &d.finger_bar,
+        &samples,
+        &Strategy::Fused,
+        &LocalizeOptions::default(),
+    )
+    .expect_err("NaN offset");
+    assert!(
+        e.to_string().contains("sample 5") && e.to_string().contains("offset.x"),
+        "{e}"
+    );
+    let e = Localizer::new(LocalizeOptions {
+        offset_noise: -1.0,
+        ..LocalizeOptions::default()
+    })
+    .expect_err("negative offset noise");
+    assert!(e.to_string().contains("noise.offset"), "{e}");
+}
+
+/// The pruned search against brute force: the fused cost on a grid four times finer than the
+/// search's, refined from its best nodes, finds nothing better than the search's answer.
+#[test]
+fn fused_search_finds_the_minimum_a_dense_scan_finds() {
+    let d = ellipse();
+    let samples = d.with_offsets();
+    for noise in [0.0, 0.003] {
+        let options = LocalizeOptions {
+            noise: NoiseModel {
+                u: noise,
+                theta: noise,
+            },
+            offset_noise: noise,
+            ..LocalizeOptions::default()
+        };
+        let found = localize(
+            &d.object,
+            &d.finger,
+            &d.finger_bar,
+            &samples,
+            &Strategy::Fused,
+            &options,
+        )
+        .expect("localizes");
+        let m = 4 * found.grid_size.expect("grid");
+        let l = found.perimeter;
+        let problem = FusedProblem::new(
+            &d.object,
+            &d.finger,
+            &d.finger_bar,
+            &samples,
+            &options,
+            Some((found.s0, found.s0_bar)),
+        )
+        .expect("problem");
+        let mut nodes: Vec<(f64, f64, f64)> = Vec::with_capacity(m * m);
+        for j in 0..m {
+            for k in 0..m {
+                let (a, b) = (l * j as f64 / m as f64, l * k as f64 / m as f64);
+                nodes.push((problem.cost(a, b), a, b));
+            }
+        }
+        nodes.sort_by(|x, y| x.0.total_cmp(&y.0));
+        let mut refine = problem.clone();
+        for &(_, a, b) in nodes.iter().take(8) {
+            let solved = rollgrasp_estimation::LevenbergMarquardt::new()
+                .minimize(&mut refine, &[a + l, b + l])
+                .expect("refines");
+            let cost = solved.report.final_cost;
+            assert!(
+                cost >= found.cost - 1e-9 * (1.0 + found.cost),
+                "noise {noise}: the dense scan found {cost:e} at {:?}, the search {:e}",
+                solved.x,
+                found.cost
+            );
+        }
+    }
 }

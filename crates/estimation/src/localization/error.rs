@@ -23,10 +23,18 @@ pub enum LocalizationError {
     NonFinite {
         /// Zero-based index of the sample.
         index: usize,
-        /// The field, one of `t`, `u`, `u_bar`, `theta`, `theta_bar`.
+        /// The field, one of `t`, `u`, `u_bar`, `theta`, `theta_bar`, `offset.x`, `offset.y`.
         field: &'static str,
         /// The offending value.
         value: f64,
+    },
+    /// [`Strategy::Fused`](super::Strategy::Fused) needs every sample's measured offset.
+    #[error(
+        "sample {index} has no offset: the fused localization needs the measured finger offset of every sample"
+    )]
+    MissingOffset {
+        /// Zero-based index of the first sample without an offset.
+        index: usize,
     },
     /// Sample times must strictly increase.
     #[error(

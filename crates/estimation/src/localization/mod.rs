@@ -21,6 +21,11 @@
 //! * [`Strategy::MultiStart`]: the paper's remedy, the best of several seeded random guesses.
 //! * [`Strategy::Global`] (the default): a grid search that cannot miss the basin of the
 //!   answer, refined by Levenberg-Marquardt. The rest of this section explains it.
+//! * [`Strategy::Fused`]: the same search on equation (12) plus the measured finger offsets
+//!   ([`Sample::offset`]), two more equations per sample that tell apart placements
+//!   equation (12) cannot ([below](#fused-localization)).
+//!   [`Strategy::for_samples`] picks it when every sample has an offset, as the command line
+//!   and the simulator do.
 //!
 //! # The global search, and why no basin can hide between grid points
 //!
@@ -84,6 +89,16 @@
 //! the shared 2-core development machine (`benches/localization.rs`), against 2 ms for 20
 //! random starts; most of the rest of a refinement is the curve evaluations (38 per residual
 //! evaluation).
+//!
+//! # Fused localization
+//!
+//! With the offsets, the residuals are equation (12)'s followed by the weighted differences
+//! between the predicted and the measured offsets ([`FusedProblem`]). Its search runs on
+//! equation (12)'s grid and prunes with it: the fused cost is equation (12)'s plus a
+//! non-negative term, so every placement as good as the best fused answer found so far lies
+//! where equation (12)'s grid cost is within its band of that answer's cost, and only there
+//! is the offset term evaluated and its minima refined. The argument, and the costs, are in
+//! the documentation of [`localize_fused`].
 //!
 //! # Output
 //!
@@ -153,9 +168,11 @@ use serde::{Deserialize, Serialize};
 
 pub use error::LocalizationError;
 pub use fused::{FusedOptions, FusedProblem, localize_fused, localize_fused_from};
+
 pub use problem::LocalizationProblem;
 
 use crate::lm::{LevenbergMarquardt, Report, Workspace};
+use fused::FusedGrid;
 use grid::{GridScratch, GridSearch, grid_search, grid_side};
 
 /// Default [`LocalizeOptions::grid_resolution`]: the largest change of any residual between a
@@ -256,10 +273,33 @@ pub enum Strategy {
     /// from the grid's best local minima (see the [module documentation](self)).
     #[default]
     Global,
-    /// [`Global`](Self::Global) on equation (12) plus the measured finger offsets, two more
-    /// equations per sample (see [`localize_fused`], which takes the offsets; [`localize`]
-    /// and [`Localizer::solve`] have none and refuse it).
+    /// A global search on equation (12) plus the measured finger offsets ([`Sample::offset`],
+    /// needed in every sample), two more equations per sample: see [`localize_fused`] for the
+    /// residuals and the search. The default of [`Strategy::for_samples`] when every sample
+    /// has an offset.
     Fused,
+}
+
+impl Strategy {
+    /// The default strategy for `samples`: [`Fused`](Self::Fused) when there are samples and
+    /// every one has an [`offset`](Sample::offset) (the hand measured where its fingers are),
+    /// else [`Global`](Self::Global).
+    ///
+    /// ```
+    /// use rollgrasp_estimation::{Sample, Strategy};
+    /// let mut s = Sample { t: 0.0, u: 0.0, u_bar: 0.0, theta: 0.0, theta_bar: 0.0, offset: None };
+    /// assert_eq!(Strategy::for_samples(&[s]), Strategy::Global);
+    /// s.offset = Some((1.0, 2.0));
+    /// assert_eq!(Strategy::for_samples(&[s, s]), Strategy::Fused);
+    /// ```
+    #[must_use]
+    pub fn for_samples(samples: &[Sample]) -> Strategy {
+        if !samples.is_empty() && samples.iter().all(|s| s.offset.is_some()) {
+            Strategy::Fused
+        } else {
+            Strategy::Global
+        }
+    }
 }
 
 /// Settings of [`localize`]; `LocalizeOptions::default()` suits noise-free and noisy data.
@@ -267,6 +307,9 @@ pub enum Strategy {
 pub struct LocalizeOptions {
     /// The measurement noise, for the uncertainty and for what counts as "equally good".
     pub noise: NoiseModel,
+    /// [`Strategy::Fused`]: the standard deviation of each coordinate of the measured offsets
+    /// (length); zero means unknown (unit weight, variance estimated from the residuals).
+    pub offset_noise: f64,
     /// [`Strategy::Global`]: the largest change of any residual between a point and its
     /// nearest grid node, radians; sets the grid side `M = ceil(L (k_max - k_min) / this)`.
     pub grid_resolution: f64,
@@ -292,6 +335,7 @@ impl Default for LocalizeOptions {
     fn default() -> Self {
         Self {
             noise: NoiseModel::default(),
+            offset_noise: 0.0,
             grid_resolution: DEFAULT_GRID_RESOLUTION,
             grid_size: None,
             refine: DEFAULT_REFINE,
@@ -320,6 +364,7 @@ impl LocalizeOptions {
         };
         nonneg("noise.u", self.noise.u)?;
         nonneg("noise.theta", self.noise.theta)?;
+        nonneg("noise.offset", self.offset_noise)?;
         if !(self.grid_resolution.is_finite() && self.grid_resolution > 0.0) {
             return Err(LocalizationError::InvalidOption {
                 option: "grid_resolution",
@@ -506,6 +551,7 @@ impl Localization {
 pub struct Localizer {
     options: LocalizeOptions,
     grid: GridScratch,
+    fused_grid: FusedGrid,
     ws: Workspace,
     /// Reports of the solves of the current localization.
     log: Vec<Report>,
@@ -522,6 +568,7 @@ impl Localizer {
         Ok(Self {
             options,
             grid: GridScratch::default(),
+            fused_grid: FusedGrid::default(),
             ws: Workspace::new(),
             log: Vec::new(),
         })
@@ -537,7 +584,8 @@ impl Localizer {
     ///
     /// # Errors
     /// As [`LocalizationProblem::new`], and [`LocalizationError::InvalidOption`] for a
-    /// non-finite guess or zero starts.
+    /// non-finite guess or zero starts; with [`Strategy::Fused`], as [`FusedProblem::new`]
+    /// ([`LocalizationError::MissingOffset`] names the first sample without an offset).
     pub fn localize(
         &mut self,
         object: &Shape,
@@ -546,15 +594,43 @@ impl Localizer {
         samples: &[Sample],
         strategy: &Strategy,
     ) -> Result<Localization, LocalizationError> {
+        if *strategy == Strategy::Fused {
+            let mut problem =
+                FusedProblem::new(object, finger, finger_bar, samples, &self.options, None)?;
+            return self.fused_global(&mut problem);
+        }
         let mut problem = LocalizationProblem::new(object, finger, finger_bar, samples)?;
         self.solve(&mut problem, strategy)
     }
 
-    /// As [`localize`](Self::localize), for a problem already built.
+    /// As [`localize`](Self::localize), for a problem already built: a
+    /// [`LocalizationProblem`] (equation 12 alone) or a [`FusedProblem`]. [`Strategy::Fused`]
+    /// needs a [`FusedProblem`]; the other strategies solve equation (12) (of a fused problem,
+    /// its [`base`](FusedProblem::base)).
     ///
     /// # Errors
-    /// [`LocalizationError::InvalidOption`] for a non-finite guess or zero starts.
-    pub fn solve(
+    /// [`LocalizationError::InvalidOption`] for a non-finite guess, zero starts, or
+    /// [`Strategy::Fused`] on a problem without offsets.
+    pub fn solve<'a, P: Localizable<'a> + ?Sized>(
+        &mut self,
+        problem: &mut P,
+        strategy: &Strategy,
+    ) -> Result<Localization, LocalizationError> {
+        if *strategy == Strategy::Fused {
+            return match problem.fused() {
+                Some(fused) => self.fused_global(fused),
+                None => Err(LocalizationError::InvalidOption {
+                    option: "strategy",
+                    value: f64::NAN,
+                    reason: "Fused needs the measured offsets: build a FusedProblem, or call \
+                             localize with samples that carry them",
+                }),
+            };
+        }
+        self.solve_equation12(problem.equation12(), strategy)
+    }
+
+    fn solve_equation12(
         &mut self,
         problem: &mut LocalizationProblem<'_>,
         strategy: &Strategy,
@@ -600,18 +676,11 @@ impl Localizer {
                 }
                 self.polish(problem, &mut found)?;
             }
-            Strategy::Global => {
+            Strategy::Global | Strategy::Fused => {
                 let m = self.global(problem, &mut found, &mut warnings)?;
                 grid_size = Some(m);
                 self.polish(problem, &mut found)?;
                 self.narrow_basins(problem, m, &mut found)?;
-            }
-            Strategy::Fused => {
-                return Err(LocalizationError::InvalidOption {
-                    option: "strategy",
-                    value: f64::NAN,
-                    reason: "Fused needs the measured offsets: call localize_fused",
-                });
             }
         }
         self.finish(problem, found, warnings, grid_size)
@@ -974,6 +1043,24 @@ impl Localizer {
     }
 }
 
+/// A problem that [`Localizer::solve`] takes: equation (12) alone ([`LocalizationProblem`]) or
+/// with the measured offsets ([`FusedProblem`]).
+pub trait Localizable<'a> {
+    /// Equation (12)'s problem.
+    fn equation12(&mut self) -> &mut LocalizationProblem<'a>;
+    /// The fused problem, when this is one.
+    fn fused(&mut self) -> Option<&mut FusedProblem<'a>>;
+}
+
+impl<'a> Localizable<'a> for LocalizationProblem<'a> {
+    fn equation12(&mut self) -> &mut LocalizationProblem<'a> {
+        self
+    }
+    fn fused(&mut self) -> Option<&mut FusedProblem<'a>> {
+        None
+    }
+}
+
 /// Locates the fingers' contacts on `object` at the first sample (equations 11 and 12).
 ///
 /// `finger` is the first finger (readings `u`, rotations `theta`), `finger_bar` the second. See
@@ -982,7 +1069,7 @@ impl Localizer {
 /// # Errors
 /// [`LocalizationError`]: too few samples, a non-finite value or a time that does not
 /// increase (naming the sample and field), an object of constant curvature, no rolling at all,
-/// or an invalid option.
+/// an invalid option, or (with [`Strategy::Fused`]) a sample without an offset.
 pub fn localize(
     object: &Shape,
     finger: &Shape,

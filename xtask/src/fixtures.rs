@@ -118,7 +118,7 @@ fn exact_sensing(duration: f64, interval: f64) -> Sensing {
     Sensing {
         duration,
         interval,
-        noise: Noise { u: 0.0, theta: 0.0 },
+        noise: Noise::new(0.0, 0.0),
         seed: 1,
     }
 }
@@ -156,8 +156,8 @@ pub fn definitions() -> Vec<Definition> {
     let mut noisy = figure6.clone();
     noisy.name = "figure6_noisy".into();
     noisy.sensing.noise = Noise {
-        u: 0.002,
-        theta: 0.001,
+        offset: 0.002,
+        ..Noise::new(0.002, 0.001)
     };
     noisy.sensing.seed = 20240611;
 
@@ -168,7 +168,7 @@ pub fn definitions() -> Vec<Definition> {
             scene: figure6,
         },
         Definition {
-            about: "Figure 6 with sensor noise (u: 0.002, theta: 0.001), seeded.",
+            about: "Figure 6 with sensor noise (u: 0.002, theta: 0.001, offset: 0.002), seeded.",
             scene: noisy,
         },
         Definition {

@@ -10,8 +10,10 @@
 //!
 //! and around them: the localization's cost, uncertainty, every solution and the solver's
 //! reports; the plan (the chosen pair and why); the grasp check (`grasp.holds` and its
-//! numbers); both control laws' errors when compared; the time each phase took; the figures
-//! written. Positions are in `[0, L)`; errors are arc-length distances the short way round,
+//! numbers); both control laws' errors when compared; the sensing phase (samples, seconds,
+//! whether the samples carry the finger offsets, and with `--stop-when-certain` when and
+//! whether the online localizer became certain: `sensing.stop_when_certain`); the time each
+//! phase took; the figures written. Positions are in `[0, L)`; errors are arc-length distances the short way round,
 //! the larger of the two fingers'. `grasp.target` is where the **true** contacts had to go:
 //! the plan's targets, moved back by the object's symmetry when the localization found a
 //! symmetric image of the truth (`plan.target` keeps the plan's own).
@@ -152,9 +154,21 @@ pub fn report_json(
         "control_comparison": if comparison.is_empty() { Value::Null } else { Value::Object(comparison) },
         "sensing": {
             "samples": outcome.sensing.measurements.samples.len(),
+            "seconds": outcome.sensing.measurements.samples.last().map_or(0.0, |m| m.t),
             "duration": outcome.scene.sensing.duration,
             "interval": outcome.scene.sensing.interval,
+            "offsets": outcome.sensing.measurements.samples.iter().all(|m| m.offset.is_some()),
             "warnings": outcome.sensing.warnings.iter().map(|w| w.to_string()).collect::<Vec<_>>(),
+            "stop_when_certain": outcome.sensing.stop.map(|s| json!({
+                "tolerance": s.tolerance,
+                "certain": s.certain,
+                "samples": s.samples,
+                "seconds": s.seconds,
+                "full_samples": s.full_samples,
+                "full_duration": s.duration,
+                "update_total": s.update_total,
+                "update_max": s.update_max,
+            })),
         },
         "timings": {
             "sensing": t.sensing,
@@ -194,6 +208,19 @@ pub fn report_text(outcome: &Outcome, report_path: &Path, extra: ExtraTimings) -
         loc.solutions.len(),
         loc.equivalent
     ));
+    if let Some(stop) = outcome.sensing.stop {
+        line(if stop.certain {
+            format!(
+                "sensing: certain to {:.1e} after {} of {} samples, {:.3} s of {:.3} s",
+                stop.tolerance, stop.samples, stop.full_samples, stop.seconds, stop.duration
+            )
+        } else {
+            format!(
+                "sensing: not certain to {:.1e} within {:.3} s; used all {} samples",
+                stop.tolerance, stop.duration, stop.samples
+            )
+        });
+    }
     line(format!("plan: {}", outcome.plan.reason));
     line(format!(
         "grasp ({} law, tau {:.3} s): target s = {:.6}, s_bar = {:.6}; final s = {:.6}, s_bar = {:.6}; error {:.3e} ({:.1e} L)",

@@ -96,12 +96,17 @@ fn localize_finds_the_truth_on_the_fixtures() {
             "{name}: {v}"
         );
         assert_eq!(v["equivalent"], 1, "{name}");
+        // `simulate` writes the finger offsets, so fused is the default.
+        assert_eq!(v["strategy"], "fused", "{name}");
     }
 }
 
 #[test]
 fn the_ellipse_gives_its_four_equivalent_answers() {
-    let v = localize_json("ellipse", &[]);
+    // Equation (12) alone (the offsets in the file ignored); fused keeps the two true
+    // symmetries only (`offsets_make_fused_the_default_and_leave_only_true_symmetries`).
+    assert_eq!(localize_json("ellipse", &[])["equivalent"], 2);
+    let v = localize_json("ellipse", &["--strategy", "global"]);
     let l = check_contract(&v);
     let ((s, sb), _) = truth("ellipse");
     assert_eq!(v["equivalent"], 4, "{v}");
@@ -138,16 +143,33 @@ fn every_strategy_can_be_chosen() {
     }
     let v = localize_json("figure6", &["--strategy", "single", "--guess", "2.5,6.3"]);
     assert_eq!(v["solutions"].as_array().expect("solutions").len(), 1);
-    // Fused needs offsets, which these measurements do not have.
+    // Fused needs an offset in every sample: without one in sample 3, it names it.
+    let mut m =
+        rollgrasp::sim::Measurements::load(root().join("fixtures/figure6.measurements.ron"))
+            .expect("measurements");
+    m.samples[3].offset = None;
+    let mut f = tempfile::NamedTempFile::new().expect("temp");
+    f.write_all(m.to_ron_string().expect("ron").as_bytes())
+        .expect("write");
+    let path = f.path().to_str().expect("utf-8");
     let out = rollgrasp(&[
         "localize",
         "fixtures/figure6.ron",
-        "fixtures/figure6.measurements.ron",
+        path,
         "--strategy",
         "fused",
     ]);
     assert_eq!(code(&out), 1);
-    assert!(stderr(&out).contains("offset"), "{}", stderr(&out));
+    assert!(stderr(&out).contains("sample 3"), "{}", stderr(&out));
+    // Without the flag, a file with a sample lacking its offset falls back to equation (12).
+    let v = json(&rollgrasp(&[
+        "--format",
+        "json",
+        "localize",
+        "fixtures/figure6.ron",
+        path,
+    ]));
+    assert_eq!(v["strategy"], "global");
 }
 
 #[test]

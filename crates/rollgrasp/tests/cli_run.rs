@@ -213,6 +213,63 @@ fn noisy_scene_feedback_reaches_the_target_within_three_sigma() {
 }
 
 #[test]
+fn stop_when_certain_senses_less_and_still_grasps() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let scene = fixture("figure6.ron");
+    let scene = scene.to_str().expect("utf-8");
+    let out_dir = dir.path().to_str().expect("utf-8");
+    let args = |tol: &'static str| {
+        vec![
+            "run",
+            scene,
+            "--out",
+            out_dir,
+            "--format",
+            "json",
+            "--stop-when-certain",
+            tol,
+        ]
+    };
+    let out = rollgrasp(&args("0.001"));
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report = json(&out);
+    let stop = &report["sensing"]["stop_when_certain"];
+    assert_eq!(stop["certain"], Value::Bool(true), "{stop}");
+    let samples = stop["samples"].as_u64().expect("samples");
+    let full = stop["full_samples"].as_u64().expect("full");
+    assert!(samples < full, "{stop}");
+    assert!(num(stop, &["seconds"]) < num(&report, &["sensing", "duration"]));
+    assert_eq!(report["sensing"]["samples"].as_u64(), Some(samples));
+    let l = num(&report, &["perimeter"]);
+    assert!(num(&report, &["localization", "error"]) <= 1e-6 * l);
+    assert!(num(&report, &["grasp", "error"]) <= 1e-5 * l);
+    assert_eq!(report["grasp"]["holds"], Value::Bool(true));
+
+    // A tolerance no estimate reaches: the whole duration, with a warning, and still a grasp.
+    let out = rollgrasp(&args("1e-300"));
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("not certain"), "{stderr}");
+    let report = json(&out);
+    let stop = &report["sensing"]["stop_when_certain"];
+    assert_eq!(stop["certain"], Value::Bool(false), "{stop}");
+    assert_eq!(stop["samples"], stop["full_samples"]);
+
+    // A tolerance that is not a positive number is a usage error.
+    assert_eq!(rollgrasp(&args("-1")).status.code(), Some(2));
+}
+
+#[test]
 fn gripper_scene_feedback_error_is_tiny() {
     let dir = tempfile::tempdir().expect("tempdir");
     let scene = fixture("gripper.ron");

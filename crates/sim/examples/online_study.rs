@@ -6,16 +6,11 @@
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use rollgrasp_estimation::{
-    FusedOptions, LocalizeOptions, NoiseModel, Sample, Strategy, localize, localize_fused,
-};
+use rollgrasp_estimation::{LocalizeOptions, NoiseModel, Sample, Strategy, localize};
 use rollgrasp_geometry::{Curve, periodic_distance};
 use rollgrasp_sim::{Scene, StopOptions, sense_until_certain, simulate};
 use std::path::PathBuf;
 use std::time::Instant;
-
-/// Offset noise used throughout (length units of the scenes, about the tactile noise).
-const OFFSET_NOISE: f64 = 0.002;
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -31,15 +26,10 @@ fn error_of(run: &rollgrasp_sim::OnlineRun) -> f64 {
 
 /// Samples until certain, seconds, error, mean and max update time (microseconds).
 fn study(scene: &Scene, tol: f64, offsets: bool) -> Option<(usize, f64, bool, f64, f64, f64)> {
+    // The offsets' noise is the scene's `noise.offset` (exact scenes, exact offsets).
     let options = StopOptions {
         tolerance: tol,
         offsets,
-        // Exact scenes get exact offsets too.
-        offset_noise: if offsets && scene.sensing.noise.u > 0.0 {
-            OFFSET_NOISE
-        } else {
-            0.0
-        },
         ..StopOptions::default()
     };
     let run = sense_until_certain(scene, &scene.name, &options).ok()?;
@@ -71,7 +61,7 @@ fn random_scene(rng: &mut ChaCha8Rng, index: usize, noisy: bool) -> Option<Scene
     let omega_bar = sign(rng) * (0.5 + 4.0 * rng.random::<f64>());
     let omega_object = 0.8 * rng.random::<f64>() - 0.4;
     let noise = if noisy {
-        "(u: 0.002, theta: 0.001)"
+        "(u: 0.002, theta: 0.001, offset: 0.002)"
     } else {
         "(u: 0.0, theta: 0.0)"
     };
@@ -113,23 +103,18 @@ fn row(name: &str, noise: &str, tol: f64, scene: &Scene) {
     }
 }
 
-fn samples_of(m: &rollgrasp_sim::Measurements) -> (Vec<Sample>, Vec<(f64, f64)>) {
+fn samples_of(m: &rollgrasp_sim::Measurements) -> Vec<Sample> {
     m.samples
         .iter()
-        .map(|s| {
-            (
-                Sample {
-                    t: s.t,
-                    u: s.u,
-                    u_bar: s.u_bar,
-                    theta: s.theta,
-                    theta_bar: s.theta_bar,
-                    offset: s.offset,
-                },
-                s.offset.unwrap_or((f64::NAN, f64::NAN)),
-            )
+        .map(|s| Sample {
+            t: s.t,
+            u: s.u,
+            u_bar: s.u_bar,
+            theta: s.theta,
+            theta_bar: s.theta_bar,
+            offset: s.offset,
         })
-        .unzip()
+        .collect()
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -211,55 +196,38 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
 
     println!("## Uncertainty on the Figure 6 scene, all 19 samples\n");
-    let noise = NoiseModel {
-        u: 0.002,
-        theta: 0.001,
-    };
+    let noise = &noisy.sensing.noise;
     let options = LocalizeOptions {
-        noise,
+        noise: NoiseModel {
+            u: noise.u,
+            theta: noise.theta,
+        },
+        offset_noise: noise.offset,
         ..LocalizeOptions::default()
     };
-    let run = sense_until_certain(
-        &noisy,
-        "figure6_noisy",
-        &StopOptions {
-            tolerance: 1e-12,
-            offsets: true,
-            offset_noise: OFFSET_NOISE,
-            ..StopOptions::default()
-        },
-    )?;
-    let (samples, offsets) = samples_of(&run.measurements);
+    let samples = samples_of(&simulate(&noisy)?.measurements);
     let hand = noisy.hand("figure6_noisy")?;
-    let t0 = Instant::now();
-    let plain = localize(
-        &hand.object,
-        &hand.finger,
-        &hand.finger_bar,
-        &samples,
-        &Strategy::Global,
-        &options,
-    )?;
-    let t_plain = t0.elapsed();
-    let t0 = Instant::now();
-    let fused = localize_fused(
-        &hand.object,
-        &hand.finger,
-        &hand.finger_bar,
-        &samples,
-        &offsets,
-        &FusedOptions {
-            offset_noise: OFFSET_NOISE,
-        },
-        &options,
-    )?;
-    let t_fused = t0.elapsed();
+    let mut timed = |strategy: Strategy| {
+        let t0 = Instant::now();
+        let found = localize(
+            &hand.object,
+            &hand.finger,
+            &hand.finger_bar,
+            &samples,
+            &strategy,
+            &options,
+        );
+        (found, t0.elapsed())
+    };
+    let (plain, t_plain) = timed(Strategy::Global);
+    let (fused, t_fused) = timed(Strategy::for_samples(&samples));
+    let (plain, fused) = (plain?, fused?);
     let (a, b) = plain.std.unwrap_or((f64::NAN, f64::NAN));
     let (fa, fb) = fused.std.unwrap_or((f64::NAN, f64::NAN));
-    let t = &run.truth.samples[0];
     let l = plain.perimeter;
-    let err =
-        |s0: f64, sb: f64| periodic_distance(s0, t.s, l).max(periodic_distance(sb, t.s_bar, l));
+    let err = |s0: f64, sb: f64| {
+        periodic_distance(s0, noisy.initial.s, l).max(periodic_distance(sb, noisy.initial.s_bar, l))
+    };
     println!("| localization | sigma s0 | sigma s0_bar | error | time (us) |");
     println!("|---|---|---|---|---|");
     println!(

@@ -19,8 +19,10 @@ pub struct MeasurementSample {
     pub theta: f64,
     /// Rotation of finger 2 since the first sample, in radians (cumulative, not wrapped).
     pub theta_bar: f64,
-    /// The measured offset between the two finger frames, when such a sensor exists (a later
-    /// extension; `None`, and not written, otherwise).
+    /// Finger 2's frame origin in finger 1's frame, measured by the hand's joint encoders
+    /// (`simulate` writes it; added after the contract, so optional: `None`, and not written,
+    /// when the hand does not measure it). With it in every sample, `localize` defaults to the
+    /// fused localization.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub offset: Option<(f64, f64)>,
 }
@@ -28,8 +30,9 @@ pub struct MeasurementSample {
 /// Everything the sensors reported during the sensing phase, one row per sample time.
 ///
 /// RON (CONTRACT section 4):
-/// `Measurements(samples: [(t: 0.0, u: 0.0, u_bar: 0.0, theta: 0.0, theta_bar: 0.0), ...])`;
-/// the outer name `Measurements` may be left out when reading.
+/// `Measurements(samples: [(t: 0.0, u: 0.0, u_bar: 0.0, theta: 0.0, theta_bar: 0.0), ...])`,
+/// each sample optionally with `offset: Some((x, y))`; the outer name `Measurements` may be
+/// left out when reading.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Measurements {

@@ -65,7 +65,7 @@ pub use online::{OnlineError, OnlineRun, StopOptions, add_offsets, sense_until_c
 pub use output::{create_output_dir, read_text, write_all_atomic, write_atomic};
 pub use procedure::{
     ControlRun, ControlStep, GraspSettings, Outcome, ProcedureError, ProcedureOptions, RandomGuess,
-    SensingRun, Stage, Timings, equivalents, kind_name, pair_distance, run_procedure,
+    SensingRun, SensingStop, Stage, Timings, equivalents, kind_name, pair_distance, run_procedure,
     symmetry_order,
 };
 pub use scene::{Noise, Scene, Sensing};

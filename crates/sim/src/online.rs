@@ -12,10 +12,11 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use rollgrasp_estimation::{
-    Estimate, FusedOptions, LocalizationError, LocalizeOptions, NoiseModel, OnlineLocalizer,
-    OnlineOptions, Sample, Update,
+    Estimate, LocalizationError, LocalizeOptions, NoiseModel, OnlineLocalizer, OnlineOptions,
+    Sample, Update,
 };
 use rollgrasp_geometry::Curve;
+use rollgrasp_geometry::Shape;
 use std::time::Duration;
 
 /// The noise stream of the offsets, apart from the readings' so that adding offsets leaves the
@@ -24,7 +25,9 @@ const OFFSET_STREAM: u64 = 0x6f66_6673_6574;
 
 /// Writes the measured offset into every sample of `measurements` (one per state): the exact
 /// [`Rolling::offset`] plus independent Gaussian noise of standard deviation `sigma` on each
-/// coordinate, drawn from `seed` on a stream of its own.
+/// coordinate, drawn from `seed` on a stream of its own (two draws per sample, `x` then `y`),
+/// so that the other readings do not change. [`simulate`](crate::simulate) calls it with the
+/// scene's `noise.offset`.
 pub fn add_offsets(
     measurements: &mut Measurements,
     rolling: &Rolling,
@@ -50,10 +53,10 @@ pub struct StopOptions {
     pub tolerance: f64,
     /// Roll at most this long, in seconds (default: the scene's `sensing.duration`).
     pub max_duration: Option<f64>,
-    /// Measure the finger offsets and use them (fused localization).
+    /// Measure the finger offsets (with the scene's `noise.offset`, as
+    /// [`simulate`](crate::simulate) does) and use them (fused localization); default `true`.
+    /// `false` gives the contract's samples alone (equation 12).
     pub offsets: bool,
-    /// Standard deviation of each offset coordinate.
-    pub offset_noise: f64,
     /// After certification, repeat the global search every this many updates.
     pub recheck_every: usize,
 }
@@ -63,8 +66,7 @@ impl Default for StopOptions {
         Self {
             tolerance: 0.01,
             max_duration: None,
-            offsets: false,
-            offset_noise: 0.0,
+            offsets: true,
             recheck_every: rollgrasp_estimation::online::DEFAULT_RECHECK_EVERY,
         }
     }
@@ -167,14 +169,45 @@ pub fn sense_until_certain(
             &mut measurements,
             &rolling,
             &states,
-            options.offset_noise,
+            noise.offset,
             scene.sensing.seed,
         );
     }
-    let localization_error = |error| OnlineError::Localization {
-        origin: origin.to_string(),
-        error,
-    };
+    let fed =
+        feed(&hand, &measurements, scene, options).map_err(|error| OnlineError::Localization {
+            origin: origin.to_string(),
+            error,
+        })?;
+    let taken = fed.updates.len();
+    measurements.samples.truncate(taken);
+    let seconds = measurements.samples.last().map_or(0.0, |s| s.t);
+    Ok(OnlineRun {
+        truth: truth(&states[..taken], hand.object.perimeter()),
+        measurements,
+        estimate: fed.estimate,
+        updates: fed.updates,
+        certain: fed.certain,
+        seconds,
+    })
+}
+
+/// What feeding the samples to the online localizer gave.
+pub(crate) struct Fed {
+    /// One update per sample taken (up to the first certain one).
+    pub(crate) updates: Vec<Update>,
+    pub(crate) certain: bool,
+    pub(crate) estimate: Option<Estimate>,
+}
+
+/// The online localizer of `options` with the scene's noise model (offsets used when the
+/// samples carry them), fed `measurements` sample by sample until it is certain.
+pub(crate) fn feed(
+    hand: &crate::kin::Hand,
+    measurements: &Measurements,
+    scene: &Scene,
+    options: &StopOptions,
+) -> Result<Fed, LocalizationError> {
+    let noise = &scene.sensing.noise;
     let online_options = OnlineOptions {
         tolerance: options.tolerance,
         recheck_every: options.recheck_every,
@@ -184,43 +217,33 @@ pub fn sense_until_certain(
                 u: noise.u,
                 theta: noise.theta,
             },
+            offset_noise: noise.offset,
             ..LocalizeOptions::default()
-        },
-        fused: FusedOptions {
-            offset_noise: options.offset_noise,
         },
         ..OnlineOptions::default()
     };
-    let mut online =
-        OnlineLocalizer::new(&hand.object, &hand.finger, &hand.finger_bar, online_options)
-            .map_err(localization_error)?;
+    let shapes: (&Shape, &Shape, &Shape) = (&hand.object, &hand.finger, &hand.finger_bar);
+    let mut online = OnlineLocalizer::new(shapes.0, shapes.1, shapes.2, online_options)?;
     let mut updates = Vec::new();
     let mut certain = false;
     for m in &measurements.samples {
-        let sample = Sample {
+        let update = online.push(Sample {
             t: m.t,
             u: m.u,
             u_bar: m.u_bar,
             theta: m.theta,
             theta_bar: m.theta_bar,
             offset: m.offset,
-        };
-        let update = online.push(sample, m.offset).map_err(localization_error)?;
+        })?;
         updates.push(update);
         if update.certain {
             certain = true;
             break;
         }
     }
-    let taken = updates.len();
-    measurements.samples.truncate(taken);
-    let seconds = measurements.samples.last().map_or(0.0, |s| s.t);
-    Ok(OnlineRun {
-        truth: truth(&states[..taken], hand.object.perimeter()),
-        measurements,
-        estimate: online.estimate(),
+    Ok(Fed {
         updates,
         certain,
-        seconds,
+        estimate: online.estimate(),
     })
 }

@@ -3,11 +3,17 @@
 //!
 //! # Phases
 //!
-//! 1. **Sensing** (as [`simulate`](crate::simulate)): the fingers roll per the scene's motion
-//!    for `sensing.duration`; the sensors are read at every sample time.
+//! 1. **Sensing** (as [`simulate`](crate::simulate), finger offsets included): the fingers
+//!    roll per the scene's motion for `sensing.duration`; the sensors are read at every
+//!    sample time. With [`ProcedureOptions::stop_when_certain`], each sample goes to the
+//!    online localizer as it is read ([`sense_until_certain`](crate::sense_until_certain)'s),
+//!    and sensing ends at the first sample after which the answer is unique and both 1-sigma
+//!    uncertainties are below the tolerance; if that never happens within the scene's
+//!    duration, sensing takes the whole duration and [`SensingStop::certain`] is `false` (the
+//!    command line warns): a hand that is not sure yet still grasps with all it has.
 //! 2. **Localization**: the object contacts at `t_0` from the readings and the shapes alone
-//!    (the estimation layer, [`Strategy::Global`] unless the scene or the caller says
-//!    otherwise).
+//!    (the estimation layer; [`Strategy::for_samples`], i.e. the fused localization since the
+//!    samples carry the offsets, unless the scene or the caller says otherwise).
 //! 3. **Planning**: the contacts at the end of sensing, as the hand knows them, are
 //!    `s_end = s0_est - (u_end - u_0)` with the readings unwrapped by the shortest step from
 //!    sample to sample; the control layer's planner chooses the antipodal pair, which finger
@@ -38,6 +44,7 @@
 use crate::data::Measurements;
 use crate::error::SimError;
 use crate::kin::{Hand, Rolling, RollingOptions, State};
+use crate::online::{StopOptions, add_offsets, feed};
 use crate::scene::{Noise, Scene, Sensing};
 use crate::sensing::{SensorWarning, sense};
 use rand::{Rng, SeedableRng};
@@ -83,9 +90,32 @@ pub struct GraspSettings {
     /// Largest angle, radians, by which the two inward normals may miss being opposite for
     /// the grasp to hold (default 5 degrees).
     pub normal_tolerance: f64,
-    /// How the localization searches (default `Global`; or `MultiStart(starts: 20, seed: 1)`,
-    /// `SingleStart(guess: None, seed: 1)`).
-    pub strategy: Strategy,
+    /// How the localization searches (default: [`Strategy::for_samples`], `Fused` since the
+    /// simulated samples carry the finger offsets; or `Global`, `MultiStart(starts: 20,
+    /// seed: 1)`, `SingleStart(guess: None, seed: 1)`, written bare as in `strategy: Global`).
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        with = "bare_strategy"
+    )]
+    pub strategy: Option<Strategy>,
+}
+
+/// `strategy: Global` in a scene file rather than `strategy: Some(Global)`.
+mod bare_strategy {
+    use rollgrasp_estimation::Strategy;
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub fn serialize<S: Serializer>(value: &Option<Strategy>, s: S) -> Result<S::Ok, S::Error> {
+        match value {
+            Some(strategy) => strategy.serialize(s),
+            None => s.serialize_none(),
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Strategy>, D::Error> {
+        Strategy::deserialize(d).map(Some)
+    }
 }
 
 impl Default for GraspSettings {
@@ -99,7 +129,7 @@ impl Default for GraspSettings {
             rate_hz: control.rate_hz,
             mu: check.mu,
             normal_tolerance: check.normal_tolerance,
-            strategy: Strategy::default(),
+            strategy: None,
         }
     }
 }
@@ -204,7 +234,7 @@ impl Scene {
             sensing: Sensing {
                 duration: 3.0,
                 interval: 1.0 / 6.0,
-                noise: Noise { u: 0.0, theta: 0.0 },
+                noise: Noise::new(0.0, 0.0),
                 seed: 1,
             },
             grasp: GraspSettings::default(),
@@ -221,6 +251,9 @@ pub struct ProcedureOptions {
     pub controller: Option<ControlKind>,
     /// Also run the other control law from the same start, for comparison.
     pub compare_control: bool,
+    /// End the sensing phase as soon as the online localizer is certain to this 1-sigma
+    /// tolerance (arc length); `None` senses for the scene's whole duration.
+    pub stop_when_certain: Option<f64>,
 }
 
 /// A phase of the procedure, announced to the progress callback as it starts.
@@ -323,6 +356,31 @@ pub struct SensingRun {
     pub measurements: Measurements,
     /// Readings that moved too far between samples to be unwrapped.
     pub warnings: Vec<SensorWarning>,
+    /// When sensing was to stop as soon as the online localizer was certain: how it went.
+    pub stop: Option<SensingStop>,
+}
+
+/// How a sensing phase that was to stop when certain went
+/// ([`ProcedureOptions::stop_when_certain`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SensingStop {
+    /// The requested 1-sigma tolerance.
+    pub tolerance: f64,
+    /// Whether the online localizer became certain before the scene's duration ran out (if
+    /// not, sensing took the whole duration).
+    pub certain: bool,
+    /// Samples taken.
+    pub samples: usize,
+    /// Seconds of rolling: the time of the last sample taken.
+    pub seconds: f64,
+    /// The scene's full sensing duration, seconds.
+    pub duration: f64,
+    /// Samples of the full duration.
+    pub full_samples: usize,
+    /// Total time of the online updates, seconds.
+    pub update_total: f64,
+    /// The longest online update, seconds.
+    pub update_max: f64,
 }
 
 /// One control step: the command computed at the step's start and the true state at its end.
@@ -490,13 +548,55 @@ pub fn run_procedure(
     )
     .map_err(motion_err)?;
     let times = scene.sensing.sample_times();
-    let states = rolling.exact(&times).map_err(motion_err)?;
-    let (measurements, warnings) = sense(
+    let mut states = rolling.exact(&times).map_err(motion_err)?;
+    let (mut measurements, mut warnings) = sense(
         &states,
         perimeters,
         &scene.sensing.noise,
         scene.sensing.seed,
     );
+    add_offsets(
+        &mut measurements,
+        &rolling,
+        &states,
+        scene.sensing.noise.offset,
+        scene.sensing.seed,
+    );
+    let loc_err = |error| ProcedureError::Localization {
+        origin: origin.to_string(),
+        error,
+    };
+    let stop = match options.stop_when_certain {
+        None => None,
+        Some(tolerance) => {
+            // The states do not depend on when sensing stops: simulate the whole phase, then
+            // keep the samples the hand would have taken.
+            let full_samples = states.len();
+            let stop_options = StopOptions {
+                tolerance,
+                ..StopOptions::default()
+            };
+            let fed = feed(&hand, &measurements, scene, &stop_options).map_err(loc_err)?;
+            let taken = fed.updates.len().max(1);
+            states.truncate(taken);
+            measurements.samples.truncate(taken);
+            warnings.retain(|w| w.sample < taken);
+            Some(SensingStop {
+                tolerance,
+                certain: fed.certain,
+                samples: taken,
+                seconds: measurements.samples.last().map_or(0.0, |m| m.t),
+                duration: scene.sensing.duration,
+                full_samples,
+                update_total: fed.updates.iter().map(|u| u.elapsed.as_secs_f64()).sum(),
+                update_max: fed
+                    .updates
+                    .iter()
+                    .map(|u| u.elapsed.as_secs_f64())
+                    .fold(0.0, f64::max),
+            })
+        }
+    };
     let end = *states.last().ok_or_else(|| {
         ProcedureError::Sim(SimError::InvalidScene {
             origin: origin.to_string(),
@@ -526,13 +626,13 @@ pub fn run_procedure(
             u: scene.sensing.noise.u,
             theta: scene.sensing.noise.theta,
         },
+        offset_noise: scene.sensing.noise.offset,
         ..LocalizeOptions::default()
     };
-    let strategy = options.strategy.unwrap_or(settings.strategy);
-    let loc_err = |error| ProcedureError::Localization {
-        origin: origin.to_string(),
-        error,
-    };
+    let strategy = options
+        .strategy
+        .or(settings.strategy)
+        .unwrap_or_else(|| Strategy::for_samples(&samples));
     let localization = localize(
         &hand.object,
         &hand.finger,
@@ -603,13 +703,18 @@ pub fn run_procedure(
     let geometry = &hand;
     let model = ObjectMotion::from(&scene.motion);
     let control_options = settings.control_options();
-    let mut rate = ObjectRateEstimator::new(model, scene.sensing.duration, None).map_err(|e| {
-        ProcedureError::Control {
+    // The whole sensing phase as the window, however long it was.
+    let window = if end.t > 0.0 {
+        end.t
+    } else {
+        scene.sensing.duration
+    };
+    let mut rate =
+        ObjectRateEstimator::new(model, window, None).map_err(|e| ProcedureError::Control {
             origin: origin.to_string(),
             stage: "estimating the object's rate".into(),
             error: e,
-        }
-    })?;
+        })?;
     for m in &measurements.samples {
         let c = tracker.update(m.u, m.u_bar);
         // Sample times increase strictly (the scene was validated), so this cannot fail; if it
@@ -692,6 +797,7 @@ pub fn run_procedure(
             states,
             measurements,
             warnings,
+            stop,
         },
         localization,
         localize_options,

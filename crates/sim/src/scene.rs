@@ -28,7 +28,9 @@ use std::path::Path;
 /// )
 /// ```
 ///
-/// Unknown and missing fields are errors. Fields added after the contract are optional
+/// `sensing.noise` may also hold `offset`, the noise of the measured finger offsets
+/// ([`Noise::offset`]). Unknown and missing fields are errors. Fields added after the contract
+/// are optional
 /// (`#[serde(default, skip_serializing_if = ...)]`), so files written against the contract
 /// keep loading and regenerated files do not change.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -67,13 +69,37 @@ pub struct Sensing {
 }
 
 /// Standard deviations of the Gaussian sensor noise (zero for exact readings).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+///
+/// `offset` came after the contract: it is optional (`noise: (u: 0.001, theta: 0.002)` means
+/// exact offsets) and left out of written scenes when zero.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Noise {
     /// On every tactile reading `u_k`, `u_bar_k`, in arc length.
     pub u: f64,
     /// On every finger rotation `theta_k`, `theta_bar_k` with `k >= 1`, in radians.
     pub theta: f64,
+    /// On each coordinate of every measured finger offset (finger 2's frame origin in finger
+    /// 1's frame, from the hand's joint encoders), in length; optional, default 0.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub offset: f64,
+}
+
+impl Noise {
+    /// Noise of standard deviation `u` on the readings and `theta` on the rotations, exact
+    /// offsets; code that builds noise should use this rather than a struct literal, so that
+    /// an optional field added later does not break it.
+    pub const fn new(u: f64, theta: f64) -> Noise {
+        Noise {
+            u,
+            theta,
+            offset: 0.0,
+        }
+    }
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 impl Sensing {
@@ -234,6 +260,7 @@ impl Scene {
         for (field, value) in [
             ("sensing.noise.u", sensing.noise.u),
             ("sensing.noise.theta", sensing.noise.theta),
+            ("sensing.noise.offset", sensing.noise.offset),
         ] {
             if !(value.is_finite() && value >= 0.0) {
                 return Err(invalid(

@@ -160,7 +160,7 @@ mod tests {
             .collect()
     }
 
-    const EXACT: Noise = Noise { u: 0.0, theta: 0.0 };
+    const EXACT: Noise = Noise::new(0.0, 0.0);
 
     #[test]
     fn exact_readings_are_wrapped_and_rotations_cumulative() {
@@ -187,10 +187,7 @@ mod tests {
 
     #[test]
     fn noise_is_reproducible_by_seed_and_spares_theta_0() {
-        let noise = Noise {
-            u: 0.01,
-            theta: 0.02,
-        };
+        let noise = Noise::new(0.01, 0.02);
         let st = states(30, 0.01);
         let (a, _) = sense(&st, (3.0, 3.0), &noise, 42);
         let (b, _) = sense(&st, (3.0, 3.0), &noise, 42);
@@ -219,10 +216,7 @@ mod tests {
                 theta_object: 0.0,
             })
             .collect();
-        let noise = Noise {
-            u: 0.05,
-            theta: 0.2,
-        };
+        let noise = Noise::new(0.05, 0.2);
         let (m, _) = sense(&st, (10.0, 10.0), &noise, 3);
         let stats = |xs: Vec<f64>| {
             let n = xs.len() as f64;

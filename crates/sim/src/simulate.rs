@@ -3,6 +3,7 @@
 use crate::data::{Measurements, Truth};
 use crate::error::SimError;
 use crate::kin::{Rolling, RollingOptions};
+use crate::online::add_offsets;
 use crate::scene::Scene;
 use crate::sensing::{SensorWarning, sense, truth};
 use rollgrasp_geometry::Curve;
@@ -22,7 +23,10 @@ pub struct SimulationOutput {
 
 /// Simulates the sensing phase of `scene`: validates it, rolls the fingers along the exact
 /// configurations of equation (10) (with the contact and collision checks along the motion),
-/// and reads the sensors at every sample time.
+/// and reads the sensors at every sample time: the tactile readings and finger rotations of
+/// the contract, and each sample's measured finger offset (finger 2's frame origin in finger
+/// 1's frame, [`Rolling::offset`], with the scene's `noise.offset` from a stream of its own,
+/// so that the other readings are those of a hand without the offset sensor).
 ///
 /// Errors name the scene (`scene "<name>"`) and, for a motion that cannot be carried out, the
 /// time and the finger.
@@ -49,10 +53,17 @@ pub fn simulate_named(scene: &Scene, origin: &str) -> Result<SimulationOutput, S
     )
     .map_err(motion_error)?;
     let states = rolling.exact(&times).map_err(motion_error)?;
-    let (measurements, warnings) = sense(
+    let (mut measurements, warnings) = sense(
         &states,
         perimeters,
         &scene.sensing.noise,
+        scene.sensing.seed,
+    );
+    add_offsets(
+        &mut measurements,
+        &rolling,
+        &states,
+        scene.sensing.noise.offset,
         scene.sensing.seed,
     );
     Ok(SimulationOutput {

@@ -377,10 +377,7 @@ pub fn trial_scene(config: &StudyConfig, index: u64) -> TrialScene {
         Sensing {
             duration,
             interval: duration / f64::from(intervals),
-            noise: Noise {
-                u: noise,
-                theta: noise,
-            },
+            noise: Noise::new(noise, noise),
             seed,
         },
     );
@@ -671,7 +668,7 @@ impl TrialRunner {
         let (clean, warnings) = sense(
             &sim.states,
             perimeters,
-            &Noise { u: 0.0, theta: 0.0 },
+            &Noise::new(0.0, 0.0),
             trial.seed,
         );
         if !warnings.is_empty() {
@@ -887,6 +884,7 @@ fn grasp_rows(trial: &TrialScene, l: f64) -> Vec<Row> {
         strategy: Some(Strategy::Global),
         controller: Some(ControlKind::Feedback),
         compare_control: true,
+        ..ProcedureOptions::default()
     };
     let origin = format!("study trial {}", trial.index);
     let laws = [ControlKind::Feedback, ControlKind::OpenLoop];

@@ -8,8 +8,7 @@
 use super::{Context, Status};
 use anyhow::Context as _;
 use rollgrasp::estimation::{
-    FusedOptions, Localization, LocalizeOptions, Localizer, NoiseModel, Sample, Strategy,
-    localize_fused,
+    Localization, LocalizeOptions, Localizer, NoiseModel, Sample, Strategy,
 };
 use rollgrasp::geometry::Shape;
 use rollgrasp::sim::{Measurements, Scene};
@@ -51,7 +50,8 @@ pub struct SearchArgs {
     /// Standard deviation of the finger rotations (radians).
     #[arg(long, default_value_t = 0.0, value_name = "SIGMA")]
     pub noise_theta: f64,
-    /// Standard deviation of each offset coordinate (length), for `fused`.
+    /// Standard deviation of each offset coordinate (length), for `fused`; 0 = estimate it
+    /// from the residuals.
     #[arg(long, default_value_t = 0.0, value_name = "SIGMA")]
     pub noise_offset: f64,
 }
@@ -104,30 +104,31 @@ pub fn load_shapes(path: &Path) -> anyhow::Result<Shapes> {
     })
 }
 
-/// The strategy named on the command line, and whether the offsets are used.
-pub fn strategy(search: &SearchArgs, all_offsets: bool) -> (Strategy, bool) {
-    let name = search.strategy.unwrap_or(if all_offsets {
-        StrategyName::Fused
-    } else {
-        StrategyName::Global
-    });
-    match name {
-        StrategyName::Single => (
-            Strategy::SingleStart {
-                guess: search.guess,
-                seed: search.seed,
-            },
-            false,
-        ),
-        StrategyName::Multi => (
-            Strategy::MultiStart {
-                starts: search.starts,
-                seed: search.seed,
-            },
-            false,
-        ),
-        StrategyName::Global => (Strategy::Global, false),
-        StrategyName::Fused => (Strategy::Global, true),
+/// The strategy named on the command line; by default [`Strategy::for_samples`]: `fused`
+/// when every sample has an offset, else `global`.
+pub fn strategy(search: &SearchArgs, samples: &[Sample]) -> Strategy {
+    match search.strategy {
+        None => Strategy::for_samples(samples),
+        Some(StrategyName::Single) => Strategy::SingleStart {
+            guess: search.guess,
+            seed: search.seed,
+        },
+        Some(StrategyName::Multi) => Strategy::MultiStart {
+            starts: search.starts,
+            seed: search.seed,
+        },
+        Some(StrategyName::Global) => Strategy::Global,
+        Some(StrategyName::Fused) => Strategy::Fused,
+    }
+}
+
+/// The strategy's name as the flag spells it.
+pub fn strategy_name(strategy: &Strategy) -> &'static str {
+    match strategy {
+        Strategy::SingleStart { .. } => "single",
+        Strategy::MultiStart { .. } => "multi",
+        Strategy::Fused => "fused",
+        _ => "global",
     }
 }
 
@@ -138,74 +139,42 @@ pub fn options(search: &SearchArgs) -> LocalizeOptions {
             u: search.noise_u,
             theta: search.noise_theta,
         },
+        offset_noise: search.noise_offset,
         ..LocalizeOptions::default()
     }
 }
 
-/// Localizes `samples` (each with its optional offset) as the flags say.
+/// Localizes `samples` as the flags say; a sample without an offset under `--strategy fused`
+/// is an error that names it.
 pub fn localize_samples(
     shapes: &Shapes,
     samples: &[Sample],
-    offsets: &[Option<(f64, f64)>],
     search: &SearchArgs,
 ) -> anyhow::Result<(Localization, &'static str)> {
-    let all_offsets = !offsets.is_empty() && offsets.iter().all(Option::is_some);
-    let (strategy, fused) = strategy(search, all_offsets);
-    let options = options(search);
-    if fused {
-        let Some(offsets) = offsets.iter().copied().collect::<Option<Vec<_>>>() else {
-            let missing = offsets.iter().position(Option::is_none).unwrap_or(0);
-            anyhow::bail!(
-                "strategy fused needs an offset in every sample; sample {missing} has none"
-            );
-        };
-        let fused_options = FusedOptions {
-            offset_noise: search.noise_offset,
-        };
-        let found = localize_fused(
-            &shapes.object,
-            &shapes.finger,
-            &shapes.finger_bar,
-            samples,
-            &offsets,
-            &fused_options,
-            &options,
-        )?;
-        return Ok((found, "fused"));
-    }
-    let name = match strategy {
-        Strategy::SingleStart { .. } => "single",
-        Strategy::MultiStart { .. } => "multi",
-        _ => "global",
-    };
-    let found = Localizer::new(options)?.localize(
+    let strategy = strategy(search, samples);
+    let found = Localizer::new(options(search))?.localize(
         &shapes.object,
         &shapes.finger,
         &shapes.finger_bar,
         samples,
         &strategy,
     )?;
-    Ok((found, name))
+    Ok((found, strategy_name(&strategy)))
 }
 
-/// The measurements file's samples as the estimation layer's, and their offsets.
-pub fn split_samples(m: &Measurements) -> (Vec<Sample>, Vec<Option<(f64, f64)>>) {
+/// The measurements file's samples as the estimation layer's (offsets included).
+pub fn samples_of(m: &Measurements) -> Vec<Sample> {
     m.samples
         .iter()
-        .map(|s| {
-            (
-                Sample {
-                    t: s.t,
-                    u: s.u,
-                    u_bar: s.u_bar,
-                    theta: s.theta,
-                    theta_bar: s.theta_bar,
-                    offset: s.offset,
-                },
-                s.offset,
-            )
+        .map(|s| Sample {
+            t: s.t,
+            u: s.u,
+            u_bar: s.u_bar,
+            theta: s.theta,
+            theta_bar: s.theta_bar,
+            offset: s.offset,
         })
-        .unzip()
+        .collect()
 }
 
 /// The contract's JSON of a localization, with a few extras (`equivalent`, `std`, `strategy`,
@@ -255,8 +224,8 @@ fn to_text(found: &Localization, strategy: &str) -> String {
 pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
     let shapes = load_shapes(&args.scene)?;
     let measurements = Measurements::load(&args.measurements)?;
-    let (samples, offsets) = split_samples(&measurements);
-    let (found, strategy) = localize_samples(&shapes, &samples, &offsets, &args.search)
+    let samples = samples_of(&measurements);
+    let (found, strategy) = localize_samples(&shapes, &samples, &args.search)
         .with_context(|| format!("localizing {}", args.measurements.display()))?;
     for w in &found.warnings {
         ctx.warn(w);

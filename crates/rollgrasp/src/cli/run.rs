@@ -43,12 +43,26 @@ pub struct Common {
     /// The control law, instead of the scene's (default: feedback).
     #[arg(long, value_enum)]
     pub controller: Option<Law>,
-    /// The localization search, instead of the scene's (default: global).
+    /// The localization search, instead of the scene's (default: fused, since the simulated
+    /// samples carry the finger offsets).
     #[arg(long, value_enum)]
     pub strategy: Option<Search>,
     /// Random starts of `--strategy multi-start`.
     #[arg(long, default_value_t = 20)]
     pub starts: usize,
+    /// End the sensing phase as soon as the online localizer is certain: the answer unique
+    /// and both 1-sigma uncertainties below TOL (arc length). If that does not happen within
+    /// the scene's duration, sensing takes the whole duration and a warning says so.
+    #[arg(long, value_name = "TOL", value_parser = positive)]
+    pub stop_when_certain: Option<f64>,
+}
+
+fn positive(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        Ok(v) => Err(format!("must be a finite positive number, got {v}")),
+        Err(e) => Err(format!("`{text}` is not a number: {e}")),
+    }
 }
 
 /// The control laws.
@@ -65,6 +79,8 @@ pub enum Law {
 pub enum Search {
     /// A grid over all placements, then Levenberg-Marquardt: cannot miss the answer.
     Global,
+    /// As `global`, with the measured finger offsets (two more equations per sample).
+    Fused,
     /// The best of several seeded random starts (the paper's remedy).
     MultiStart,
     /// One seeded random start (the paper's first attempt).
@@ -106,6 +122,7 @@ fn procedure(
     let options = ProcedureOptions {
         strategy: common.strategy.map(|s| match s {
             Search::Global => Strategy::Global,
+            Search::Fused => Strategy::Fused,
             Search::MultiStart => Strategy::MultiStart {
                 starts: common.starts,
                 seed: scene.sensing.seed,
@@ -120,6 +137,7 @@ fn procedure(
             Law::OpenLoop => ControlKind::OpenLoop,
         }),
         compare_control: common.compare_control,
+        stop_when_certain: common.stop_when_certain,
     };
     // Create the directory first: a run that cannot write its results should fail before it
     // spends any time.
@@ -137,6 +155,13 @@ fn procedure(
     };
     for w in &outcome.sensing.warnings {
         ctx.warn(w);
+    }
+    if let Some(stop) = outcome.sensing.stop.filter(|s| !s.certain) {
+        ctx.warn(format!(
+            "--stop-when-certain {}: the online localizer was not certain within the scene's \
+             {} s; sensing used all {} samples",
+            stop.tolerance, stop.duration, stop.samples
+        ));
     }
     for w in &outcome.localization.warnings {
         ctx.warn(w);

@@ -11,9 +11,7 @@
 
 use super::{Context, Status};
 use anyhow::Context as _;
-use rollgrasp::estimation::{
-    FusedOptions, LocalizeOptions, NoiseModel, OnlineLocalizer, OnlineOptions, Sample,
-};
+use rollgrasp::estimation::{LocalizeOptions, NoiseModel, OnlineLocalizer, OnlineOptions, Sample};
 use rollgrasp::sim::Scene;
 use serde::Deserialize;
 use std::io::{BufRead, Write};
@@ -36,7 +34,8 @@ pub struct Args {
     /// Standard deviation of the finger rotations (default: the scene's `sensing.noise.theta`).
     #[arg(long, value_name = "SIGMA")]
     pub noise_theta: Option<f64>,
-    /// Standard deviation of each offset coordinate (0 = unknown).
+    /// Standard deviation of each offset coordinate (default: the scene's
+    /// `sensing.noise.offset`; 0 = unknown).
     #[arg(long, value_name = "SIGMA")]
     pub noise_offset: Option<f64>,
     /// Ignore the offsets even when every sample has one.
@@ -70,10 +69,8 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
                 u: args.noise_u.unwrap_or(noise.u),
                 theta: args.noise_theta.unwrap_or(noise.theta),
             },
+            offset_noise: args.noise_offset.unwrap_or(noise.offset),
             ..LocalizeOptions::default()
-        },
-        fused: FusedOptions {
-            offset_noise: args.noise_offset.unwrap_or(0.0),
         },
         ..OnlineOptions::default()
     };
@@ -103,7 +100,7 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
             theta_bar: parsed.theta_bar,
             offset: parsed.offset.map(|[x, y]| (x, y)),
         };
-        let update = match online.push(sample, parsed.offset.map(|[x, y]| (x, y))) {
+        let update = match online.push(sample) {
             Ok(u) => u,
             Err(e) => {
                 ctx.warn(format_args!("stdin line {number}: skipped: {e}"));

@@ -8,8 +8,15 @@
 //! [`trial_seed`]`(S, i)`, so a trial is the same whichever machine, thread or shard runs it
 //! ([`trial_scene`]): a random object (an ellipse, or a smooth star-shaped spline whose radius
 //! carries a few random harmonics, mildly concave in places), two random fingers (disks, some
-//! ellipses), random constant angular velocities, random starting contacts on roughly opposite
-//! sides, a random number of samples over 3 s, and one of the study's noise levels.
+//! ellipses) of 0.15 to 0.45 times the object's mean radius, random starting contacts on
+//! roughly opposite sides (0.4 to 0.6 of the perimeter apart), random constant angular
+//! velocities that roll both contacts the same way round by 10 to 35 % of the perimeter each,
+//! a random number of samples (10 to 25) over 3 s, and one of the study's noise levels.
+//!
+//! Every trial localizes with `SingleStart` (one seeded random guess), `MultiStart`
+//! ([`StudyConfig::multistart`] seeded guesses, 20 by default, each screened by a loose
+//! Levenberg-Marquardt and the best polished), `Global` and (unless [`StudyConfig::fused`] is
+//! off) `Fused`, once on exact and once on noisy readings.
 //!
 //! [`TrialRunner::run`] simulates the sensing phase once, reads the sensors twice from the same
 //! true states (exactly, and with the trial's noise), and localizes from both readings with
@@ -48,16 +55,14 @@ use crate::procedure::{
 };
 use crate::scene::{Noise, Scene, Sensing};
 use crate::sensing::sense;
-use crate::{Measurements, SimError};
+use crate::{Measurements, SimError, add_offsets};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use rand_distr::StandardNormal;
 use rollgrasp_control::{ControlKind, check_grasp};
 use rollgrasp_estimation::{
-    FusedOptions, LocalizationError, LocalizeOptions, Localizer, NoiseModel, Sample, Strategy,
-    localize_fused,
+    LocalizationError, LocalizeOptions, Localizer, NoiseModel, Sample, Strategy,
 };
-use rollgrasp_geometry::{Curve, ShapeSpec, wrap};
+use rollgrasp_geometry::{Curve, Shape, ShapeSpec, wrap};
 use rollgrasp_kinematics::{KinematicsError, Motion, Profile};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -322,6 +327,25 @@ pub struct TrialScene {
 
 /// Draws trial `index` of the study (see the [module documentation](self)).
 pub fn trial_scene(config: &StudyConfig, index: u64) -> TrialScene {
+    draw_trial(config, index).0
+}
+
+/// The least and most a contact travels along the object over the sensing phase, as fractions
+/// of the perimeter. Both contacts travel the same way round, so the gap between them changes
+/// by at most the width of `TRAVEL`: with starting contacts at least `MIN_APART` apart the
+/// fingers stay 0.15 L apart, more than two fingers of at most `FINGER.end` times the object's
+/// mean radius need. (Contacts travelling either way, 7 to 37 % of L, with fingers as large as
+/// the object, made 30 % of the scenes collide.) The least travel gives the readings enough
+/// rolling to tell the contacts apart.
+const TRAVEL: std::ops::Range<f64> = 0.1..0.35;
+/// Starting contacts are `MIN_APART..1 - MIN_APART` of the perimeter apart (roughly opposite).
+const MIN_APART: f64 = 0.4;
+/// A finger's mean radius as a fraction of the object's mean radius `L / 2 pi`.
+const FINGER: std::ops::Range<f64> = 0.15..0.45;
+
+/// [`trial_scene`], with the three shapes built (to know their perimeters), so that a runner
+/// does not build them again; `None` when a shape cannot be built.
+fn draw_trial(config: &StudyConfig, index: u64) -> (TrialScene, Option<Hand>) {
     let seed = trial_seed(config.seed, index);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let kind = if rng.random_bool(0.4) {
@@ -337,57 +361,77 @@ pub fn trial_scene(config: &StudyConfig, index: u64) -> TrialScene {
         }
         ObjectKind::Spline => random_star(&mut rng),
     };
-    let fingers = (random_finger(&mut rng), random_finger(&mut rng));
+    let object_shape = object.build().ok();
+    // Sizes relative to the object: absolute sizes gave fingers as large as the object, which
+    // collided with each other on most small objects.
+    let radius = object_shape.as_ref().map_or(1.0, |o| o.perimeter() / TAU);
+    let fingers = [(); 2].map(|()| random_finger(&mut rng, radius));
+    let finger_shapes = fingers.clone().map(|f| f.build().ok());
+    let l = object_shape.as_ref().map_or(1.0, Shape::perimeter);
     let omega_object: f64 = rng.random_range(-1.0..1.0);
-    let mut relative = || {
-        let mag = rng.random_range(0.6..3.0);
-        if rng.random_bool(0.5) { mag } else { -mag }
-    };
-    let (r1, r2) = (relative(), relative());
-    // Positions are drawn as fractions: the perimeters are only known once the shapes are
-    // built, and building them here would cost as much as the rest of the drawing.
+    // Each finger's rate relative to the object sets how far its contact travels: a contact
+    // rolls at `s' = (omega_object - omega) / (k_object + k_finger)`, which with mean
+    // curvatures `2 pi / L` and `2 pi / L_finger` moves it `travel L` in the sensing phase.
+    let duration = 3.0;
+    let direction = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+    let relative = finger_shapes.clone().map(|f| {
+        let lf = f.as_ref().map_or(1.0, Shape::perimeter);
+        let travel = rng.random_range(TRAVEL);
+        direction * travel * TAU * (1.0 + l / lf) / duration
+    });
     let s_frac: f64 = rng.random();
-    let apart: f64 = rng.random_range(0.3..0.7);
+    let apart: f64 = rng.random_range(MIN_APART..1.0 - MIN_APART);
     let (u_frac, u_bar_frac): (f64, f64) = (rng.random(), rng.random());
     let intervals = rng.random_range(9..=24u32);
     let noise = config.noise_levels[rng.random_range(0..config.noise_levels.len())];
-    let perimeter = |spec: &ShapeSpec| spec.build().map(|s| s.perimeter()).unwrap_or(1.0);
-    let (l, lf, lfb) = (
-        perimeter(&object),
-        perimeter(&fingers.0),
-        perimeter(&fingers.1),
-    );
-    let duration = 3.0;
+    let finger_perimeter = |i: usize| finger_shapes[i].as_ref().map_or(1.0, Shape::perimeter);
+    let [finger, finger_bar] = fingers;
     let scene = Scene::new(
         format!("study trial {index}"),
         object,
-        fingers,
+        (finger, finger_bar),
         Initial {
             s: s_frac * l,
             s_bar: wrap((s_frac + apart) * l, l),
-            u: u_frac * lf,
-            u_bar: u_bar_frac * lfb,
+            u: u_frac * finger_perimeter(0),
+            u_bar: u_bar_frac * finger_perimeter(1),
             theta_object: 0.0,
         },
         Motion::Prescribed {
-            omega: Profile::Constant(omega_object - r1),
-            omega_bar: Profile::Constant(omega_object - r2),
+            omega: Profile::Constant(omega_object - relative[0]),
+            omega_bar: Profile::Constant(omega_object - relative[1]),
             omega_object: Profile::Constant(omega_object),
         },
         Sensing {
             duration,
             interval: duration / f64::from(intervals),
-            noise: Noise::new(noise, noise),
+            // One sigma for everything the hand measures: readings, rotations, offsets.
+            noise: Noise {
+                offset: noise,
+                ..Noise::new(noise, noise)
+            },
             seed,
         },
     );
-    TrialScene {
-        index,
-        seed,
-        object: kind,
-        noise,
-        scene,
-    }
+    let [f, f_bar] = finger_shapes;
+    let hand = match (object_shape, f, f_bar) {
+        (Some(object), Some(finger), Some(finger_bar)) => Some(Hand {
+            object,
+            finger,
+            finger_bar,
+        }),
+        _ => None,
+    };
+    (
+        TrialScene {
+            index,
+            seed,
+            object: kind,
+            noise,
+            scene,
+        },
+        hand,
+    )
 }
 
 /// A star-shaped spline: 7 to 14 points at equal angles, radius `r (1 + a few random
@@ -420,15 +464,19 @@ fn random_star(rng: &mut ChaCha8Rng) -> ShapeSpec {
     ShapeSpec::ClosedSpline { points }
 }
 
-fn random_finger(rng: &mut ChaCha8Rng) -> ShapeSpec {
+/// A finger whose mean radius is `FINGER` times `object_radius`: a disk, or
+/// (one in five) an ellipse.
+fn random_finger(rng: &mut ChaCha8Rng, object_radius: f64) -> ShapeSpec {
+    let r = object_radius * rng.random_range(FINGER);
     if rng.random_bool(0.2) {
-        let a = rng.random_range(0.3..0.7);
-        let b = a * rng.random_range(0.6..0.95);
-        ShapeSpec::Ellipse { a, b }
-    } else {
-        ShapeSpec::Disk {
-            radius: rng.random_range(0.2..0.8),
+        // Semi-axes around r (their geometric mean is r).
+        let ratio: f64 = rng.random_range(0.6..0.95);
+        ShapeSpec::Ellipse {
+            a: r / ratio.sqrt(),
+            b: r * ratio.sqrt(),
         }
+    } else {
+        ShapeSpec::Disk { radius: r }
     }
 }
 
@@ -647,11 +695,11 @@ impl TrialRunner {
     /// noisy data with every strategy, and (for the first `grasp_trials`) runs the whole
     /// procedure with both laws. A scene the simulator refuses gives one rejected scene row.
     pub fn run(&mut self, index: u64) -> Vec<Row> {
-        let trial = trial_scene(&self.config, index);
+        let (trial, hand) = draw_trial(&self.config, index);
         let mut rows = Vec::new();
         let mut scene_row = Row::new(&trial, Record::Scene, f64::NAN);
         scene_row.noise = trial.noise;
-        let sim = match simulate_states(&trial.scene) {
+        let sim = match simulate_states(&trial.scene, hand) {
             Ok(sim) => sim,
             Err(reason) => {
                 scene_row.detail = reason;
@@ -659,18 +707,12 @@ impl TrialRunner {
                 return rows;
             }
         };
-        let l = sim.rolling.hand().object.perimeter();
+        let hand = sim.rolling.hand();
+        let l = hand.object.perimeter();
         scene_row.perimeter = l;
-        let perimeters = (
-            sim.rolling.hand().finger.perimeter(),
-            sim.rolling.hand().finger_bar.perimeter(),
-        );
-        let (clean, warnings) = sense(
-            &sim.states,
-            perimeters,
-            &Noise::new(0.0, 0.0),
-            trial.seed,
-        );
+        let perimeters = (hand.finger.perimeter(), hand.finger_bar.perimeter());
+        let (mut clean, warnings) =
+            sense(&sim.states, perimeters, &Noise::new(0.0, 0.0), trial.seed);
         if !warnings.is_empty() {
             // Readings that jump by half a finger between samples cannot be unwrapped: no
             // hand could localize from them, so the scene is not a fair trial.
@@ -680,13 +722,13 @@ impl TrialRunner {
         }
         scene_row.ok = true;
         rows.push(scene_row);
-        let (noisy, _) = sense(
+        let (mut noisy, _) = sense(
             &sim.states,
             perimeters,
             &trial.scene.sensing.noise,
             trial.seed,
         );
-        let symmetry = symmetry_order(&sim.rolling.hand().object);
+        let symmetry = symmetry_order(&hand.object);
         let truths = equivalents(
             trial.scene.initial.s,
             trial.scene.initial.s_bar,
@@ -699,52 +741,37 @@ impl TrialRunner {
             .iter()
             .position(|&s| s == trial.noise)
             .map_or(0, |p| p + 1);
-        for (data, sigma, slot) in [(&clean, 0.0, 0), (&noisy, trial.noise, level)] {
+        let strategies = self.config.strategies();
+        for (data, sigma, slot) in [(&mut clean, 0.0, 0), (&mut noisy, trial.noise, level)] {
+            if self.config.fused {
+                // The scene's offset noise for the noisy data, none for the exact.
+                add_offsets(data, &sim.rolling, &sim.states, sigma, trial.seed);
+            }
             let samples = to_samples(data);
-            let offsets = if self.config.fused {
-                measured_offsets(&sim.rolling, &sim.states, sigma, trial.seed)
-            } else {
-                Vec::new()
-            };
-            for name in self.config.strategies() {
+            for &name in &strategies {
                 let mut row = Row::new(&trial, Record::Localization, l);
                 row.noise = sigma;
                 row.label = name.to_string();
-                let hand = sim.rolling.hand();
-                let clock = Instant::now();
-                let result = match name {
-                    FUSED => localize_fused(
-                        &hand.object,
-                        &hand.finger,
-                        &hand.finger_bar,
-                        &samples,
-                        &offsets,
-                        &FusedOptions {
-                            offset_noise: sigma,
-                        },
-                        &localize_options(sigma),
-                    ),
-                    _ => {
-                        let strategy = match name {
-                            SINGLE => Strategy::SingleStart {
-                                guess: None,
-                                seed: trial.seed,
-                            },
-                            MULTI => Strategy::MultiStart {
-                                starts: self.config.multistart,
-                                seed: trial.seed,
-                            },
-                            _ => Strategy::Global,
-                        };
-                        self.localizers[slot].localize(
-                            &hand.object,
-                            &hand.finger,
-                            &hand.finger_bar,
-                            &samples,
-                            &strategy,
-                        )
-                    }
+                let strategy = match name {
+                    SINGLE => Strategy::SingleStart {
+                        guess: None,
+                        seed: trial.seed,
+                    },
+                    MULTI => Strategy::MultiStart {
+                        starts: self.config.multistart,
+                        seed: trial.seed,
+                    },
+                    FUSED => Strategy::Fused,
+                    _ => Strategy::Global,
                 };
+                let clock = Instant::now();
+                let result = self.localizers[slot].localize(
+                    &hand.object,
+                    &hand.finger,
+                    &hand.finger_bar,
+                    &samples,
+                    &strategy,
+                );
                 row.time_us = clock.elapsed().as_secs_f64() * 1e6;
                 fill_localization(&mut row, result, &truths, l);
                 rows.push(row);
@@ -763,6 +790,7 @@ fn localize_options(sigma: f64) -> LocalizeOptions {
             u: sigma,
             theta: sigma,
         },
+        offset_noise: sigma,
         ..LocalizeOptions::default()
     }
 }
@@ -772,12 +800,11 @@ struct Simulated {
     states: Vec<State>,
 }
 
-/// The sensing phase's true states, or why the simulator refuses the scene.
-fn simulate_states(scene: &Scene) -> Result<Simulated, String> {
-    let hand: Hand = scene.hand("study").map_err(|e| match e {
-        SimError::Shape { .. } => "InvalidShape".to_string(),
-        other => variant_name(&other),
-    })?;
+/// The sensing phase's true states, or why the simulator refuses the scene. `hand` holds the
+/// scene's shapes, built when it was drawn (`None`: one could not be built); the drawing makes
+/// every other setting valid, so the scene's own checks ([`Scene::hand`]) are not repeated.
+fn simulate_states(scene: &Scene, hand: Option<Hand>) -> Result<Simulated, String> {
+    let hand = hand.ok_or_else(|| "InvalidShape".to_string())?;
     let rolling = Rolling::new(
         hand,
         scene.initial,
@@ -801,28 +828,6 @@ fn to_samples(m: &Measurements) -> Vec<Sample> {
             theta: m.theta,
             theta_bar: m.theta_bar,
             offset: m.offset,
-        })
-        .collect()
-}
-
-/// Stream of the offset noise, apart from the readings' and the control phase's streams.
-const OFFSET_STREAM: u64 = 7;
-
-/// The measured finger offsets: the exact ones plus independent Gaussian noise `sigma` on each
-/// coordinate.
-fn measured_offsets(rolling: &Rolling, states: &[State], sigma: f64, seed: u64) -> Vec<(f64, f64)> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    rng.set_stream(OFFSET_STREAM);
-    states
-        .iter()
-        .map(|s| {
-            let o = rolling.offset(s);
-            if sigma > 0.0 {
-                let (a, b): (f64, f64) = (rng.sample(StandardNormal), rng.sample(StandardNormal));
-                (o.x + sigma * a, o.y + sigma * b)
-            } else {
-                (o.x, o.y)
-            }
         })
         .collect()
 }
@@ -1214,194 +1219,267 @@ impl Summary {
     /// Every table as CSV, `(file stem, text)`: `scenes`, `localization`, `crb`, `grasp` (which
     /// depend only on the rows' results) and `timing` (which also depends on the machine).
     pub fn csv_tables(&self) -> Vec<(&'static str, String)> {
-        let mut scenes = String::from("object,trials,accepted,rejected\n");
-        for (k, (n, a)) in &self.objects {
-            let _ = writeln!(scenes, "{k},{n},{a},{}", n - a);
-        }
-        scenes.push_str("\nreason,rejected\n");
-        for (r, n) in &self.rejected {
-            let _ = writeln!(scenes, "{r},{n}");
-        }
-
-        let mut loc = String::from(
-            "strategy,data,trials,successes,success_rate,errors,error_p50,error_p90,error_p99,error_max\n",
-        );
-        let mut timing =
-            String::from("strategy,data,trials,time_p50_us,time_p90_us,time_p99_us,time_max_us\n");
-        for ((name, noisy), g) in self.sorted_localization() {
-            let data = data_name(*noisy);
-            let _ = writeln!(
-                loc,
-                "{name},{data},{},{},{},{},{},{},{},{}",
-                g.trials,
-                g.successes,
-                sig(g.successes as f64 / g.trials as f64),
-                g.errors,
-                sig(g.error.quantile(0.5)),
-                sig(g.error.quantile(0.9)),
-                sig(g.error.quantile(0.99)),
-                sig(g.error.max()),
-            );
-            let _ = writeln!(
-                timing,
-                "{name},{data},{},{},{},{},{}",
-                g.trials,
-                sig(g.time_us.quantile(0.5)),
-                sig(g.time_us.quantile(0.9)),
-                sig(g.time_us.quantile(0.99)),
-                sig(g.time_us.max()),
-            );
-        }
-
-        let mut crb =
-            String::from("strategy,noise,trials,compared,rmse,crb,ratio,normalized_rms\n");
-        for ((name, noise), c) in self.sorted_crb() {
-            let _ = writeln!(
-                crb,
-                "{name},{noise},{},{},{},{},{},{}",
-                c.trials,
-                c.compared,
-                sig(c.rmse()),
-                sig(c.bound()),
-                sig(c.rmse() / c.bound()),
-                sig(c.normalized()),
-            );
-        }
-
-        let mut grasp = String::from(
-            "law,noise,trials,completed,holds,error_p50,error_p90,error_p99,error_max,failures\n",
-        );
-        for ((law, noise), g) in self.sorted_grasp() {
-            let _ = writeln!(
-                grasp,
-                "{law},{noise},{},{},{},{},{},{},{},{}",
-                g.trials,
-                g.completed,
-                g.holds,
-                sig(g.error.quantile(0.5)),
-                sig(g.error.quantile(0.9)),
-                sig(g.error.quantile(0.99)),
-                sig(g.error.max()),
-                failures(&g.failures),
-            );
-        }
+        let mut scenes = self.scenes_table().csv();
+        scenes.push('\n');
+        scenes.push_str(&self.rejected_table().csv());
         vec![
             ("scenes", scenes),
-            ("localization", loc),
-            ("timing", timing),
-            ("crb", crb),
-            ("grasp", grasp),
+            ("localization", self.localization_table(Format::Csv).csv()),
+            ("timing", self.timing_table(Format::Csv).csv()),
+            ("crb", self.crb_table(Format::Csv).csv()),
+            ("grasp", self.grasp_table(Format::Csv).csv()),
         ]
     }
 
     /// Every table as Markdown, under level-3 headings, with a line explaining each.
     pub fn markdown(&self) -> String {
-        let mut md = String::new();
+        let md = Format::Markdown;
         let accepted = self.accepted();
-        let _ = writeln!(md, "### Scenes\n");
-        let _ = writeln!(
-            md,
-            "{} trials, {} accepted by the simulator, {} rejected (and counted, not redrawn).\n",
+        let mut out = format!(
+            "### Scenes\n\n{} trials, {} accepted by the simulator, {} rejected (and counted, not \
+             redrawn).\n\n{}",
             self.trials,
             accepted,
-            self.trials - accepted
+            self.trials - accepted,
+            self.scenes_table().markdown()
         );
-        md.push_str("| object | trials | accepted | rejected |\n|---|---:|---:|---:|\n");
-        for (k, (n, a)) in &self.objects {
-            let _ = writeln!(md, "| {k} | {n} | {a} | {} |", n - a);
-        }
         if !self.rejected.is_empty() {
-            md.push_str("\n| rejected because | trials |\n|---|---:|\n");
-            for (r, n) in &self.rejected {
-                let _ = writeln!(md, "| {r} | {n} |");
-            }
+            let _ = write!(out, "\n{}", self.rejected_table().markdown());
         }
-
-        let _ = writeln!(
-            md,
+        let _ = write!(
+            out,
             "\n### Localization\n\nSuccess: error at most {SUCCESS_FLOOR:e} L plus {SIGMA_FACTOR} \
              times the reported 1-sigma. Errors as fractions of the perimeter L, to the nearest of \
-             the truth's equally good answers; failed calls count as failures.\n"
+             the truth's equally good answers; failed calls (`errors`) count as failures.\n\n{}",
+            self.localization_table(md).markdown()
         );
-        md.push_str(
-            "| strategy | data | trials | success rate | error p50 | p90 | p99 | max |\n\
-             |---|---|---:|---:|---:|---:|---:|---:|\n",
+        let _ = write!(
+            out,
+            "\n### Time per localization (microseconds of wall-clock time, one core)\n\n{}",
+            self.timing_table(md).markdown()
         );
-        for ((name, noisy), g) in self.sorted_localization() {
-            let _ = writeln!(
-                md,
-                "| {name} | {} | {} | {:.1} % | {} | {} | {} | {} |",
-                data_name(*noisy),
-                g.trials,
-                100.0 * g.successes as f64 / g.trials as f64,
-                sig(g.error.quantile(0.5)),
-                sig(g.error.quantile(0.9)),
-                sig(g.error.quantile(0.99)),
-                sig(g.error.max()),
-            );
-        }
-
-        md.push_str(
-            "\n### Time per localization (microseconds, one core)\n\n\
-             | strategy | data | p50 | p90 | p99 | max |\n|---|---|---:|---:|---:|---:|\n",
-        );
-        for ((name, noisy), g) in self.sorted_localization() {
-            let _ = writeln!(
-                md,
-                "| {name} | {} | {} | {} | {} | {} |",
-                data_name(*noisy),
-                sig3(g.time_us.quantile(0.5)),
-                sig3(g.time_us.quantile(0.9)),
-                sig3(g.time_us.quantile(0.99)),
-                sig3(g.time_us.max()),
-            );
-        }
-
-        md.push_str(
+        let _ = write!(
+            out,
             "\n### RMSE against the Cramer-Rao bound\n\nSuccessful noisy localizations with a \
              reported covariance; RMSE and bound per coordinate in arc length; normalized: RMS of \
              each error over its own reported sigma (1 when the estimator is efficient and its \
-             covariance right).\n\n\
-             | strategy | noise sigma | compared | RMSE | CRB | RMSE / CRB | normalized RMS |\n\
-             |---|---:|---:|---:|---:|---:|---:|\n",
+             covariance right).\n\n{}",
+            self.crb_table(md).markdown()
         );
-        for ((name, noise), c) in self.sorted_crb() {
-            let _ = writeln!(
-                md,
-                "| {name} | {noise} | {} of {} | {} | {} | {} | {} |",
-                c.compared,
-                c.trials,
-                sig(c.rmse()),
-                sig(c.bound()),
-                sig3(c.rmse() / c.bound()),
-                sig3(c.normalized()),
-            );
-        }
-
         if !self.grasp.is_empty() {
-            md.push_str(
+            let _ = write!(
+                out,
                 "\n### Grasp error per control law\n\nThe whole procedure on the noisy scene \
                  (Global localization); error: the larger distance from a true final contact to \
-                 its target, as a fraction of L.\n\n\
-                 | law | noise sigma | trials | completed | grasp holds | error p50 | p90 | p99 | max | failures |\n\
-                 |---|---:|---:|---:|---:|---:|---:|---:|---:|---|\n",
+                 its target, as a fraction of L.\n\n{}",
+                self.grasp_table(md).markdown()
             );
-            for ((law, noise), g) in self.sorted_grasp() {
-                let _ = writeln!(
-                    md,
-                    "| {law} | {noise} | {} | {} | {} | {} | {} | {} | {} | {} |",
-                    g.trials,
-                    g.completed,
-                    g.holds,
+        }
+        out
+    }
+
+    fn scenes_table(&self) -> Table {
+        Table::new(
+            "object,trials,accepted,rejected",
+            self.objects
+                .iter()
+                .map(|(k, (n, a))| {
+                    vec![
+                        k.to_string(),
+                        n.to_string(),
+                        a.to_string(),
+                        (n - a).to_string(),
+                    ]
+                })
+                .collect(),
+        )
+    }
+
+    fn rejected_table(&self) -> Table {
+        Table::new(
+            "rejected because,trials",
+            self.rejected
+                .iter()
+                .map(|(r, n)| vec![r.clone(), n.to_string()])
+                .collect(),
+        )
+    }
+
+    fn localization_table(&self, f: Format) -> Table {
+        let rows = self
+            .sorted_localization()
+            .into_iter()
+            .map(|((name, noisy), g)| {
+                let rate = g.successes as f64 / g.trials as f64;
+                vec![
+                    name.clone(),
+                    data_name(*noisy).into(),
+                    g.trials.to_string(),
+                    g.successes.to_string(),
+                    match f {
+                        Format::Csv => sig(rate),
+                        Format::Markdown => format!("{:.1} %", 100.0 * rate),
+                    },
+                    g.errors.to_string(),
                     sig(g.error.quantile(0.5)),
                     sig(g.error.quantile(0.9)),
                     sig(g.error.quantile(0.99)),
                     sig(g.error.max()),
-                    failures(&g.failures).replace(';', ", "),
-                );
+                ]
+            })
+            .collect();
+        let head = match f {
+            Format::Csv => {
+                "strategy,data,trials,successes,success_rate,errors,error_p50,error_p90,error_p99,error_max"
             }
+            Format::Markdown => {
+                "strategy,data,trials,successes,success rate,errors,error p50,p90,p99,max"
+            }
+        };
+        Table::new(head, rows)
+    }
+
+    fn timing_table(&self, f: Format) -> Table {
+        let rows = self
+            .sorted_localization()
+            .into_iter()
+            .map(|((name, noisy), g)| {
+                let mut row = vec![name.clone(), data_name(*noisy).into(), g.trials.to_string()];
+                row.extend([0.5, 0.9, 0.99].map(|q| f.number(g.time_us.quantile(q))));
+                row.push(f.number(g.time_us.max()));
+                row
+            })
+            .collect();
+        let head = match f {
+            Format::Csv => "strategy,data,trials,time_p50_us,time_p90_us,time_p99_us,time_max_us",
+            Format::Markdown => "strategy,data,trials,p50,p90,p99,max",
+        };
+        Table::new(head, rows)
+    }
+
+    fn crb_table(&self, f: Format) -> Table {
+        let rows = self
+            .sorted_crb()
+            .into_iter()
+            .map(|((name, noise), c)| {
+                vec![
+                    name.clone(),
+                    noise.to_string(),
+                    c.trials.to_string(),
+                    c.compared.to_string(),
+                    sig(c.rmse()),
+                    sig(c.bound()),
+                    f.number(c.rmse() / c.bound()),
+                    f.number(c.normalized()),
+                ]
+            })
+            .collect();
+        let head = match f {
+            Format::Csv => "strategy,noise,trials,compared,rmse,crb,ratio,normalized_rms",
+            Format::Markdown => {
+                "strategy,noise sigma,trials,compared,RMSE,CRB,RMSE / CRB,normalized RMS"
+            }
+        };
+        Table::new(head, rows)
+    }
+
+    fn grasp_table(&self, f: Format) -> Table {
+        let rows = self
+            .sorted_grasp()
+            .into_iter()
+            .map(|((law, noise), g)| {
+                let failures = failures(&g.failures);
+                vec![
+                    law.clone(),
+                    noise.to_string(),
+                    g.trials.to_string(),
+                    g.completed.to_string(),
+                    g.holds.to_string(),
+                    sig(g.error.quantile(0.5)),
+                    sig(g.error.quantile(0.9)),
+                    sig(g.error.quantile(0.99)),
+                    sig(g.error.max()),
+                    match f {
+                        Format::Csv => failures,
+                        Format::Markdown => failures.replace(';', ", "),
+                    },
+                ]
+            })
+            .collect();
+        let head = match f {
+            Format::Csv => {
+                "law,noise,trials,completed,holds,error_p50,error_p90,error_p99,error_max,failures"
+            }
+            Format::Markdown => {
+                "law,noise sigma,trials,completed,grasp holds,error p50,p90,p99,max,failures"
+            }
+        };
+        Table::new(head, rows)
+    }
+}
+
+/// How a table's cells are written: CSV for programs (two significant digits throughout),
+/// Markdown for people (three significant digits, plain for moderate values).
+#[derive(Debug, Clone, Copy)]
+enum Format {
+    Csv,
+    Markdown,
+}
+
+impl Format {
+    fn number(self, v: f64) -> String {
+        match self {
+            Format::Csv => sig(v),
+            Format::Markdown => sig3(v),
         }
-        md
+    }
+}
+
+/// A table's header and cells, written as CSV or Markdown from the same cells.
+struct Table {
+    head: Vec<String>,
+    rows: Vec<Vec<String>>,
+}
+
+impl Table {
+    /// `head`: the column names, separated by commas.
+    fn new(head: &str, rows: Vec<Vec<String>>) -> Table {
+        Table {
+            head: head.split(',').map(str::to_string).collect(),
+            rows,
+        }
+    }
+
+    fn csv(&self) -> String {
+        let mut out = self.head.join(",");
+        out.push('\n');
+        for r in &self.rows {
+            out.push_str(&r.join(","));
+            out.push('\n');
+        }
+        out
+    }
+
+    /// Text columns (the first ones, whose cells are not numbers) left-aligned, numbers right.
+    fn markdown(&self) -> String {
+        let numeric = |c: usize| {
+            !self.rows.is_empty()
+                && self.rows.iter().all(|r| {
+                    r.get(c).is_some_and(|v| {
+                        v == "-" || v.trim_end_matches(" %").parse::<f64>().is_ok()
+                    })
+                })
+        };
+        let align: Vec<&str> = (0..self.head.len())
+            .map(|c| if numeric(c) { "---:" } else { "---" })
+            .collect();
+        let line = |cells: &[String]| format!("| {} |\n", cells.join(" | "));
+        let mut out = line(&self.head);
+        out.push_str(&format!("|{}|\n", align.join("|")));
+        for r in &self.rows {
+            out.push_str(&line(r));
+        }
+        out
     }
 }
 
@@ -1692,7 +1770,10 @@ mod tests {
         assert!((c.bound() - (0.5f64 * 0.05).sqrt()).abs() < 1e-15);
         assert!((c.normalized() - (0.5f64 * (4.0 + 0.25)).sqrt()).abs() < 1e-12);
         let md = s.markdown();
-        assert!(md.contains("| Global | noisy | 3 | 33.3 % |"), "{md}");
+        assert!(
+            md.contains("| Global | noisy | 3 | 1 | 33.3 % | 1 |"),
+            "{md}"
+        );
         let csv = s.csv_tables();
         assert!(
             csv.iter()
@@ -1734,6 +1815,21 @@ mod tests {
         let e = merge_rows(dup, &mut |_| Ok(())).expect_err("duplicate trials");
         assert!(e.to_string().contains("trial 0"), "{e}");
         assert!(RowReader::new("x,y\n".as_bytes(), "bad").is_err());
+    }
+
+    #[test]
+    fn most_drawn_scenes_can_be_rolled() {
+        // The generator keeps fingers apart and contacts on the object: a scene the simulator
+        // refuses is the exception (each one is still counted by the study).
+        let config = StudyConfig::default();
+        let n = 60;
+        let accepted = (0..n)
+            .filter(|&i| {
+                let (trial, hand) = draw_trial(&config, i);
+                simulate_states(&trial.scene, hand).is_ok()
+            })
+            .count();
+        assert!(accepted * 100 >= 95 * n as usize, "{accepted} of {n}");
     }
 
     #[test]

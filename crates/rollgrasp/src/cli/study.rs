@@ -111,6 +111,7 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
     let mut rows = AtomicFile::create(&rows_path)?;
     let mut summary = Summary::default();
     let clock = Instant::now();
+    let cpu_start = process_cpu_seconds();
     for batch in indices.chunks(BATCH) {
         let results: Vec<Vec<Row>> = pool.install(|| {
             batch
@@ -132,17 +133,30 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
         }
     }
     let elapsed = clock.elapsed().as_secs_f64();
+    let cpu = cpu_start.and_then(|a| process_cpu_seconds().map(|b| b - a));
     progress.finish_and_clear();
     rows.commit()?;
     let manifest_path = args.out.join("study.ron");
     rollgrasp::sim::write_atomic(&manifest_path, manifest.to_ron_string()?.as_bytes())?;
     let written = write_outputs(&summary, &args.out)?;
     let per_minute = indices.len() as f64 / elapsed * 60.0;
+    // On a shared machine the wall clock also counts other programs' turns: the CPU time the
+    // trials took says what the same threads would do with the cores to themselves.
+    let per_minute_cpu = cpu
+        .filter(|&c| c > 0.0)
+        .map(|c| indices.len() as f64 / (c / threads as f64) * 60.0);
     ctx.result(
         || {
+            let cpu_text = match (cpu, per_minute_cpu) {
+                (Some(c), Some(r)) => {
+                    format!("; {c:.1} s of CPU time, {r:.0} trials/minute on {threads} free cores")
+                }
+                _ => String::new(),
+            };
             format!(
                 "study seed {} shard {shard}: {} trials ({} accepted, {} rejected) in {elapsed:.1} s \
-                 on {threads} threads ({per_minute:.0} trials/minute); wrote {} and {} more files in {}\n",
+                 on {threads} threads ({per_minute:.0} trials/minute{cpu_text}); wrote {} and {} \
+                 more files in {}\n",
                 config.seed,
                 summary.trials,
                 summary.accepted(),
@@ -161,11 +175,25 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
             "threads": threads,
             "elapsed_s": elapsed,
             "trials_per_minute": per_minute,
+            "cpu_s": cpu,
+            "trials_per_minute_cpu": per_minute_cpu,
             "out": args.out.display().to_string(),
             "files": written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
         }),
     )?;
     Ok(Status::Success)
+}
+
+/// This process's user plus system CPU time so far, all threads, from `/proc/self/stat`
+/// (Linux; `None` elsewhere). The kernel reports it in ticks of 1/100 s (`USER_HZ`).
+fn process_cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // The command name, in parentheses, may hold spaces: count the fields after it.
+    let rest = stat.get(stat.rfind(')')? + 1..)?;
+    let mut fields = rest.split_whitespace().skip(11);
+    let utime: f64 = fields.next()?.parse().ok()?;
+    let stime: f64 = fields.next()?.parse().ok()?;
+    Some((utime + stime) / 100.0)
 }
 
 fn progress_bar(len: u64) -> ProgressBar {

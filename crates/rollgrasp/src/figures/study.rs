@@ -8,6 +8,7 @@ use super::backend::{DrawError, Plot, Written, check_finite, font, render, title
 use super::color::{FINGER, GOOD, REFERENCE, TARGET};
 use super::scene::draw_caption;
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -23,6 +24,34 @@ const SERIES: [RGBColor; 6] = [
 
 fn series_color(i: usize) -> RGBColor {
     SERIES[i % SERIES.len()]
+}
+
+/// The title on top, the plot area, and a foot tall enough for `caption`'s lines.
+fn layout<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    title: &str,
+    caption: &[String],
+) -> Result<(DrawingArea<DB, Shift>, DrawingArea<DB, Shift>), DrawError> {
+    let area = root.titled(title, title_font(24.0))?;
+    let h = area.dim_in_pixel().1;
+    Ok(area.split_vertically(h.saturating_sub(12 + 22 * caption.len() as u32)))
+}
+
+/// The legend at `position` and the caption in the foot: the same on every study figure.
+fn finish<'a, DB: DrawingBackend + 'a>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    position: SeriesLabelPosition,
+    foot: &DrawingArea<DB, Shift>,
+    caption: &[String],
+) -> Result<(), DrawError> {
+    chart
+        .configure_series_labels()
+        .position(position)
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .label_font(font(14.0))
+        .draw()?;
+    draw_caption(foot, caption, 4)
 }
 
 /// Grouped bars: one group per category (a strategy), one bar per series (exact, noisy data),
@@ -73,10 +102,7 @@ impl Plot for BarChart {
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), DrawError> {
-        let area = root.titled(&self.title, title_font(24.0))?;
-        let h = area.dim_in_pixel().1;
-        let (plot, foot) =
-            area.split_vertically(h.saturating_sub(12 + 22 * self.caption.len() as u32));
+        let (plot, foot) = layout(root, &self.title, &self.caption)?;
         let n = self.categories.len();
         let k = self.series.len() as f64;
         let mut chart = ChartBuilder::on(&plot)
@@ -138,15 +164,12 @@ impl Plot for BarChart {
                     }),
             )?;
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .label_font(font(14.0))
-            .draw()?;
-        draw_caption(&foot, &self.caption, 4)?;
-        Ok(())
+        finish(
+            &mut chart,
+            SeriesLabelPosition::LowerRight,
+            &foot,
+            &self.caption,
+        )
     }
 }
 
@@ -245,10 +268,7 @@ impl Plot for LinePlot {
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), DrawError> {
-        let area = root.titled(&self.title, title_font(24.0))?;
-        let h = area.dim_in_pixel().1;
-        let (plot, foot) =
-            area.split_vertically(h.saturating_sub(12 + 22 * self.caption.len() as u32));
+        let (plot, foot) = layout(root, &self.title, &self.caption)?;
         let ty = |y: f64| if self.log_y { y.log10() } else { y };
         let all = || self.lines.iter().flat_map(|l| l.points.iter());
         let (x0, x1) = decades(all().map(|p| p.0.log10()));
@@ -305,15 +325,12 @@ impl Plot for LinePlot {
                 chart.draw_series(pts.iter().map(|p| Circle::new(*p, 5, color.filled())))?;
             }
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .label_font(font(14.0))
-            .draw()?;
-        draw_caption(&foot, &self.caption, 4)?;
-        Ok(())
+        finish(
+            &mut chart,
+            SeriesLabelPosition::UpperLeft,
+            &foot,
+            &self.caption,
+        )
     }
 }
 

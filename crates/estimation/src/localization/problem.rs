@@ -242,37 +242,53 @@ impl<'a> LocalizationProblem<'a> {
     }
 
     fn refresh(&mut self, a: f64, b: f64, out: Option<&mut [f64]>) {
+        // One dispatch on the shape per refresh rather than one per evaluation, so that the
+        // concrete curve's evaluation is inlined into the loops below: the parts of it that are
+        // not needed here (point, unit tangent) are then dropped, and consecutive evaluations
+        // overlap in the CPU instead of waiting on a call each.
+        let object = self.object;
+        match object {
+            Shape::Disk(c) => self.refresh_with(c, a, b, out),
+            Shape::Ellipse(c) => self.refresh_with(c, a, b, out),
+            Shape::ClosedSpline(c) => self.refresh_with(c, a, b, out),
+        }
+        self.cache_x = Some([a, b]);
+    }
+
+    #[inline(always)]
+    fn refresh_with<C: Curve>(&mut self, object: &C, a: f64, b: f64, out: Option<&mut [f64]>) {
         let n = self.d.len();
-        let pa = self.object.eval(a);
-        let pb = self.object.eval(b);
+        let pa = object.eval(a);
+        let pb = object.eval(b);
         self.cache_k[0] = pa.curvature;
         self.cache_k[1] = pb.curvature;
         let (head, tail) = self.cache_k.split_at_mut(2 + n);
-        let ka = &mut head[2..];
-        let kb = tail;
+        let ka = &mut head[2..2 + n];
+        let kb = &mut tail[..n];
+        let (du, du_bar, d) = (&self.du[..n], &self.du_bar[..n], &self.d[..n]);
         match out {
             Some(out) => {
+                let out = &mut out[..n];
                 // One finger's contacts after the other: consecutive positions are close, so
                 // the curve's piece lookups repeat their path.
                 for i in 0..n {
-                    let qa = self.object.eval(a - self.du[i]);
-                    out[i] = qa.angle - pa.angle - self.d[i];
+                    let qa = object.eval(a - du[i]);
+                    out[i] = qa.angle - pa.angle - d[i];
                     ka[i] = qa.curvature;
                 }
                 for i in 0..n {
-                    let qb = self.object.eval(b - self.du_bar[i]);
+                    let qb = object.eval(b - du_bar[i]);
                     out[i] -= qb.angle - pb.angle;
                     kb[i] = qb.curvature;
                 }
             }
             None => {
                 for i in 0..n {
-                    ka[i] = self.object.curvature(a - self.du[i]);
-                    kb[i] = self.object.curvature(b - self.du_bar[i]);
+                    ka[i] = object.curvature(a - du[i]);
+                    kb[i] = object.curvature(b - du_bar[i]);
                 }
             }
         }
-        self.cache_x = Some([a, b]);
     }
 }
 

@@ -364,7 +364,9 @@ impl Collider {
         };
         if walk.safe {
             let reach = g.u + walk.dir as f64 * 2.0 * sigma;
-            let last = (reach / bins.width).floor() as i64;
+            // Clamped so that absurd sizes (fuzzed scenes) cannot overflow the index arithmetic
+            // below; the walk takes at most one lap of bins anyway.
+            let last = (reach / bins.width).floor().clamp(-1e15, 1e15) as i64;
             while (last - walk.next) * walk.dir >= 0 && walk.taken < bins.mins.len() {
                 walk.kf = walk.kf.min(bins.bin(walk.next));
                 walk.next += walk.dir;
@@ -413,7 +415,9 @@ impl Guard<'_> {
     fn start(&self, dir: i64) -> Walk {
         let (kf, next) = match self.bins {
             Some(b) => {
-                let first = (self.u / b.width).floor() as i64;
+                // Wrapped in f64 before the cast: an absurd `u` (1e68 from a fuzzed scene)
+                // would saturate the cast and overflow the walk's next index.
+                let first = (self.u / b.width).floor().rem_euclid(b.mins.len() as f64) as i64;
                 (b.bin(first), first + dir)
             }
             None => (f64::INFINITY, 0),

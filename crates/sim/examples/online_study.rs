@@ -207,7 +207,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let samples = samples_of(&simulate(&noisy)?.measurements);
     let hand = noisy.hand("figure6_noisy")?;
-    let mut timed = |strategy: Strategy| {
+    let timed = |strategy: Strategy| {
         let t0 = Instant::now();
         let found = localize(
             &hand.object,

@@ -108,15 +108,6 @@ pub(crate) struct GridSearch {
     pub(crate) band: f64,
 }
 
-/// Evaluates the cost on the `m x m` grid and returns all its local minima, cheapest first.
-pub(crate) fn grid_minima(
-    problem: &LocalizationProblem<'_>,
-    m: usize,
-    scratch: &mut GridScratch,
-) -> Vec<GridMinimum> {
-    grid_search(problem, m, None, scratch).minima
-}
-
 /// Evaluates the cost on the `m x m` grid and returns the band and its local minima: with
 /// `keep = Some(k)`, those that can lie in the band and at least the `k` cheapest; with
 /// `None`, all of them.

@@ -26,12 +26,15 @@ fn series_color(i: usize) -> RGBColor {
     SERIES[i % SERIES.len()]
 }
 
+/// A drawing area in pixels.
+type Area<DB> = DrawingArea<DB, Shift>;
+
 /// The title on top, the plot area, and a foot tall enough for `caption`'s lines.
 fn layout<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     title: &str,
     caption: &[String],
-) -> Result<(DrawingArea<DB, Shift>, DrawingArea<DB, Shift>), DrawError> {
+) -> Result<(Area<DB>, Area<DB>), DrawError> {
     let area = root.titled(title, title_font(24.0))?;
     let h = area.dim_in_pixel().1;
     Ok(area.split_vertically(h.saturating_sub(12 + 22 * caption.len() as u32)))

@@ -773,7 +773,7 @@ impl TrialRunner {
                     &strategy,
                 );
                 row.time_us = clock.elapsed().as_secs_f64() * 1e6;
-                fill_localization(&mut row, result, &truths, l);
+                fill_localization(&mut row, result, &truths, symmetry, l);
                 rows.push(row);
             }
         }
@@ -842,6 +842,7 @@ fn fill_localization(
     row: &mut Row,
     result: Result<rollgrasp_estimation::Localization, LocalizationError>,
     truths: &[(f64, f64)],
+    symmetry: usize,
     l: f64,
 ) {
     let found = match result {
@@ -851,21 +852,7 @@ fn fill_localization(
             return;
         }
     };
-    let (e0, e1) = truths
-        .iter()
-        .map(|t| {
-            (
-                signed_difference(found.s0, t.0, l),
-                signed_difference(found.s0_bar, t.1, l),
-            )
-        })
-        .fold((f64::INFINITY, f64::INFINITY), |best, e| {
-            if e.0.abs().max(e.1.abs()) < best.0.abs().max(best.1.abs()) {
-                e
-            } else {
-                best
-            }
-        });
+    let (e0, e1) = nearest_truth(found.s0, found.s0_bar, truths, l);
     row.e0 = e0;
     row.e1 = e1;
     row.error = e0.abs().max(e1.abs());
@@ -879,14 +866,51 @@ fn fill_localization(
         0.0
     };
     let sigma = if sigma.is_finite() { sigma } else { 0.0 };
-    row.ok = row.error <= SUCCESS_FLOOR * l + SIGMA_FACTOR * sigma;
+    let tolerance = SUCCESS_FLOOR * l + SIGMA_FACTOR * sigma;
+    row.ok = row.error <= tolerance;
+    // Beyond the object's own symmetry (k-fold: k^2 answers of equation 12, each contact moved
+    // by its own multiple of L/k) the estimator may say that other answers fit as well. When
+    // the truth is among them the data could not tell, which is not the same failure as
+    // missing the truth: such rows are marked, still counted as failures.
+    if !row.ok && found.equivalent > symmetry * symmetry {
+        let among = found.equivalents().iter().any(|p| {
+            let (a, b) = nearest_truth(p.s0, p.s0_bar, truths, l);
+            a.abs().max(b.abs()) <= tolerance
+        });
+        if among {
+            row.detail = AMBIGUOUS.into();
+        }
+    }
+}
+
+/// `detail` of a failed localization whose reported equally good answers include the truth.
+const AMBIGUOUS: &str = "ambiguous";
+
+/// The signed errors `(s0, s0_bar)` of an answer to the nearest of `truths` (short way round).
+fn nearest_truth(s0: f64, s0_bar: f64, truths: &[(f64, f64)], l: f64) -> (f64, f64) {
+    truths
+        .iter()
+        .map(|t| {
+            (
+                signed_difference(s0, t.0, l),
+                signed_difference(s0_bar, t.1, l),
+            )
+        })
+        .fold((f64::INFINITY, f64::INFINITY), |best, e| {
+            if e.0.abs().max(e.1.abs()) < best.0.abs().max(best.1.abs()) {
+                e
+            } else {
+                best
+            }
+        })
 }
 
 /// The whole procedure on the trial's noisy scene with the feedback law, the open-loop law
 /// compared from the same start: one row per law.
 fn grasp_rows(trial: &TrialScene, l: f64) -> Vec<Row> {
     let options = ProcedureOptions {
-        strategy: Some(Strategy::Global),
+        // The library's default: fused, since the study's scenes measure the offsets.
+        strategy: None,
         controller: Some(ControlKind::Feedback),
         compare_control: true,
         ..ProcedureOptions::default()
@@ -1057,6 +1081,9 @@ pub struct LocalizationGroup {
     pub successes: u64,
     /// Localizations that returned an error (counted as failures).
     pub errors: u64,
+    /// Failures whose reported equally good answers include the truth: the data could not
+    /// tell them apart, and the estimator said so.
+    pub ambiguous: u64,
     /// Error as a fraction of the perimeter (localizations that ran).
     pub error: LogHistogram,
     /// Time per localization, microseconds.
@@ -1157,6 +1184,7 @@ impl Summary {
                 let g = entry(&mut self.localization, &(row.label.clone(), noisy));
                 g.trials += 1;
                 g.successes += u64::from(row.ok);
+                g.ambiguous += u64::from(row.detail == AMBIGUOUS);
                 if row.error.is_nan() {
                     g.errors += 1;
                 } else {
@@ -1250,7 +1278,10 @@ impl Summary {
             out,
             "\n### Localization\n\nSuccess: error at most {SUCCESS_FLOOR:e} L plus {SIGMA_FACTOR} \
              times the reported 1-sigma. Errors as fractions of the perimeter L, to the nearest of \
-             the truth's equally good answers; failed calls (`errors`) count as failures.\n\n{}",
+             the truth's equally good answers; failed calls (`errors`) count as failures. `truth among \
+             equals` counts the failures where the truth is among the answers the estimator \
+             reported as fitting equally well (beyond the object's symmetry): the data could not \
+             tell, and the estimator said so.\n\n{}",
             self.localization_table(md).markdown()
         );
         let _ = write!(
@@ -1321,6 +1352,7 @@ impl Summary {
                         Format::Markdown => format!("{:.1} %", 100.0 * rate),
                     },
                     g.errors.to_string(),
+                    g.ambiguous.to_string(),
                     sig(g.error.quantile(0.5)),
                     sig(g.error.quantile(0.9)),
                     sig(g.error.quantile(0.99)),
@@ -1330,10 +1362,10 @@ impl Summary {
             .collect();
         let head = match f {
             Format::Csv => {
-                "strategy,data,trials,successes,success_rate,errors,error_p50,error_p90,error_p99,error_max"
+                "strategy,data,trials,successes,success_rate,errors,ambiguous,error_p50,error_p90,error_p99,error_max"
             }
             Format::Markdown => {
-                "strategy,data,trials,successes,success rate,errors,error p50,p90,p99,max"
+                "strategy,data,trials,successes,success rate,errors,truth among equals,error p50,p90,p99,max"
             }
         };
         Table::new(head, rows)
@@ -1740,6 +1772,80 @@ mod tests {
                 .expect_err("record")
                 .contains("nope")
         );
+    }
+
+    fn placement(s0: f64, s0_bar: f64) -> rollgrasp_estimation::Placement {
+        rollgrasp_estimation::Placement {
+            s0,
+            s0_bar,
+            cost: 1e-6,
+        }
+    }
+
+    fn found(
+        solutions: Vec<rollgrasp_estimation::Placement>,
+        equivalent: usize,
+    ) -> rollgrasp_estimation::Localization {
+        rollgrasp_estimation::Localization {
+            s0: solutions[0].s0,
+            s0_bar: solutions[0].s0_bar,
+            cost: solutions[0].cost,
+            perimeter: 10.0,
+            solutions,
+            equivalent,
+            std: Some((1e-3, 1e-3)),
+            covariance: Some([[1e-6, 0.0], [0.0, 1e-6]]),
+            residual_variance: 1e-6,
+            warnings: Vec::new(),
+            grid_size: None,
+            reports: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn a_missed_truth_among_the_reported_equals_is_marked_ambiguous() {
+        let truths = [(2.0, 7.0)];
+        let best_wrong = placement(4.0, 7.0);
+        let truth_like = placement(2.0 + 1e-4, 7.0 - 1e-4);
+        let mut marked = row(0, Record::Localization, GLOBAL, 0.01, false, f64::NAN);
+        marked.detail.clear();
+        let mut unmarked = marked.clone();
+        let mut only_best = marked.clone();
+        // Truth reported as equally good: a failure, but marked.
+        fill_localization(
+            &mut marked,
+            Ok(found(vec![best_wrong, truth_like], 2)),
+            &truths,
+            1,
+            10.0,
+        );
+        assert!(!marked.ok);
+        assert_eq!(marked.detail, AMBIGUOUS);
+        assert!((marked.error - 2.0).abs() < 1e-12, "{}", marked.error);
+        // The truth is a solution but not among the equals: a plain miss.
+        fill_localization(
+            &mut unmarked,
+            Ok(found(vec![best_wrong, truth_like], 1)),
+            &truths,
+            1,
+            10.0,
+        );
+        assert!(!unmarked.ok);
+        assert!(unmarked.detail.is_empty());
+        // Two equals, but a 2-fold symmetric object has four by itself (k^2): not marked.
+        fill_localization(
+            &mut only_best,
+            Ok(found(vec![best_wrong, truth_like], 2)),
+            &truths,
+            2,
+            10.0,
+        );
+        assert!(only_best.detail.is_empty());
+        let mut s = Summary::default();
+        s.add(&marked);
+        s.add(&unmarked);
+        let g = &s.localization[0].1;
+        assert_eq!((g.trials, g.successes, g.ambiguous), (2, 0, 1));
     }
 
     #[test]

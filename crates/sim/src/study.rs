@@ -150,6 +150,9 @@ impl StudyConfig {
             field: field.to_string(),
             reason,
         };
+        if self.trials == 0 {
+            return Err(invalid("trials", "must be at least 1".into()));
+        }
         if self.noise_levels.is_empty() {
             return Err(invalid("noise_levels", "at least one is needed".into()));
         }

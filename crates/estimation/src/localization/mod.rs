@@ -80,10 +80,6 @@
 //! valley, then to the floor of the linearized cost across it (one Gauss-Newton step in the
 //! stiff direction). The stiff direction is minimized out rather than sampled, so a valley
 //! of any thinness is followed; every local minimum of the floor's cost profile is refined.
-//! The walk runs only where the valley is thin (the smaller eigenvalue of `J^T J` below a
-//! quarter of the larger): only there can a basin narrower than a cell lie beside an answer,
-//! and the study's narrow basins all had ratios of 0.1 or less; elsewhere it would double
-//! Global's cost for nothing.
 //! The answers that may be as good as the best are also searched on a fine 2-D window
 //! (spacing `h / 8`, 3 cells either side, exact cost, separated as above), for basins off the
 //! valley. What is not guaranteed: a minimum further along the valley than 3 cells from every
@@ -209,9 +205,6 @@ const NARROW_HALF_WIDTH: usize = 3;
 /// valley the cost is minimized out, so only the spacing of minima along the floor matters
 /// (the study's lay at least 0.3 cells apart).
 const VALLEY_SUBDIVISION: usize = 4;
-/// [`valley_minima`] walks only where the smaller eigenvalue of `J^T J` is below this fraction
-/// of the larger: a thin valley.
-const VALLEY_MAX_RATIO: f64 = 0.25;
 
 /// Two placements closer than this fraction of the perimeter (in both coordinates, the short
 /// way round) are the same minimum found twice.
@@ -801,16 +794,11 @@ impl Localizer {
                 valley_limit,
             );
             if window {
-                // The grid's band argument on the window's spacing: a basin whose minimum is
-                // within `limit` has a window node within this bound, so nodes above it need
-                // no refinement (on an ellipse, most of a flat floor's many minima).
-                let node_limit = (limit.max(0.0).sqrt() + band / NARROW_SUBDIVISION as f64).powi(2);
                 starts.extend(window_minima(
                     problem,
                     &c,
                     step,
                     NARROW_HALF_WIDTH * NARROW_SUBDIVISION,
-                    node_limit,
                 ));
             }
             for start in starts {
@@ -1149,7 +1137,6 @@ fn window_minima(
     c: &Placement,
     step: f64,
     k: usize,
-    limit: f64,
 ) -> Vec<(f64, f64)> {
     let object = problem.object();
     let (du, du_bar) = problem.rolled();
@@ -1186,7 +1173,7 @@ fn window_minima(
             let lowest = (0..3).all(|x| {
                 (0..3).all(|y| (x, y) == (1, 1) || v < cost[(ja + x - 1) * p + (jb + y - 1)])
             });
-            if lowest && v <= limit {
+            if lowest {
                 out.push((c.s0 + offset(ja), c.s0_bar + offset(jb)));
             }
         }
@@ -1247,17 +1234,6 @@ fn valley_minima(
         }
     };
     let (h0, _, _) = eval((c.s0, c.s0_bar));
-    // Only a thin valley (one weak direction) can hide a basin narrower than a grid cell next
-    // to `c`; where J^T J is well conditioned the fine window suffices, and skipping the walk
-    // keeps Global's cost on ordinary scenes (the study's narrow basins had ratios 3e-3 to 0.1).
-    let (p, q, s) = (h0[0], h0[1], h0[2]);
-    let root = (0.25 * (p - s) * (p - s) + q * q).sqrt();
-    let (lo, hi) = (0.5 * (p + s) - root, 0.5 * (p + s) + root);
-    // Also refuses a NaN matrix: the comparison is then false.
-    let thin = lo < VALLEY_MAX_RATIO * hi;
-    if !thin {
-        return Vec::new();
-    }
     let v0 = weak(h0);
     // The floor profile, from -k to k steps (index k is `c`).
     let mut path = vec![((c.s0, c.s0_bar), c.cost); 2 * k + 1];

@@ -772,17 +772,12 @@ impl Localizer {
         // Every answer refined from a grid minimum of the band (see the module documentation):
         // the truth's valley runs through the basin of one of them.
         let valley_limit = (best.cost.max(0.0).sqrt() + band).powi(2).max(limit);
-        let mut centers: Vec<(Placement, bool)> = Vec::new();
-        for &(p, _) in found.iter() {
-            // Several grid minima often refine to one answer: search around it once.
-            let seen = centers.iter().any(|(q, _)| {
-                periodic_distance(p.s0, q.s0, l) <= SCREENED_SAME * l
-                    && periodic_distance(p.s0_bar, q.s0_bar, l) <= SCREENED_SAME * l
-            });
-            if p.cost <= valley_limit && !seen {
-                centers.push((p, p.cost <= limit));
-            }
-        }
+        let centers: Vec<(Placement, bool)> = found
+            .iter()
+            .map(|(p, _)| *p)
+            .filter(|p| p.cost <= valley_limit)
+            .map(|p| (p, p.cost <= limit))
+            .collect();
         let step = h / NARROW_SUBDIVISION as f64;
         let mut added = false;
         for (c, window) in centers {
@@ -791,7 +786,6 @@ impl Localizer {
                 &c,
                 h / VALLEY_SUBDIVISION as f64,
                 NARROW_HALF_WIDTH * VALLEY_SUBDIVISION,
-                valley_limit,
             );
             if window {
                 starts.extend(window_minima(
@@ -1182,8 +1176,7 @@ fn window_minima(
 }
 
 /// The local minima of the cost along the valley floor through `c`, `k` steps of `step` either
-/// way, except `c` itself and those whose floor cost exceeds `limit` (the band's bound: such a
-/// minimum is not as good as the best). The valley follows the eigenvector of `J^T J` of least curvature;
+/// way, except `c` itself. The valley follows the eigenvector of `J^T J` of least curvature;
 /// each step moves along it and then to the floor of the linearized cost across it (a
 /// Gauss-Newton step in the stiff direction), and the profile is that floor's cost. A valley
 /// however thin is followed, since the stiff direction is minimized out rather than sampled.
@@ -1193,7 +1186,6 @@ fn valley_minima(
     c: &Placement,
     step: f64,
     k: usize,
-    limit: f64,
 ) -> Vec<(f64, f64)> {
     let object = problem.object();
     let (du, du_bar) = problem.rolled();
@@ -1264,8 +1256,7 @@ fn valley_minima(
     }
     let mut out = Vec::new();
     for j in 1..2 * k {
-        let lowest = path[j].1 < path[j - 1].1 && path[j].1 <= path[j + 1].1;
-        if j != k && lowest && path[j].1 <= limit {
+        if j != k && path[j].1 < path[j - 1].1 && path[j].1 <= path[j + 1].1 {
             out.push(path[j].0);
         }
     }

@@ -69,23 +69,10 @@
 //! can lie on the valley floor a fraction of a cell to a few cells away (4 in 1,000 of the
 //! study's noise-free scenes). The node next to the answer then descends into that neighbour,
 //! and so does its refinement; a finer uniform grid only moves the problem to other scenes.
-//!
-//! **Following the valley.** The descent from the node next to the answer stays in the band,
-//! so it ends at a grid minimum of the band, and that minimum's refinement ends at some answer
-//! `p` with `sqrt(C(p)) <= sqrt(C*) + band` (a refinement only lowers the cost). The answer
-//! and `p` lie on the floor of one valley, the direction the data determine weakly: the
-//! eigenvector of `J^T J` of least curvature. So from every such `p` (not only the best few)
-//! the valley floor is followed a few cells either way (step `h / 4`, 3 cells): each step
-//! moves along the weak eigenvector, re-evaluated at every step so the path bends with the
-//! valley, then to the floor of the linearized cost across it (one Gauss-Newton step in the
-//! stiff direction). The stiff direction is minimized out rather than sampled, so a valley
-//! of any thinness is followed; every local minimum of the floor's cost profile is refined.
-//! The answers that may be as good as the best are also searched on a fine 2-D window
-//! (spacing `h / 8`, 3 cells either side, exact cost, separated as above), for basins off the
-//! valley. What is not guaranteed: a minimum further along the valley than 3 cells from every
-//! answer of the band, or behind a bend sharper than the step, can still be missed, and the
-//! floor profile is only first-order accurate across the valley (an error that matters only
-//! when two floor minima differ by less than it).
+//! So the answers that may be as good as the best are searched once more on a fine window
+//! (spacing `h / 8`, 3 cells either side, exact cost, separated as above) and every local
+//! minimum of the window is refined; a narrow basin beside an answer that is not among the
+//! best can still be missed.
 //!
 //! If the band holds more than [`LocalizeOptions::max_refine`] grid minima (the grid
 //! is too coarse for the data), a warning says so. In practice the refinements cost more than
@@ -201,10 +188,6 @@ pub const DEFAULT_MAX_REFINE: usize = 48;
 /// neighbour).
 const NARROW_SUBDIVISION: usize = 8;
 const NARROW_HALF_WIDTH: usize = 3;
-/// The step of [`valley_minima`] along the valley floor, `h / VALLEY_SUBDIVISION`: across the
-/// valley the cost is minimized out, so only the spacing of minima along the floor matters
-/// (the study's lay at least 0.3 cells apart).
-const VALLEY_SUBDIVISION: usize = 4;
 
 /// Two placements closer than this fraction of the perimeter (in both coordinates, the short
 /// way round) are the same minimum found twice.
@@ -694,10 +677,10 @@ impl Localizer {
                 self.polish(problem, &mut found)?;
             }
             Strategy::Global | Strategy::Fused => {
-                let (m, band) = self.global(problem, &mut found, &mut warnings)?;
+                let m = self.global(problem, &mut found, &mut warnings)?;
                 grid_size = Some(m);
                 self.polish(problem, &mut found)?;
-                self.narrow_basins(problem, m, band, &mut found)?;
+                self.narrow_basins(problem, m, &mut found)?;
             }
         }
         self.finish(problem, found, warnings, grid_size)
@@ -709,7 +692,7 @@ impl Localizer {
         problem: &mut LocalizationProblem<'_>,
         found: &mut Vec<(Placement, Report)>,
         warnings: &mut Vec<LocalizationWarning>,
-    ) -> Result<(usize, f64), LocalizationError> {
+    ) -> Result<usize, LocalizationError> {
         let l = problem.perimeter();
         let spread = curvature_spread(problem.object());
         let m = self
@@ -747,7 +730,7 @@ impl Localizer {
             best = best.min(p.cost);
             found.push((p, r));
         }
-        Ok((m, band))
+        Ok(m)
     }
 
     /// Searches a fine window around each answer that may be as good as the best, and refines
@@ -759,7 +742,6 @@ impl Localizer {
         &mut self,
         problem: &mut LocalizationProblem<'_>,
         m: usize,
-        band: f64,
         found: &mut Vec<(Placement, Report)>,
     ) -> Result<(), LocalizationError> {
         let Some(&(best, _)) = found.first() else {
@@ -769,32 +751,15 @@ impl Localizer {
         let h = l / m as f64;
         let (tolerance, _) = self.equivalence_tolerance(problem, &best);
         let limit = 2.0 * best.cost + 4.0 * tolerance;
-        // Every answer refined from a grid minimum of the band (see the module documentation):
-        // the truth's valley runs through the basin of one of them.
-        let valley_limit = (best.cost.max(0.0).sqrt() + band).powi(2).max(limit);
-        let centers: Vec<(Placement, bool)> = found
+        let centers: Vec<Placement> = found
             .iter()
             .map(|(p, _)| *p)
-            .filter(|p| p.cost <= valley_limit)
-            .map(|p| (p, p.cost <= limit))
+            .filter(|p| p.cost <= limit)
             .collect();
         let step = h / NARROW_SUBDIVISION as f64;
         let mut added = false;
-        for (c, window) in centers {
-            let mut starts = valley_minima(
-                problem,
-                &c,
-                h / VALLEY_SUBDIVISION as f64,
-                NARROW_HALF_WIDTH * VALLEY_SUBDIVISION,
-            );
-            if window {
-                starts.extend(window_minima(
-                    problem,
-                    &c,
-                    step,
-                    NARROW_HALF_WIDTH * NARROW_SUBDIVISION,
-                ));
-            }
+        for c in centers {
+            let starts = window_minima(problem, &c, step, NARROW_HALF_WIDTH * NARROW_SUBDIVISION);
             for start in starts {
                 let known = found.iter().any(|(q, _)| {
                     periodic_distance(q.s0, start.0, l) < 1.5 * step
@@ -1170,94 +1135,6 @@ fn window_minima(
             if lowest {
                 out.push((c.s0 + offset(ja), c.s0_bar + offset(jb)));
             }
-        }
-    }
-    out
-}
-
-/// The local minima of the cost along the valley floor through `c`, `k` steps of `step` either
-/// way, except `c` itself. The valley follows the eigenvector of `J^T J` of least curvature;
-/// each step moves along it and then to the floor of the linearized cost across it (a
-/// Gauss-Newton step in the stiff direction), and the profile is that floor's cost. A valley
-/// however thin is followed, since the stiff direction is minimized out rather than sampled.
-/// One residual and Jacobian evaluation per step.
-fn valley_minima(
-    problem: &LocalizationProblem<'_>,
-    c: &Placement,
-    step: f64,
-    k: usize,
-) -> Vec<(f64, f64)> {
-    let object = problem.object();
-    let (du, du_bar) = problem.rolled();
-    let d = problem.measured();
-    // (J^T J as [xx, xy, yy], J^T r, r^T r) at x.
-    let eval = |x: (f64, f64)| {
-        let (pa, pb) = (object.tangent_angle(x.0), object.tangent_angle(x.1));
-        let (ka, kb) = (object.curvature(x.0), object.curvature(x.1));
-        let (mut h, mut g, mut cost) = ([0.0; 3], [0.0; 2], 0.0);
-        for i in 0..d.len() {
-            let (a, b) = (x.0 - du[i], x.1 - du_bar[i]);
-            let r = (object.tangent_angle(a) - pa) - (object.tangent_angle(b) - pb) - d[i];
-            let ja = object.curvature(a) - ka;
-            let jb = kb - object.curvature(b);
-            h[0] += ja * ja;
-            h[1] += ja * jb;
-            h[2] += jb * jb;
-            g[0] += ja * r;
-            g[1] += jb * r;
-            cost += r * r;
-        }
-        (h, g, cost)
-    };
-    // Unit eigenvector of the smaller eigenvalue of [[p, q], [q, s]].
-    let weak = |h: [f64; 3]| {
-        let (p, q, s) = (h[0], h[1], h[2]);
-        let lo = 0.5 * (p + s) - (0.25 * (p - s) * (p - s) + q * q).sqrt();
-        let v = if (p - lo).abs() >= (s - lo).abs() {
-            (-q, p - lo)
-        } else {
-            (s - lo, -q)
-        };
-        let n = v.0.hypot(v.1);
-        if n > 0.0 && n.is_finite() {
-            (v.0 / n, v.1 / n)
-        } else {
-            (1.0, 0.0)
-        }
-    };
-    let (h0, _, _) = eval((c.s0, c.s0_bar));
-    let v0 = weak(h0);
-    // The floor profile, from -k to k steps (index k is `c`).
-    let mut path = vec![((c.s0, c.s0_bar), c.cost); 2 * k + 1];
-    for sign in [1.0, -1.0] {
-        let (mut x, mut v) = ((c.s0, c.s0_bar), (sign * v0.0, sign * v0.1));
-        for j in 1..=k {
-            let xp = (x.0 + step * v.0, x.1 + step * v.1);
-            let (h, g, cost) = eval(xp);
-            let mut nv = weak(h);
-            if nv.0 * v.0 + nv.1 * v.1 < 0.0 {
-                nv = (-nv.0, -nv.1);
-            }
-            // Across the valley: w perpendicular to it, minimize |r + t J w|^2.
-            let w = (-nv.1, nv.0);
-            let curv = w.0 * w.0 * h[0] + 2.0 * w.0 * w.1 * h[1] + w.1 * w.1 * h[2];
-            let slope = w.0 * g[0] + w.1 * g[1];
-            let (t, floor) = if curv > 0.0 {
-                let t = (-slope / curv).clamp(-step, step);
-                (t, (cost + 2.0 * t * slope + t * t * curv).max(0.0))
-            } else {
-                (0.0, cost)
-            };
-            x = (xp.0 + t * w.0, xp.1 + t * w.1);
-            v = nv;
-            let idx = if sign > 0.0 { k + j } else { k - j };
-            path[idx] = (x, floor);
-        }
-    }
-    let mut out = Vec::new();
-    for j in 1..2 * k {
-        if j != k && path[j].1 < path[j - 1].1 && path[j].1 <= path[j + 1].1 {
-            out.push(path[j].0);
         }
     }
     out

@@ -1304,7 +1304,7 @@ impl Summary {
             let _ = write!(
                 out,
                 "\n### Grasp error per control law\n\nThe whole procedure on the noisy scene \
-                 (Global localization); error: the larger distance from a true final contact to \
+                 (the library's default localization, fused with the measured offsets); error: the larger distance from a true final contact to \
                  its target, as a fraction of L.\n\n{}",
                 self.grasp_table(md).markdown()
             );

@@ -85,7 +85,7 @@ mod grid;
 
 use faer::MatMut;
 use nalgebra::Vector2;
-use rollgrasp_geometry::{Curve, CurvePoint, Shape, periodic_distance, rot90, shortest_step, wrap};
+use rollgrasp_geometry::{Curve, CurvePoint, Shape, periodic_distance, rot90, shortest_step};
 
 pub(super) use grid::FusedGrid;
 
@@ -748,19 +748,7 @@ impl Localizer {
         start: (f64, f64),
     ) -> Result<(Placement, Report), LocalizationError> {
         let l = problem.base.perimeter();
-        // One lap up, as in the plain refinement, for the solver's relative step test.
-        let mut x = [wrap(start.0, l) + l, wrap(start.1, l) + l];
-        let report = solver.minimize_in_place(problem, &mut x, &mut self.ws)?;
-        self.log.push(report);
-        let cost = self.ws.residuals().iter().map(|r| r * r).sum();
-        Ok((
-            Placement {
-                s0: wrap(x[0], l),
-                s0_bar: wrap(x[1], l),
-                cost,
-            },
-            report,
-        ))
+        self.refine_periodic(solver, problem, l, start)
     }
 
     /// The screened candidates that may be as good as the best, refined again with the

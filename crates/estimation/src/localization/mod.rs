@@ -850,6 +850,18 @@ impl Localizer {
         start: (f64, f64),
     ) -> Result<(Placement, Report), LocalizationError> {
         let l = problem.perimeter();
+        self.refine_periodic(solver, problem, l, start)
+    }
+
+    /// Levenberg-Marquardt from `start` on any residuals over positions periodic in `l` (the
+    /// plain and the fused problems share it); the answer wrapped into `[0, l)`.
+    fn refine_periodic<P: crate::lm::LeastSquaresProblem + ?Sized>(
+        &mut self,
+        solver: LevenbergMarquardt,
+        problem: &mut P,
+        l: f64,
+        start: (f64, f64),
+    ) -> Result<(Placement, Report), LocalizationError> {
         // Start one lap up, so that the solver's relative step test sees positions of the
         // order of L even for a start near 0 (positions are periodic).
         let mut x = [wrap(start.0, l) + l, wrap(start.1, l) + l];

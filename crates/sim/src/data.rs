@@ -2,6 +2,7 @@
 
 use crate::error::SimError;
 use crate::ronfmt;
+use rollgrasp_estimation::Sample;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -75,7 +76,34 @@ pub struct Truth {
     pub samples: Vec<TruthSample>,
 }
 
+/// The same reading as the estimation layer takes it; the two types stay apart because the
+/// measurements file's format belongs to this crate (CONTRACT section 4), not to estimation.
+impl From<&MeasurementSample> for Sample {
+    fn from(m: &MeasurementSample) -> Sample {
+        Sample {
+            t: m.t,
+            u: m.u,
+            u_bar: m.u_bar,
+            theta: m.theta,
+            theta_bar: m.theta_bar,
+            offset: m.offset,
+        }
+    }
+}
+
+impl From<MeasurementSample> for Sample {
+    fn from(m: MeasurementSample) -> Sample {
+        Sample::from(&m)
+    }
+}
+
 impl Measurements {
+    /// The samples as the estimation layer takes them (offsets included), in time order.
+    #[must_use]
+    pub fn estimation_samples(&self) -> Vec<Sample> {
+        self.samples.iter().map(Sample::from).collect()
+    }
+
     /// Parses measurements from RON text; `origin` names the text in messages.
     pub fn from_ron_str(text: &str, origin: &str) -> Result<Measurements, SimError> {
         ron::from_str(text).map_err(|e| SimError::from_ron(origin, e))
@@ -163,6 +191,25 @@ mod tests {
         assert_eq!(m.samples[0].offset, Some((1.5, -2.0)));
         let again = m.to_ron_string().expect("formats");
         assert_eq!(Measurements::from_ron_str(&again, "m").expect("parses"), m);
+    }
+
+    #[test]
+    fn conversion_to_estimation_samples_keeps_every_field() {
+        // Estimation's sample reads the same RON, so parsing each file row into it is an
+        // independent account of what the conversion must give.
+        let mut m = Measurements {
+            samples: (0..4).map(|k| sample(f64::from(k) / 3.0)).collect(),
+        };
+        m.samples[2].offset = Some((0.25, -1.5));
+        let text = m.to_ron_string().expect("formats");
+        let parsed: Vec<Sample> = text
+            .lines()
+            .filter(|line| line.trim_start().starts_with("(t:"))
+            .map(|line| ron::from_str(line.trim().trim_end_matches(',')).expect("a sample"))
+            .collect();
+        assert_eq!(parsed.len(), m.samples.len());
+        assert_eq!(m.estimation_samples(), parsed);
+        assert_eq!(Sample::from(m.samples[2]), parsed[2]);
     }
 
     #[test]

@@ -227,14 +227,7 @@ pub(crate) fn feed(
     let mut updates = Vec::new();
     let mut certain = false;
     for m in &measurements.samples {
-        let update = online.push(Sample {
-            t: m.t,
-            u: m.u,
-            u_bar: m.u_bar,
-            theta: m.theta,
-            theta_bar: m.theta_bar,
-            offset: m.offset,
-        })?;
+        let update = online.push(Sample::from(m))?;
         updates.push(update);
         if update.certain {
             certain = true;

@@ -56,8 +56,7 @@ use rollgrasp_control::{
     ObjectRateEstimator, Observation, PlanOptions, check_grasp, control_law, plan_grasp,
 };
 use rollgrasp_estimation::{
-    Localization, LocalizationError, LocalizeOptions, NoiseModel, Placement, Sample, Strategy,
-    localize,
+    Localization, LocalizationError, LocalizeOptions, NoiseModel, Placement, Strategy, localize,
 };
 use rollgrasp_geometry::{Curve, FIGURE6_POINTS, Shape, ShapeSpec, periodic_distance, wrap};
 use rollgrasp_kinematics::{Initial, KinematicsError, Motion, Profile};
@@ -609,18 +608,7 @@ pub fn run_procedure(
     // 2. Localization.
     progress(Stage::Localization);
     let clock = Instant::now();
-    let samples: Vec<Sample> = measurements
-        .samples
-        .iter()
-        .map(|m| Sample {
-            t: m.t,
-            u: m.u,
-            u_bar: m.u_bar,
-            theta: m.theta,
-            theta_bar: m.theta_bar,
-            offset: m.offset,
-        })
-        .collect();
+    let samples = measurements.estimation_samples();
     let localize_options = LocalizeOptions {
         noise: NoiseModel {
             u: scene.sensing.noise.u,

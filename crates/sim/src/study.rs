@@ -55,13 +55,11 @@ use crate::procedure::{
 };
 use crate::scene::{Noise, Scene, Sensing};
 use crate::sensing::sense;
-use crate::{Measurements, SimError, add_offsets};
+use crate::{SimError, add_offsets};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rollgrasp_control::{ControlKind, check_grasp};
-use rollgrasp_estimation::{
-    LocalizationError, LocalizeOptions, Localizer, NoiseModel, Sample, Strategy,
-};
+use rollgrasp_estimation::{LocalizationError, LocalizeOptions, Localizer, NoiseModel, Strategy};
 use rollgrasp_geometry::{Curve, Shape, ShapeSpec, wrap};
 use rollgrasp_kinematics::{KinematicsError, Motion, Profile};
 use serde::{Deserialize, Serialize};
@@ -750,7 +748,7 @@ impl TrialRunner {
                 // The scene's offset noise for the noisy data, none for the exact.
                 add_offsets(data, &sim.rolling, &sim.states, sigma, trial.seed);
             }
-            let samples = to_samples(data);
+            let samples = data.estimation_samples();
             for &name in &strategies {
                 let mut row = Row::new(&trial, Record::Localization, l);
                 row.noise = sigma;
@@ -819,20 +817,6 @@ fn simulate_states(scene: &Scene, hand: Option<Hand>) -> Result<Simulated, Strin
         .exact(&scene.sensing.sample_times())
         .map_err(|e| kinematics_reason(&e))?;
     Ok(Simulated { rolling, states })
-}
-
-fn to_samples(m: &Measurements) -> Vec<Sample> {
-    m.samples
-        .iter()
-        .map(|m| Sample {
-            t: m.t,
-            u: m.u,
-            u_bar: m.u_bar,
-            theta: m.theta,
-            theta_bar: m.theta_bar,
-            offset: m.offset,
-        })
-        .collect()
 }
 
 /// Signed `a - b` the short way round, in `(-L/2, L/2]`.

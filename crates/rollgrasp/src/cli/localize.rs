@@ -164,17 +164,7 @@ pub fn localize_samples(
 
 /// The measurements file's samples as the estimation layer's (offsets included).
 pub fn samples_of(m: &Measurements) -> Vec<Sample> {
-    m.samples
-        .iter()
-        .map(|s| Sample {
-            t: s.t,
-            u: s.u,
-            u_bar: s.u_bar,
-            theta: s.theta,
-            theta_bar: s.theta_bar,
-            offset: s.offset,
-        })
-        .collect()
+    m.estimation_samples()
 }
 
 /// The contract's JSON of a localization, with a few extras (`equivalent`, `std`, `strategy`,

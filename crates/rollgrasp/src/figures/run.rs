@@ -6,7 +6,7 @@ use super::{
     GraspPicture, P2, Phase, ResidualPlot, ScenePanel, Series, Written,
 };
 use nalgebra::{Isometry2, Point2};
-use rollgrasp_estimation::{LeastSquaresProblem, LocalizationProblem, Sample};
+use rollgrasp_estimation::{LeastSquaresProblem, LocalizationProblem};
 use rollgrasp_geometry::{Curve, Shape, periodic_distance, wrap};
 use rollgrasp_kinematics::{Motion, Profile, State, finger_pose_in_object};
 use rollgrasp_sim::{Outcome, kind_name};
@@ -28,20 +28,7 @@ pub fn write_run_figures(outcome: &Outcome, dir: &Path) -> Result<Vec<Written>, 
         figure: "run".into(),
         message,
     };
-    let samples: Vec<Sample> = outcome
-        .sensing
-        .measurements
-        .samples
-        .iter()
-        .map(|m| Sample {
-            t: m.t,
-            u: m.u,
-            u_bar: m.u_bar,
-            theta: m.theta,
-            theta_bar: m.theta_bar,
-            offset: m.offset,
-        })
-        .collect();
+    let samples = outcome.sensing.measurements.estimation_samples();
     let hand = outcome.rolling.hand();
     let problem = LocalizationProblem::new(&hand.object, &hand.finger, &hand.finger_bar, &samples)
         .map_err(|e| data(e.to_string()))?;

@@ -99,6 +99,86 @@ fn curvature_change(ext_hk: &[f64], m: usize, h: f64, delta: f64) -> f64 {
     worst / h
 }
 
+/// Per residual `i` of equation (12), the most it changes from a node to any point of the
+/// node's cell, `(h/2) (A_i + B_i)`, in the order of `du`/`du_bar` (the residuals' rolled
+/// distances on either finger). `ext_hk` is the extended table of `h` times the curvature
+/// (`2M + 1` entries).
+///
+/// `|dr_i/da| = |k(a - du_i) - k(a)|` is at most the curvature spread and is measured over the
+/// nodes; `step` (the largest change of `k` from one node to the next) covers what happens
+/// between nodes. Shared by this grid and the fused one, whose band is the same.
+pub(crate) fn cell_margins<'a>(
+    ext_hk: &'a [f64],
+    m: usize,
+    h: f64,
+    spread: f64,
+    du: &'a [f64],
+    du_bar: &'a [f64],
+) -> impl Iterator<Item = f64> + 'a {
+    let step = ext_hk[..=m]
+        .windows(2)
+        .fold(0.0f64, |w, p| w.max((p[1] - p[0]).abs()))
+        / h;
+    du.iter().zip(du_bar).map(move |(&du, &du_bar)| {
+        let a = (curvature_change(ext_hk, m, h, -du) + step).min(spread);
+        let b = (curvature_change(ext_hk, m, h, -du_bar) + step).min(spread);
+        0.5 * h * (a + b)
+    })
+}
+
+/// Equation (12)'s cost on the `m x m` grid as one matrix product, into `cost` (column-major,
+/// `cost[j + l M] = C(a_j, b_l)`, unclamped).
+///
+/// `columns(i, f_col, g_col)` writes residual `i`'s columns, `M` entries each:
+/// `F~[j, i] = F_i(a_j) - d_i` and `G[l, i] = G_i(b_l)`. With them `f` and `g` become
+/// `F' = [F~ | |F~_j|^2 | 1]` and `G' = [-2 G | 1 | |G_l|^2]`, column-major `M x (n + 2)`, so
+/// that the single product `F' G'^T` is the whole cost `|F~_j|^2 + |G_l|^2 - 2 F~_j . G_l`,
+/// with no pass to add norms. Shared by this grid and the fused one, which reads `f` and `g`
+/// afterwards.
+pub(crate) fn cost_product(
+    m: usize,
+    n: usize,
+    f: &mut Vec<f64>,
+    g: &mut Vec<f64>,
+    cost: &mut Vec<f64>,
+    mut columns: impl FnMut(usize, &mut [f64], &mut [f64]),
+) {
+    let k = n + 2;
+    f.resize(m * k, 0.0);
+    g.resize(m * k, 0.0);
+    let (f_main, f_norm) = f.split_at_mut(m * n);
+    let (g_main, g_norm) = g.split_at_mut(m * n);
+    let (nf, f_one) = f_norm.split_at_mut(m);
+    let (g_one, ng) = g_norm.split_at_mut(m);
+    nf.fill(0.0);
+    ng.fill(0.0);
+    f_one.fill(1.0);
+    g_one.fill(1.0);
+    for i in 0..n {
+        let f_col = &mut f_main[i * m..(i + 1) * m];
+        let g_col = &mut g_main[i * m..(i + 1) * m];
+        columns(i, f_col, g_col);
+        for (v, acc) in f_col.iter().zip(nf.iter_mut()) {
+            *acc += *v * *v;
+        }
+        for (v, acc) in g_col.iter_mut().zip(ng.iter_mut()) {
+            *acc += *v * *v;
+            *v *= -2.0;
+        }
+    }
+
+    // The only O(M^2 n) work: one matrix product.
+    cost.resize(m * m, 0.0);
+    matmul(
+        MatMut::from_column_major_slice_mut(cost, m, m),
+        Accum::Replace,
+        MatRef::from_column_major_slice(f, m, k),
+        MatRef::from_column_major_slice(g, m, k).transpose(),
+        1.0,
+        Par::Seq,
+    );
+}
+
 /// The grid's local minima and the band half-width of the module documentation.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct GridSearch {
@@ -139,59 +219,19 @@ pub(crate) fn grid_search(
     s.ext_phi[2 * m] = s.ext_phi[0] + 2.0 * TAU;
     s.ext_hk[2 * m] = s.ext_hk[0];
 
-    // Per residual, how fast it can change: |dr_i/da| = |k(a - du_i) - k(a)|, at most the
-    // curvature spread, measured over the nodes; `step` (the largest change of k from one node
-    // to the next) covers what happens between nodes.
-    let step = s.ext_hk[..=m]
-        .windows(2)
-        .fold(0.0f64, |w, p| w.max((p[1] - p[0]).abs()))
-        / h;
     let mut band2 = 0.0;
-    for i in 0..n {
-        let a = (curvature_change(&s.ext_hk, m, h, -du[i]) + step).min(spread);
-        let b = (curvature_change(&s.ext_hk, m, h, -du_bar[i]) + step).min(spread);
-        let e = 0.5 * h * (a + b);
+    for e in cell_margins(&s.ext_hk, m, h, spread, du, du_bar) {
         band2 += e * e;
     }
 
-    // F' = [F~ | |F~_j|^2 | 1] and G' = [-2 G | 1 | |G_l|^2], so that the single product
-    // F' G'^T is the whole cost |F~_j|^2 + |G_l|^2 - 2 F~_j . G_l, with no pass to add norms.
-    let k = n + 2;
-    s.f.resize(m * k, 0.0);
-    s.g.resize(m * k, 0.0);
-    let (f_main, f_norm) = s.f.split_at_mut(m * n);
-    let (g_main, g_norm) = s.g.split_at_mut(m * n);
-    let (nf, f_one) = f_norm.split_at_mut(m);
-    let (g_one, ng) = g_norm.split_at_mut(m);
-    nf.fill(0.0);
-    ng.fill(0.0);
-    f_one.fill(1.0);
-    g_one.fill(1.0);
-    for i in 0..n {
-        let col = &mut f_main[i * m..(i + 1) * m];
-        shifted_angles(&s.ext_phi, &s.ext_hk, m, h, -du[i], col);
-        for (v, acc) in col.iter_mut().zip(nf.iter_mut()) {
+    let (ext_phi, ext_hk) = (&s.ext_phi, &s.ext_hk);
+    cost_product(m, n, &mut s.f, &mut s.g, &mut s.cost, |i, f_col, g_col| {
+        shifted_angles(ext_phi, ext_hk, m, h, -du[i], f_col);
+        for v in f_col {
             *v -= d[i];
-            *acc += *v * *v;
         }
-        let col = &mut g_main[i * m..(i + 1) * m];
-        shifted_angles(&s.ext_phi, &s.ext_hk, m, h, -du_bar[i], col);
-        for (v, acc) in col.iter_mut().zip(ng.iter_mut()) {
-            *acc += *v * *v;
-            *v *= -2.0;
-        }
-    }
-
-    // The only O(M^2 n) work: one matrix product.
-    s.cost.resize(m * m, 0.0);
-    matmul(
-        MatMut::from_column_major_slice_mut(&mut s.cost, m, m),
-        Accum::Replace,
-        MatRef::from_column_major_slice(&s.f, m, k),
-        MatRef::from_column_major_slice(&s.g, m, k).transpose(),
-        1.0,
-        Par::Seq,
-    );
+        shifted_angles(ext_phi, ext_hk, m, h, -du_bar[i], g_col);
+    });
     s.column_min.clear();
     s.column_min.extend(s.cost.chunks_exact(m).map(minimum));
     let c = &s.cost;

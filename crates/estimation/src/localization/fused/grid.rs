@@ -4,14 +4,14 @@
 //!
 //! Equation (12)'s own grid (`super::super::grid`) keeps its cost matrix to itself, and the
 //! fused search needs the object's points and tangents at the shifted nodes anyway (for the
-//! offsets), so the angles come from the same interpolation here.
+//! offsets), so the angles come from the same interpolation here; the band and the matrix
+//! product are that grid's own (`cell_margins`, `cost_product`).
 
 use std::f64::consts::TAU;
 
-use faer::linalg::matmul::matmul;
-use faer::{Accum, MatMut, MatRef, Par};
 use rollgrasp_geometry::Curve;
 
+use super::super::grid::{cell_margins, cost_product};
 use super::FusedProblem;
 
 /// Buffers of the fused grid, kept between searches of the same size.
@@ -145,20 +145,21 @@ impl FusedGrid {
             });
         }
 
-        // The band, from each residual's curvature rate measured on the nodes (as equation
-        // (12)'s grid does): `step` covers what happens between nodes.
+        // The band, from each residual's curvature rate measured on the nodes: equation
+        // (12)'s own, since the fused cost is that cost plus the offset term.
         let (k_min, k_max) = object.curvature_range();
         let spread = k_max - k_min;
-        let step = self.hk[..=m]
-            .windows(2)
-            .fold(0.0f64, |w, p| w.max((p[1] - p[0]).abs()))
-            / h;
         let mut band2 = 0.0;
         self.margin12.clear();
-        for i in 1..samples {
-            let a = (curvature_change(&self.hk, m, h, -problem.du[i]) + step).min(spread);
-            let b = (curvature_change(&self.hk, m, h, -problem.du_bar[i]) + step).min(spread);
-            let e = 0.5 * h * (a + b);
+        // Sample 0 is the reference of every residual, so residual i rolls du[i + 1].
+        for e in cell_margins(
+            &self.hk,
+            m,
+            h,
+            spread,
+            &problem.du[1..],
+            &problem.du_bar[1..],
+        ) {
             band2 += e * e;
             self.margin12.push(e + INTERPOLATION_SLACK);
         }
@@ -181,44 +182,24 @@ impl FusedGrid {
         }
 
         // Equation (12)'s cost as one product, norms folded in.
-        let cols = n + 2;
-        self.f.resize(m * cols, 0.0);
-        self.g.resize(m * cols, 0.0);
-        let (f_main, f_norm) = self.f.split_at_mut(m * n);
-        let (g_main, g_norm) = self.g.split_at_mut(m * n);
-        let (nf, f_one) = f_norm.split_at_mut(m);
-        let (g_one, ng) = g_norm.split_at_mut(m);
-        nf.fill(0.0);
-        ng.fill(0.0);
-        f_one.fill(1.0);
-        g_one.fill(1.0);
-        let (a0, b0) = (&self.angle1[..m], &self.angle2[..m]);
-        for i in 0..n {
-            let (ai, bi) = (
-                &self.angle1[(i + 1) * m..(i + 2) * m],
-                &self.angle2[(i + 1) * m..(i + 2) * m],
-            );
-            let col = &mut f_main[i * m..(i + 1) * m];
-            for j in 0..m {
-                let v = ai[j] - a0[j] - problem.d[i];
-                col[j] = v;
-                nf[j] += v * v;
-            }
-            let col = &mut g_main[i * m..(i + 1) * m];
-            for j in 0..m {
-                let v = bi[j] - b0[j];
-                ng[j] += v * v;
-                col[j] = -2.0 * v;
-            }
-        }
-        self.c12.resize(m * m, 0.0);
-        matmul(
-            MatMut::from_column_major_slice_mut(&mut self.c12, m, m),
-            Accum::Replace,
-            MatRef::from_column_major_slice(&self.f, m, cols),
-            MatRef::from_column_major_slice(&self.g, m, cols).transpose(),
-            1.0,
-            Par::Seq,
+        let (angle1, angle2) = (&self.angle1, &self.angle2);
+        let (a0, b0) = (&angle1[..m], &angle2[..m]);
+        cost_product(
+            m,
+            n,
+            &mut self.f,
+            &mut self.g,
+            &mut self.c12,
+            |i, f_col, g_col| {
+                let ai = &angle1[(i + 1) * m..(i + 2) * m];
+                for ((v, a), a0) in f_col.iter_mut().zip(ai).zip(a0) {
+                    *v = a - a0 - problem.d[i];
+                }
+                let bi = &angle2[(i + 1) * m..(i + 2) * m];
+                for ((v, b), b0) in g_col.iter_mut().zip(bi).zip(b0) {
+                    *v = b - b0;
+                }
+            },
         );
         for v in &mut self.c12 {
             // Rounding in the expansion can dip just below zero at an exact fit.
@@ -393,21 +374,6 @@ fn shifted(t: &Tables<'_>, m: usize, h: f64, delta: f64, mut out: impl FnMut(usi
         let phi = h00 * t.phi[a] + h10 * t.hk[a] + h01 * t.phi[b] + h11 * t.hk[b] + laps;
         out(j, [x, y, tx, ty, phi]);
     }
-}
-
-/// The largest `|k(a_j + delta) - k(a_j)|` over the nodes, `k` linear between nodes (`hk`
-/// holds `h k`).
-fn curvature_change(hk: &[f64], m: usize, h: f64, delta: f64) -> f64 {
-    let q = delta / h;
-    let whole = q.floor();
-    let tau = q - whole;
-    let start = (whole as i64).rem_euclid(m as i64) as usize;
-    let mut worst = 0.0f64;
-    for j in 0..m {
-        let shifted = (1.0 - tau) * hk[start + j] + tau * hk[start + j + 1];
-        worst = worst.max((shifted - hk[j]).abs());
-    }
-    worst / h
 }
 
 /// Node `(j, l)`, of value `v`, of the periodic `m x m` grid `at` is below its 8 neighbours

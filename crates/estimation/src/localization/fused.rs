@@ -92,8 +92,7 @@ pub(super) use grid::FusedGrid;
 use super::{
     COST_FLOOR_PER_EQUATION, ILL_CONDITIONED, INDISTINGUISHABLE_VARIANCES, Localizable,
     Localization, LocalizationError, LocalizationProblem, LocalizationWarning, LocalizeOptions,
-    Localizer, NoiseModel, Placement, SAME_MINIMUM, SCREENED_SAME, Sample, Strategy,
-    curvature_spread,
+    Localizer, NoiseModel, Placement, SAME_MINIMUM, Sample, Strategy, curvature_spread,
 };
 use crate::lm::{LeastSquaresProblem, LevenbergMarquardt, Report};
 
@@ -753,42 +752,17 @@ impl Localizer {
 
     /// The screened candidates that may be as good as the best, refined again with the
     /// full-precision solver and put in their place (a screened duplicate of an answer already
-    /// polished is dropped), as in equation (12)'s search.
+    /// polished is dropped), by the same code as equation (12)'s search.
     fn polish_fused(
         &mut self,
         problem: &mut FusedProblem<'_>,
         found: &mut Vec<(Placement, Report)>,
     ) -> Result<(), LocalizationError> {
-        found.sort_by(|a, b| a.0.cost.total_cmp(&b.0.cost));
-        let Some(&(best, _)) = found.first() else {
-            return Ok(());
-        };
-        let (tolerance, _) = equivalence(problem, best.cost);
-        // Generous: a screened cost is a little above its basin's minimum.
-        let limit = 2.0 * best.cost + 4.0 * tolerance;
-        let solver = self.options.solver;
         let l = problem.base.perimeter();
-        let mut kept: Vec<(Placement, Report)> = Vec::with_capacity(found.len());
-        let mut polished = 0;
-        for &(p, r) in found.iter() {
-            if p.cost > limit {
-                kept.push((p, r));
-                continue;
-            }
-            let duplicate = kept[..polished].iter().any(|(q, _)| {
-                periodic_distance(p.s0, q.s0, l) <= SCREENED_SAME * l
-                    && periodic_distance(p.s0_bar, q.s0_bar, l) <= SCREENED_SAME * l
-            });
-            if !duplicate {
-                kept.insert(
-                    polished,
-                    self.refine_fused(solver, problem, (p.s0, p.s0_bar))?,
-                );
-                polished += 1;
-            }
-        }
-        *found = kept;
-        Ok(())
+        let tolerance = |_: &Self, problem: &FusedProblem<'_>, best: &Placement| {
+            equivalence(problem, best.cost).0
+        };
+        self.polish_periodic(problem, l, tolerance, found)
     }
 
     fn finish_fused(

@@ -788,15 +788,31 @@ impl Localizer {
         problem: &mut LocalizationProblem<'_>,
         found: &mut Vec<(Placement, Report)>,
     ) -> Result<(), LocalizationError> {
+        let l = problem.perimeter();
+        let tolerance = |this: &Self, problem: &LocalizationProblem<'_>, best: &Placement| {
+            this.equivalence_tolerance(problem, best).0
+        };
+        self.polish_periodic(problem, l, tolerance, found)
+    }
+
+    /// [`polish`](Self::polish) on any residuals over positions periodic in `l` (the plain and
+    /// the fused problems share it); `tolerance(self, problem, best)` is the cost margin within
+    /// which answers count as equally good.
+    fn polish_periodic<P: crate::lm::LeastSquaresProblem + ?Sized>(
+        &mut self,
+        problem: &mut P,
+        l: f64,
+        tolerance: impl FnOnce(&Self, &P, &Placement) -> f64,
+        found: &mut Vec<(Placement, Report)>,
+    ) -> Result<(), LocalizationError> {
         found.sort_by(|a, b| a.0.cost.total_cmp(&b.0.cost));
         let Some(&(best, _)) = found.first() else {
             return Ok(());
         };
-        let (tolerance, _) = self.equivalence_tolerance(problem, &best);
+        let tolerance = tolerance(self, problem, &best);
         // Generous: a screened cost is a little above its basin's minimum.
         let limit = 2.0 * best.cost + 4.0 * tolerance;
         let solver = self.options.solver;
-        let l = problem.perimeter();
         let mut kept: Vec<(Placement, Report)> = Vec::with_capacity(found.len());
         let mut polished = 0;
         for &(p, r) in found.iter() {
@@ -810,7 +826,8 @@ impl Localizer {
             });
             if !duplicate {
                 // Costs are sorted, so the polished ones come first in `kept`.
-                kept.insert(polished, self.refine(solver, problem, (p.s0, p.s0_bar))?);
+                let refined = self.refine_periodic(solver, problem, l, (p.s0, p.s0_bar))?;
+                kept.insert(polished, refined);
                 polished += 1;
             }
         }

@@ -18,6 +18,38 @@ fn fixture(name: &str) -> PathBuf {
         .join(name)
 }
 
+/// `rollgrasp run SCENE --out OUT_DIR --format json EXTRA...`.
+fn run_json(scene: &Path, out_dir: &Path, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "run",
+        scene.to_str().expect("utf-8 path"),
+        "--out",
+        out_dir.to_str().expect("utf-8 path"),
+        "--format",
+        "json",
+    ];
+    args.extend_from_slice(extra);
+    rollgrasp(&args)
+}
+
+/// The process exited with one of `codes`; the message shows its stderr.
+fn assert_exit(out: &Output, codes: &[i32]) {
+    assert!(
+        out.status.code().is_some_and(|c| codes.contains(&c)),
+        "exit {:?}, expected one of {codes:?}; stderr: {}",
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// The `report.json` written into `out_dir`.
+fn read_report(out_dir: &Path) -> Value {
+    serde_json::from_str(
+        &std::fs::read_to_string(out_dir.join("report.json")).expect("report.json"),
+    )
+    .expect("report.json is JSON")
+}
+
 fn json(out: &Output) -> Value {
     serde_json::from_slice(&out.stdout).unwrap_or_else(|e| {
         panic!(
@@ -88,19 +120,10 @@ fn demo_reaches_the_grasp_and_writes_report_and_figures() {
         "json",
         "--compare-control",
     ]);
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "stderr: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_exit(&out, &[0]);
     let report = json(&out);
     // The file holds the same document as stdout.
-    let file: Value = serde_json::from_str(
-        &std::fs::read_to_string(out_dir.join("report.json")).expect("report.json"),
-    )
-    .expect("report.json is JSON");
-    assert_eq!(file, report);
+    assert_eq!(read_report(&out_dir), report);
 
     let l = num(&report, &["perimeter"]);
     assert!(l > 0.0);
@@ -187,20 +210,8 @@ fn demo_reaches_the_grasp_and_writes_report_and_figures() {
 #[test]
 fn noisy_scene_feedback_reaches_the_target_within_three_sigma() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let scene = fixture("figure6_noisy.ron");
-    let out = rollgrasp(&[
-        "run",
-        scene.to_str().expect("utf-8"),
-        "--out",
-        dir.path().to_str().expect("utf-8"),
-        "--format",
-        "json",
-    ]);
-    assert!(
-        matches!(out.status.code(), Some(0) | Some(3)),
-        "stderr: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = run_json(&fixture("figure6_noisy.ron"), dir.path(), &[]);
+    assert_exit(&out, &[0, 3]);
     let report = json(&out);
     let std = &report["localization"]["std"];
     let sigma = num(std, &["s0"]).max(num(std, &["s0_bar"]));
@@ -216,27 +227,9 @@ fn noisy_scene_feedback_reaches_the_target_within_three_sigma() {
 fn stop_when_certain_senses_less_and_still_grasps() {
     let dir = tempfile::tempdir().expect("tempdir");
     let scene = fixture("figure6.ron");
-    let scene = scene.to_str().expect("utf-8");
-    let out_dir = dir.path().to_str().expect("utf-8");
-    let args = |tol: &'static str| {
-        vec![
-            "run",
-            scene,
-            "--out",
-            out_dir,
-            "--format",
-            "json",
-            "--stop-when-certain",
-            tol,
-        ]
-    };
-    let out = rollgrasp(&args("0.001"));
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let run = |tol: &str| run_json(&scene, dir.path(), &["--stop-when-certain", tol]);
+    let out = run("0.001");
+    assert_exit(&out, &[0]);
     let report = json(&out);
     let stop = &report["sensing"]["stop_when_certain"];
     assert_eq!(stop["certain"], Value::Bool(true), "{stop}");
@@ -251,13 +244,8 @@ fn stop_when_certain_senses_less_and_still_grasps() {
     assert_eq!(report["grasp"]["holds"], Value::Bool(true));
 
     // A tolerance no estimate reaches: the whole duration, with a warning, and still a grasp.
-    let out = rollgrasp(&args("1e-300"));
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = run("1e-300");
+    assert_exit(&out, &[0]);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("not certain"), "{stderr}");
     let report = json(&out);
@@ -266,27 +254,14 @@ fn stop_when_certain_senses_less_and_still_grasps() {
     assert_eq!(stop["samples"], stop["full_samples"]);
 
     // A tolerance that is not a positive number is a usage error.
-    assert_eq!(rollgrasp(&args("-1")).status.code(), Some(2));
+    assert_eq!(run("-1").status.code(), Some(2));
 }
 
 #[test]
 fn gripper_scene_feedback_error_is_tiny() {
     let dir = tempfile::tempdir().expect("tempdir");
-    let scene = fixture("gripper.ron");
-    let out = rollgrasp(&[
-        "run",
-        scene.to_str().expect("utf-8"),
-        "--out",
-        dir.path().to_str().expect("utf-8"),
-        "--format",
-        "json",
-    ]);
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "stderr: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = run_json(&fixture("gripper.ron"), dir.path(), &[]);
+    assert_exit(&out, &[0]);
     let report = json(&out);
     let l = num(&report, &["perimeter"]);
     let error = num(&report, &["grasp", "error"]);
@@ -314,16 +289,8 @@ fn a_failed_grasp_check_exits_3_after_writing_the_report() {
         "--out",
         out_dir.to_str().expect("utf-8"),
     ]);
-    assert_eq!(
-        out.status.code(),
-        Some(3),
-        "stderr: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let report: Value = serde_json::from_str(
-        &std::fs::read_to_string(out_dir.join("report.json")).expect("report written"),
-    )
-    .expect("JSON");
+    assert_exit(&out, &[3]);
+    let report = read_report(&out_dir);
     assert_eq!(report["grasp"]["holds"], Value::Bool(false));
     assert_eq!(report["grasp"]["law"], "open-loop");
 }

@@ -261,10 +261,18 @@ impl<P: Parametric> ArcLengthMap<P> {
     /// Piece index, parameter t, and number of laps for position s.
     #[inline(always)]
     fn locate(&self, s: f64) -> (usize, f64, f64) {
-        // Most queries are already in [0, L): no lap count to find (no division, no floor).
-        // For those, `floor(s / L)` is 0 (`s / L < 1` for `s < L`), so this is the same result.
-        let (r, laps) = if s >= 0.0 && s < self.perimeter {
-            (s, 0.0)
+        // Most queries are in [0, 2 L) (a solver working one lap up, so that its relative
+        // step test sees positions of the order of L): no lap count to find (no division, no
+        // floor, which is a library call on baseline x86-64). For those, `floor(s / L)` is 0
+        // or 1 and `s - L` is exact (Sterbenz), so this is the same result, except within an
+        // ulp below `2 L`, where `s / L` may round to 2: the general path then answers the
+        // next lap's start, this one the exact remainder.
+        let (r, laps) = if s >= 0.0 && s < 2.0 * self.perimeter {
+            if s < self.perimeter {
+                (s, 0.0)
+            } else {
+                (s - self.perimeter, 1.0)
+            }
         } else {
             let mut laps = (s / self.perimeter).floor();
             let mut r = s - laps * self.perimeter;
@@ -302,6 +310,17 @@ impl<P: Parametric> ArcLengthMap<P> {
     pub(crate) fn param_at(&self, s: f64) -> f64 {
         let (j, y, _) = self.locate(s);
         self.pieces[j].t(y)
+    }
+
+    /// The tangent angle and the curvature at `s`, exactly as [`eval`](Self::eval) gives them,
+    /// without the point and the unit tangent.
+    #[inline(always)]
+    pub(crate) fn angle_curvature(&self, s: f64) -> (f64, f64) {
+        let (j, y, laps) = self.locate(s);
+        let [t, phi] = self.pieces[j].both(y);
+        let (_, d1, d2) = self.param.derivs(t);
+        let sp = d1.norm();
+        (phi + laps * TAU, cross(d1, d2) / (sp * sp * sp))
     }
 
     #[inline]

@@ -1,6 +1,7 @@
-//! Chebyshev series on an interval: the building block of the arc-length tables.
+//! Chebyshev series on an interval, the building block of the arc-length tables, and the sine
+//! and cosine that the tables' curves are evaluated with.
 
-use std::f64::consts::PI;
+use std::f64::consts::{FRAC_2_PI, PI};
 
 /// A Chebyshev series `sum c_j T_j(y)` with `y = (2x - a - b) / (b - a)` on `[a, b]`.
 #[derive(Debug, Clone)]
@@ -187,9 +188,175 @@ pub(crate) fn gauss_legendre(a: f64, b: f64, mut f: impl FnMut(f64) -> f64) -> f
     sum * h
 }
 
+/// `(sin x, cos x)` in plain Rust, for the curves' evaluations at query time.
+///
+/// # Why not `f64::sin_cos`
+///
+/// `f64::sin_cos` calls the C library, whose x86-64 versions (glibc's `__sincos_fma`) are
+/// VEX-encoded, while this crate is compiled for baseline SSE2. faer's x86 matrix kernels
+/// (hand-written AVX-512/AVX2 assembly) return without `vzeroupper`, leaving the upper halves
+/// of the vector registers dirty; from then on every call from SSE code into VEX code and back
+/// pays a state transition. Measured on the development machine: 16 ns per `sin_cos` before
+/// a faer product, 250 ns after it, so an ellipse evaluated in a Levenberg-Marquardt loop
+/// after the localization grid's product ran ten times slower (the spline, which calls no
+/// C library function, was unaffected). This version compiles to the same SSE2 code as the
+/// rest of the crate, so it pays nothing.
+///
+/// # Method and accuracy
+///
+/// The classical fdlibm algorithm: `x = n pi/2 + y` with `pi/2` in three parts (Cody and
+/// Waite; a second and third part only when cancellation calls for them), so `y` is exact to
+/// well beyond double precision for `|x| < 1e5`, then the fdlibm minimax kernels for `sin` and
+/// `cos` on `[-pi/4, pi/4]` with the tail of `y`, and the quadrant. The error is below one ulp
+/// (the kernels' documented bound), like the C library's: the two agree bit for bit on most
+/// arguments and differ by one ulp on the others (checked in the tests). Larger or non-finite
+/// arguments, which the curves never produce (their parameters stay in one period), go to
+/// `f64::sin_cos`.
+#[inline(always)]
+pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
+    if x.abs().partial_cmp(&1.0e5) != Some(std::cmp::Ordering::Less) {
+        return x.sin_cos();
+    }
+    let (n, y0, y1) = reduce_half_pi(x);
+    let s = sin_kernel(y0, y1);
+    let c = cos_kernel(y0, y1);
+    // The quadrant without a branch on it (the positions of one residual evaluation spread
+    // over all four): swap for odd n, then the signs; multiplying by +-1 is exact.
+    let q = n & 3;
+    let (p0, p1) = if q & 1 == 0 { (s, c) } else { (c, s) };
+    let sin_sign = if q & 2 == 0 { 1.0 } else { -1.0 };
+    let cos_sign = if (q + 1) & 2 == 0 { 1.0 } else { -1.0 };
+    (sin_sign * p0, cos_sign * p1)
+}
+
+/// `pi / 2` in three parts of 33 bits plus tails (fdlibm's `__rem_pio2`, bit patterns as
+/// published there): `n` times a part is exact for `|n| < 2^20`.
+const PIO2_1: f64 = f64::from_bits(0x3ff921fb_54400000);
+const PIO2_1T: f64 = f64::from_bits(0x3dd0b461_1a626331);
+const PIO2_2: f64 = f64::from_bits(0x3dd0b461_1a600000);
+const PIO2_2T: f64 = f64::from_bits(0x3ba3198a_2e037073);
+const PIO2_3: f64 = f64::from_bits(0x3ba3198a_2e000000);
+const PIO2_3T: f64 = f64::from_bits(0x397b839a_252049c1);
+/// Adding and subtracting this rounds to the nearest integer.
+const TO_INT: f64 = 1.5 / f64::EPSILON;
+
+/// `x = n pi/2 + (y0 + y1)`, `|y0 + y1| <= pi/4` (about), for `|x| < 1e5`.
+#[inline(always)]
+fn reduce_half_pi(x: f64) -> (i64, f64, f64) {
+    let biased_exponent = |v: f64| ((v.to_bits() >> 52) & 0x7ff) as i64;
+    let f_n = (x * FRAC_2_PI + TO_INT) - TO_INT;
+    let n = f_n as i64;
+    let mut r = x - f_n * PIO2_1;
+    let mut w = f_n * PIO2_1T;
+    let mut y0 = r - w;
+    let ex = biased_exponent(x);
+    if ex - biased_exponent(y0) > 16 {
+        // x is close to a multiple of pi/2: the first part cancelled, take more bits.
+        let t = r;
+        w = f_n * PIO2_2;
+        r = t - w;
+        w = f_n * PIO2_2T - ((t - r) - w);
+        y0 = r - w;
+        if ex - biased_exponent(y0) > 49 {
+            let t = r;
+            w = f_n * PIO2_3;
+            r = t - w;
+            w = f_n * PIO2_3T - ((t - r) - w);
+            y0 = r - w;
+        }
+    }
+    let y1 = (r - y0) - w;
+    (n, y0, y1)
+}
+
+/// fdlibm's `__kernel_sin(x, y, 1)`: `sin(x + y)` for `|x| <= pi/4`, `y` the tail of `x`.
+#[inline(always)]
+fn sin_kernel(x: f64, y: f64) -> f64 {
+    const S1: f64 = f64::from_bits(0xbfc55555_55555549);
+    const S2: f64 = f64::from_bits(0x3f811111_1110f8a6);
+    const S3: f64 = f64::from_bits(0xbf2a01a0_19c161d5);
+    const S4: f64 = f64::from_bits(0x3ec71de3_57b1fe7d);
+    const S5: f64 = f64::from_bits(0xbe5ae5e6_8a2b9ceb);
+    const S6: f64 = f64::from_bits(0x3de5d93a_5acfd57c);
+    let z = x * x;
+    let w = z * z;
+    let r = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);
+    let v = z * x;
+    x - ((z * (0.5 * y - v * r) - y) - v * S1)
+}
+
+/// fdlibm's `__kernel_cos(x, y)`: `cos(x + y)` for `|x| <= pi/4`, `y` the tail of `x`.
+#[inline(always)]
+fn cos_kernel(x: f64, y: f64) -> f64 {
+    const C1: f64 = f64::from_bits(0x3fa55555_5555554c);
+    const C2: f64 = f64::from_bits(0xbf56c16c_16c15177);
+    const C3: f64 = f64::from_bits(0x3efa01a0_19cb1590);
+    const C4: f64 = f64::from_bits(0xbe927e4f_809c52ad);
+    const C5: f64 = f64::from_bits(0x3e21ee9e_bdb4b1c4);
+    const C6: f64 = f64::from_bits(0xbda8fae9_be8838d4);
+    let z = x * x;
+    let w = z * z;
+    let r = z * (C1 + z * (C2 + z * C3)) + w * w * (C4 + z * (C5 + z * C6));
+    let hz = 0.5 * z;
+    let w = 1.0 - hz;
+    w + (((1.0 - w) - hz) + (z * r - x * y))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Distance in ulps between two doubles of the same sign (or both tiny).
+    fn ulps(a: f64, b: f64) -> u64 {
+        let key = |v: f64| {
+            let bits = v.to_bits() as i64;
+            if bits < 0 { i64::MIN - bits } else { bits }
+        };
+        key(a).abs_diff(key(b))
+    }
+
+    /// The plain-Rust sine and cosine agree with the C library's to one ulp over the
+    /// parameter ranges the curves use and beyond, including the arguments next to multiples
+    /// of pi/2 where the reduction cancels; most agree exactly.
+    #[test]
+    fn sin_cos_matches_the_c_library_to_one_ulp() {
+        use std::f64::consts::FRAC_PI_2;
+        let mut args: Vec<f64> = (0..=200_000)
+            .map(|i| -7.0 + 21.0 * i as f64 / 200_000.0)
+            .collect();
+        for k in -8..=40 {
+            let m = k as f64 * FRAC_PI_2;
+            let mut v = m;
+            for _ in 0..40 {
+                args.push(v);
+                v = f64::from_bits(v.to_bits() + 1);
+            }
+            args.extend([m * (1.0 + 1e-15), m * (1.0 - 1e-15), m + 1e-9, m - 1e-12]);
+        }
+        args.extend([0.0, -0.0, 1e-300, 3e-9, -2.5e-8, 9.9e4, -7.7e4]);
+        let mut exact = 0usize;
+        for &x in &args {
+            let (s, c) = sin_cos(x);
+            let (s_ref, c_ref) = x.sin_cos();
+            for (got, want) in [(s, s_ref), (c, c_ref)] {
+                // Both are within an ulp of the true value, so within an ulp of each other.
+                let d = ulps(got, want);
+                assert!(
+                    d <= 1,
+                    "sin_cos({x:e}) = ({s:e}, {c:e}), library ({s_ref:e}, {c_ref:e})"
+                );
+                exact += usize::from(d == 0);
+            }
+        }
+        assert!(
+            exact * 10 > 2 * args.len() * 9,
+            "only {exact} of {} agree exactly",
+            2 * args.len()
+        );
+        // Outside the reduction's range the library answers.
+        assert_eq!(sin_cos(3e5), 3e5f64.sin_cos());
+        assert!(sin_cos(f64::NAN).0.is_nan());
+    }
 
     #[test]
     fn fit_and_integral_of_cosine() {

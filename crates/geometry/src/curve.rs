@@ -56,6 +56,15 @@ pub trait Curve {
         self.eval(s).curvature
     }
 
+    /// The tangent angle `phi(s)` and the curvature at `s` together, the same values as
+    /// [`eval`](Curve::eval) gives: what a caller that needs neither the point nor the tangent
+    /// asks for (the localization residuals and their Jacobian), so that a curve can skip
+    /// computing those.
+    fn angle_curvature(&self, s: f64) -> (f64, f64) {
+        let p = self.eval(s);
+        (p.angle, p.curvature)
+    }
+
     /// The continuous tangent angle `phi(s)`, with `phi(s + L) = phi(s) + 2 pi`.
     fn tangent_angle(&self, s: f64) -> f64 {
         self.eval(s).angle

@@ -1,6 +1,7 @@
 //! The ellipse, through an arc-length table.
 
 use crate::arclen::{ArcLengthMap, Parametric};
+use crate::cheb::sin_cos;
 use crate::curve::{Curve, CurvePoint};
 use crate::error::GeometryError;
 use nalgebra::{Point2, Vector2};
@@ -13,9 +14,10 @@ pub(crate) struct EllipseParam {
 }
 
 impl Parametric for EllipseParam {
-    #[inline]
+    #[inline(always)]
     fn derivs(&self, t: f64) -> (Point2<f64>, Vector2<f64>, Vector2<f64>) {
-        let (sin, cos) = t.sin_cos();
+        // Not `t.sin_cos()`: see `sin_cos` for the C library's hidden cost after faer.
+        let (sin, cos) = sin_cos(t);
         (
             Point2::new(self.a * cos, self.b * sin),
             Vector2::new(-self.a * sin, self.b * cos),
@@ -76,6 +78,11 @@ impl Curve for Ellipse {
     #[inline]
     fn tangent_angle(&self, s: f64) -> f64 {
         self.map.tangent_angle(s)
+    }
+
+    #[inline(always)]
+    fn angle_curvature(&self, s: f64) -> (f64, f64) {
+        self.map.angle_curvature(s)
     }
 
     fn curvature_range(&self) -> (f64, f64) {

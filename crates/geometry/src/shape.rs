@@ -74,6 +74,32 @@ impl Shape {
         matches!(self, Shape::Disk(_)) || (hi - lo) <= 1e-12 * hi.abs().max(lo.abs())
     }
 
+    /// The arc-length shift `P` of a rotational symmetry that this crate builds exactly: the
+    /// rotation by `2 pi P / L` about the centre maps the point at `s` to the point at `s + P`,
+    /// so the curvature repeats with period `P` and `phi(s + P) = phi(s) + 2 pi P / L` (up to
+    /// the tables' rounding). `Some(L / 2)` for an ellipse (the half turn about
+    /// its centre; its table is built from pieces that mirror each other); `None` for a disk
+    /// (every shift is one, there is no smallest) and for a spline, even one through
+    /// symmetric points (its table does not promise the symmetry).
+    ///
+    /// A caller may search `[0, P)` for what repeats with period `P`; the localization
+    /// refines one copy of each symmetric answer and shifts it to the others.
+    ///
+    /// ```
+    /// use rollgrasp_geometry::{Curve, ShapeSpec};
+    /// let e = ShapeSpec::Ellipse { a: 2.0, b: 1.0 }.build()?;
+    /// let p = e.symmetry_shift().expect("an ellipse has the half turn");
+    /// assert!((e.curvature(0.3 + p) - e.curvature(0.3)).abs() < 1e-12);
+    /// # Ok::<(), rollgrasp_geometry::GeometryError>(())
+    /// ```
+    #[must_use]
+    pub fn symmetry_shift(&self) -> Option<f64> {
+        match self {
+            Shape::Ellipse(e) => Some(0.5 * e.perimeter()),
+            Shape::Disk(_) | Shape::ClosedSpline(_) => None,
+        }
+    }
+
     /// True when the curvature is nowhere negative.
     pub fn is_convex(&self) -> bool {
         self.curvature_range().0 >= 0.0
@@ -104,6 +130,11 @@ impl Curve for Shape {
     #[inline]
     fn tangent_angle(&self, s: f64) -> f64 {
         each!(self, c => c.tangent_angle(s))
+    }
+
+    #[inline]
+    fn angle_curvature(&self, s: f64) -> (f64, f64) {
+        each!(self, c => c.angle_curvature(s))
     }
 
     #[inline]

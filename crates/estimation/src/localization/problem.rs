@@ -258,10 +258,10 @@ impl<'a> LocalizationProblem<'a> {
     #[inline(always)]
     fn refresh_with<C: Curve>(&mut self, object: &C, a: f64, b: f64, out: Option<&mut [f64]>) {
         let n = self.d.len();
-        let pa = object.eval(a);
-        let pb = object.eval(b);
-        self.cache_k[0] = pa.curvature;
-        self.cache_k[1] = pb.curvature;
+        let (angle_a, curvature_a) = object.angle_curvature(a);
+        let (angle_b, curvature_b) = object.angle_curvature(b);
+        self.cache_k[0] = curvature_a;
+        self.cache_k[1] = curvature_b;
         let (head, tail) = self.cache_k.split_at_mut(2 + n);
         let ka = &mut head[2..2 + n];
         let kb = &mut tail[..n];
@@ -272,14 +272,14 @@ impl<'a> LocalizationProblem<'a> {
                 // One finger's contacts after the other: consecutive positions are close, so
                 // the curve's piece lookups repeat their path.
                 for i in 0..n {
-                    let qa = object.eval(a - du[i]);
-                    out[i] = qa.angle - pa.angle - d[i];
-                    ka[i] = qa.curvature;
+                    let (angle, curvature) = object.angle_curvature(a - du[i]);
+                    out[i] = angle - angle_a - d[i];
+                    ka[i] = curvature;
                 }
                 for i in 0..n {
-                    let qb = object.eval(b - du_bar[i]);
-                    out[i] -= qb.angle - pb.angle;
-                    kb[i] = qb.curvature;
+                    let (angle, curvature) = object.angle_curvature(b - du_bar[i]);
+                    out[i] -= angle - angle_b;
+                    kb[i] = curvature;
                 }
             }
             None => {

@@ -54,23 +54,51 @@ pub(crate) struct GridScratch {
     column_min: Vec<f64>,
 }
 
-/// Writes `out[j] = phi(a_j + delta) - phi(a_j)` for every node `a_j = j h` by cubic Hermite
-/// interpolation between nodes (slopes `phi' = k`), exact at the nodes and accurate to
-/// `h^4 max|k'''| / 384` between them.
-fn shifted_angles(ext_phi: &[f64], ext_hk: &[f64], m: usize, h: f64, delta: f64, out: &mut [f64]) {
+/// Where `a_j + delta` falls for the nodes `a_j = j h` of a periodic grid of `m` nodes: between
+/// entries `start + j` and `start + j + 1` of the extended node tables, a fraction `tau` of the
+/// way, after `laps` whole turns of the tangent angle. Shared with the fused grid.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct NodeShift {
+    /// First table entry, in `[0, M)`.
+    pub(crate) start: usize,
+    /// Fraction of a cell, in `[0, 1)`.
+    pub(crate) tau: f64,
+    /// `2 pi` times the whole laps of the shift.
+    pub(crate) laps: f64,
+}
+
+/// The [`NodeShift`] of a shift by `delta` on a grid of `m` nodes of spacing `h`.
+pub(crate) fn node_shift(m: usize, h: f64, delta: f64) -> NodeShift {
     let q = delta / h;
     let whole = q.floor();
     let tau = q - whole;
     let whole = whole as i64;
     let m_i = m as i64;
-    let start = whole.rem_euclid(m_i) as usize;
-    let laps = whole.div_euclid(m_i) as f64 * TAU;
+    NodeShift {
+        start: whole.rem_euclid(m_i) as usize,
+        tau,
+        laps: whole.div_euclid(m_i) as f64 * TAU,
+    }
+}
+
+/// The cubic Hermite basis `[h00, h10, h01, h11]` at `tau`.
+pub(crate) fn hermite(tau: f64) -> [f64; 4] {
     let t2 = tau * tau;
     let t3 = t2 * tau;
-    let h00 = 2.0 * t3 - 3.0 * t2 + 1.0;
-    let h10 = t3 - 2.0 * t2 + tau;
-    let h01 = -2.0 * t3 + 3.0 * t2;
-    let h11 = t3 - t2;
+    [
+        2.0 * t3 - 3.0 * t2 + 1.0,
+        t3 - 2.0 * t2 + tau,
+        -2.0 * t3 + 3.0 * t2,
+        t3 - t2,
+    ]
+}
+
+/// Writes `out[j] = phi(a_j + delta) - phi(a_j)` for every node `a_j = j h` by cubic Hermite
+/// interpolation between nodes (slopes `phi' = k`), exact at the nodes and accurate to
+/// `h^4 max|k'''| / 384` between them.
+fn shifted_angles(ext_phi: &[f64], ext_hk: &[f64], m: usize, h: f64, delta: f64, out: &mut [f64]) {
+    let NodeShift { start, tau, laps } = node_shift(m, h, delta);
+    let [h00, h10, h01, h11] = hermite(tau);
     let p0 = &ext_phi[start..start + m];
     let p1 = &ext_phi[start + 1..start + 1 + m];
     let k0 = &ext_hk[start..start + m];
@@ -84,10 +112,7 @@ fn shifted_angles(ext_phi: &[f64], ext_hk: &[f64], m: usize, h: f64, delta: f64,
 /// The largest `|k(a_j + delta) - k(a_j)|` over the nodes, `k` interpolated linearly between
 /// nodes (`ext_hk` holds `h k`, so the result is divided by `h`).
 fn curvature_change(ext_hk: &[f64], m: usize, h: f64, delta: f64) -> f64 {
-    let q = delta / h;
-    let whole = q.floor();
-    let tau = q - whole;
-    let start = (whole as i64).rem_euclid(m as i64) as usize;
+    let NodeShift { start, tau, .. } = node_shift(m, h, delta);
     let k0 = &ext_hk[start..start + m];
     let k1 = &ext_hk[start + 1..start + 1 + m];
     let base = &ext_hk[..m];

@@ -11,7 +11,7 @@ use std::f64::consts::TAU;
 
 use rollgrasp_geometry::Curve;
 
-use super::super::grid::{cell_margins, cost_product};
+use super::super::grid::{NodeShift, cell_margins, cost_product, hermite, node_shift};
 use super::FusedProblem;
 
 /// Buffers of the fused grid, kept between searches of the same size.
@@ -52,18 +52,6 @@ pub(crate) struct FusedGrid {
 /// Added to every margin: the grid values are interpolated, exact at the nodes and good to
 /// `O(h^4)` between them, orders of magnitude below the margins themselves.
 const INTERPOLATION_SLACK: f64 = 1e-6;
-
-/// Cubic Hermite basis at `tau`.
-fn hermite(tau: f64) -> [f64; 4] {
-    let t2 = tau * tau;
-    let t3 = t2 * tau;
-    [
-        2.0 * t3 - 3.0 * t2 + 1.0,
-        t3 - 2.0 * t2 + tau,
-        -2.0 * t3 + 3.0 * t2,
-        t3 - t2,
-    ]
-}
 
 impl FusedGrid {
     /// Fills the tables and equation (12)'s cost for an `m x m` grid; returns the band `b_12`
@@ -357,13 +345,7 @@ struct Tables<'t> {
 /// `a_j = j h`, by cubic Hermite interpolation between nodes (slopes: the tangent for the
 /// point, `k N` for the tangent, `k` for the angle), exact at the nodes.
 fn shifted(t: &Tables<'_>, m: usize, h: f64, delta: f64, mut out: impl FnMut(usize, [f64; 5])) {
-    let q = delta / h;
-    let whole = q.floor();
-    let tau = q - whole;
-    let whole = whole as i64;
-    let m_i = m as i64;
-    let start = whole.rem_euclid(m_i) as usize;
-    let laps = whole.div_euclid(m_i) as f64 * TAU;
+    let NodeShift { start, tau, laps } = node_shift(m, h, delta);
     let [h00, h10, h01, h11] = hermite(tau);
     for j in 0..m {
         let (a, b) = (start + j, start + j + 1);

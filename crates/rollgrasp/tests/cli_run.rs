@@ -18,18 +18,23 @@ fn fixture(name: &str) -> PathBuf {
         .join(name)
 }
 
-/// `rollgrasp run SCENE --out OUT_DIR --format json EXTRA...`.
-fn run_json(scene: &Path, out_dir: &Path, extra: &[&str]) -> Output {
+/// `rollgrasp run SCENE --out OUT_DIR EXTRA...`.
+fn run_scene(scene: &Path, out_dir: &Path, extra: &[&str]) -> Output {
     let mut args = vec![
         "run",
         scene.to_str().expect("utf-8 path"),
         "--out",
         out_dir.to_str().expect("utf-8 path"),
-        "--format",
-        "json",
     ];
     args.extend_from_slice(extra);
     rollgrasp(&args)
+}
+
+/// `rollgrasp run SCENE --out OUT_DIR --format json EXTRA...`.
+fn run_json(scene: &Path, out_dir: &Path, extra: &[&str]) -> Output {
+    let mut args = vec!["--format", "json"];
+    args.extend_from_slice(extra);
+    run_scene(scene, out_dir, &args)
 }
 
 /// The process exited with one of `codes`; the message shows its stderr.
@@ -283,12 +288,7 @@ fn a_failed_grasp_check_exits_3_after_writing_the_report() {
     let scene = dir.path().join("strict.ron");
     std::fs::write(&scene, text).expect("write scene");
     let out_dir = dir.path().join("out");
-    let out = rollgrasp(&[
-        "run",
-        scene.to_str().expect("utf-8"),
-        "--out",
-        out_dir.to_str().expect("utf-8"),
-    ]);
+    let out = run_scene(&scene, &out_dir, &[]);
     assert_exit(&out, &[3]);
     let report = read_report(&out_dir);
     assert_eq!(report["grasp"]["holds"], Value::Bool(false));
@@ -307,12 +307,7 @@ fn bad_scenes_exit_1_naming_the_file() {
     let missing = dir.path().join("missing.ron");
     for scene in [&bad, &missing] {
         let out_dir = dir.path().join("out");
-        let out = rollgrasp(&[
-            "run",
-            scene.to_str().expect("utf-8"),
-            "--out",
-            out_dir.to_str().expect("utf-8"),
-        ]);
+        let out = run_scene(scene, &out_dir, &[]);
         assert_eq!(out.status.code(), Some(1));
         let stderr = String::from_utf8_lossy(&out.stderr);
         let name = scene.file_name().and_then(|n| n.to_str()).expect("name");

@@ -43,10 +43,11 @@
 
 use crate::data::Measurements;
 use crate::error::SimError;
-use crate::kin::{Hand, Rolling, RollingOptions, State};
-use crate::online::{StopOptions, add_offsets, feed};
+use crate::kin::{Hand, Rolling, State};
+use crate::online::{StopOptions, feed};
 use crate::scene::{Noise, Scene, Sensing};
-use crate::sensing::{SensorWarning, sense};
+use crate::sensing::SensorWarning;
+use crate::simulate::{read_sensors, roll_scene};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
@@ -539,28 +540,8 @@ pub fn run_procedure(
     let clock = Instant::now();
     let perimeters = (hand.finger.perimeter(), hand.finger_bar.perimeter());
     let l = hand.object.perimeter();
-    let rolling = Rolling::new(
-        hand.clone(),
-        scene.initial,
-        scene.motion.clone(),
-        RollingOptions::default(),
-    )
-    .map_err(motion_err)?;
-    let times = scene.sensing.sample_times();
-    let mut states = rolling.exact(&times).map_err(motion_err)?;
-    let (mut measurements, mut warnings) = sense(
-        &states,
-        perimeters,
-        &scene.sensing.noise,
-        scene.sensing.seed,
-    );
-    add_offsets(
-        &mut measurements,
-        &rolling,
-        &states,
-        scene.sensing.noise.offset,
-        scene.sensing.seed,
-    );
+    let (rolling, mut states) = roll_scene(scene, hand.clone()).map_err(motion_err)?;
+    let (mut measurements, mut warnings) = read_sensors(scene, &rolling, &states);
     let loc_err = |error| ProcedureError::Localization {
         origin: origin.to_string(),
         error,

@@ -2,11 +2,12 @@
 
 use crate::data::{Measurements, Truth};
 use crate::error::SimError;
-use crate::kin::{Rolling, RollingOptions};
+use crate::kin::{Hand, Rolling, RollingOptions, State};
 use crate::online::add_offsets;
 use crate::scene::Scene;
 use crate::sensing::{SensorWarning, sense, truth};
 use rollgrasp_geometry::Curve;
+use rollgrasp_kinematics::KinematicsError;
 use std::path::{Path, PathBuf};
 
 /// The result of [`simulate`]: what the sensors read, what really happened, and warnings for
@@ -38,34 +39,13 @@ pub fn simulate(scene: &Scene) -> Result<SimulationOutput, SimError> {
 /// scene's name.
 pub fn simulate_named(scene: &Scene, origin: &str) -> Result<SimulationOutput, SimError> {
     let hand = scene.hand(origin)?;
-    let perimeters = (hand.finger.perimeter(), hand.finger_bar.perimeter());
     let object_perimeter = hand.object.perimeter();
-    let times = scene.sensing.sample_times();
     let motion_error = |error| SimError::Motion {
         origin: origin.to_string(),
         error,
     };
-    let rolling = Rolling::new(
-        hand,
-        scene.initial,
-        scene.motion.clone(),
-        RollingOptions::default(),
-    )
-    .map_err(motion_error)?;
-    let states = rolling.exact(&times).map_err(motion_error)?;
-    let (mut measurements, warnings) = sense(
-        &states,
-        perimeters,
-        &scene.sensing.noise,
-        scene.sensing.seed,
-    );
-    add_offsets(
-        &mut measurements,
-        &rolling,
-        &states,
-        scene.sensing.noise.offset,
-        scene.sensing.seed,
-    );
+    let (rolling, states) = roll_scene(scene, hand).map_err(motion_error)?;
+    let (measurements, warnings) = read_sensors(scene, &rolling, &states);
     Ok(SimulationOutput {
         measurements,
         truth: truth(&states, object_perimeter),
@@ -89,4 +69,42 @@ impl SimulationOutput {
         ])?;
         Ok((measurements, truth))
     }
+}
+
+/// The scene's motion of `hand` (exact configurations of equation 10) and its states at the
+/// scene's sample times; shared by `simulate`, the whole procedure and the study.
+pub(crate) fn roll_scene(
+    scene: &Scene,
+    hand: Hand,
+) -> Result<(Rolling, Vec<State>), KinematicsError> {
+    let rolling = Rolling::new(
+        hand,
+        scene.initial,
+        scene.motion.clone(),
+        RollingOptions::default(),
+    )?;
+    let states = rolling.exact(&scene.sensing.sample_times())?;
+    Ok((rolling, states))
+}
+
+/// What the scene's sensors read at `states`, with its noise and seed: the tactile readings
+/// and rotations, then each sample's finger offset; and the readings that moved too far to be
+/// unwrapped. Shared by `simulate` and the whole procedure, so both read the same data.
+pub(crate) fn read_sensors(
+    scene: &Scene,
+    rolling: &Rolling,
+    states: &[State],
+) -> (Measurements, Vec<SensorWarning>) {
+    let hand = rolling.hand();
+    let perimeters = (hand.finger.perimeter(), hand.finger_bar.perimeter());
+    let (mut measurements, warnings) =
+        sense(states, perimeters, &scene.sensing.noise, scene.sensing.seed);
+    add_offsets(
+        &mut measurements,
+        rolling,
+        states,
+        scene.sensing.noise.offset,
+        scene.sensing.seed,
+    );
+    (measurements, warnings)
 }

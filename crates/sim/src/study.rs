@@ -49,12 +49,13 @@
 //!   variances the estimator reports from the Jacobian and the noise model (which, for the
 //!   generalized least-squares estimate, is the bound `(J^T S^-1 J)^-1`).
 
-use crate::kin::{Hand, Initial, Rolling, RollingOptions, State};
+use crate::kin::{Hand, Initial, Rolling, State};
 use crate::procedure::{
     ProcedureError, ProcedureOptions, equivalents, kind_name, run_procedure, symmetry_order,
 };
 use crate::scene::{Noise, Scene, Sensing};
 use crate::sensing::sense;
+use crate::simulate::roll_scene;
 use crate::{SimError, add_offsets};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -806,16 +807,7 @@ struct Simulated {
 /// every other setting valid, so the scene's own checks ([`Scene::hand`]) are not repeated.
 fn simulate_states(scene: &Scene, hand: Option<Hand>) -> Result<Simulated, String> {
     let hand = hand.ok_or_else(|| "InvalidShape".to_string())?;
-    let rolling = Rolling::new(
-        hand,
-        scene.initial,
-        scene.motion.clone(),
-        RollingOptions::default(),
-    )
-    .map_err(|e| kinematics_reason(&e))?;
-    let states = rolling
-        .exact(&scene.sensing.sample_times())
-        .map_err(|e| kinematics_reason(&e))?;
+    let (rolling, states) = roll_scene(scene, hand).map_err(|e| kinematics_reason(&e))?;
     Ok(Simulated { rolling, states })
 }
 

@@ -85,6 +85,17 @@
 //! the candidates that may be as good as the best are then polished with
 //! [`LocalizeOptions::solver`].
 //!
+//! **Symmetric objects.** When the object has a rotational symmetry that the geometry builds
+//! exactly ([`Shape::symmetry_shift`]: an ellipse's half turn, `P = L / 2`), every answer has
+//! copies shifted by `P` in either coordinate with the same residuals (equation (11) sees only
+//! differences of tangent angle along each contact's path, which the rotation keeps), and so
+//! does the whole landscape: a grid minimum next to a shifted copy of a refined grid minimum
+//! is not refined again, each refined answer is shifted to its copies (cost evaluated there),
+//! and the fine window below is searched around one copy of each answer. The same minima are
+//! reported, at about a quarter of the refinements (on the ellipse of `tests/fused.rs`, 27
+//! runs instead of 92; `tests/localization_symmetry.rs` checks the answers against random
+//! starts, which refine every copy on their own).
+//!
 //! On the Figure 6 scene (18 equations) the whole search takes about 160 us of CPU time on
 //! the shared 2-core development machine (`benches/localization.rs`), against 2 ms for 20
 //! random starts; most of the rest of a refinement is the curve evaluations (38 per residual
@@ -700,9 +711,14 @@ impl Localizer {
             .grid_size
             .unwrap_or_else(|| grid_side(l, spread, self.options.grid_resolution));
         let h = l / m as f64;
+        // On an object with a rotational symmetry every answer has copies, shifted by the
+        // symmetry in either coordinate, with the same residuals: one of each is refined and
+        // the others are its shifts.
+        let period = problem.object().symmetry_shift().unwrap_or(l);
         let GridSearch { minima, band } =
             grid_search(problem, m, Some(self.options.refine), &mut self.grid);
         let mut best = f64::INFINITY;
+        let mut refined = Vec::new();
         for (rank, gm) in minima.iter().enumerate() {
             let in_band = gm.cost.sqrt() <= best.sqrt() + band;
             if rank >= self.options.refine && !in_band {
@@ -722,13 +738,30 @@ impl Localizer {
                 periodic_distance(p.s0, gm.s0, l) < 1.5 * h
                     && periodic_distance(p.s0_bar, gm.s0_bar, l) < 1.5 * h
             });
-            if near {
+            // On a symmetric object, one next to a shifted copy of a refined grid minimum is
+            // that minimum's copy (the same node shifted when `P` is a whole number of cells),
+            // whose refinement is the refined answer's copy.
+            let copy = period < l
+                && refined.iter().any(|&(a, b): &(f64, f64)| {
+                    let da = periodic_distance(a, gm.s0, period);
+                    let db = periodic_distance(b, gm.s0_bar, period);
+                    da < 1.5 * h
+                        && db < 1.5 * h
+                        && (periodic_distance(a, gm.s0, l) > da
+                            || periodic_distance(b, gm.s0_bar, l) > db)
+                });
+            if near || copy {
                 continue;
             }
             let screening = self.options.screening;
             let (p, r) = self.refine(screening, problem, (gm.s0, gm.s0_bar))?;
             best = best.min(p.cost);
             found.push((p, r));
+            refined.push((gm.s0, gm.s0_bar));
+        }
+        for k in 0..found.len() {
+            let (p, r) = found[k];
+            push_symmetric_copies(problem, &p, r, found);
         }
         Ok(m)
     }
@@ -757,8 +790,19 @@ impl Localizer {
             .filter(|p| p.cost <= limit)
             .collect();
         let step = h / NARROW_SUBDIVISION as f64;
+        // The window around a symmetric copy of a centre is the same landscape, shifted: one
+        // window per orbit, and the copies of what it finds.
+        let period = problem.object().symmetry_shift().unwrap_or(l);
+        let mut searched: Vec<Placement> = Vec::new();
         let mut added = false;
         for c in centers {
+            if searched.iter().any(|q| {
+                periodic_distance(q.s0, c.s0, period) <= SAME_MINIMUM * l
+                    && periodic_distance(q.s0_bar, c.s0_bar, period) <= SAME_MINIMUM * l
+            }) {
+                continue;
+            }
+            searched.push(c);
             let starts = window_minima(problem, &c, step, NARROW_HALF_WIDTH * NARROW_SUBDIVISION);
             for start in starts {
                 let known = found.iter().any(|(q, _)| {
@@ -770,7 +814,16 @@ impl Localizer {
                 }
                 let solver = self.options.solver;
                 let (p, r) = self.refine(solver, problem, start)?;
+                // An answer better than any found at its place (a new place, or a closer
+                // approach to a known one) brings its copies, so that they are as good.
+                let best_here = found
+                    .iter()
+                    .filter(|(q, _)| same_place(&p, q, l))
+                    .all(|(q, _)| p.cost < q.cost);
                 found.push((p, r));
+                if best_here {
+                    push_symmetric_copies(problem, &p, r, found);
+                }
                 added = true;
             }
         }
@@ -1114,6 +1167,35 @@ pub fn localize(
 fn same_place(p: &Placement, q: &Placement, l: f64) -> bool {
     periodic_distance(p.s0, q.s0, l) <= SAME_MINIMUM * l
         && periodic_distance(p.s0_bar, q.s0_bar, l) <= SAME_MINIMUM * l
+}
+
+/// On an object with a rotational symmetry of shift `P` ([`Shape::symmetry_shift`]), the
+/// other placements with the residuals of `p`: `p` shifted by `P` in either coordinate or
+/// both (equation (11) only sees differences of tangent angle along each finger's contact,
+/// which the symmetry keeps), each with its cost evaluated there and the report of the run
+/// that found `p`. Nothing on other objects.
+fn push_symmetric_copies(
+    problem: &LocalizationProblem<'_>,
+    p: &Placement,
+    report: Report,
+    found: &mut Vec<(Placement, Report)>,
+) {
+    let Some(shift) = problem.object().symmetry_shift() else {
+        return;
+    };
+    let l = problem.perimeter();
+    let copies = (l / shift).round() as usize;
+    for i in 0..copies {
+        for j in 0..copies {
+            if i == 0 && j == 0 {
+                continue;
+            }
+            let s0 = wrap(p.s0 + i as f64 * shift, l);
+            let s0_bar = wrap(p.s0_bar + j as f64 * shift, l);
+            let cost = problem.cost(s0, s0_bar);
+            found.push((Placement { s0, s0_bar, cost }, report));
+        }
+    }
 }
 
 /// The interior local minima of the exact cost on the `(2 k + 1)^2` window of spacing `step`

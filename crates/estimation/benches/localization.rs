@@ -1,75 +1,39 @@
 //! Criterion benchmarks of finger localization on the Figure 6 problem (18 equations): the
 //! residuals and Jacobian, Levenberg-Marquardt from a guess near the truth (this solver and the
 //! `levenberg-marquardt` crate, a MINPACK port, on the same problem, with the same answer), and
-//! the strategies end to end.
+//! the strategies end to end; and `Global` on the ellipse of `tests/fused.rs` (16 equations,
+//! four equally good answers), whose evaluations call sine and cosine.
 //!
 //! Run with `cargo bench -p rollgrasp-estimation --bench localization`. On a shared machine
 //! wall-clock times include the time other processes hold the core; with
 //! `ROLLGRASP_BENCH_CPU=1` criterion measures this thread's CPU time instead (from
 //! `/proc/thread-self/schedstat`, Linux only, accurate to a scheduler tick per sample).
 
+mod common;
 #[path = "../tests/lm_common/mod.rs"]
 mod lm_common;
-#[path = "../tests/localization_common/mod.rs"]
-mod localization_common;
 
 use std::hint::black_box;
 
 use criterion::Criterion;
-use criterion::measurement::{Measurement, ValueFormatter, WallTime};
+use criterion::measurement::Measurement;
 use lm_common::Minpack;
 use rollgrasp_estimation::{
     LeastSquaresProblem, LevenbergMarquardt, LocalizationProblem, LocalizeOptions, Localizer,
     Strategy, Workspace, localize,
 };
 
-/// This thread's CPU time in nanoseconds, as a criterion measurement.
-struct ThreadCpuTime;
-
-fn thread_cpu_ns() -> u64 {
-    std::fs::read_to_string("/proc/thread-self/schedstat")
-        .ok()
-        .and_then(|t| t.split_whitespace().next().and_then(|v| v.parse().ok()))
-        .unwrap_or(0)
-}
-
-static WALL: WallTime = WallTime;
-
-impl Measurement for ThreadCpuTime {
-    type Intermediate = u64;
-    type Value = std::time::Duration;
-
-    fn start(&self) -> u64 {
-        thread_cpu_ns()
-    }
-    fn end(&self, start: u64) -> std::time::Duration {
-        std::time::Duration::from_nanos(thread_cpu_ns().saturating_sub(start))
-    }
-    fn add(&self, a: &std::time::Duration, b: &std::time::Duration) -> std::time::Duration {
-        *a + *b
-    }
-    fn zero(&self) -> std::time::Duration {
-        std::time::Duration::ZERO
-    }
-    fn to_f64(&self, value: &std::time::Duration) -> f64 {
-        value.as_nanos() as f64
-    }
-    fn formatter(&self) -> &dyn ValueFormatter {
-        WALL.formatter()
-    }
-}
-
 fn benches<M: Measurement>(c: &mut Criterion<M>) {
-    let scene = localization_common::figure6();
-    let samples = localization_common::samples(&scene).expect("figure 6 is valid");
+    let scene = common::figure6("figure6", 0.0);
+    let samples = &scene.samples;
     let mut problem =
-        LocalizationProblem::new(&scene.object, &scene.finger, &scene.finger_bar, &samples)
+        LocalizationProblem::new(&scene.object, &scene.finger, &scene.finger_bar, samples)
             .expect("problem");
-    let truth = [scene.s0, scene.s0_bar];
-    let near = [scene.s0 + 0.1, scene.s0_bar - 0.1];
+    let truth = [scene.truth.0, scene.truth.1];
+    let near = [truth[0] + 0.1, truth[1] - 0.1];
 
     let mut g = c.benchmark_group("localization/figure6");
-    if std::env::var_os("ROLLGRASP_BENCH_CPU").is_some() {
+    if common::cpu_clock() {
         // Equal, long samples: the CPU clock only advances at scheduler ticks.
         g.sampling_mode(criterion::SamplingMode::Flat);
     }
@@ -138,7 +102,7 @@ fn benches<M: Measurement>(c: &mut Criterion<M>) {
                     &scene.object,
                     &scene.finger,
                     &scene.finger_bar,
-                    black_box(&samples),
+                    black_box(samples),
                     &Strategy::Global,
                     &LocalizeOptions::default(),
                 )
@@ -148,18 +112,51 @@ fn benches<M: Measurement>(c: &mut Criterion<M>) {
         })
     });
     g.finish();
+
+    // The ellipse: the same search, on an object whose evaluations need sine and cosine, and
+    // whose half-turn symmetry gives every answer three copies.
+    let ellipse = common::ellipse();
+    let mut problem = LocalizationProblem::new(
+        &ellipse.object,
+        &ellipse.finger,
+        &ellipse.finger_bar,
+        &ellipse.samples,
+    )
+    .expect("problem");
+    let found = localizer
+        .solve(&mut problem, &Strategy::Global)
+        .expect("localizes");
+    assert_eq!(found.equivalent, 4, "{:?}", found.solutions);
+    let mut g = c.benchmark_group("localization/ellipse");
+    if common::cpu_clock() {
+        g.sampling_mode(criterion::SamplingMode::Flat);
+    }
+    let truth = [ellipse.truth.0, ellipse.truth.1];
+    let mut r = vec![0.0; problem.num_residuals()];
+    let mut j = faer::Mat::<f64>::zeros(problem.num_residuals(), 2);
+    let mut k = 0u32;
+    g.bench_function("residuals+jacobian", |b| {
+        b.iter(|| {
+            k = k.wrapping_add(1);
+            let x = [truth[0] + 1e-9 * f64::from(k % 1024), truth[1]];
+            problem.residuals(black_box(&x), &mut r);
+            problem.jacobian(&x, j.as_mut());
+            black_box((r[0], j[(0, 0)]))
+        })
+    });
+    g.bench_function("global", |b| {
+        b.iter(|| {
+            black_box(
+                localizer
+                    .solve(&mut problem, &Strategy::Global)
+                    .map(|l| l.s0)
+                    .ok(),
+            )
+        })
+    });
+    g.finish();
 }
 
 fn main() {
-    if std::env::var_os("ROLLGRASP_BENCH_CPU").is_some() {
-        let mut c = Criterion::default()
-            .with_measurement(ThreadCpuTime)
-            .configure_from_args();
-        benches(&mut c);
-        c.final_summary();
-    } else {
-        let mut c = Criterion::default().configure_from_args();
-        benches(&mut c);
-        c.final_summary();
-    }
+    common::criterion_main_with_cpu_clock!(benches);
 }

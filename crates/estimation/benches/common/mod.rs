@@ -1,0 +1,200 @@
+//! What the localization benchmarks share: the scenes (Figure 6 and the ellipse of
+//! `tests/fused.rs`, made by the exact kinematics, with the finger offsets a hand would
+//! measure) and a criterion measurement of this thread's CPU time.
+#![allow(dead_code)] // each benchmark uses its own part
+
+use std::f64::consts::PI;
+
+use criterion::measurement::{Measurement, ValueFormatter, WallTime};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rollgrasp_estimation::Sample;
+use rollgrasp_geometry::{Curve, FIGURE6_POINTS, Shape, ShapeSpec, wrap};
+use rollgrasp_kinematics::{Hand, Initial, Motion, Profile, Rolling, RollingOptions};
+
+/// One benchmark scene: shapes, samples with offsets, the noise level of the data and the
+/// true contacts at the first sample.
+pub struct Case {
+    pub name: &'static str,
+    pub object: Shape,
+    pub finger: Shape,
+    pub finger_bar: Shape,
+    pub samples: Vec<Sample>,
+    pub sigma: f64,
+    pub truth: (f64, f64),
+}
+
+fn normal(rng: &mut ChaCha8Rng) -> f64 {
+    // Box-Muller: the benchmarks need no distribution crate.
+    let (a, b): (f64, f64) = (rng.random(), rng.random());
+    (-2.0 * (1.0 - a).ln()).sqrt() * (2.0 * PI * b).cos()
+}
+
+/// A scene rolled under constant angular velocities `rates = (omega, omega_bar,
+/// omega_object)`, sampled at `times`, with Gaussian noise of `sigma` on every reading,
+/// rotation after the first sample and offset coordinate.
+#[allow(clippy::too_many_arguments)] // one scene's description
+fn case(
+    name: &'static str,
+    object: ShapeSpec,
+    fingers: (ShapeSpec, ShapeSpec),
+    initial: Initial,
+    rates: (f64, f64, f64),
+    times: Vec<f64>,
+    sigma: f64,
+) -> Case {
+    let hand = Hand {
+        object: object.build().expect("object"),
+        finger: fingers.0.build().expect("finger"),
+        finger_bar: fingers.1.build().expect("finger"),
+    };
+    let motion = Motion::Prescribed {
+        omega: Profile::Constant(rates.0),
+        omega_bar: Profile::Constant(rates.1),
+        omega_object: Profile::Constant(rates.2),
+    };
+    let rolling =
+        Rolling::new(hand.clone(), initial, motion, RollingOptions::default()).expect("scene");
+    let states = rolling.exact(&times).expect("rolls");
+    let (l1, l2) = (hand.finger.perimeter(), hand.finger_bar.perimeter());
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let samples = states
+        .iter()
+        .enumerate()
+        .map(|(k, s)| {
+            let o = rolling.offset(s);
+            let turn = if k == 0 { 0.0 } else { sigma };
+            Sample {
+                t: s.t,
+                u: wrap(s.u + sigma * normal(&mut rng), l1),
+                u_bar: wrap(s.u_bar + sigma * normal(&mut rng), l2),
+                theta: s.theta - states[0].theta + turn * normal(&mut rng),
+                theta_bar: s.theta_bar - states[0].theta_bar + turn * normal(&mut rng),
+                offset: Some((
+                    o.x + sigma * normal(&mut rng),
+                    o.y + sigma * normal(&mut rng),
+                )),
+            }
+        })
+        .collect();
+    Case {
+        name,
+        object: hand.object,
+        finger: hand.finger,
+        finger_bar: hand.finger_bar,
+        samples,
+        sigma,
+        truth: (initial.s, initial.s_bar),
+    }
+}
+
+/// The Figure 6 scene of the paper (section 5): the spline object, two disk fingers of radius
+/// 0.4, 19 samples 1/6 s apart (18 equations), with noise `sigma`.
+pub fn figure6(name: &'static str, sigma: f64) -> Case {
+    case(
+        name,
+        ShapeSpec::ClosedSpline {
+            points: FIGURE6_POINTS.to_vec(),
+        },
+        (
+            ShapeSpec::Disk { radius: 0.4 },
+            ShapeSpec::Disk { radius: 0.4 },
+        ),
+        Initial {
+            s: 2.44,
+            s_bar: 6.41,
+            u: 0.0,
+            u_bar: 0.0,
+            theta_object: 0.0,
+        },
+        (PI / 4.0, 1.5 * PI, -0.4),
+        (0..=18).map(|k| k as f64 / 6.0).collect(),
+        sigma,
+    )
+}
+
+/// The ellipse of `tests/fused.rs` (semi-axes 2 and 1.2, a disk and an elliptic finger): 17
+/// exact samples 1/8 s apart. Equation (12) alone has four equally good answers.
+pub fn ellipse() -> Case {
+    case(
+        "ellipse",
+        ShapeSpec::Ellipse { a: 2.0, b: 1.2 },
+        (
+            ShapeSpec::Disk { radius: 0.4 },
+            ShapeSpec::Ellipse { a: 0.5, b: 0.35 },
+        ),
+        Initial {
+            s: 1.0,
+            s_bar: 6.0,
+            u: 0.0,
+            u_bar: 0.3,
+            theta_object: 0.3,
+        },
+        (0.6, 1.1, -0.3),
+        (0..=16).map(|k| k as f64 * 0.125).collect(),
+        0.0,
+    )
+}
+
+/// This thread's CPU time in nanoseconds (`/proc/thread-self/schedstat`, Linux only; 0
+/// elsewhere).
+pub fn thread_cpu_ns() -> u64 {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|t| t.split_whitespace().next().and_then(|v| v.parse().ok()))
+        .unwrap_or(0)
+}
+
+/// True when `ROLLGRASP_BENCH_CPU` is set: criterion then measures [`ThreadCpuTime`], for a
+/// machine shared with other work.
+pub fn cpu_clock() -> bool {
+    std::env::var_os("ROLLGRASP_BENCH_CPU").is_some()
+}
+
+/// This thread's CPU time as a criterion measurement (accurate to a scheduler tick per
+/// sample: use flat sampling with long samples).
+pub struct ThreadCpuTime;
+
+static WALL: WallTime = WallTime;
+
+impl Measurement for ThreadCpuTime {
+    type Intermediate = u64;
+    type Value = std::time::Duration;
+
+    fn start(&self) -> u64 {
+        thread_cpu_ns()
+    }
+    fn end(&self, start: u64) -> std::time::Duration {
+        std::time::Duration::from_nanos(thread_cpu_ns().saturating_sub(start))
+    }
+    fn add(&self, a: &std::time::Duration, b: &std::time::Duration) -> std::time::Duration {
+        *a + *b
+    }
+    fn zero(&self) -> std::time::Duration {
+        std::time::Duration::ZERO
+    }
+    fn to_f64(&self, value: &std::time::Duration) -> f64 {
+        value.as_nanos() as f64
+    }
+    fn formatter(&self) -> &dyn ValueFormatter {
+        WALL.formatter()
+    }
+}
+
+/// Runs `benches` under criterion, measuring CPU time when [`cpu_clock`] says so.
+macro_rules! criterion_main_with_cpu_clock {
+    ($benches:ident) => {
+        if common::cpu_clock() {
+            let mut c = criterion::Criterion::default()
+                .with_measurement(common::ThreadCpuTime)
+                .configure_from_args();
+            $benches(&mut c);
+            c.final_summary();
+        } else {
+            let mut c = criterion::Criterion::default().configure_from_args();
+            $benches(&mut c);
+            c.final_summary();
+        }
+    };
+}
+pub(crate) use criterion_main_with_cpu_clock;

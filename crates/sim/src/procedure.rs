@@ -59,7 +59,7 @@ use rollgrasp_control::{
 use rollgrasp_estimation::{
     Localization, LocalizationError, LocalizeOptions, NoiseModel, Placement, Strategy, localize,
 };
-use rollgrasp_geometry::{Curve, FIGURE6_POINTS, Shape, ShapeSpec, periodic_distance, wrap};
+use rollgrasp_geometry::{Curve, FIGURE6_POINTS, ShapeSpec, periodic_distance, wrap};
 use rollgrasp_kinematics::{Initial, KinematicsError, Motion, Profile};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -471,27 +471,9 @@ pub struct Outcome {
     pub timings: Timings,
 }
 
-/// The largest `k <= 12` for which the object has `k`-fold rotational symmetry in curvature,
-/// `k_beta(s + L/k) = k_beta(s)` at 256 points (to `1e-7` of the largest curvature); 1 when
-/// there is none.
-pub fn symmetry_order(object: &Shape) -> usize {
-    let l = object.perimeter();
-    let (lo, hi) = object.curvature_range();
-    let tol = 1e-7 * lo.abs().max(hi.abs()) + 1e-12;
-    let n = 256;
-    let ks: Vec<f64> = (0..n)
-        .map(|i| object.curvature(l * i as f64 / n as f64))
-        .collect();
-    (2..=12usize)
-        .rev()
-        .find(|&k| {
-            (0..n).all(|i| {
-                let s = l * i as f64 / n as f64;
-                (object.curvature(s + l / k as f64) - ks[i]).abs() <= tol
-            })
-        })
-        .unwrap_or(1)
-}
+// The procedure scores against the same symmetry order the online localizer uses to tell
+// its equally good answers apart, so it is that one, not a copy.
+pub use rollgrasp_estimation::symmetry_order;
 
 /// The truth's images under a `k`-fold symmetry, each coordinate independently, in `[0, L)`;
 /// the truth itself first.
@@ -890,6 +872,7 @@ impl ControlSetup<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rollgrasp_geometry::Shape;
 
     fn shape(spec: ShapeSpec) -> Shape {
         spec.build().unwrap_or_else(|e| panic!("{e}"))

@@ -1,6 +1,8 @@
 //! Speed targets of the geometry layer on the Figure 6 spline (issue 2): one `Phi(a, b)` and
 //! one point + tangent + curvature at most 100 ns, building the curve and finding all
-//! antipodal pairs at most 1 ms each; shape queries for the kinematics layer.
+//! antipodal pairs at most 1 ms each; shape queries for the kinematics layer; and the
+//! ellipse's evaluations (a sine and a cosine each), whole and as the localization residuals
+//! ask for them (tangent angle and curvature).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::{Isometry2, Point2};
@@ -36,6 +38,27 @@ fn curve(c: &mut Criterion) {
     });
     c.bench_function("figure6/antipodal_pairs", |b| {
         b.iter(|| black_box(antipodal_pairs(black_box(&spline))))
+    });
+    let ellipse = ShapeSpec::Ellipse { a: 2.0, b: 1.2 }
+        .build()
+        .expect("ellipse is valid");
+    let l = ellipse.perimeter();
+    c.bench_function("ellipse/point_tangent_curvature", |b| {
+        b.iter(|| {
+            k = (k + 1) % 97;
+            let e = ellipse.eval(black_box(l * k as f64 / 97.0));
+            black_box((e.point, e.tangent, e.curvature))
+        })
+    });
+    c.bench_function("ellipse/angle_curvature", |b| {
+        b.iter(|| {
+            k = (k + 1) % 97;
+            // One lap up, as the localization's solver asks.
+            black_box(ellipse.angle_curvature(black_box(l * (1.0 + k as f64 / 97.0))))
+        })
+    });
+    c.bench_function("ellipse/build", |b| {
+        b.iter(|| black_box(ShapeSpec::Ellipse { a: 2.0, b: 1.2 }.build()))
     });
 }
 

@@ -6,7 +6,7 @@
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use rollgrasp_estimation::{LocalizeOptions, NoiseModel, Sample, Strategy, localize};
+use rollgrasp_estimation::{LocalizeOptions, NoiseModel, Strategy, localize};
 use rollgrasp_geometry::{Curve, periodic_distance};
 use rollgrasp_sim::{Scene, StopOptions, sense_until_certain, simulate};
 use std::path::PathBuf;
@@ -103,20 +103,6 @@ fn row(name: &str, noise: &str, tol: f64, scene: &Scene) {
     }
 }
 
-fn samples_of(m: &rollgrasp_sim::Measurements) -> Vec<Sample> {
-    m.samples
-        .iter()
-        .map(|s| Sample {
-            t: s.t,
-            u: s.u,
-            u_bar: s.u_bar,
-            theta: s.theta,
-            theta_bar: s.theta_bar,
-            offset: s.offset,
-        })
-        .collect()
-}
-
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let figure6 = Scene::load(root().join("fixtures/figure6.ron"))?;
     let noisy = Scene::load(root().join("fixtures/figure6_noisy.ron"))?;
@@ -205,7 +191,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         offset_noise: noise.offset,
         ..LocalizeOptions::default()
     };
-    let samples = samples_of(&simulate(&noisy)?.measurements);
+    let samples = simulate(&noisy)?.measurements.estimation_samples();
     let hand = noisy.hand("figure6_noisy")?;
     let timed = |strategy: Strategy| {
         let t0 = Instant::now();

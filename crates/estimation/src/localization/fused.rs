@@ -165,7 +165,7 @@ struct OffsetTerms {
 }
 
 /// The fused least-squares problem in `x = (s0, s0_bar)`: equation (12)'s residuals followed by
-/// the weighted offset residuals, two per sample (see the [module documentation](self)).
+/// the weighted offset residuals, two per sample (see the comment at the top of `localization/fused.rs`).
 #[derive(Debug, Clone)]
 pub struct FusedProblem<'a> {
     base: LocalizationProblem<'a>,
@@ -300,7 +300,7 @@ impl<'a> FusedProblem<'a> {
     }
 
     /// Sets the weight `w` from the noise model's residual variance at `(s0, s0_bar)` (see the
-    /// [module documentation](self)); a no-op for the weight when a noise level is unknown.
+    /// comment at the top of `localization/fused.rs`); a no-op for the weight when a noise level is unknown.
     pub fn reweight(&mut self, s0: f64, s0_bar: f64) {
         let n = self.base.num_equations();
         let sigma12_sq = if self.noise.is_zero() {
@@ -540,8 +540,8 @@ impl LeastSquaresProblem for FusedProblem<'_> {
     }
 }
 
-/// Fused localization (equation 12 plus the measured offsets), global search: see the [module
-/// documentation](self). `offsets[k]` is sample `k`'s offset, finger 2's frame origin in
+/// Fused localization (equation 12 plus the measured offsets), global search (described at the
+/// top of `localization/fused.rs`). `offsets[k]` is sample `k`'s offset, finger 2's frame origin in
 /// finger 1's frame; it replaces any [`Sample::offset`]. The same as [`localize`](super::localize)
 /// with [`Strategy::Fused`] on samples that carry these offsets, with
 /// [`LocalizeOptions::offset_noise`] set to `fused.offset_noise`.
@@ -661,7 +661,7 @@ impl Localizer {
         Ok(self.finish_fused(&mut problem, found, Vec::new(), None))
     }
 
-    /// [`Strategy::Fused`]: the pruned global search of the [module documentation](self).
+    /// [`Strategy::Fused`]: the pruned global search described at the top of `localization/fused.rs`.
     pub(super) fn fused_global(
         &mut self,
         problem: &mut FusedProblem<'_>,

@@ -92,7 +92,7 @@ pub(super) use grid::FusedGrid;
 use super::{
     COST_FLOOR_PER_EQUATION, ILL_CONDITIONED, INDISTINGUISHABLE_VARIANCES, Localizable,
     Localization, LocalizationError, LocalizationProblem, LocalizationWarning, LocalizeOptions,
-    Localizer, NoiseModel, Placement, SAME_MINIMUM, Sample, Strategy, curvature_spread,
+    Localizer, NoiseModel, Placement, Sample, Strategy, curvature_spread,
 };
 use crate::lm::{LeastSquaresProblem, LevenbergMarquardt, Report};
 
@@ -773,52 +773,17 @@ impl Localizer {
         grid_size: Option<usize>,
     ) -> Localization {
         let l = problem.base.perimeter();
-        found.sort_by(|a, b| a.0.cost.total_cmp(&b.0.cost));
-        let mut solutions: Vec<Placement> = Vec::with_capacity(found.len());
-        let mut best_report = None;
-        for (p, r) in &found {
-            let seen = solutions.iter().any(|q| {
-                periodic_distance(p.s0, q.s0, l) <= SAME_MINIMUM * l
-                    && periodic_distance(p.s0_bar, q.s0_bar, l) <= SAME_MINIMUM * l
-            });
-            if !seen {
-                if solutions.is_empty() {
-                    best_report = Some(*r);
-                }
-                solutions.push(*p);
-            }
-        }
-        let best = solutions.first().copied().unwrap_or(Placement {
-            s0: f64::NAN,
-            s0_bar: f64::NAN,
-            cost: f64::NAN,
-        });
+        let (solutions, best_report) = super::distinct_solutions(&mut found, l);
+        let best = super::best_of(&solutions);
         let (tolerance, variance) = equivalence(problem, best.cost);
         let equivalent = solutions
             .iter()
             .take_while(|p| p.cost <= best.cost + tolerance)
             .count()
             .max(1);
-        if equivalent > 1 {
-            warnings.push(LocalizationWarning::Indistinguishable { count: equivalent });
-        }
-        if let Some(r) = best_report {
-            if !r.termination.is_converged() {
-                warnings.push(LocalizationWarning::NotConverged {
-                    reason: r.termination.to_string(),
-                });
-            }
-        }
+        super::solution_warnings(equivalent, best_report.as_ref(), &mut warnings);
         let covariance = uncertainty(problem, &best, variance, &mut warnings);
-        let std = covariance.map(|c| (c[0][0].sqrt(), c[1][1].sqrt()));
-        if let Some((a, b)) = std {
-            if a.max(b) > super::LARGE_UNCERTAINTY * l {
-                warnings.push(LocalizationWarning::LargeUncertainty {
-                    std: a.max(b),
-                    perimeter: l,
-                });
-            }
-        }
+        let std = super::standard_deviations(covariance, l, &mut warnings);
         Localization {
             s0: best.s0,
             s0_bar: best.s0_bar,

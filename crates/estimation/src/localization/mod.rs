@@ -957,26 +957,8 @@ impl Localizer {
         grid_size: Option<usize>,
     ) -> Result<Localization, LocalizationError> {
         let l = problem.perimeter();
-        found.sort_by(|a, b| a.0.cost.total_cmp(&b.0.cost));
-        let mut solutions: Vec<Placement> = Vec::with_capacity(found.len());
-        let mut best_report = None;
-        for (p, r) in &found {
-            let seen = solutions.iter().any(|q| same_place(p, q, l));
-            if !seen {
-                if solutions.is_empty() {
-                    best_report = Some(*r);
-                }
-                solutions.push(*p);
-            }
-        }
-        // `found` is never empty: every strategy refines at least once (the grid has at least
-        // one local minimum, its global minimum, and `refine`/the band admit it).
-        let nan = Placement {
-            s0: f64::NAN,
-            s0_bar: f64::NAN,
-            cost: f64::NAN,
-        };
-        let mut best = solutions.first().copied().unwrap_or(nan);
+        let (mut solutions, best_report) = distinct_solutions(&mut found, l);
+        let mut best = best_of(&solutions);
 
         let (tolerance, residual_variance) = self.equivalence_tolerance(problem, &best);
         let equivalent = solutions
@@ -994,29 +976,12 @@ impl Localizer {
                 }
             }
             solutions.sort_by(|a, b| a.cost.total_cmp(&b.cost));
-            best = solutions.first().copied().unwrap_or(nan);
+            best = best_of(&solutions);
         }
-        if equivalent > 1 {
-            warnings.push(LocalizationWarning::Indistinguishable { count: equivalent });
-        }
-        if let Some(r) = best_report {
-            if !r.termination.is_converged() {
-                warnings.push(LocalizationWarning::NotConverged {
-                    reason: r.termination.to_string(),
-                });
-            }
-        }
+        solution_warnings(equivalent, best_report.as_ref(), &mut warnings);
 
         let covariance = self.uncertainty(problem, &best, residual_variance, &mut warnings);
-        let std = covariance.map(|c| (c[0][0].sqrt(), c[1][1].sqrt()));
-        if let Some((a, b)) = std {
-            if a.max(b) > LARGE_UNCERTAINTY * l {
-                warnings.push(LocalizationWarning::LargeUncertainty {
-                    std: a.max(b),
-                    perimeter: l,
-                });
-            }
-        }
+        let std = standard_deviations(covariance, l, &mut warnings);
         observability_warnings(problem, &best, &mut warnings);
 
         Ok(Localization {
@@ -1164,6 +1129,75 @@ pub fn localize(
 }
 
 /// Two placements are the same minimum found twice.
+/// Sorts `found` by cost and keeps one placement per distinct minimum (mod `l`), cheapest
+/// first, with the report of the run that found the best; shared by every strategy.
+fn distinct_solutions(
+    found: &mut [(Placement, Report)],
+    l: f64,
+) -> (Vec<Placement>, Option<Report>) {
+    found.sort_by(|a, b| a.0.cost.total_cmp(&b.0.cost));
+    let mut solutions: Vec<Placement> = Vec::with_capacity(found.len());
+    let mut best_report = None;
+    for (p, r) in found.iter() {
+        if !solutions.iter().any(|q| same_place(p, q, l)) {
+            if solutions.is_empty() {
+                best_report = Some(*r);
+            }
+            solutions.push(*p);
+        }
+    }
+    (solutions, best_report)
+}
+
+/// The cheapest of `solutions`. They are never empty (every strategy refines at least once:
+/// the grid has at least its global minimum, and the band admits it), but a NaN placement
+/// rather than a panic keeps that an invariant of the strategies, not of this function.
+fn best_of(solutions: &[Placement]) -> Placement {
+    solutions.first().copied().unwrap_or(Placement {
+        s0: f64::NAN,
+        s0_bar: f64::NAN,
+        cost: f64::NAN,
+    })
+}
+
+/// The warnings about the answer itself: several equally good ones, or a best one whose
+/// solver run did not converge.
+fn solution_warnings(
+    equivalent: usize,
+    best_report: Option<&Report>,
+    warnings: &mut Vec<LocalizationWarning>,
+) {
+    if equivalent > 1 {
+        warnings.push(LocalizationWarning::Indistinguishable { count: equivalent });
+    }
+    if let Some(r) = best_report {
+        if !r.termination.is_converged() {
+            warnings.push(LocalizationWarning::NotConverged {
+                reason: r.termination.to_string(),
+            });
+        }
+    }
+}
+
+/// The 1-sigma uncertainties from a covariance, with a warning when either exceeds
+/// [`LARGE_UNCERTAINTY`] of the perimeter `l`.
+fn standard_deviations(
+    covariance: Option<[[f64; 2]; 2]>,
+    l: f64,
+    warnings: &mut Vec<LocalizationWarning>,
+) -> Option<(f64, f64)> {
+    let std = covariance.map(|c| (c[0][0].sqrt(), c[1][1].sqrt()));
+    if let Some((a, b)) = std {
+        if a.max(b) > LARGE_UNCERTAINTY * l {
+            warnings.push(LocalizationWarning::LargeUncertainty {
+                std: a.max(b),
+                perimeter: l,
+            });
+        }
+    }
+    std
+}
+
 fn same_place(p: &Placement, q: &Placement, l: f64) -> bool {
     periodic_distance(p.s0, q.s0, l) <= SAME_MINIMUM * l
         && periodic_distance(p.s0_bar, q.s0_bar, l) <= SAME_MINIMUM * l

@@ -74,13 +74,20 @@ impl Shape {
         matches!(self, Shape::Disk(_)) || (hi - lo) <= 1e-12 * hi.abs().max(lo.abs())
     }
 
-    /// The arc-length shift `P` of a rotational symmetry that this crate builds exactly: the
-    /// rotation by `2 pi P / L` about the centre maps the point at `s` to the point at `s + P`,
-    /// so the curvature repeats with period `P` and `phi(s + P) = phi(s) + 2 pi P / L` (up to
-    /// the tables' rounding). `Some(L / 2)` for an ellipse (the half turn about
-    /// its centre; its table is built from pieces that mirror each other); `None` for a disk
-    /// (every shift is one, there is no smallest) and for a spline, even one through
-    /// symmetric points (its table does not promise the symmetry).
+    /// The arc-length shift `P` of a rotational symmetry of the curve that its table
+    /// reproduces to its rounding (about `1e-12` rad in angle, plus the curvature times a few
+    /// ulps of `L` for positions near `L`): the rotation by `2 pi P / L` about
+    /// the centre maps the point at `s` to the point at `s + P`, so the curvature repeats with
+    /// period `P` and `phi(s + P) = phi(s) + 2 pi P / L`. It is a symmetry, not necessarily
+    /// the smallest one.
+    ///
+    /// `Some(L / 2)` for an ellipse: the half turn about its centre, which its table
+    /// reproduces because it is built from pieces that mirror each other; also when `a == b`,
+    /// where every shift is a symmetry and the half turn is just one of them. `None` for a
+    /// disk, where every shift is a symmetry, so no one shift describes them (callers treat
+    /// constant curvature apart, see [`is_constant_curvature`](Shape::is_constant_curvature)),
+    /// and for a spline, even one through symmetric points (its table does not promise the
+    /// symmetry).
     ///
     /// A caller may search `[0, P)` for what repeats with period `P`; the localization
     /// refines one copy of each symmetric answer and shifts it to the others.
@@ -144,5 +151,75 @@ impl Curve for Shape {
 
     fn curvature_range(&self) -> (f64, f64) {
         each!(self, c => c.curvature_range())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::{PI, TAU};
+
+    /// The half turn that `symmetry_shift` promises holds on the ellipse's table at every
+    /// position, including the first and last ulps of the lap and the shift itself, for round
+    /// and eccentric ellipses in both orientations.
+    #[test]
+    fn ellipse_symmetry_shift_is_the_half_turn_of_the_table() {
+        for (a, b) in [
+            (2.0, 1.0),
+            (1.0, 1.0),
+            (2.0, 1.2),
+            (5.0, 0.5),
+            (0.3, 3.0),
+            (10.0, 0.2),
+        ] {
+            let shape = ShapeSpec::Ellipse { a, b }.build().expect("valid ellipse");
+            let big_l = shape.perimeter();
+            let p = shape
+                .symmetry_shift()
+                .expect("an ellipse has the half turn");
+            assert_eq!(p, 0.5 * big_l);
+            let (kmin, kmax) = shape.curvature_range();
+            assert!(kmin > 0.0);
+            // Positions near `L` (the half lap's start, `s + P`) are only known to a few ulps
+            // of `L`, which the curvature (250 at the ends of the 10 x 0.2 ellipse) turns into
+            // angle: 1e-12 plus that.
+            let angle_tol = 1e-12 + 4.0 * f64::EPSILON * big_l * kmax;
+            let below = |v: f64| f64::from_bits(v.to_bits() - 1);
+            let mut positions: Vec<f64> = (0..=2000).map(|i| big_l * i as f64 / 2000.0).collect();
+            positions.extend([
+                1e-300,
+                1e-15,
+                1e-9 * big_l,
+                below(big_l),
+                big_l - 1e-9 * big_l,
+                below(p),
+                p,
+                -1e-15,
+                -1e-9 * big_l,
+            ]);
+            for s in positions {
+                let here = shape.eval(s);
+                let there = shape.eval(s + p);
+                let turn = there.angle - here.angle - PI;
+                let turn = turn - TAU * (turn / TAU).round();
+                assert!(
+                    turn.abs() < angle_tol,
+                    "({a}, {b}) s = {s:e}: angle off by {turn:e} (allowed {angle_tol:e})"
+                );
+                let dk = there.curvature - here.curvature;
+                assert!(
+                    dk.abs() < 1e-12 * kmax,
+                    "({a}, {b}) s = {s:e}: curvature off by {dk:e} (max {kmax})"
+                );
+                // The centre is the origin, so the half turn is the point's negation.
+                let dp = (there.point.coords + here.point.coords).norm();
+                assert!(
+                    dp < 1e-12 * a.max(b),
+                    "({a}, {b}) s = {s:e}: point off by {dp:e}"
+                );
+                assert_eq!(shape.tangent_angle(s + p), there.angle);
+                assert_eq!(shape.curvature(s + p), there.curvature);
+            }
+        }
     }
 }

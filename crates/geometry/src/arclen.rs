@@ -263,10 +263,11 @@ impl<P: Parametric> ArcLengthMap<P> {
     fn locate(&self, s: f64) -> (usize, f64, f64) {
         // Most queries are in [0, 2 L) (a solver working one lap up, so that its relative
         // step test sees positions of the order of L): no lap count to find (no division, no
-        // floor, which is a library call on baseline x86-64). For those, `floor(s / L)` is 0
-        // or 1 and `s - L` is exact (Sterbenz), so this is the same result, except within an
-        // ulp below `2 L`, where `s / L` may round to 2: the general path then answers the
-        // next lap's start, this one the exact remainder.
+        // floor, which is a library call on baseline x86-64). This is the general path's
+        // result bit for bit (tested): for `s` in `[0, L)` the correctly rounded `s / L` is
+        // below 1 (even for the float just below `L`: its quotient is at least the spacing of
+        // the floats just below 1 away from 1, so it cannot round up to 1), for `s` in `[L, 2 L)` it is in `[1, 2)` by the same argument, and
+        // then `s - 1 * L` is exact (Sterbenz).
         let (r, laps) = if s >= 0.0 && s < 2.0 * self.perimeter {
             if s < self.perimeter {
                 (s, 0.0)
@@ -274,18 +275,31 @@ impl<P: Parametric> ArcLengthMap<P> {
                 (s - self.perimeter, 1.0)
             }
         } else {
-            let mut laps = (s / self.perimeter).floor();
-            let mut r = s - laps * self.perimeter;
-            if r >= self.perimeter {
-                // `s` sat within an ulp below a lap boundary: it is the next lap's start.
-                r -= self.perimeter;
-                laps += 1.0;
-            }
-            if r < 0.0 {
-                r = 0.0;
-            }
-            (r, laps)
+            self.wrap(s)
         };
+        self.locate_in_lap(r, laps)
+    }
+
+    /// `s = laps L + r` with `r` in `[0, L)`, for any `s`: the general path of
+    /// [`locate`](Self::locate).
+    #[inline(always)]
+    fn wrap(&self, s: f64) -> (f64, f64) {
+        let mut laps = (s / self.perimeter).floor();
+        let mut r = s - laps * self.perimeter;
+        if r >= self.perimeter {
+            // `s` sat within an ulp below a lap boundary: it is the next lap's start.
+            r -= self.perimeter;
+            laps += 1.0;
+        }
+        if r < 0.0 {
+            r = 0.0;
+        }
+        (r, laps)
+    }
+
+    /// Piece index and parameter for position `r` in `[0, L)`, passing `laps` through.
+    #[inline(always)]
+    fn locate_in_lap(&self, r: f64, laps: f64) -> (usize, f64, f64) {
         let nb = self.buckets.len();
         let b = ((r * self.buckets_per_length) as usize).min(nb - 1);
         let mut j = self.buckets[b] as usize;
@@ -487,6 +501,149 @@ fn try_piece<P: Parametric>(param: &P, t0: f64, t1: f64, tol: f64) -> Option<(Ra
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::curve::Curve;
+    use crate::{ClosedSpline, Ellipse, FIGURE6_POINTS};
+
+    /// The next float below `v` (finite `v`; `f64::next_down` is newer than the MSRV).
+    fn below(v: f64) -> f64 {
+        if v > 0.0 {
+            f64::from_bits(v.to_bits() - 1)
+        } else if v == 0.0 {
+            -f64::from_bits(1)
+        } else {
+            f64::from_bits(v.to_bits() + 1)
+        }
+    }
+
+    /// The next float above `v` (finite `v`).
+    fn above(v: f64) -> f64 {
+        -below(-v)
+    }
+
+    /// Positions over `[-2 L, 3 L]`: a grid, and the lap boundaries with their neighbouring
+    /// floats (`kL` computed both as a product and as a sum, which may round differently).
+    fn positions(big_l: f64) -> Vec<f64> {
+        let mut out: Vec<f64> = (0..=5000)
+            .map(|i| -2.0 * big_l + 5.0 * big_l * i as f64 / 5000.0)
+            .collect();
+        for k in -2..=3 {
+            let kl = k as f64 * big_l;
+            for base in [
+                kl,
+                big_l * k as f64 + 0.0,
+                (0..k).fold(0.0, |a, _| a + big_l),
+            ] {
+                let mut v = base;
+                for _ in 0..4 {
+                    v = below(v);
+                }
+                for _ in 0..9 {
+                    out.push(v);
+                    v = above(v);
+                }
+            }
+        }
+        out.extend([-0.0, 1e-300, -1e-300, 0.5 * big_l, 1.5 * big_l]);
+        out
+    }
+
+    /// The fast path of `locate` for `[0, 2 L)` gives what the general wrap gives, bit for
+    /// bit, on the lap boundaries and the floats next to them too; the wrap's remainder is in
+    /// `[0, L)` and rebuilds `s`; and the tangent angle is continuous across every lap
+    /// boundary with exactly `2 pi` per lap.
+    fn check_lap_handling<P: Parametric>(name: &str, map: &ArcLengthMap<P>) {
+        let big_l = map.perimeter();
+        let phi0 = map.tangent_angle(0.0);
+        for s in positions(big_l) {
+            let fast = map.locate(s);
+            let (r, laps) = map.wrap(s);
+            let rebuilt = s - (laps * big_l + r);
+            assert!(
+                (0.0..big_l).contains(&r)
+                    && rebuilt.abs() <= 4.0 * f64::EPSILON * s.abs().max(big_l),
+                "{name}: wrap({s:e}) = ({r:e}, {laps})"
+            );
+            let general = map.locate_in_lap(r, laps);
+            assert!(
+                fast.0 == general.0
+                    && fast.1.to_bits() == general.1.to_bits()
+                    && fast.2 == general.2,
+                "{name}: s = {s:e} (L = {big_l:e}): fast {fast:?}, general {general:?}"
+            );
+            if (0.0..2.0 * big_l).contains(&s) {
+                assert_eq!(
+                    fast.2,
+                    if s < big_l { 0.0 } else { 1.0 },
+                    "{name}: s = {s:e}"
+                );
+            }
+        }
+        let kmax = map
+            .curvature_range()
+            .1
+            .abs()
+            .max(map.curvature_range().0.abs());
+        for k in -2..=3 {
+            let kl = k as f64 * big_l;
+            // The curvature times the few ulps of `kL` the neighbours are away.
+            let tol = 1e-12 + 8.0 * f64::EPSILON * kl.abs().max(big_l) * kmax;
+            for v in [below(below(kl)), below(kl), kl, above(kl), above(above(kl))] {
+                let lap = map.tangent_angle(v) - phi0 - k as f64 * TAU;
+                assert!(lap.abs() < tol, "{name}: phi({v:e}) off its lap by {lap:e}");
+            }
+        }
+    }
+
+    #[test]
+    fn lap_handling_of_the_fast_path_matches_the_general_wrap() {
+        for (a, b) in [(2.0, 1.0), (2.0, 1.2), (10.0, 0.2), (0.7, 0.7)] {
+            let e = Ellipse::new(a, b).expect("valid ellipse");
+            check_lap_handling(&format!("ellipse {a} x {b}"), &e.map);
+        }
+        let fig6 = ClosedSpline::new(&FIGURE6_POINTS).expect("valid spline");
+        check_lap_handling("Figure 6 spline", &fig6.map);
+        let square: Vec<(f64, f64)> = vec![(1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0)];
+        let sq = ClosedSpline::new(&square).expect("valid spline");
+        check_lap_handling("four-point spline", &sq.map);
+    }
+
+    /// `angle_curvature` and `tangent_angle` are `eval`'s values bit for bit, on the lap
+    /// boundaries too, for every curve that overrides them and through `Shape`.
+    #[test]
+    fn angle_curvature_is_eval_bit_for_bit() {
+        fn check(name: &str, c: &impl Curve) {
+            for s in positions(c.perimeter()) {
+                let p = c.eval(s);
+                let (phi, k) = c.angle_curvature(s);
+                assert_eq!(phi.to_bits(), p.angle.to_bits(), "{name}: phi at {s:e}");
+                assert_eq!(
+                    k.to_bits(),
+                    p.curvature.to_bits(),
+                    "{name}: curvature at {s:e}"
+                );
+                assert_eq!(
+                    c.tangent_angle(s).to_bits(),
+                    p.angle.to_bits(),
+                    "{name}: {s:e}"
+                );
+                assert_eq!(
+                    c.curvature(s).to_bits(),
+                    p.curvature.to_bits(),
+                    "{name}: {s:e}"
+                );
+            }
+        }
+        for (a, b) in [(2.0, 1.0), (10.0, 0.2), (0.3, 3.0)] {
+            let e = Ellipse::new(a, b).expect("valid ellipse");
+            check(&format!("ellipse {a} x {b}"), &e);
+            check("shape", &crate::Shape::Ellipse(e));
+        }
+        let fig6 = ClosedSpline::new(&FIGURE6_POINTS).expect("valid spline");
+        check("Figure 6 spline", &fig6);
+        check("shape", &crate::Shape::ClosedSpline(fig6));
+        let disk = crate::Disk::new(0.4).expect("valid disk");
+        check("disk", &disk);
+    }
 
     /// The unrolled evaluator is the generic Estrin tree, bit for bit, on both lanes (the
     /// builder pins pieces with `estrin`, queries use the unrolled form).

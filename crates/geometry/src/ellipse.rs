@@ -33,7 +33,7 @@ impl Parametric for EllipseParam {
 /// docs for the method and its error bound).
 #[derive(Debug, Clone)]
 pub struct Ellipse {
-    map: ArcLengthMap<EllipseParam>,
+    pub(crate) map: ArcLengthMap<EllipseParam>,
 }
 
 impl Ellipse {

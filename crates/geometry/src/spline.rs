@@ -38,7 +38,7 @@ impl Parametric for SplineParam {
 #[derive(Debug, Clone)]
 pub struct ClosedSpline {
     points: Vec<Point2<f64>>,
-    map: ArcLengthMap<SplineParam>,
+    pub(crate) map: ArcLengthMap<SplineParam>,
 }
 
 impl ClosedSpline {

@@ -266,8 +266,9 @@ impl<P: Parametric> ArcLengthMap<P> {
         // floor, which is a library call on baseline x86-64). This is the general path's
         // result bit for bit (tested): for `s` in `[0, L)` the correctly rounded `s / L` is
         // below 1 (even for the float just below `L`: its quotient is at least the spacing of
-        // the floats just below 1 away from 1, so it cannot round up to 1), for `s` in `[L, 2 L)` it is in `[1, 2)` by the same argument, and
-        // then `s - 1 * L` is exact (Sterbenz).
+        // the floats just below 1 away from 1, so it cannot round up to 1), for `s` in
+        // `[L, 2 L)` it is in `[1, 2)` by the same argument, and then `s - 1 * L` is exact
+        // (Sterbenz).
         let (r, laps) = if s >= 0.0 && s < 2.0 * self.perimeter {
             if s < self.perimeter {
                 (s, 0.0)

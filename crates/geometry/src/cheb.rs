@@ -208,10 +208,10 @@ pub(crate) fn gauss_legendre(a: f64, b: f64, mut f: impl FnMut(f64) -> f64) -> f
 /// Waite; a second and third part only when cancellation calls for them), so `y` is exact to
 /// well beyond double precision for `|x| < 1e5`, then the fdlibm minimax kernels for `sin` and
 /// `cos` on `[-pi/4, pi/4]` with the tail of `y`, and the quadrant. The error is below one ulp
-/// (the kernels' documented bound), like the C library's: the two agree bit for bit on most
-/// arguments and differ by one ulp on the others (checked in the tests). Larger or non-finite
-/// arguments, which the curves never produce (their parameters stay in one period), go to
-/// `f64::sin_cos`.
+/// (the kernels' documented bound), like the C library's (checked in the tests against values
+/// correctly rounded from 300-bit arithmetic, and against the C library to one ulp on a dense
+/// grid). Larger or non-finite arguments, which the curves never produce (their parameters
+/// stay in one period), go to `f64::sin_cos`.
 #[inline(always)]
 pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
     if x.abs().partial_cmp(&1.0e5) != Some(std::cmp::Ordering::Less) {
@@ -317,7 +317,9 @@ mod tests {
 
     /// The plain-Rust sine and cosine agree with the C library's to one ulp over the
     /// parameter ranges the curves use and beyond, including the arguments next to multiples
-    /// of pi/2 where the reduction cancels; most agree exactly.
+    /// of pi/2 where the reduction cancels. (How often they agree exactly depends on the
+    /// installed C library, so that is not asserted; accuracy is checked against an
+    /// independent reference below.)
     #[test]
     fn sin_cos_matches_the_c_library_to_one_ulp() {
         use std::f64::consts::FRAC_PI_2;
@@ -334,28 +336,121 @@ mod tests {
             args.extend([m * (1.0 + 1e-15), m * (1.0 - 1e-15), m + 1e-9, m - 1e-12]);
         }
         args.extend([0.0, -0.0, 1e-300, 3e-9, -2.5e-8, 9.9e4, -7.7e4]);
-        let mut exact = 0usize;
         for &x in &args {
             let (s, c) = sin_cos(x);
             let (s_ref, c_ref) = x.sin_cos();
             for (got, want) in [(s, s_ref), (c, c_ref)] {
                 // Both are within an ulp of the true value, so within an ulp of each other.
-                let d = ulps(got, want);
                 assert!(
-                    d <= 1,
+                    ulps(got, want) <= 1,
                     "sin_cos({x:e}) = ({s:e}, {c:e}), library ({s_ref:e}, {c_ref:e})"
                 );
-                exact += usize::from(d == 0);
             }
         }
-        assert!(
-            exact * 10 > 2 * args.len() * 9,
-            "only {exact} of {} agree exactly",
-            2 * args.len()
-        );
         // Outside the reduction's range the library answers.
         assert_eq!(sin_cos(3e5), 3e5f64.sin_cos());
-        assert!(sin_cos(f64::NAN).0.is_nan());
+    }
+
+    /// Within one ulp of the correctly rounded sine and cosine (fdlibm's bound), on arguments
+    /// that include the floats nearest to multiples of pi/2 up to 1e5, where the reduction
+    /// needs all three parts of pi/2.
+    #[test]
+    fn sin_cos_is_within_one_ulp_of_a_high_precision_reference() {
+        // (x, sin x, cos x) as bit patterns, x exact, sin and cos correctly rounded from
+        // 300-bit mpmath values (crates/geometry has no high-precision arithmetic of its own).
+        const REFERENCE: [(u64, u64, u64); 50] = [
+            (0x3fb999999999999a, 0x3fb98eaecb8bcb2c, 0x3fefd712f9a817c1), // 0.1
+            (0x3fe0000000000000, 0x3fdeaee8744b05f0, 0x3fec1528065b7d50), // 0.5
+            (0x3fe921fb54442d18, 0x3fe6a09e667f3bcc, 0x3fe6a09e667f3bcd), // 0.7853981633974483
+            (0x3fe921fb54442d15, 0x3fe6a09e667f3bca, 0x3fe6a09e667f3bcf), // 0.785398163397448
+            (0x3fe921fb54442d19, 0x3fe6a09e667f3bcd, 0x3fe6a09e667f3bcc), // 0.7853981633974484
+            (0x3ff0000000000000, 0x3feaed548f090cee, 0x3fe14a280fb5068c), // 1.0
+            (0x3ff921fb54442d18, 0x3ff0000000000000, 0x3c91a62633145c07), // 1.5707963267948966
+            (0x4000000000000000, 0x3fed18f6ead1b446, 0xbfdaa22657537205), // 2.0
+            (0x4002d97c7f3321d2, 0x3fe6a09e667f3bcd, 0xbfe6a09e667f3bcc), // 2.356194490192345
+            (0x400921fb54442d18, 0x3ca1a62633145c07, 0xbff0000000000000), // 3.141592653589793
+            (0x4012d97c7f3321d2, 0xbff0000000000000, 0xbcaa79394c9e8a0a), // 4.71238898038469
+            (0x4015fdbbe9bba775, 0xbfe6a09e667f3bce, 0x3fe6a09e667f3bcb), // 5.497787143782138
+            (0x401921fb54442d18, 0xbcb1a62633145c07, 0x3ff0000000000000), // 6.283185307179586
+            (0x4024000000000000, 0xbfe1689ef5f34f52, 0xbfead9ac890c6b1f), // 10.0
+            (0x4036000000000000, 0xbf8220a29f6eb9f4, 0xbfefffadd8d4acda), // 22.0
+            (0x4059000000000000, 0xbfe03425b78c4db8, 0x3feb981dbf665fdf), // 100.0
+            (0x4076300000000000, 0xbeff9bd0307d1de3, 0xbfefffffffc18e4c), // 355.0
+            (0x408f400000000000, 0x3fea75cc150a206b, 0x3fe1ff026793f1bb), // 1000.0
+            (0x40c81cd6c8b43958, 0xbfe687d5890974a5, 0x3fe6b94c3bbe24b8), // 12345.678
+            (0x40f869f000000000, 0x3feb8727670dd450, 0xbfe050e628324337), // 99999.0
+            (0xbfd3333333333333, 0xbfd2e9cd95baba33, 0x3fee921dd42f09ba), // -0.3
+            (0xc004000000000000, 0xbfe326af0dcfcab1, 0xbfe9a2f7ef858b7d), // -2.5
+            (0xc01c000000000000, 0xbfe50608c26d0a08, 0x3fe81ff79ed92017), // -7.0
+            (0x4040800000000000, 0x3fefff4728416238, 0xbf8b30d6d8f65f78), // 33.0
+            (0x3e45798ee2308c3a, 0x3e45798ee2308c3a, 0x3ff0000000000000), // 1e-08
+            (0x3eff75104d551d69, 0x3eff75104d40d943, 0x3fefffffffc22708), // 3e-05
+            (0xbf547ae147ae147b, 0xbf547ae0ee3396ec, 0x3feffffe5c91d4e2), // -0.00125
+            (0x4012d97c7f3321d2, 0xbff0000000000000, 0xbcaa79394c9e8a0a), // 4.71238898038469
+            (0x401f6a7a2955385e, 0x3ff0000000000000, 0x3cb60fafbfd97309), // 7.853981633974483
+            (0x402f6a7a2955385e, 0x3cc60fafbfd97309, 0xbff0000000000000), // 15.707963267948966
+            (0x4063a28c59d5433b, 0x3cd1b19140c0c0d5, 0x3ff0000000000000), // 157.07963267948966
+            (0x40988b2f704a940a, 0x3d32c3beb21e1e21, 0x3ff0000000000000), // 1570.7963267948967
+            (0x40e7027c7945eac9, 0xbd69a1f4e40f0f03, 0x3ff0000000000000), // 47123.8898038469
+            (0x40f82902b28969ba, 0x3d9c78afb755a5a9, 0x3ff0000000000000), // 98960.1685880785
+            (0x3fdefc7ffc346e10, 0x3fddca33186f4037, 0x3fec52751eaa6dfb), // 0.4841613734185737
+            (0x400980522f9f7238, 0xbfa79394469ec5fe, 0xbfeff74f6b125210), // 3.187656757405673
+            (0x400e312abf041a34, 0xbfe2ea3e4748935a, 0xbfe9cfb0316c3846), // 3.7740073130728664
+            (0x40196ea75475c05a, 0x3fb3266a9f979f6c, 0x3fefe90c2b448434), // 6.358060187994932
+            (0x4010c56209aab576, 0xbfebc6abe1d5ee46, 0xbfdfc7a764f81bbe), // 4.192756796879044
+            (0x4028babc1e73d6e4, 0xbfc9a31c1c97f715, 0x3fef5a00987dbf63), // 12.36471648372703
+            (0x4021cd213bf6659e, 0x3fe003cb83fc44c0, 0xbfebb449a800a4c7), // 8.900644182040931
+            (0x402564d97f98e3e8, 0xbfee957e081eabaf, 0xbfd2d3ec41f53b45), // 10.696971881306993
+            (0x40121b56bcb694ae, 0xbfef732bb37e16ab, 0xbfc7a1cfed1a513c), // 4.526698063510748
+            (0xc01431c5595d75c8, 0x3fee3554820e7c8e, 0x3fd51d5b3c2c5af2), // -5.048604389504767
+            (0xbff12291a6194228, 0xbfec15b823dcc54c, 0x3fdeacd8c310576a), // -1.0709396827916269
+            (0xbffc74c82c0add04, 0xbfef4fe91f1eed5f, 0xbfca65900570d3ad), // -1.7785112114341368
+            (0x40c3ea2827101200, 0xbfeeccc6d6c15d62, 0x3fd15cd8229aa9e1), // 10196.313692101277
+            (0xc0f2e435d7a5e6e1, 0xbfeddd9cf825ce69, 0xbfd6fb5a9b962f17), // -77379.36514845073
+            (0x40b637f70d509b40, 0x3fefcd163b936392, 0xbfbc7f3b73338e06), // 5687.965046918776
+            (0x40ed8826c9a31110, 0xbfe554e0aa913be3, 0x3fe7da5d2719805c), // 60481.21211388905
+        ];
+        for (x, s_bits, c_bits) in REFERENCE {
+            let x = f64::from_bits(x);
+            let (s, c) = sin_cos(x);
+            let (s_ref, c_ref) = (f64::from_bits(s_bits), f64::from_bits(c_bits));
+            assert!(
+                ulps(s, s_ref) <= 1,
+                "sin({x:e}) = {s:e}, reference {s_ref:e}"
+            );
+            assert!(
+                ulps(c, c_ref) <= 1,
+                "cos({x:e}) = {c:e}, reference {c_ref:e}"
+            );
+        }
+    }
+
+    /// Non-finite arguments give NaN for both, the sign of zero survives in the sine, and
+    /// subnormal (and tiny normal) arguments give `sin x = x` and `cos x = 1` exactly, the
+    /// correctly rounded values.
+    #[test]
+    fn sin_cos_special_values() {
+        for x in [f64::NAN, -f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let (s, c) = sin_cos(x);
+            assert!(s.is_nan() && c.is_nan(), "sin_cos({x}) = ({s}, {c})");
+        }
+        for zero in [0.0f64, -0.0] {
+            let (s, c) = sin_cos(zero);
+            assert_eq!(s.to_bits(), zero.to_bits(), "sin({zero:?}) = {s:?}");
+            assert_eq!(c, 1.0);
+        }
+        let tiny = [
+            f64::from_bits(1),
+            f64::from_bits(0x000f_ffff_ffff_ffff),
+            f64::MIN_POSITIVE,
+            1e-300,
+            1e-20,
+        ];
+        for x in tiny.iter().flat_map(|&v| [v, -v]) {
+            let (s, c) = sin_cos(x);
+            assert_eq!(s.to_bits(), x.to_bits(), "sin({x:e}) = {s:e}");
+            assert_eq!(c, 1.0, "cos({x:e}) = {c:e}");
+        }
     }
 
     #[test]

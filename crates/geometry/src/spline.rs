@@ -134,6 +134,13 @@ impl Curve for ClosedSpline {
         self.map.tangent_angle(s)
     }
 
+    /// `eval`'s angle and curvature bit for bit (tested), without the point and the unit
+    /// tangent's division: the localization residuals on a spline (Figure 6) ask for these.
+    #[inline(always)]
+    fn angle_curvature(&self, s: f64) -> (f64, f64) {
+        self.map.angle_curvature(s)
+    }
+
     fn curvature_range(&self) -> (f64, f64) {
         self.map.curvature_range()
     }

@@ -9,7 +9,8 @@
 //!   A test of `rollgrasp-sim` runs the check, so `cargo test` catches a forgotten
 //!   regeneration.
 //! * `cargo xtask proptest [--cases N]` runs the property suite of equation (10)
-//!   (`cargo test -p rollgrasp-kinematics --test eq10`, on the optimized dev profile) with `PROPTEST_CASES=N`.
+//!   (`cargo test -p rollgrasp-kinematics --test eq10`, on the optimized dev profile) with
+//!   `PROPTEST_CASES=N`.
 //!
 //! The library part exists so that tests can call the fixture check directly.
 //!

@@ -1,5 +1,6 @@
 //! The disk, in closed form.
 
+use crate::cheb::sin_cos;
 use crate::curve::{Curve, CurvePoint};
 use crate::error::GeometryError;
 use nalgebra::{Point2, Vector2};
@@ -39,7 +40,8 @@ impl Curve for Disk {
     #[inline]
     fn eval(&self, s: f64) -> CurvePoint {
         let t = s / self.radius;
-        let (sin, cos) = t.sin_cos();
+        // Not `t.sin_cos()`: see `sin_cos` for the C library's hidden cost after faer.
+        let (sin, cos) = sin_cos(t);
         CurvePoint {
             point: Point2::new(self.radius * cos, self.radius * sin),
             tangent: Vector2::new(-sin, cos),

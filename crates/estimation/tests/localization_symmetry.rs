@@ -13,6 +13,50 @@ fn same_cost(a: &Placement, b: &Placement) -> bool {
     (a.cost - b.cost).abs() <= 1e-6 * a.cost.max(b.cost) + 1e-18
 }
 
+/// Each of `a` is at the place (mod `L`, within `place * L`) of one of `b`, at a cost equal
+/// within `cost` relative.
+fn all_matched(a: &[Placement], b: &[Placement], l: f64, place: f64, cost: f64) -> bool {
+    a.iter().all(|p| {
+        b.iter().any(|q| {
+            periodic_distance(q.s0, p.s0, l) <= place * l
+                && periodic_distance(q.s0_bar, p.s0_bar, l) <= place * l
+                && (q.cost - p.cost).abs() <= cost * p.cost.max(q.cost) + 1e-18
+        })
+    })
+}
+
+/// Every minimum that `without` (a search blind to the symmetry, [`Localizer::with_symmetry`])
+/// reports, `with` (the search up to it) reports too. The equally good answers are polished
+/// to full precision: at the same places within 1e-9 L and at the same costs. The worse
+/// minima stop at the screening tolerances (a relative cost change of 1e-6, which in a shallow
+/// direction leaves the position uncertain to about its square root), so they agree to that,
+/// and one of them reached from two grid minima can appear twice.
+fn check_reports_all(with: &Localization, without: &Localization, description: &str) {
+    let l = with.perimeter;
+    let (best, worse) = with.solutions.split_at(with.equivalent);
+    let (best_blind, worse_blind) = without.solutions.split_at(without.equivalent);
+    assert!(
+        all_matched(best_blind, best, l, 1e-9, 1e-6),
+        "{description}: equally good answers {best:?} up to the symmetry, {best_blind:?} \
+         without"
+    );
+    assert!(
+        all_matched(worse_blind, worse, l, 1e-3, 1e-5),
+        "{description}: other minima {worse:?} up to the symmetry, {worse_blind:?} without"
+    );
+}
+
+/// `with` and `without` report the same minima: [`check_reports_all`] both ways.
+fn check_same_solutions(with: &Localization, without: &Localization, description: &str) {
+    assert_eq!(
+        with.equivalent, without.equivalent,
+        "{description}: {:?} up to the symmetry, {:?} without",
+        with.solutions, without.solutions
+    );
+    check_reports_all(with, without, description);
+    check_reports_all(without, with, description);
+}
+
 /// Every solution's copies shifted by half the perimeter, in either coordinate or both, are
 /// reported too, with the same cost (the residuals are the same there).
 fn check_orbits(found: &Localization, description: &str) {
@@ -42,9 +86,17 @@ fn check_orbits(found: &Localization, description: &str) {
 fn global_on_ellipses_finds_what_a_symmetry_blind_search_finds() {
     let mut rng = common::rng(77);
     let mut localizer = Localizer::new(LocalizeOptions::default()).expect("options");
+    let mut blind = Localizer::new(LocalizeOptions::default())
+        .expect("options")
+        .with_symmetry(false);
     let mut ellipses = 0;
     let mut index = 0;
     while ellipses < 24 {
+        // About a third of the random scenes are ellipses: this is far more than enough.
+        assert!(
+            index < 1000,
+            "only {ellipses} ellipses in {index} random scenes"
+        );
         let (scene, samples) = common::random_scene(&mut rng, index);
         index += 1;
         if !matches!(scene.object, Shape::Ellipse(_)) {
@@ -92,6 +144,8 @@ fn global_on_ellipses_finds_what_a_symmetry_blind_search_finds() {
             );
         }
         check_orbits(&global, &scene.description);
+        let blind_global = run(&mut blind, Strategy::Global);
+        check_same_solutions(&global, &blind_global, &scene.description);
         // Random starts refine every copy on its own: each minimum they find is one that
         // Global reports, at the same cost.
         let multi = run(
@@ -122,6 +176,68 @@ fn global_on_ellipses_finds_what_a_symmetry_blind_search_finds() {
                     global.solutions
                 ),
             }
+        }
+    }
+}
+
+/// Odd grid sides, which the half turn does not divide: the grid is no longer symmetric (a
+/// shifted node is half a cell off, maybe in another thin valley), so no grid minimum may be
+/// taken for a copy of another, and every minimum of the search blind to the symmetry must be
+/// reported. Coarse sides (the default on these ellipses is larger) make thin valleys common:
+/// taking copies on the unsymmetric grid missed a minimum on one of these 60 ellipses.
+#[test]
+fn global_with_an_odd_grid_on_ellipses_finds_what_a_symmetry_blind_search_finds() {
+    let mut rng = common::rng(78);
+    let mut ellipses = 0;
+    let mut index = 0;
+    while ellipses < 60 {
+        assert!(
+            index < 1000,
+            "only {ellipses} ellipses in {index} random scenes"
+        );
+        let (scene, samples) = common::random_scene(&mut rng, index);
+        index += 1;
+        if !matches!(scene.object, Shape::Ellipse(_)) {
+            continue;
+        }
+        ellipses += 1;
+        let l = scene.object.perimeter();
+        for grid_size in [33, 41, 45, 63, 97, 121] {
+            let options = LocalizeOptions {
+                grid_size: Some(grid_size),
+                ..LocalizeOptions::default()
+            };
+            let description = format!("{}, grid side {grid_size}", scene.description);
+            let run = |symmetry: bool| {
+                Localizer::new(options)
+                    .expect("options")
+                    .with_symmetry(symmetry)
+                    .localize(
+                        &scene.object,
+                        &scene.finger,
+                        &scene.finger_bar,
+                        &samples,
+                        &Strategy::Global,
+                    )
+                    .expect("localizes")
+            };
+            let global = run(true);
+            assert!(
+                common::error_to_truth(&scene, global.s0, global.s0_bar) <= 1e-9 * l,
+                "{description}: estimate ({}, {}) is not the truth; {:?}",
+                global.s0,
+                global.s0_bar,
+                global.solutions
+            );
+            assert_eq!(
+                global.equivalent, 4,
+                "{description}: {:?}",
+                global.solutions
+            );
+            check_orbits(&global, &description);
+            // On a coarse grid the blind search can miss a copy of an answer in a thin valley
+            // (the grid is not symmetric either), which the shifted copies then supply.
+            check_reports_all(&global, &run(false), &description);
         }
     }
 }

@@ -762,7 +762,8 @@ impl Localizer {
         let tolerance = |_: &Self, problem: &FusedProblem<'_>, best: &Placement| {
             equivalence(problem, best.cost).0
         };
-        self.polish_periodic(problem, l, tolerance, found)
+        // Duplicates only at the same place: the fused search refines each symmetric copy.
+        self.polish_periodic(problem, l, l, tolerance, found)
     }
 
     fn finish_fused(

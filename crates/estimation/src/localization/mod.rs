@@ -60,7 +60,8 @@
 //! `C*`, in particular the global minimum and each of its symmetric copies, has a node with
 //! `sqrt(C) <= sqrt(C*) + band` next to it. Descending on the grid from that node never leaves
 //! this band, and ends at a grid local minimum inside the band. Every grid local minimum of
-//! the band is refined (in order of grid cost; the band shrinks as `C*` drops), as are the
+//! the band is refined, or is a symmetric copy of one that is (on a symmetric object, below),
+//! in order of grid cost (the band shrinks as `C*` drops), as are the
 //! [`LocalizeOptions::refine`] cheapest ones regardless of the band, so that other local
 //! minima are reported too. So an answer as good as the best cannot sit unrefined between grid
 //! points. It can still be missed by a refinement from inside its band that wanders off, and
@@ -89,12 +90,15 @@
 //! exactly ([`Shape::symmetry_shift`]: an ellipse's half turn, `P = L / 2`), every answer has
 //! copies shifted by `P` in either coordinate with the same residuals (equation (11) sees only
 //! differences of tangent angle along each contact's path, which the rotation keeps), and so
-//! does the whole landscape: a grid minimum next to a shifted copy of a refined grid minimum
-//! is not refined again, each refined answer is shifted to its copies (cost evaluated there),
-//! and the fine window below is searched around one copy of each answer. The same minima are
-//! reported, at about a quarter of the refinements (on the ellipse of `tests/fused.rs`, 27
-//! runs instead of 92; `tests/localization_symmetry.rs` checks the answers against random
-//! starts, which refine every copy on their own).
+//! does the whole landscape. When `P` is a whole number of grid cells (the default grid side
+//! is a multiple of 8; a [`LocalizeOptions::grid_size`] may not be) so is the grid's, and a
+//! grid minimum next to a shifted copy of a refined grid minimum is not refined again. Only
+//! one answer of each symmetric family is polished, each answer is shifted to its copies
+//! (cost evaluated there), and the fine window below is searched around one copy of each
+//! answer. The same minima are reported, at about a quarter of the refinements (on the
+//! ellipse of `tests/fused.rs`, 24 runs instead of 92; `tests/localization_symmetry.rs`
+//! checks the answers against the same search blind to the symmetry and against random
+//! starts).
 //!
 //! On the Figure 6 scene (18 equations) the whole search takes about 160 us of CPU time on
 //! the shared 2-core development machine (`benches/localization.rs`), against 2 ms for 20
@@ -566,6 +570,8 @@ pub struct Localizer {
     ws: Workspace,
     /// Reports of the solves of the current localization.
     log: Vec<Report>,
+    /// Whether [`Strategy::Global`] searches symmetric objects up to their symmetry.
+    symmetry: bool,
 }
 
 impl Localizer {
@@ -582,7 +588,19 @@ impl Localizer {
             fused_grid: FusedGrid::default(),
             ws: Workspace::new(),
             log: Vec::new(),
+            symmetry: true,
         })
+    }
+
+    /// For tests only: whether [`Strategy::Global`] uses the rotational symmetry of the
+    /// object (default `true`). With `false` it searches as if the object had none, refining
+    /// and polishing every copy on its own, so that tests can check that the shortcut reports
+    /// the same minima.
+    #[doc(hidden)]
+    #[must_use]
+    pub fn with_symmetry(mut self, symmetry: bool) -> Self {
+        self.symmetry = symmetry;
+        self
     }
 
     /// The options.
@@ -685,12 +703,19 @@ impl Localizer {
                     let start = random_start(&mut rng, l);
                     found.push(self.refine(screening, problem, start)?);
                 }
-                self.polish(problem, &mut found)?;
+                self.polish(problem, None, &mut found)?;
             }
             Strategy::Global | Strategy::Fused => {
                 let m = self.global(problem, &mut found, &mut warnings)?;
                 grid_size = Some(m);
-                self.polish(problem, &mut found)?;
+                // One polish per symmetric family: its copies have the same residuals, so
+                // they are shifted from the polished answer rather than polished again.
+                let shift = self.symmetry_shift(problem);
+                self.polish(problem, shift, &mut found)?;
+                for k in 0..found.len() {
+                    let (p, r) = found[k];
+                    push_symmetric_copies(problem, shift, &p, r, &mut found);
+                }
                 self.narrow_basins(problem, m, &mut found)?;
             }
         }
@@ -713,8 +738,13 @@ impl Localizer {
         let h = l / m as f64;
         // On an object with a rotational symmetry every answer has copies, shifted by the
         // symmetry in either coordinate, with the same residuals: one of each is refined and
-        // the others are its shifts.
-        let period = problem.object().symmetry_shift().unwrap_or(l);
+        // the others are its shifts. The grid has the symmetry too only when the shift is a
+        // whole number of cells; otherwise the node next to a copy is off by a fraction of a
+        // cell, maybe in another thin valley, and every grid minimum is refined.
+        let period = match self.symmetry_shift(problem) {
+            Some(p) if m % ((l / p).round() as usize).max(1) == 0 => p,
+            _ => l,
+        };
         let GridSearch { minima, band } =
             grid_search(problem, m, Some(self.options.refine), &mut self.grid);
         let mut best = f64::INFINITY;
@@ -739,7 +769,7 @@ impl Localizer {
                     && periodic_distance(p.s0_bar, gm.s0_bar, l) < 1.5 * h
             });
             // On a symmetric object, one next to a shifted copy of a refined grid minimum is
-            // that minimum's copy (the same node shifted when `P` is a whole number of cells),
+            // that minimum's copy (the same node shifted, `P` being a whole number of cells),
             // whose refinement is the refined answer's copy.
             let copy = period < l
                 && refined.iter().any(|&(a, b): &(f64, f64)| {
@@ -759,11 +789,18 @@ impl Localizer {
             found.push((p, r));
             refined.push((gm.s0, gm.s0_bar));
         }
-        for k in 0..found.len() {
-            let (p, r) = found[k];
-            push_symmetric_copies(problem, &p, r, found);
-        }
         Ok(m)
+    }
+
+    /// The shift of the rotational symmetry that [`Strategy::Global`] searches up to: the
+    /// object's ([`Shape::symmetry_shift`]), unless turned off by
+    /// [`with_symmetry`](Self::with_symmetry).
+    fn symmetry_shift(&self, problem: &LocalizationProblem<'_>) -> Option<f64> {
+        if self.symmetry {
+            problem.object().symmetry_shift()
+        } else {
+            None
+        }
     }
 
     /// Searches a fine window around each answer that may be as good as the best, and refines
@@ -792,7 +829,8 @@ impl Localizer {
         let step = h / NARROW_SUBDIVISION as f64;
         // The window around a symmetric copy of a centre is the same landscape, shifted: one
         // window per orbit, and the copies of what it finds.
-        let period = problem.object().symmetry_shift().unwrap_or(l);
+        let shift = self.symmetry_shift(problem);
+        let period = shift.unwrap_or(l);
         let mut searched: Vec<Placement> = Vec::new();
         let mut added = false;
         for c in centers {
@@ -822,7 +860,7 @@ impl Localizer {
                     .all(|(q, _)| p.cost < q.cost);
                 found.push((p, r));
                 if best_here {
-                    push_symmetric_copies(problem, &p, r, found);
+                    push_symmetric_copies(problem, shift, &p, r, found);
                 }
                 added = true;
             }
@@ -835,26 +873,30 @@ impl Localizer {
 
     /// Refines again, with the full-precision solver, the screened candidates that may be as
     /// good as the best, replacing them; a screened candidate that lands next to an answer
-    /// already polished is the same minimum and is dropped.
+    /// already polished, or (with a symmetry `shift`) next to a shifted copy of one, is the
+    /// same minimum or its copy and is dropped.
     fn polish(
         &mut self,
         problem: &mut LocalizationProblem<'_>,
+        shift: Option<f64>,
         found: &mut Vec<(Placement, Report)>,
     ) -> Result<(), LocalizationError> {
         let l = problem.perimeter();
         let tolerance = |this: &Self, problem: &LocalizationProblem<'_>, best: &Placement| {
             this.equivalence_tolerance(problem, best).0
         };
-        self.polish_periodic(problem, l, tolerance, found)
+        self.polish_periodic(problem, l, shift.unwrap_or(l), tolerance, found)
     }
 
     /// [`polish`](Self::polish) on any residuals over positions periodic in `l` (the plain and
-    /// the fused problems share it); `tolerance(self, problem, best)` is the cost margin within
-    /// which answers count as equally good.
+    /// the fused problems share it); candidates that agree mod `period` (`l`, or the shift of
+    /// a symmetry whose copies are added afterwards) are polished once; `tolerance(self,
+    /// problem, best)` is the cost margin within which answers count as equally good.
     fn polish_periodic<P: crate::lm::LeastSquaresProblem + ?Sized>(
         &mut self,
         problem: &mut P,
         l: f64,
+        period: f64,
         tolerance: impl FnOnce(&Self, &P, &Placement) -> f64,
         found: &mut Vec<(Placement, Report)>,
     ) -> Result<(), LocalizationError> {
@@ -874,8 +916,8 @@ impl Localizer {
                 continue;
             }
             let duplicate = kept[..polished].iter().any(|(q, _)| {
-                periodic_distance(p.s0, q.s0, l) <= SCREENED_SAME * l
-                    && periodic_distance(p.s0_bar, q.s0_bar, l) <= SCREENED_SAME * l
+                periodic_distance(p.s0, q.s0, period) <= SCREENED_SAME * l
+                    && periodic_distance(p.s0_bar, q.s0_bar, period) <= SCREENED_SAME * l
             });
             if !duplicate {
                 // Costs are sorted, so the polished ones come first in `kept`.
@@ -1128,7 +1170,6 @@ pub fn localize(
     Localizer::new(*options)?.localize(object, finger, finger_bar, samples, strategy)
 }
 
-/// Two placements are the same minimum found twice.
 /// Sorts `found` by cost and keeps one placement per distinct minimum (mod `l`), cheapest
 /// first, with the report of the run that found the best; shared by every strategy.
 fn distinct_solutions(
@@ -1198,23 +1239,25 @@ fn standard_deviations(
     std
 }
 
+/// Two placements are the same minimum found twice (mod `l`).
 fn same_place(p: &Placement, q: &Placement, l: f64) -> bool {
     periodic_distance(p.s0, q.s0, l) <= SAME_MINIMUM * l
         && periodic_distance(p.s0_bar, q.s0_bar, l) <= SAME_MINIMUM * l
 }
 
-/// On an object with a rotational symmetry of shift `P` ([`Shape::symmetry_shift`]), the
+/// With the shift `P` of a rotational symmetry of the object ([`Shape::symmetry_shift`]), the
 /// other placements with the residuals of `p`: `p` shifted by `P` in either coordinate or
 /// both (equation (11) only sees differences of tangent angle along each finger's contact,
 /// which the symmetry keeps), each with its cost evaluated there and the report of the run
-/// that found `p`. Nothing on other objects.
+/// that found `p`. Nothing without a shift.
 fn push_symmetric_copies(
     problem: &LocalizationProblem<'_>,
+    shift: Option<f64>,
     p: &Placement,
     report: Report,
     found: &mut Vec<(Placement, Report)>,
 ) {
-    let Some(shift) = problem.object().symmetry_shift() else {
+    let Some(shift) = shift else {
         return;
     };
     let l = problem.perimeter();

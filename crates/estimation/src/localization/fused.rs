@@ -1,85 +1,6 @@
-//! Fused localization: equation (12) plus the hand's own kinematics (issue 6).
-//!
-//! A real hand knows where its fingers are: its joint encoders give finger 2's frame origin in
-//! finger 1's frame, the *offset* `o_k`, at every sample ([`Sample::offset`]). The placement
-//! `(s0, s0_bar)` predicts it: the contacts at sample `k` are `(u_k, s_k = s0 - du_k)` and
-//! `(u_bar_k, s_bar_k = s0_bar - du_bar_k)`, the finger poses in the object frame follow from
-//! the contact geometry (CONTRACT section 2), and the predicted offset is
-//! `R(-psi_1) (p_2 - p_1)`. That is two more equations per sample, and unlike equation (12)
-//! they tell apart configurations that only look alike to the rotations: on an ellipse,
-//! equation (12) cannot distinguish moving one finger by half the perimeter, but the offset
-//! between the fingers changes completely; only moving both (turning the object by a half
-//! turn, a true symmetry) leaves everything unchanged.
-//!
-//! # Residuals and weights
-//!
-//! `r = [r_1..r_n (equation 12); w e_k for k = 0..=n]`, with the offset error in finger 1's
-//! frame
-//!
-//! ```text
-//! e_k = alpha(u_k) - o_k - R(phi_alpha(u_k) - phi_beta(s_k)) (p_2,k - beta(s_k)),
-//! p_2,k = beta(s_bar_k) + R(phi_beta(s_bar_k) - phi_alpha_bar(u_bar_k)) alpha_bar(u_bar_k)
-//! ```
-//!
-//! (finger 2's origin in the object frame), which is the predicted minus the measured offset.
-//! Everything is in the units of equation (12) (radians): with a noise model,
-//! `w = sigma_12 / sigma_offset`, `sigma_12^2` the mean variance of the equation-(12)
-//! residuals that the noise model gives at a placement (the best node of the grid below,
-//! unless the problem was built with one), so that every residual has about the same
-//! variance; when either level is unknown (zero), `w = 1` and the variance is estimated from
-//! the residuals. Both fingers' readings are fixed by the data, so a residual evaluation costs
-//! the same `2 (n + 1)` object evaluations as equation (12)'s alone, and the Jacobian is
-//! analytic from the same points: with `v = p_2 - beta(s_k)` and `R(Delta) v` as above,
-//! `de/ds0 = k_beta(s_k) rot90(R(Delta) v) + T_alpha-frame`, where the last term is
-//! `(cos phi_alpha(u_k), sin phi_alpha(u_k))`, and
-//! `de/ds0_bar = -R(Delta) (T_beta(s_bar_k) + k_beta(s_bar_k) rot90(p_2 - beta(s_bar_k)))`.
-//!
-//! # Search, and why it is as rigorous as equation (12)'s and much cheaper
-//!
-//! Write the fused cost as `C_f = C_12 + W`, `C_12` equation (12)'s cost and `W = w^2 sum_k
-//! |e_k|^2 >= 0`. The offset residuals change fast with the placement (a finger's origin
-//! moves by up to `1 + |k_beta| |o|` per unit of contact motion), so a grid fine enough to
-//! bound `W` between its nodes would have to be far finer than equation (12)'s. Instead the
-//! search uses only equation (12)'s proven resolution:
-//!
-//! 1. **Grid.** On equation (12)'s grid (`M x M`, `h = L / M`, the side chosen as for
-//!    [`Strategy::Global`]), `C_12` is one matrix product (module documentation of
-//!    [`localization`](super)), and `W` separates too: `|e_k|^2 = |q_k(a) - p_2,k(b)|^2`
-//!    with `q_k(a) = beta(a - du_k) + R(phi_beta - phi_alpha(u_k)) (alpha(u_k) - o_k)`, a
-//!    function of the first coordinate alone. The tangent angle, point and tangent at the
-//!    shifted nodes `a_j - du_k` come from cubic Hermite interpolation of node values, exact
-//!    at the nodes and good to `O(h^4)` between them. The band `b_12 = (h/2)
-//!    sqrt(sum_i (A_i + B_i)^2)` bounds `|r_12(x) - r_12(node)|` for the node nearest to any
-//!    `x`, from the residuals' curvature rates measured on the grid.
-//! 2. **Upper bound.** The grid minima of `C_12` within its own band are the candidates of
-//!    equation (12); the [`LocalizeOptions::refine`] of them with the lowest `C_f` are
-//!    refined with Levenberg-Marquardt on the fused residuals. Any refined cost is an upper
-//!    bound `f` on the fused minimum.
-//! 3. **Pruning.** Every placement `x` with `C_f(x) <= f`, in particular every fused global
-//!    minimum and every answer as good as it, has `C_12(x) <= C_f(x) <= f` because `W >= 0`.
-//!    Its nearest node `n` then has `sqrt(C_12(n)) <= sqrt(f) + b_12 =: tau`. So the set
-//!    `S` of nodes with `sqrt(C_12) <= tau` holds a node next to each of them, and nothing
-//!    outside `S` needs to be looked at: `W`, hence `C_f`, is evaluated on `S` alone (a few
-//!    per cent of the grid once `f` is near the noise level).
-//! 4. **Refinement.** Descending on `C_f` within `S` from the node next to such an `x` ends
-//!    at a local minimum of `C_f` restricted to `S` (a node below its neighbours in `S`);
-//!    every such minimum is refined on the fused residuals, cheapest first, skipping those
-//!    next to an answer already found and those whose `C_12` has left the band as `f`
-//!    drops. Exactly as for equation (12), an answer as good as the best could only be
-//!    missed by a refinement that starts next to it and wanders off, which needs a basin a
-//!    few grid cells wide. If more than [`LocalizeOptions::max_refine`] minima qualify, a
-//!    warning says so.
-//!
-//! The candidates that may be as good as the best are then polished with the full-precision
-//! solver ([`LocalizeOptions::solver`]), as in equation (12)'s search.
-//!
-//! Before this search, each fused solve ran equation (12)'s global search, refined every
-//! equation-(12) grid minimum within a loose band on the fused residuals (with the finger
-//! poses evaluated afresh for the residuals and again for the Jacobian), and took the
-//! uncertainty's measurement sensitivities by rebuilding the problem twice per measurement:
-//! 28 to 65 ms per solve in the study. Now the sensitivities are analytic too, and the time
-//! is a few times that of [`Strategy::Global`] (`benches/fused.rs`; figures in
-//! `docs/online.md`).
+//! Fused localization: equation (12) plus the hand's own kinematics (issue 6). The method,
+//! the residuals and the pruned search (and why it is as rigorous as equation (12)'s) are
+//! documented at [`localize_fused`], where rustdoc shows them.
 
 mod grid;
 
@@ -165,7 +86,7 @@ struct OffsetTerms {
 }
 
 /// The fused least-squares problem in `x = (s0, s0_bar)`: equation (12)'s residuals followed by
-/// the weighted offset residuals, two per sample (see the comment at the top of `localization/fused.rs`).
+/// the weighted offset residuals, two per sample (see [`localize_fused`]).
 #[derive(Debug, Clone)]
 pub struct FusedProblem<'a> {
     base: LocalizationProblem<'a>,
@@ -299,8 +220,8 @@ impl<'a> FusedProblem<'a> {
         self.offsets.len()
     }
 
-    /// Sets the weight `w` from the noise model's residual variance at `(s0, s0_bar)` (see the
-    /// comment at the top of `localization/fused.rs`); a no-op for the weight when a noise level is unknown.
+    /// Sets the weight `w` from the noise model's residual variance at `(s0, s0_bar)` (see
+    /// [`localize_fused`]); a no-op for the weight when a noise level is unknown.
     pub fn reweight(&mut self, s0: f64, s0_bar: f64) {
         let n = self.base.num_equations();
         let sigma12_sq = if self.noise.is_zero() {
@@ -540,16 +461,99 @@ impl LeastSquaresProblem for FusedProblem<'_> {
     }
 }
 
-/// Fused localization (equation 12 plus the measured offsets), global search (described at the
-/// top of `localization/fused.rs`). `offsets[k]` is sample `k`'s offset, finger 2's frame origin in
-/// finger 1's frame; it replaces any [`Sample::offset`]. The same as [`localize`](super::localize)
-/// with [`Strategy::Fused`] on samples that carry these offsets, with
+/// Fused localization (equation 12 plus the measured offsets), global search (described
+/// below). `offsets[k]` is sample `k`'s offset, finger 2's frame origin in finger 1's frame;
+/// it replaces any [`Sample::offset`]. The same as [`localize`](super::localize) with
+/// [`Strategy::Fused`] on samples that carry these offsets, with
 /// [`LocalizeOptions::offset_noise`] set to `fused.offset_noise`.
 ///
 /// The result's costs are fused costs (equation 12's plus the weighted offset terms), in the
 /// units of equation (12); `equivalent` counts the answers that fit equally well, which on an
 /// object with `k`-fold symmetry are only the `k` true symmetries (both contacts moved by the
 /// same multiple of `L / k`).
+///
+/// # The offsets
+///
+/// A real hand knows where its fingers are: its joint encoders give finger 2's frame origin in
+/// finger 1's frame, the *offset* `o_k`, at every sample ([`Sample::offset`]). The placement
+/// `(s0, s0_bar)` predicts it: the contacts at sample `k` are `(u_k, s_k = s0 - du_k)` and
+/// `(u_bar_k, s_bar_k = s0_bar - du_bar_k)`, the finger poses in the object frame follow from
+/// the contact geometry (CONTRACT section 2), and the predicted offset is
+/// `R(-psi_1) (p_2 - p_1)`. That is two more equations per sample, and unlike equation (12)
+/// they tell apart configurations that only look alike to the rotations: on an ellipse,
+/// equation (12) cannot distinguish moving one finger by half the perimeter, but the offset
+/// between the fingers changes completely; only moving both (turning the object by a half
+/// turn, a true symmetry) leaves everything unchanged.
+///
+/// # Residuals and weights
+///
+/// `r = [r_1..r_n (equation 12); w e_k for k = 0..=n]`, with the offset error in finger 1's
+/// frame
+///
+/// ```text
+/// e_k = alpha(u_k) - o_k - R(phi_alpha(u_k) - phi_beta(s_k)) (p_2,k - beta(s_k)),
+/// p_2,k = beta(s_bar_k) + R(phi_beta(s_bar_k) - phi_alpha_bar(u_bar_k)) alpha_bar(u_bar_k)
+/// ```
+///
+/// (finger 2's origin in the object frame), which is the predicted minus the measured offset.
+/// Everything is in the units of equation (12) (radians): with a noise model,
+/// `w = sigma_12 / sigma_offset`, `sigma_12^2` the mean variance of the equation-(12)
+/// residuals that the noise model gives at a placement (the best node of the grid below,
+/// unless the problem was built with one), so that every residual has about the same
+/// variance; when either level is unknown (zero), `w = 1` and the variance is estimated from
+/// the residuals. Both fingers' readings are fixed by the data, so a residual evaluation costs
+/// the same `2 (n + 1)` object evaluations as equation (12)'s alone, and the Jacobian is
+/// analytic from the same points: with `v = p_2 - beta(s_k)` and `R(Delta) v` as above,
+/// `de/ds0 = k_beta(s_k) rot90(R(Delta) v) + T_alpha-frame`, where the last term is
+/// `(cos phi_alpha(u_k), sin phi_alpha(u_k))`, and
+/// `de/ds0_bar = -R(Delta) (T_beta(s_bar_k) + k_beta(s_bar_k) rot90(p_2 - beta(s_bar_k)))`.
+///
+/// # Search, and why it is as rigorous as equation (12)'s and much cheaper
+///
+/// Write the fused cost as `C_f = C_12 + W`, `C_12` equation (12)'s cost and `W = w^2 sum_k
+/// |e_k|^2 >= 0`. The offset residuals change fast with the placement (a finger's origin
+/// moves by up to `1 + |k_beta| |o|` per unit of contact motion), so a grid fine enough to
+/// bound `W` between its nodes would have to be far finer than equation (12)'s. Instead the
+/// search uses only equation (12)'s proven resolution:
+///
+/// 1. **Grid.** On equation (12)'s grid (`M x M`, `h = L / M`, the side chosen as for
+///    [`Strategy::Global`]), `C_12` is one matrix product (module documentation of
+///    [`localization`](super)), and `W` separates too: `|e_k|^2 = |q_k(a) - p_2,k(b)|^2`
+///    with `q_k(a) = beta(a - du_k) + R(phi_beta - phi_alpha(u_k)) (alpha(u_k) - o_k)`, a
+///    function of the first coordinate alone. The tangent angle, point and tangent at the
+///    shifted nodes `a_j - du_k` come from cubic Hermite interpolation of node values, exact
+///    at the nodes and good to `O(h^4)` between them. The band `b_12 = (h/2)
+///    sqrt(sum_i (A_i + B_i)^2)` bounds `|r_12(x) - r_12(node)|` for the node nearest to any
+///    `x`, from the residuals' curvature rates measured on the grid.
+/// 2. **Upper bound.** The grid minima of `C_12` within its own band are the candidates of
+///    equation (12); the [`LocalizeOptions::refine`] of them with the lowest `C_f` are
+///    refined with Levenberg-Marquardt on the fused residuals. Any refined cost is an upper
+///    bound `f` on the fused minimum.
+/// 3. **Pruning.** Every placement `x` with `C_f(x) <= f`, in particular every fused global
+///    minimum and every answer as good as it, has `C_12(x) <= C_f(x) <= f` because `W >= 0`.
+///    Its nearest node `n` then has `sqrt(C_12(n)) <= sqrt(f) + b_12 =: tau`. So the set
+///    `S` of nodes with `sqrt(C_12) <= tau` holds a node next to each of them, and nothing
+///    outside `S` needs to be looked at: `W`, hence `C_f`, is evaluated on `S` alone (a few
+///    per cent of the grid once `f` is near the noise level).
+/// 4. **Refinement.** Descending on `C_f` within `S` from the node next to such an `x` ends
+///    at a local minimum of `C_f` restricted to `S` (a node below its neighbours in `S`);
+///    every such minimum is refined on the fused residuals, cheapest first, skipping those
+///    next to an answer already found and those whose `C_12` has left the band as `f`
+///    drops. Exactly as for equation (12), an answer as good as the best could only be
+///    missed by a refinement that starts next to it and wanders off, which needs a basin a
+///    few grid cells wide. If more than [`LocalizeOptions::max_refine`] minima qualify, a
+///    warning says so.
+///
+/// The candidates that may be as good as the best are then polished with the full-precision
+/// solver ([`LocalizeOptions::solver`]), as in equation (12)'s search.
+///
+/// Before this search, each fused solve ran equation (12)'s global search, refined every
+/// equation-(12) grid minimum within a loose band on the fused residuals (with the finger
+/// poses evaluated afresh for the residuals and again for the Jacobian), and took the
+/// uncertainty's measurement sensitivities by rebuilding the problem twice per measurement:
+/// 28 to 65 ms per solve in the study. Now the sensitivities are analytic too, and the time
+/// is a few times that of [`Strategy::Global`] (`benches/fused.rs`; figures in
+/// `docs/online.md`).
 ///
 /// # Errors
 /// [`LocalizationError::InvalidOption`] when the number of offsets differs from the number of
@@ -661,7 +665,7 @@ impl Localizer {
         Ok(self.finish_fused(&mut problem, found, Vec::new(), None))
     }
 
-    /// [`Strategy::Fused`]: the pruned global search described at the top of `localization/fused.rs`.
+    /// [`Strategy::Fused`]: the pruned global search described at [`localize_fused`].
     pub(super) fn fused_global(
         &mut self,
         problem: &mut FusedProblem<'_>,

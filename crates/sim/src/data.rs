@@ -91,12 +91,6 @@ impl From<&MeasurementSample> for Sample {
     }
 }
 
-impl From<MeasurementSample> for Sample {
-    fn from(m: MeasurementSample) -> Sample {
-        Sample::from(&m)
-    }
-}
-
 impl Measurements {
     /// The samples as the estimation layer takes them (offsets included), in time order.
     #[must_use]
@@ -209,7 +203,7 @@ mod tests {
             .collect();
         assert_eq!(parsed.len(), m.samples.len());
         assert_eq!(m.estimation_samples(), parsed);
-        assert_eq!(Sample::from(m.samples[2]), parsed[2]);
+        assert_eq!(Sample::from(&m.samples[2]), parsed[2]);
     }
 
     #[test]

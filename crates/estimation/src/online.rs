@@ -310,7 +310,14 @@ impl<'a> OnlineLocalizer<'a> {
             let (warm, fused) = self.run(Some((prev.s0, prev.s0_bar)))?;
             let per_eq = warm.cost / n_eq;
             let prev_per_eq = prev.cost / (n_eq - 1.0).max(1.0);
-            let jumped = per_eq > COST_JUMP * (prev_per_eq + warm.residual_variance) + 1e-14;
+            // The noise level enters the jump test only when it is known: without a noise model
+            // the residual variance is estimated from this very cost, which would hide any jump.
+            let noise_level = if self.options.localize.noise.is_zero() {
+                0.0
+            } else {
+                warm.residual_variance
+            };
+            let jumped = per_eq > COST_JUMP * (prev_per_eq + noise_level) + 1e-14;
             let precise = warm
                 .std
                 .is_some_and(|(a, b)| a.max(b) < self.options.tolerance);

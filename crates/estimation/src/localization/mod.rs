@@ -259,7 +259,7 @@ pub struct NoiseModel {
 }
 
 impl NoiseModel {
-    fn is_zero(&self) -> bool {
+    pub(crate) fn is_zero(&self) -> bool {
         self.u == 0.0 && self.theta == 0.0
     }
 }

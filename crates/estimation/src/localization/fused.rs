@@ -781,11 +781,7 @@ impl Localizer {
         let (solutions, best_report) = super::distinct_solutions(&mut found, l);
         let best = super::best_of(&solutions);
         let (tolerance, variance) = equivalence(problem, best.cost);
-        let equivalent = solutions
-            .iter()
-            .take_while(|p| p.cost <= best.cost + tolerance)
-            .count()
-            .max(1);
+        let equivalent = super::equally_good(&solutions, tolerance);
         super::solution_warnings(equivalent, best_report.as_ref(), &mut warnings);
         let covariance = uncertainty(problem, &best, variance, &mut warnings);
         let std = super::standard_deviations(covariance, l, &mut warnings);

@@ -1003,11 +1003,7 @@ impl Localizer {
         let mut best = best_of(&solutions);
 
         let (tolerance, residual_variance) = self.equivalence_tolerance(problem, &best);
-        let equivalent = solutions
-            .iter()
-            .take_while(|p| p.cost <= best.cost + tolerance)
-            .count()
-            .max(1);
+        let equivalent = equally_good(&solutions, tolerance);
         if !self.options.noise.is_zero() {
             // With a known noise model, the equally good answers move to the generalized
             // least-squares estimate, which discounts the error that the shared readings u_0,
@@ -1199,6 +1195,17 @@ fn best_of(solutions: &[Placement]) -> Placement {
         s0_bar: f64::NAN,
         cost: f64::NAN,
     })
+}
+
+/// How many of `solutions` (sorted, cheapest first) fit within `tolerance` of the best; at
+/// least 1, so that the best always counts.
+fn equally_good(solutions: &[Placement], tolerance: f64) -> usize {
+    let best = solutions.first().map_or(f64::NAN, |p| p.cost);
+    solutions
+        .iter()
+        .take_while(|p| p.cost <= best + tolerance)
+        .count()
+        .max(1)
 }
 
 /// The warnings about the answer itself: several equally good ones, or a best one whose

@@ -72,11 +72,7 @@ fn global(localizer: &mut Localizer, c: &Case) -> Option<f64> {
 }
 
 fn benches<M: Measurement>(c: &mut Criterion<M>) {
-    let mut g = c.benchmark_group("fused");
-    if common::cpu_clock() {
-        // Equal, long samples: the CPU clock only advances at scheduler ticks.
-        g.sampling_mode(criterion::SamplingMode::Flat);
-    }
+    let mut g = common::group(c, "fused");
     for case in cases() {
         let mut localizer = Localizer::new(options(case.sigma)).expect("options");
         g.bench_function(format!("{}/global", case.name), |b| {

@@ -19,8 +19,8 @@ use criterion::Criterion;
 use criterion::measurement::Measurement;
 use lm_common::Minpack;
 use rollgrasp_estimation::{
-    LeastSquaresProblem, LevenbergMarquardt, LocalizationProblem, LocalizeOptions, Localizer,
-    Strategy, Workspace, localize,
+    LevenbergMarquardt, LocalizationProblem, LocalizeOptions, Localizer, Strategy, Workspace,
+    localize,
 };
 
 fn benches<M: Measurement>(c: &mut Criterion<M>) {
@@ -29,27 +29,10 @@ fn benches<M: Measurement>(c: &mut Criterion<M>) {
     let mut problem =
         LocalizationProblem::new(&scene.object, &scene.finger, &scene.finger_bar, samples)
             .expect("problem");
-    let truth = [scene.truth.0, scene.truth.1];
-    let near = [truth[0] + 0.1, truth[1] - 0.1];
+    let near = [scene.truth.0 + 0.1, scene.truth.1 - 0.1];
 
-    let mut g = c.benchmark_group("localization/figure6");
-    if common::cpu_clock() {
-        // Equal, long samples: the CPU clock only advances at scheduler ticks.
-        g.sampling_mode(criterion::SamplingMode::Flat);
-    }
-    let mut r = vec![0.0; problem.num_residuals()];
-    let mut j = faer::Mat::<f64>::zeros(problem.num_residuals(), 2);
-    let mut k = 0u32;
-    g.bench_function("residuals+jacobian", |b| {
-        b.iter(|| {
-            // A different point each time, so that no cache can answer.
-            k = k.wrapping_add(1);
-            let x = [truth[0] + 1e-9 * f64::from(k % 1024), truth[1]];
-            problem.residuals(black_box(&x), &mut r);
-            problem.jacobian(&x, j.as_mut());
-            black_box((r[0], j[(0, 0)]))
-        })
-    });
+    let mut g = common::group(c, "localization/figure6");
+    common::residuals_and_jacobian(&mut g, &mut problem, scene.truth);
 
     // The same answer from both solvers, checked before timing them.
     let lm = LevenbergMarquardt::new();
@@ -127,23 +110,8 @@ fn benches<M: Measurement>(c: &mut Criterion<M>) {
         .solve(&mut problem, &Strategy::Global)
         .expect("localizes");
     assert_eq!(found.equivalent, 4, "{:?}", found.solutions);
-    let mut g = c.benchmark_group("localization/ellipse");
-    if common::cpu_clock() {
-        g.sampling_mode(criterion::SamplingMode::Flat);
-    }
-    let truth = [ellipse.truth.0, ellipse.truth.1];
-    let mut r = vec![0.0; problem.num_residuals()];
-    let mut j = faer::Mat::<f64>::zeros(problem.num_residuals(), 2);
-    let mut k = 0u32;
-    g.bench_function("residuals+jacobian", |b| {
-        b.iter(|| {
-            k = k.wrapping_add(1);
-            let x = [truth[0] + 1e-9 * f64::from(k % 1024), truth[1]];
-            problem.residuals(black_box(&x), &mut r);
-            problem.jacobian(&x, j.as_mut());
-            black_box((r[0], j[(0, 0)]))
-        })
-    });
+    let mut g = common::group(c, "localization/ellipse");
+    common::residuals_and_jacobian(&mut g, &mut problem, ellipse.truth);
     g.bench_function("global", |b| {
         b.iter(|| {
             black_box(

@@ -151,6 +151,41 @@ pub fn cpu_clock() -> bool {
     std::env::var_os("ROLLGRASP_BENCH_CPU").is_some()
 }
 
+/// A benchmark group named `name`, sampled flat when the CPU clock is measured: equal, long
+/// samples, since that clock only advances at scheduler ticks.
+pub fn group<'a, M: Measurement>(
+    c: &'a mut criterion::Criterion<M>,
+    name: &str,
+) -> criterion::BenchmarkGroup<'a, M> {
+    let mut g = c.benchmark_group(name);
+    if cpu_clock() {
+        g.sampling_mode(criterion::SamplingMode::Flat);
+    }
+    g
+}
+
+/// Benchmarks `residuals+jacobian`: both at a slightly different point near `truth` each
+/// time, so that no cache can answer.
+pub fn residuals_and_jacobian<M: Measurement>(
+    g: &mut criterion::BenchmarkGroup<'_, M>,
+    problem: &mut rollgrasp_estimation::LocalizationProblem<'_>,
+    truth: (f64, f64),
+) {
+    use rollgrasp_estimation::LeastSquaresProblem;
+    let mut r = vec![0.0; problem.num_residuals()];
+    let mut j = faer::Mat::<f64>::zeros(problem.num_residuals(), 2);
+    let mut k = 0u32;
+    g.bench_function("residuals+jacobian", |b| {
+        b.iter(|| {
+            k = k.wrapping_add(1);
+            let x = [truth.0 + 1e-9 * f64::from(k % 1024), truth.1];
+            problem.residuals(std::hint::black_box(&x), &mut r);
+            problem.jacobian(&x, j.as_mut());
+            std::hint::black_box((r[0], j[(0, 0)]))
+        })
+    });
+}
+
 /// This thread's CPU time as a criterion measurement (accurate to a scheduler tick per
 /// sample: use flat sampling with long samples).
 pub struct ThreadCpuTime;

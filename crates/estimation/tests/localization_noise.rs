@@ -54,14 +54,8 @@ fn figure6_rmse_is_near_the_cramer_rao_bound() {
     let (mut var0, mut var1) = (0.0, 0.0);
     for trial in 0..trials {
         let samples = common::noisy(&clean, &scene, noise.u, noise.theta, &mut rng);
-        let found = localizer
-            .localize(
-                &scene.object,
-                &scene.finger,
-                &scene.finger_bar,
-                &samples,
-                &Strategy::Global,
-            )
+        let found = scene
+            .localize(&mut localizer, &samples, &Strategy::Global)
             .expect("localizes");
         let e0 = shortest_step(scene.s0, found.s0, l);
         let e1 = shortest_step(scene.s0_bar, found.s0_bar, l);
@@ -109,14 +103,8 @@ fn figure6_rmse_is_near_the_cramer_rao_bound() {
     let (mut sq0, mut sq1) = (0.0, 0.0);
     for _ in 0..trials {
         let samples = common::noisy(&clean, &scene, noise.u, noise.theta, &mut rng);
-        let found = plain
-            .localize(
-                &scene.object,
-                &scene.finger,
-                &scene.finger_bar,
-                &samples,
-                &Strategy::Global,
-            )
+        let found = scene
+            .localize(&mut plain, &samples, &Strategy::Global)
             .expect("localizes");
         let e0 = shortest_step(scene.s0, found.s0, l);
         let e1 = shortest_step(scene.s0_bar, found.s0_bar, l);

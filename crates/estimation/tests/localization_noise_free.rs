@@ -124,14 +124,8 @@ fn random_scenes_global_always_succeeds() {
         let (scene, samples) = common::random_scene(&mut rng, index);
         let l = scene.object.perimeter();
         let run = |localizer: &mut Localizer, strategy: Strategy| {
-            localizer
-                .localize(
-                    &scene.object,
-                    &scene.finger,
-                    &scene.finger_bar,
-                    &samples,
-                    &strategy,
-                )
+            scene
+                .localize(localizer, &samples, &strategy)
                 .unwrap_or_else(|e| panic!("{}: {e}", scene.description))
         };
         let found = run(&mut localizer, Strategy::Global);

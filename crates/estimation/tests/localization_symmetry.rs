@@ -6,7 +6,7 @@
 mod common;
 
 use rollgrasp_estimation::{Localization, LocalizeOptions, Localizer, Placement, Strategy};
-use rollgrasp_geometry::{Curve, Shape, periodic_distance, wrap};
+use rollgrasp_geometry::{Curve, periodic_distance, wrap};
 
 /// Costs equal up to the rounding of the residuals (noise-free answers cost about 1e-28).
 fn same_cost(a: &Placement, b: &Placement) -> bool {
@@ -84,35 +84,15 @@ fn check_orbits(found: &Localization, description: &str) {
 
 #[test]
 fn global_on_ellipses_finds_what_a_symmetry_blind_search_finds() {
-    let mut rng = common::rng(77);
     let mut localizer = Localizer::new(LocalizeOptions::default()).expect("options");
     let mut blind = Localizer::new(LocalizeOptions::default())
         .expect("options")
         .with_symmetry(false);
-    let mut ellipses = 0;
-    let mut index = 0;
-    while ellipses < 24 {
-        // About a third of the random scenes are ellipses: this is far more than enough.
-        assert!(
-            index < 1000,
-            "only {ellipses} ellipses in {index} random scenes"
-        );
-        let (scene, samples) = common::random_scene(&mut rng, index);
-        index += 1;
-        if !matches!(scene.object, Shape::Ellipse(_)) {
-            continue;
-        }
-        ellipses += 1;
+    for (index, scene, samples) in common::random_ellipses(77, 24) {
         let l = scene.object.perimeter();
         let run = |localizer: &mut Localizer, strategy: Strategy| {
-            localizer
-                .localize(
-                    &scene.object,
-                    &scene.finger,
-                    &scene.finger_bar,
-                    &samples,
-                    &strategy,
-                )
+            scene
+                .localize(localizer, &samples, &strategy)
                 .expect("localizes")
         };
         let global = run(&mut localizer, Strategy::Global);
@@ -187,20 +167,7 @@ fn global_on_ellipses_finds_what_a_symmetry_blind_search_finds() {
 /// taking copies on the unsymmetric grid missed a minimum on one of these 60 ellipses.
 #[test]
 fn global_with_an_odd_grid_on_ellipses_finds_what_a_symmetry_blind_search_finds() {
-    let mut rng = common::rng(78);
-    let mut ellipses = 0;
-    let mut index = 0;
-    while ellipses < 60 {
-        assert!(
-            index < 1000,
-            "only {ellipses} ellipses in {index} random scenes"
-        );
-        let (scene, samples) = common::random_scene(&mut rng, index);
-        index += 1;
-        if !matches!(scene.object, Shape::Ellipse(_)) {
-            continue;
-        }
-        ellipses += 1;
+    for (_, scene, samples) in common::random_ellipses(78, 60) {
         let l = scene.object.perimeter();
         for grid_size in [33, 41, 45, 63, 97, 121] {
             let options = LocalizeOptions {
@@ -209,16 +176,11 @@ fn global_with_an_odd_grid_on_ellipses_finds_what_a_symmetry_blind_search_finds(
             };
             let description = format!("{}, grid side {grid_size}", scene.description);
             let run = |symmetry: bool| {
-                Localizer::new(options)
+                let mut localizer = Localizer::new(options)
                     .expect("options")
-                    .with_symmetry(symmetry)
-                    .localize(
-                        &scene.object,
-                        &scene.finger,
-                        &scene.finger_bar,
-                        &samples,
-                        &Strategy::Global,
-                    )
+                    .with_symmetry(symmetry);
+                scene
+                    .localize(&mut localizer, &samples, &Strategy::Global)
                     .expect("localizes")
             };
             let global = run(true);

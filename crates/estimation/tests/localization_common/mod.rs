@@ -9,7 +9,7 @@ use std::f64::consts::{PI, TAU};
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use rollgrasp_estimation::Sample;
+use rollgrasp_estimation::{Localization, LocalizationError, Localizer, Sample, Strategy};
 use rollgrasp_geometry::{Curve, FIGURE6_POINTS, Shape, ShapeSpec, periodic_distance, wrap};
 
 /// One scene: shapes, true contacts, and the motion.
@@ -30,6 +30,24 @@ pub struct Scene {
     /// Rotational symmetry order of the object (2 for an ellipse, 1 for a generic spline).
     pub symmetry: usize,
     pub description: String,
+}
+
+impl Scene {
+    /// `localizer` on this scene's shapes and `samples`.
+    pub fn localize(
+        &self,
+        localizer: &mut Localizer,
+        samples: &[Sample],
+        strategy: &Strategy,
+    ) -> Result<Localization, LocalizationError> {
+        localizer.localize(
+            &self.object,
+            &self.finger,
+            &self.finger_bar,
+            samples,
+            strategy,
+        )
+    }
 }
 
 /// The Figure 6 scene of the paper (section 5).
@@ -332,6 +350,30 @@ pub fn random_scene(rng: &mut ChaCha8Rng, index: usize) -> (Scene, Vec<Sample>) 
             return (scene, samples);
         }
     }
+}
+
+/// The first `count` ellipse scenes of [`random_scene`]'s stream seeded `seed` (about 40 % of
+/// its scenes are ellipses), with their samples and their index in the stream.
+pub fn random_ellipses(seed: u64, count: usize) -> Vec<(usize, Scene, Vec<Sample>)> {
+    const DRAWS: usize = 1000;
+    let mut rng = rng(seed);
+    let mut found = Vec::with_capacity(count);
+    for index in 0..DRAWS {
+        if found.len() == count {
+            break;
+        }
+        let (scene, samples) = random_scene(&mut rng, index);
+        if matches!(scene.object, Shape::Ellipse(_)) {
+            found.push((index, scene, samples));
+        }
+    }
+    assert_eq!(
+        found.len(),
+        count,
+        "only {} ellipses in {DRAWS} random scenes",
+        found.len()
+    );
+    found
 }
 
 /// The seeded generator of every test.

@@ -341,12 +341,17 @@ pub fn write(root: &Path) -> Result<usize, FixtureError> {
     })?;
     for file in &files {
         let path = root.join(&file.path);
-        rollgrasp_sim::write_atomic(&path, file.contents.as_bytes()).map_err(|e| {
-            FixtureError::Io {
-                path: path.clone(),
-                error: std::io::Error::other(e.to_string()),
-            }
-        })?;
+        // Written beside the target and renamed, so an interrupted run leaves whole files.
+        let temp = path.with_extension("ron.tmp");
+        std::fs::write(&temp, file.contents.as_bytes())
+            .and_then(|()| std::fs::rename(&temp, &path))
+            .map_err(|error| {
+                let _ = std::fs::remove_file(&temp);
+                FixtureError::Io {
+                    path: path.clone(),
+                    error,
+                }
+            })?;
     }
     for old in leftovers(root, &files)? {
         let path = root.join(&old);

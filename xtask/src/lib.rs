@@ -6,7 +6,7 @@
 //!   [`fixtures::definitions`], and beside each `<name>.ron` its simulated
 //!   `<name>.measurements.ron` and `<name>.truth.ron`. `cargo xtask fixtures --check`
 //!   regenerates in memory and fails, naming the first stale, missing or unexpected file.
-//!   A test of `rollgrasp-sim` runs the check, so `cargo test` catches a forgotten
+//!   A test of this crate runs the check, so `cargo test --workspace` catches a forgotten
 //!   regeneration.
 //! * `cargo xtask proptest [--cases N]` runs the property suite of equation (10)
 //!   (`cargo test -p rollgrasp-kinematics --test eq10`, on the optimized dev profile) with

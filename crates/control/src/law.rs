@@ -44,8 +44,8 @@ use crate::contact::{ContactEstimate, ContactTracker, relative_curvature};
 use crate::error::{ControlError, finite, positive};
 use crate::plan::GraspPlan;
 use crate::rate::{ObjectMotion, ObjectRateEstimator};
+use rollgrasp_geometry::Hand;
 use rollgrasp_geometry::{Curve, Shape};
-use rollgrasp_kinematics::Hand;
 use serde::{Deserialize, Serialize};
 
 /// Which control law rolls the fingers to the grasp (a scene field; default `Feedback`).

@@ -26,7 +26,7 @@
 //! keeps is unwrapped (followed continuously); readings come in wrapped, as a sensor reports
 //! them, and are unwrapped by the shortest step ([`ContactTracker`]).
 //!
-//! The shapes come as the kinematics layer's [`Hand`](rollgrasp_kinematics::Hand) (the same
+//! The shapes come as the kinematics layer's [`Hand`](rollgrasp_geometry::Hand) (the same
 //! value the simulator is built from), and the finger poses and relative curvatures are that
 //! layer's formulas, so the controller and the simulator cannot disagree about the geometry;
 //! what they must never share is the state.
@@ -39,7 +39,7 @@
 //! ```
 //! use rollgrasp_control::*;
 //! use rollgrasp_geometry::{Curve, ShapeSpec, periodic_distance, wrap};
-//! use rollgrasp_kinematics::Hand;
+//! use rollgrasp_geometry::Hand;
 //!
 //! let object = ShapeSpec::Ellipse { a: 2.0, b: 1.0 }.build()?;
 //! let disk = ShapeSpec::Disk { radius: 0.4 }.build()?;

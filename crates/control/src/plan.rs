@@ -36,8 +36,8 @@
 use crate::contact::{ContactEstimate, finger_pose, relative_curvature};
 use crate::error::{ControlError, positive};
 use nalgebra::Isometry2;
+use rollgrasp_geometry::Hand;
 use rollgrasp_geometry::{AntipodalPair, Curve, Shape, ShapeQuery, wrap};
-use rollgrasp_kinematics::Hand;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 

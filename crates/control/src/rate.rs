@@ -35,7 +35,7 @@
 use crate::contact::{ContactEstimate, finger_pose, relative_orientation};
 use crate::error::{ControlError, finite};
 use rollgrasp_geometry::Curve;
-use rollgrasp_kinematics::Hand;
+use rollgrasp_geometry::Hand;
 use rollgrasp_kinematics::Motion;
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;

@@ -10,8 +10,8 @@
 #![allow(dead_code)]
 
 use rollgrasp_control::ContactEstimate;
+use rollgrasp_geometry::Hand;
 use rollgrasp_geometry::{FIGURE6_POINTS, Shape, ShapeSpec};
-use rollgrasp_kinematics::Hand;
 
 /// Contacts on the [`figure6`] hand away from every antipodal pair, so that a plan from them
 /// has somewhere to roll: the start of the laws' tests and of the benches.

@@ -9,8 +9,9 @@ use rollgrasp_control::{
     GraspPlan, GraspPlanner, ObjectMotion, ObjectRateEstimator, Observation, PlanOptions,
     check_grasp, control_law,
 };
+use rollgrasp_geometry::Hand;
 use rollgrasp_geometry::{Curve, ShapeSpec, periodic_distance, wrap};
-use rollgrasp_kinematics::{Hand, Initial, Motion, Profile, Rolling, RollingOptions, State};
+use rollgrasp_kinematics::{Initial, Motion, Profile, Rolling, RollingOptions, State};
 use std::f64::consts::PI;
 
 #[path = "../src/test_support.rs"]

@@ -6,8 +6,9 @@ use rollgrasp_estimation::{
     LocalizeOptions, Localizer, NoiseModel, Sample, Strategy, check_jacobian, localize,
     localize_fused,
 };
+use rollgrasp_geometry::Hand;
 use rollgrasp_geometry::{Curve, Shape, ShapeSpec, periodic_distance, wrap};
-use rollgrasp_kinematics::{Hand, Initial, Motion, Profile, Rolling, RollingOptions};
+use rollgrasp_kinematics::{Initial, Motion, Profile, Rolling, RollingOptions};
 
 struct Data {
     object: Shape,

@@ -74,6 +74,7 @@ mod curve;
 mod disk;
 mod ellipse;
 mod error;
+mod hand;
 mod query;
 mod shape;
 mod spline;
@@ -83,6 +84,7 @@ pub use curve::{Curve, CurvePoint, cross, periodic_distance, rot90, shortest_ste
 pub use disk::Disk;
 pub use ellipse::Ellipse;
 pub use error::GeometryError;
+pub use hand::{Finger, Hand};
 pub use query::{Polygon, ShapeQuery, polygonize};
 pub use shape::{Shape, ShapeSpec};
 pub use spline::ClosedSpline;

@@ -2,8 +2,9 @@
 //! (target: at most 200 us median) and the ODE path beside it.
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use rollgrasp_geometry::Hand;
 use rollgrasp_geometry::{ClosedSpline, Disk, FIGURE6_POINTS, Shape};
-use rollgrasp_kinematics::{Hand, Initial, Motion, Profile, Rolling, RollingOptions};
+use rollgrasp_kinematics::{Initial, Motion, Profile, Rolling, RollingOptions};
 use std::f64::consts::PI;
 use std::hint::black_box;
 

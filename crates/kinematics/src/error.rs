@@ -1,24 +1,7 @@
 //! The error type of the kinematics layer.
 
+use rollgrasp_geometry::Finger;
 use thiserror::Error;
-
-/// Which finger an event concerns.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-pub enum Finger {
-    /// Finger 1 (`u`, `s`, `omega`).
-    First,
-    /// Finger 2 (`u_bar`, `s_bar`, `omega_bar`).
-    Second,
-}
-
-impl std::fmt::Display for Finger {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            Finger::First => "finger 1",
-            Finger::Second => "finger 2",
-        })
-    }
-}
 
 /// Everything that can stop a rolling motion or reject its description.
 #[derive(Debug, Clone, PartialEq, Error)]

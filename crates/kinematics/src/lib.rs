@@ -64,7 +64,8 @@
 //!
 //! ```
 //! use rollgrasp_geometry::{ClosedSpline, Curve, Disk, FIGURE6_POINTS, Shape};
-//! use rollgrasp_kinematics::{Hand, Initial, Motion, Profile, Rolling, RollingOptions};
+//! use rollgrasp_kinematics::{Initial, Motion, Profile, Rolling, RollingOptions};
+//! use rollgrasp_geometry::Hand;
 //! use std::f64::consts::PI;
 //!
 //! let hand = Hand {
@@ -109,7 +110,7 @@ pub use contact::{
     GripperTerms, SINGULAR_TOLERANCE, contact_rates, finger_pose_in_object, gripper_omega_object,
     gripper_terms, relative_curvature,
 };
-pub use error::{Finger, KinematicsError};
+pub use error::KinematicsError;
 pub use motion::Motion;
 pub use profile::Profile;
-pub use rolling::{Hand, Initial, Poses, Rolling, RollingOptions, State};
+pub use rolling::{Initial, Poses, Rolling, RollingOptions, State};

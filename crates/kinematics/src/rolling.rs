@@ -3,37 +3,16 @@
 
 use crate::collide::Collider;
 use crate::contact::{GripperTerms, gripper_terms_from, omega_object_from_terms, pose_from_points};
-use crate::error::{Finger, KinematicsError};
+use crate::error::KinematicsError;
 use crate::knots::{KNOT_SLACK, first_crossing, knot_positions};
 use crate::motion::Motion;
 use crate::profile::Profile;
 use nalgebra::{Isometry2, Point2, Vector2, Vector4};
 use ode_solvers::{Dop853, OutputType, System};
-use rollgrasp_geometry::{Curve, CurvePoint, Shape};
+use rollgrasp_geometry::{Curve, CurvePoint, Finger, Hand};
 use serde::{Deserialize, Serialize};
 use std::cell::Cell;
 use std::f64::consts::{PI, TAU};
-
-/// The three boundaries: the object and the two fingers, each in its own body frame.
-#[derive(Debug, Clone)]
-pub struct Hand {
-    /// The object's boundary `beta`.
-    pub object: Shape,
-    /// Finger 1's boundary `alpha`.
-    pub finger: Shape,
-    /// Finger 2's boundary.
-    pub finger_bar: Shape,
-}
-
-impl Hand {
-    fn finger_shape(&self, i: usize) -> &Shape {
-        if i == 0 {
-            &self.finger
-        } else {
-            &self.finger_bar
-        }
-    }
-}
 
 /// The starting contacts, as a scene's `initial` block:
 /// `(s: 2.44, s_bar: 6.41, u: 0.0, u_bar: 0.0, theta_object: 0.0)`.
@@ -700,7 +679,14 @@ impl Rolling {
 
     fn finger_in_object(&self, i: usize, u: f64, s: f64) -> Isometry2<f64> {
         pose_from_points(
-            &self.hand.finger_shape(i).eval(u),
+            &self
+                .hand
+                .finger_shape(if i == 0 {
+                    Finger::First
+                } else {
+                    Finger::Second
+                })
+                .eval(u),
             &self.hand.object.eval(s),
         )
     }
@@ -731,7 +717,14 @@ impl Rolling {
         Cp {
             u,
             s,
-            a: self.hand.finger_shape(i).eval(u),
+            a: self
+                .hand
+                .finger_shape(if i == 0 {
+                    Finger::First
+                } else {
+                    Finger::Second
+                })
+                .eval(u),
             b: self.hand.object.eval(s),
         }
     }

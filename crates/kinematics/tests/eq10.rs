@@ -25,9 +25,10 @@
 
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestCaseError, TestRng, TestRunner};
+use rollgrasp_geometry::Hand;
 use rollgrasp_geometry::{ClosedSpline, Curve, Disk, Ellipse, Shape};
 use rollgrasp_kinematics::{
-    Hand, Initial, KinematicsError, Motion, Profile, Rolling, RollingOptions, State,
+    Initial, KinematicsError, Motion, Profile, Rolling, RollingOptions, State,
 };
 use std::cell::Cell;
 use std::f64::consts::TAU;
@@ -536,7 +537,7 @@ fn dip_beside_the_contact_is_a_collision() {
     let KinematicsError::FingerObjectCollision { t, finger, .. } = err else {
         panic!("unexpected error {err}");
     };
-    assert_eq!(finger, rollgrasp_kinematics::Finger::Second);
+    assert_eq!(finger, rollgrasp_geometry::Finger::Second);
     let tol = rolling.options().collision_tolerance * rolling.hand().object.perimeter();
     let before = rolling
         .exact(&[t * (1.0 - 1e-9)])

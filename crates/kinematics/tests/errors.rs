@@ -2,9 +2,8 @@
 //! at the start and in mid-motion, on both paths.
 
 use rollgrasp_geometry::{ClosedSpline, Disk, Ellipse, FIGURE6_POINTS, Shape};
-use rollgrasp_kinematics::{
-    Finger, Hand, Initial, KinematicsError, Motion, Profile, Rolling, RollingOptions,
-};
+use rollgrasp_geometry::{Finger, Hand};
+use rollgrasp_kinematics::{Initial, KinematicsError, Motion, Profile, Rolling, RollingOptions};
 
 fn figure6_object() -> Shape {
     Shape::ClosedSpline(ClosedSpline::new(&FIGURE6_POINTS).expect("spline"))
@@ -202,8 +201,9 @@ fn times_must_not_decrease() {
 
 #[test]
 fn absurd_rates_are_an_error_not_a_hang() {
+    use rollgrasp_geometry::Hand;
     use rollgrasp_geometry::{FIGURE6_POINTS, ShapeSpec};
-    use rollgrasp_kinematics::{Hand, Initial, KinematicsError, Motion, Profile, Rolling};
+    use rollgrasp_kinematics::{Initial, KinematicsError, Motion, Profile, Rolling};
     let object = ShapeSpec::ClosedSpline {
         points: FIGURE6_POINTS.to_vec(),
     }

@@ -1,8 +1,9 @@
 //! The replica of the paper's Figure 6 (issue 3): values from an independent high-accuracy
 //! computation.
 
+use rollgrasp_geometry::Hand;
 use rollgrasp_geometry::{ClosedSpline, Curve, Disk, FIGURE6_POINTS, Shape};
-use rollgrasp_kinematics::{Hand, Initial, Motion, Profile, Rolling, RollingOptions, State};
+use rollgrasp_kinematics::{Initial, Motion, Profile, Rolling, RollingOptions, State};
 use std::f64::consts::PI;
 
 fn figure6() -> Rolling {

@@ -1,8 +1,9 @@
 //! The `Gripper` motion model: finger 1 pinned at the origin, finger 2 on the positive x-axis.
 
+use rollgrasp_geometry::Hand;
 use rollgrasp_geometry::{Curve, Disk, Ellipse, Shape};
 use rollgrasp_kinematics::{
-    Hand, Initial, KinematicsError, Motion, Profile, Rolling, RollingOptions, State, gripper_terms,
+    Initial, KinematicsError, Motion, Profile, Rolling, RollingOptions, State, gripper_terms,
 };
 use std::f64::consts::PI;
 

@@ -1,8 +1,8 @@
 //! # rollgrasp: find and grasp a planar curved object by rolling two fingers on it
 //!
-//! This crate is the facade of the rollgrasp layers and the home of the `rollgrasp` command
-//! line. Each layer is re-exported under a short name, so that one dependency gives the whole
-//! library:
+//! This crate is the facade of the rollgrasp layers: nothing but re-exports, so that one
+//! dependency gives the whole library and nothing of the command line (which is the
+//! `rollgrasp-cli` crate). Each layer is re-exported under a short name:
 //!
 //! * [`geometry`]: closed planar curves in arc length (disks, ellipses, closed splines),
 //!   curvature, tangent angle, total curvature, shape queries, antipodal pairs.
@@ -11,7 +11,8 @@
 //! * [`estimation`]: Levenberg-Marquardt and finger localization from tactile data
 //!   (equations 11 and 12).
 //! * [`control`]: planning and rolling to an antipodal grasp.
-//! * [`sim`]: scene files, simulated sensors, measurement and truth files.
+//! * [`sim`]: scene files, simulated sensors, measurement and truth files, the whole procedure.
+//! * `study` (with the `study` feature): the Monte Carlo study over random scenes.
 //!
 //! The layers depend on each other in that order only (geometry knows nothing of motion,
 //! kinematics nothing of files).
@@ -33,9 +34,8 @@ pub use rollgrasp_estimation as estimation;
 pub use rollgrasp_geometry as geometry;
 pub use rollgrasp_kinematics as kinematics;
 pub use rollgrasp_sim as sim;
-
-pub mod figures;
-pub mod report;
+#[cfg(feature = "study")]
+pub use rollgrasp_study as study;
 
 /// The README's examples, compiled and run as doctests of this crate so that the front page
 /// cannot drift from the library.

@@ -106,7 +106,7 @@ impl Measurements {
     /// Reads and parses a measurements file.
     pub fn load(path: impl AsRef<Path>) -> Result<Measurements, SimError> {
         let path = path.as_ref();
-        let text = crate::output::read_text(path)?;
+        let text = crate::read::read_text(path)?;
         Measurements::from_ron_str(&text, &path.display().to_string())
     }
 
@@ -125,7 +125,7 @@ impl Truth {
     /// Reads and parses a truth file.
     pub fn load(path: impl AsRef<Path>) -> Result<Truth, SimError> {
         let path = path.as_ref();
-        let text = crate::output::read_text(path)?;
+        let text = crate::read::read_text(path)?;
         Truth::from_ron_str(&text, &path.display().to_string())
     }
 

@@ -5,8 +5,7 @@ use rollgrasp_kinematics::KinematicsError;
 use std::path::PathBuf;
 use thiserror::Error;
 
-/// Everything that can go wrong when a scene or a data file is read, a simulation is run, or an
-/// output is written.
+/// Everything that can go wrong when a scene or a data file is read or a simulation is run.
 ///
 /// Every message names where the problem is: the file (its path, or a name such as
 /// `scene "figure6"` when the text did not come from a file), and the line and column for a
@@ -65,15 +64,6 @@ pub enum SimError {
         origin: String,
         /// The kinematics layer's reason.
         error: KinematicsError,
-    },
-    /// An output directory or file could not be created or written. Nothing half-written is
-    /// left behind.
-    #[error("cannot write {}: {error}", path.display())]
-    Write {
-        /// The directory or file.
-        path: PathBuf,
-        /// The operating system's reason.
-        error: std::io::Error,
     },
     /// A value could not be written as RON (not expected for the types of this crate).
     #[error("cannot format {what} as RON: {message}")]

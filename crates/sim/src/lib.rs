@@ -16,8 +16,8 @@
 //!   separate step ([`Scene::validate`]) because `localize` needs a scene's shapes only.
 //! * Noise comes from a ChaCha8 generator seeded by the scene, so a scene file always gives the
 //!   same bytes: the checked-in fixtures are regenerated and compared byte for byte.
-//! * Every output goes through [`write_atomic`] / [`write_all_atomic`]: a failing run leaves no
-//!   half-written file.
+//! * The library reads files ([`read_text`], [`Scene::load`]) but writes none: the RON
+//!   text of every output comes from `to_ron_string`, and the command line writes it.
 //!
 //! ## Example
 //!
@@ -49,26 +49,23 @@
 
 mod data;
 mod error;
-mod kin;
 pub mod online;
-mod output;
 mod procedure;
+mod read;
 mod ronfmt;
 mod scene;
 mod sensing;
 mod simulate;
-pub mod study;
 
 pub use data::{MeasurementSample, Measurements, Truth, TruthSample};
 pub use error::SimError;
 pub use online::{OnlineError, OnlineRun, StopOptions, add_offsets, sense_until_certain};
-pub use output::{create_output_dir, read_text, write_all_atomic, write_atomic};
 pub use procedure::{
     ControlRun, ControlStep, GraspSettings, Outcome, ProcedureError, ProcedureOptions, RandomGuess,
     SensingRun, SensingStop, Stage, Timings, equivalents, kind_name, pair_distance, run_procedure,
     symmetry_order,
 };
+pub use read::read_text;
 pub use scene::{Noise, Scene, Sensing};
 pub use sensing::{SensorWarning, sense, truth};
-pub use simulate::{SimulationOutput, simulate, simulate_named};
-pub use study::{Row, Shard, StudyConfig, StudyError, Summary, TrialRunner};
+pub use simulate::{SimulationOutput, roll_scene, simulate, simulate_named};

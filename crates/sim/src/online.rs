@@ -5,7 +5,6 @@
 
 use crate::data::{Measurements, Truth};
 use crate::error::SimError;
-use crate::kin::{Rolling, RollingOptions, State};
 use crate::scene::Scene;
 use crate::sensing::{sense, truth};
 use rand::{Rng, SeedableRng};
@@ -17,6 +16,7 @@ use rollgrasp_estimation::{
 };
 use rollgrasp_geometry::Curve;
 use rollgrasp_geometry::Shape;
+use rollgrasp_kinematics::{Rolling, RollingOptions, State};
 use std::time::Duration;
 
 /// The noise stream of the offsets, apart from the readings' so that adding offsets leaves the
@@ -202,7 +202,7 @@ pub(crate) struct Fed {
 /// The online localizer of `options` with the scene's noise model (offsets used when the
 /// samples carry them), fed `measurements` sample by sample until it is certain.
 pub(crate) fn feed(
-    hand: &crate::kin::Hand,
+    hand: &rollgrasp_geometry::Hand,
     measurements: &Measurements,
     scene: &Scene,
     options: &StopOptions,

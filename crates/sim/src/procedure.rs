@@ -43,7 +43,6 @@
 
 use crate::data::Measurements;
 use crate::error::SimError;
-use crate::kin::{Hand, Rolling, State};
 use crate::online::{StopOptions, feed};
 use crate::scene::{Noise, Scene, Sensing};
 use crate::sensing::SensorWarning;
@@ -59,8 +58,10 @@ use rollgrasp_control::{
 use rollgrasp_estimation::{
     Localization, LocalizationError, LocalizeOptions, NoiseModel, Placement, Strategy, localize,
 };
+use rollgrasp_geometry::Hand;
 use rollgrasp_geometry::{Curve, FIGURE6_POINTS, ShapeSpec, periodic_distance, wrap};
 use rollgrasp_kinematics::{Initial, KinematicsError, Motion, Profile};
+use rollgrasp_kinematics::{Rolling, State};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use std::time::Instant;

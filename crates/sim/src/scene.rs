@@ -1,10 +1,11 @@
 //! The scene file: shapes, starting contacts, motion and sensing (CONTRACT section 4).
 
 use crate::error::SimError;
-use crate::kin::{Hand, Initial};
 use crate::procedure::GraspSettings;
 use crate::ronfmt;
+use rollgrasp_geometry::Hand;
 use rollgrasp_geometry::ShapeSpec;
+use rollgrasp_kinematics::Initial;
 use rollgrasp_kinematics::Motion;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -169,7 +170,7 @@ impl Scene {
     /// Reads, parses and validates a scene file.
     pub fn load(path: impl AsRef<Path>) -> Result<Scene, SimError> {
         let path = path.as_ref();
-        let text = crate::output::read_text(path)?;
+        let text = crate::read::read_text(path)?;
         Scene::from_ron_str(&text, &path.display().to_string())
     }
 
@@ -177,7 +178,7 @@ impl Scene {
     /// [`Scene::parse_ron_str`]).
     pub fn load_unvalidated(path: impl AsRef<Path>) -> Result<Scene, SimError> {
         let path = path.as_ref();
-        let text = crate::output::read_text(path)?;
+        let text = crate::read::read_text(path)?;
         Scene::parse_ron_str(&text, &path.display().to_string())
     }
 

@@ -1,13 +1,13 @@
 //! The sensors: tactile readings and finger rotations, with seeded noise (CONTRACT section 3).
 
 use crate::data::{MeasurementSample, Measurements, Truth, TruthSample};
-use crate::kin::State;
 use crate::scene::Noise;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
+use rollgrasp_geometry::Finger;
 use rollgrasp_geometry::wrap;
-use rollgrasp_kinematics::Finger;
+use rollgrasp_kinematics::State;
 
 /// A sign that the measurements cannot be unwrapped: between two samples a finger's reading
 /// moved by more than half that finger's perimeter, so the shortest step between the wrapped

@@ -2,13 +2,13 @@
 
 use crate::data::{Measurements, Truth};
 use crate::error::SimError;
-use crate::kin::{Hand, Rolling, RollingOptions, State};
 use crate::online::add_offsets;
 use crate::scene::Scene;
 use crate::sensing::{SensorWarning, sense, truth};
 use rollgrasp_geometry::Curve;
+use rollgrasp_geometry::Hand;
 use rollgrasp_kinematics::KinematicsError;
-use std::path::{Path, PathBuf};
+use rollgrasp_kinematics::{Rolling, RollingOptions, State};
 
 /// The result of [`simulate`]: what the sensors read, what really happened, and warnings for
 /// the user (printed on stderr by the command line).
@@ -53,30 +53,9 @@ pub fn simulate_named(scene: &Scene, origin: &str) -> Result<SimulationOutput, S
     })
 }
 
-impl SimulationOutput {
-    /// Writes `dir/measurements.ron` and `dir/truth.ron` (creating `dir` if needed), each
-    /// atomically; returns the two paths.
-    pub fn write_to(&self, dir: &Path) -> Result<(PathBuf, PathBuf), SimError> {
-        crate::output::create_output_dir(dir)?;
-        let measurements = dir.join("measurements.ron");
-        let truth = dir.join("truth.ron");
-        crate::output::write_all_atomic(&[
-            (
-                measurements.clone(),
-                self.measurements.to_ron_string()?.into_bytes(),
-            ),
-            (truth.clone(), self.truth.to_ron_string()?.into_bytes()),
-        ])?;
-        Ok((measurements, truth))
-    }
-}
-
 /// The scene's motion of `hand` (exact configurations of equation 10) and its states at the
 /// scene's sample times; shared by `simulate`, the whole procedure and the study.
-pub(crate) fn roll_scene(
-    scene: &Scene,
-    hand: Hand,
-) -> Result<(Rolling, Vec<State>), KinematicsError> {
+pub fn roll_scene(scene: &Scene, hand: Hand) -> Result<(Rolling, Vec<State>), KinematicsError> {
     let rolling = Rolling::new(
         hand,
         scene.initial,

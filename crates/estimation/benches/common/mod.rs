@@ -9,8 +9,9 @@ use criterion::measurement::{Measurement, ValueFormatter, WallTime};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rollgrasp_estimation::Sample;
+use rollgrasp_geometry::Hand;
 use rollgrasp_geometry::{Curve, FIGURE6_POINTS, Shape, ShapeSpec, wrap};
-use rollgrasp_kinematics::{Hand, Initial, Motion, Profile, Rolling, RollingOptions};
+use rollgrasp_kinematics::{Initial, Motion, Profile, Rolling, RollingOptions};
 
 /// One benchmark scene: shapes, samples with offsets, the noise level of the data and the
 /// true contacts at the first sample.

@@ -7,11 +7,11 @@
 
 use super::{Context, Status};
 use anyhow::Context as _;
-use rollgrasp::estimation::{
+use rollgrasp_estimation::{
     Localization, LocalizeOptions, Localizer, NoiseModel, Sample, Strategy,
 };
-use rollgrasp::geometry::Shape;
-use rollgrasp::sim::{Measurements, Scene};
+use rollgrasp_geometry::Shape;
+use rollgrasp_sim::{Measurements, Scene};
 use std::path::{Path, PathBuf};
 
 /// How the minimum is searched for.
@@ -93,7 +93,7 @@ pub struct Shapes {
 pub fn load_shapes(path: &Path) -> anyhow::Result<Shapes> {
     let scene = Scene::load_unvalidated(path)?;
     let origin = path.display();
-    let build = |field: &str, spec: &rollgrasp::geometry::ShapeSpec| {
+    let build = |field: &str, spec: &rollgrasp_geometry::ShapeSpec| {
         spec.build()
             .with_context(|| format!("{origin}: field {field}"))
     };

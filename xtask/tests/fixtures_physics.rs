@@ -6,7 +6,7 @@ use rollgrasp_sim::{Measurements, Scene, Truth};
 use std::path::PathBuf;
 
 fn fixtures_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../fixtures")
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../fixtures")
 }
 
 /// Every fixture scene with its truth and measurements, as read from disk.

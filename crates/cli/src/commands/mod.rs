@@ -153,9 +153,20 @@ fn eprintln_safe(args: std::fmt::Arguments<'_>) {
         .and_then(|()| stderr.write_all(b"\n"));
 }
 
-/// Parses the command line, runs the subcommand and turns the outcome into the exit code.
+/// Parses the process's command line, runs the subcommand and turns the outcome into the exit
+/// code.
 pub fn main() -> ExitCode {
-    let cli = match Cli::try_parse() {
+    run(std::env::args_os())
+}
+
+/// Parses `args` (the program name first, as in `std::env::args_os`), runs the subcommand and
+/// turns the outcome into the exit code: what the `rollgrasp` binary does with its arguments.
+pub fn run<I, T>(args: I) -> ExitCode
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    let cli = match Cli::try_parse_from(args) {
         Ok(cli) => cli,
         Err(e) => {
             // Help and version exit 0, usage errors 2 (clap's codes).

@@ -3,13 +3,14 @@
 //! figures (CONTRACT section 5). `demo` runs the built-in Figure 6 scene.
 
 use super::{Context, Format, Status};
+use crate::figures::write_run_figures;
+use crate::output::{create_output_dir, write_atomic};
+use crate::report::{ExtraTimings, report_json, report_text};
 use anyhow::Context as _;
 use indicatif::{ProgressBar, ProgressStyle};
-use rollgrasp::control::ControlKind;
-use rollgrasp::estimation::Strategy;
-use rollgrasp::figures::write_run_figures;
-use rollgrasp::report::{ExtraTimings, report_json, report_text};
-use rollgrasp::sim::{ProcedureOptions, Scene, create_output_dir, run_procedure, write_atomic};
+use rollgrasp_control::ControlKind;
+use rollgrasp_estimation::Strategy;
+use rollgrasp_sim::{ProcedureOptions, Scene, run_procedure};
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};

@@ -2,7 +2,7 @@
 //! `DIR/measurements.ron` and `DIR/truth.ron`.
 
 use super::{Context, Status};
-use rollgrasp::sim::{Scene, simulate_named};
+use rollgrasp_sim::{Scene, simulate_named};
 use std::path::PathBuf;
 
 /// Arguments of `simulate`.
@@ -23,7 +23,16 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
     for warning in &output.warnings {
         ctx.warn(warning);
     }
-    let (measurements, truth) = output.write_to(&args.out)?;
+    crate::output::create_output_dir(&args.out)?;
+    let measurements = args.out.join("measurements.ron");
+    let truth = args.out.join("truth.ron");
+    crate::output::write_all_atomic(&[
+        (
+            measurements.clone(),
+            output.measurements.to_ron_string()?.into_bytes(),
+        ),
+        (truth.clone(), output.truth.to_ron_string()?.into_bytes()),
+    ])?;
     let samples = output.measurements.samples.len();
     ctx.result(
         || {

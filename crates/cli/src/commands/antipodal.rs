@@ -3,8 +3,8 @@
 
 use super::{Context, Status};
 use anyhow::Context as _;
-use rollgrasp::geometry::antipodal_pairs;
-use rollgrasp::sim::Scene;
+use rollgrasp_geometry::antipodal_pairs;
+use rollgrasp_sim::Scene;
 use std::path::PathBuf;
 
 /// Arguments of `antipodal`.

@@ -15,7 +15,7 @@ fn root() -> PathBuf {
 }
 
 /// The folder the table's `B/` stands for, relative to the repository root.
-const BAD_INPUTS: &str = "crates/rollgrasp/tests/bad_inputs/";
+const BAD_INPUTS: &str = "crates/cli/tests/bad_inputs/";
 
 /// One row of the table.
 #[derive(Debug)]

@@ -1,49 +1,33 @@
-//! Reading inputs and writing outputs so that no reader ever sees a half-written file.
+//! Writing outputs so that no reader ever sees a half-written file: every file the command
+//! line writes (reports, data files, tables, figures) goes through this module.
 //!
 //! Each output is first written to a temporary file in the destination's own directory (so the
 //! final rename stays on one file system and is atomic), flushed to disk, and only then renamed
 //! over the destination. If anything fails, the temporary files are removed and the
 //! destinations are left as they were.
 
-use crate::error::SimError;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-/// The largest input file read: above any scene or measurements file within the sample cap,
-/// and a bound on memory for anything else (`/dev/zero` included).
-const MAX_INPUT_BYTES: u64 = 256 << 20;
-
-/// Reads a whole text file of at most 256 MiB, naming it in the error.
-pub fn read_text(path: &Path) -> Result<String, SimError> {
-    use std::io::Read as _;
-    let read = || -> std::io::Result<String> {
-        let mut text = String::new();
-        // One byte more than the cap tells a file at the cap from a larger one.
-        std::fs::File::open(path)?
-            .take(MAX_INPUT_BYTES + 1)
-            .read_to_string(&mut text)?;
-        if text.len() as u64 > MAX_INPUT_BYTES {
-            return Err(std::io::Error::other(format!(
-                "larger than {} MiB, too large for a scene or measurements file",
-                MAX_INPUT_BYTES >> 20
-            )));
-        }
-        Ok(text)
-    };
-    read().map_err(|error| SimError::Read {
-        path: path.to_path_buf(),
-        error,
-    })
+/// An output directory or file could not be created or written. Nothing half-written is left
+/// behind.
+#[derive(Debug, thiserror::Error)]
+#[error("cannot write {}: {error}", path.display())]
+pub struct OutputError {
+    /// The directory or file.
+    pub path: PathBuf,
+    /// The operating system's reason.
+    pub error: std::io::Error,
 }
 
 /// Creates `dir` and its parents if needed, naming it in the error.
-pub fn create_output_dir(dir: &Path) -> Result<(), SimError> {
-    std::fs::create_dir_all(dir).map_err(|error| SimError::Write {
+pub fn create_output_dir(dir: &Path) -> Result<(), OutputError> {
+    std::fs::create_dir_all(dir).map_err(|error| OutputError {
         path: dir.to_path_buf(),
         error,
     })?;
     if !dir.is_dir() {
-        return Err(SimError::Write {
+        return Err(OutputError {
             path: dir.to_path_buf(),
             error: std::io::Error::other("exists but is not a directory"),
         });
@@ -53,7 +37,7 @@ pub fn create_output_dir(dir: &Path) -> Result<(), SimError> {
 
 /// Writes `contents` to `path` atomically: readers see either the old file or the whole new
 /// one, never a part. The parent directory must exist.
-pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), SimError> {
+pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), OutputError> {
     write_all_atomic(&[(path.to_path_buf(), contents.to_vec())])
 }
 
@@ -61,7 +45,7 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), SimError> {
 /// written and flushed to a temporary file first, and the renames happen only when all of them
 /// succeeded. (A rename itself failing midway, which needs the directory to change under us,
 /// can still leave the earlier files renamed; each file is whole either way.)
-pub fn write_all_atomic(files: &[(PathBuf, Vec<u8>)]) -> Result<(), SimError> {
+pub fn write_all_atomic(files: &[(PathBuf, Vec<u8>)]) -> Result<(), OutputError> {
     let mut staged = Vec::with_capacity(files.len());
     for (path, contents) in files {
         // On error, `staged` drops here and each NamedTempFile deletes itself.
@@ -69,7 +53,7 @@ pub fn write_all_atomic(files: &[(PathBuf, Vec<u8>)]) -> Result<(), SimError> {
     }
     let mut dirs = Vec::new();
     for (path, temp) in staged {
-        temp.persist(path).map_err(|e| SimError::Write {
+        temp.persist(path).map_err(|e| OutputError {
             path: path.clone(),
             error: e.error,
         })?;
@@ -85,6 +69,61 @@ pub fn write_all_atomic(files: &[(PathBuf, Vec<u8>)]) -> Result<(), SimError> {
     Ok(())
 }
 
+/// A file written line by line as results come (a study's rows), whole or not at all: the
+/// lines go to a temporary file beside `path`, which [`StreamingFile::commit`] flushes and
+/// renames into place; dropped without a commit (an error on the way), it deletes itself.
+#[derive(Debug)]
+pub struct StreamingFile {
+    path: PathBuf,
+    temp: Option<std::io::BufWriter<tempfile::NamedTempFile>>,
+}
+
+impl StreamingFile {
+    /// Starts `path` with its first line `header`.
+    pub fn create(path: &Path, header: &str) -> Result<StreamingFile, OutputError> {
+        let mut file = StreamingFile {
+            path: path.to_path_buf(),
+            temp: Some(std::io::BufWriter::new(stage(path, b"")?)),
+        };
+        file.line(header)?;
+        Ok(file)
+    }
+
+    /// Appends `text` and a newline.
+    pub fn line(&mut self, text: &str) -> Result<(), OutputError> {
+        if let Some(out) = &mut self.temp {
+            out.write_all(text.as_bytes())
+                .and_then(|()| out.write_all(b"\n"))
+                .map_err(|error| OutputError {
+                    path: self.path.clone(),
+                    error,
+                })?;
+        }
+        Ok(())
+    }
+
+    /// Flushes the file to disk and renames it into place.
+    pub fn commit(mut self) -> Result<(), OutputError> {
+        let err = |path: &Path, error| OutputError {
+            path: path.to_path_buf(),
+            error,
+        };
+        let Some(out) = self.temp.take() else {
+            return Ok(());
+        };
+        let temp = out
+            .into_inner()
+            .map_err(|e| err(&self.path, e.into_error()))?;
+        temp.as_file().sync_all().map_err(|e| err(&self.path, e))?;
+        temp.persist(&self.path)
+            .map_err(|e| err(&self.path, e.error))?;
+        if let Some(dir) = parent_dir(&self.path) {
+            sync_dir(&dir);
+        }
+        Ok(())
+    }
+}
+
 fn parent_dir(path: &Path) -> Option<PathBuf> {
     match path.parent() {
         Some(p) if p.as_os_str().is_empty() => Some(PathBuf::from(".")),
@@ -93,8 +132,8 @@ fn parent_dir(path: &Path) -> Option<PathBuf> {
     }
 }
 
-fn stage(path: &Path, contents: &[u8]) -> Result<tempfile::NamedTempFile, SimError> {
-    let err = |error| SimError::Write {
+fn stage(path: &Path, contents: &[u8]) -> Result<tempfile::NamedTempFile, OutputError> {
+    let err = |error| OutputError {
         path: path.to_path_buf(),
         error,
     };

@@ -1,7 +1,7 @@
 //! `rollgrasp localize`, `antipodal` and `track`: the built binary on the fixtures, checked
 //! against the truth files, the contract's JSON, messages and exit codes.
 
-use rollgrasp::sim::Truth;
+use rollgrasp_sim::Truth;
 use serde_json::Value;
 use std::io::Write;
 use std::path::PathBuf;
@@ -144,9 +144,8 @@ fn every_strategy_can_be_chosen() {
     let v = localize_json("figure6", &["--strategy", "single", "--guess", "2.5,6.3"]);
     assert_eq!(v["solutions"].as_array().expect("solutions").len(), 1);
     // Fused needs an offset in every sample: without one in sample 3, it names it.
-    let mut m =
-        rollgrasp::sim::Measurements::load(root().join("fixtures/figure6.measurements.ron"))
-            .expect("measurements");
+    let mut m = rollgrasp_sim::Measurements::load(root().join("fixtures/figure6.measurements.ron"))
+        .expect("measurements");
     m.samples[3].offset = None;
     let mut f = tempfile::NamedTempFile::new().expect("temp");
     f.write_all(m.to_ron_string().expect("ron").as_bytes())
@@ -368,10 +367,9 @@ fn antipodal_lists_each_pair_once() {
 
 /// A measurements fixture's samples as JSON lines.
 fn json_lines(name: &str) -> Vec<String> {
-    let m = rollgrasp::sim::Measurements::load(
-        root().join(format!("fixtures/{name}.measurements.ron")),
-    )
-    .expect("fixture");
+    let m =
+        rollgrasp_sim::Measurements::load(root().join(format!("fixtures/{name}.measurements.ron")))
+            .expect("fixture");
     m.samples
         .iter()
         .map(|s| {
@@ -465,14 +463,14 @@ fn track_never_calls_an_ellipse_certain_without_offsets() {
 
 #[test]
 fn offsets_make_fused_the_default_and_leave_only_true_symmetries() {
-    let scene = rollgrasp::sim::Scene::load(root().join("fixtures/ellipse.ron")).expect("scene");
+    let scene = rollgrasp_sim::Scene::load(root().join("fixtures/ellipse.ron")).expect("scene");
     // The whole sensing phase with exact offsets (a tolerance no estimate reaches).
-    let options = rollgrasp::sim::StopOptions {
+    let options = rollgrasp_sim::StopOptions {
         tolerance: 1e-300,
         offsets: true,
-        ..rollgrasp::sim::StopOptions::default()
+        ..rollgrasp_sim::StopOptions::default()
     };
-    let run = rollgrasp::sim::sense_until_certain(&scene, "ellipse", &options).expect("runs");
+    let run = rollgrasp_sim::sense_until_certain(&scene, "ellipse", &options).expect("runs");
     assert!(!run.certain);
     assert!(run.measurements.samples.iter().all(|s| s.offset.is_some()));
     let mut f = tempfile::NamedTempFile::new().expect("temp");

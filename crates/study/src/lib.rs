@@ -1,3 +1,5 @@
+//! # rollgrasp-study: a Monte Carlo study over random scenes
+//!
 //! A Monte Carlo study over random scenes: how often each localization strategy finds the
 //! fingers, how precisely and how fast, how the noisy estimates compare with the Cramer-Rao
 //! bound, and how close each control law gets to its grasp.
@@ -49,20 +51,20 @@
 //!   variances the estimator reports from the Jacobian and the noise model (which, for the
 //!   generalized least-squares estimate, is the bound `(J^T S^-1 J)^-1`).
 
-use crate::kin::{Hand, Initial, Rolling, State};
-use crate::procedure::{
-    ProcedureError, ProcedureOptions, equivalents, kind_name, run_procedure, symmetry_order,
-};
-use crate::scene::{Noise, Scene, Sensing};
-use crate::sensing::sense;
-use crate::simulate::roll_scene;
-use crate::{SimError, add_offsets};
+#![deny(missing_docs)]
+
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rollgrasp_control::{ControlKind, check_grasp};
 use rollgrasp_estimation::{LocalizationError, LocalizeOptions, Localizer, NoiseModel, Strategy};
+use rollgrasp_geometry::Hand;
 use rollgrasp_geometry::{Curve, Shape, ShapeSpec, wrap};
+use rollgrasp_kinematics::{Initial, Rolling, State};
 use rollgrasp_kinematics::{KinematicsError, Motion, Profile};
+use rollgrasp_sim::{
+    Noise, ProcedureError, ProcedureOptions, Scene, Sensing, SimError, add_offsets, equivalents,
+    kind_name, roll_scene, run_procedure, sense, symmetry_order,
+};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::f64::consts::TAU;

@@ -1,11 +1,11 @@
 //! Rendering one figure to both SVG and PNG, atomically, with the bundled font.
 
+use crate::output::{OutputError, write_all_atomic};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::fmt::Display;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
-use std::sync::atomic::{AtomicU64, Ordering};
 
 /// The font every figure uses, carried in the binary so that no system font is needed.
 static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
@@ -36,14 +36,9 @@ pub enum FigureError {
         /// What is wrong with the data.
         message: String,
     },
-    /// A file could not be written or renamed into place.
-    #[error("cannot write {}: {source}", path.display())]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// The underlying error.
-        source: std::io::Error,
-    },
+    /// A file could not be written.
+    #[error(transparent)]
+    Output(#[from] OutputError),
 }
 
 /// The two files one figure was written to.
@@ -105,62 +100,34 @@ pub(crate) fn render<P: Plot>(plot: &P, dir: &Path, stem: &str) -> Result<Writte
         root.present().map_err(|e| draw_err(e.into()))?;
     }
     let svg_path = dir.join(format!("{stem}.svg"));
-    write_atomic(&svg_path, svg.as_bytes())?;
 
-    let png_path = dir.join(format!("{stem}.png"));
-    // The bitmap backend picks its encoder from the file name, so the temporary file must end
-    // in `.png`; it is written next to the target and renamed into place.
-    let tmp = temp_name(&png_path, "png");
-    let drawn = (|| -> Result<(), DrawError> {
-        let root = BitMapBackend::new(&tmp, size).into_drawing_area();
-        root.fill(&WHITE)?;
-        plot.draw(&root)?;
-        root.present()?;
-        Ok(())
-    })();
-    if let Err(e) = drawn {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(draw_err(e));
+    // The PNG is drawn into memory and encoded there, so that both files go through the one
+    // atomic writer, all or nothing.
+    let (w, h) = size;
+    let mut pixels = vec![0u8; w as usize * h as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut pixels, size).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| draw_err(e.into()))?;
+        plot.draw(&root).map_err(draw_err)?;
+        root.present().map_err(|e| draw_err(e.into()))?;
     }
-    rename_into_place(&tmp, &png_path)?;
+    let mut png = Vec::new();
+    image::ImageEncoder::write_image(
+        image::codecs::png::PngEncoder::new(&mut png),
+        &pixels,
+        w,
+        h,
+        image::ColorType::Rgb8,
+    )
+    .map_err(|e| draw_err(DrawError(format!("PNG encoding: {e}"))))?;
+    let png_path = dir.join(format!("{stem}.png"));
+    write_all_atomic(&[
+        (svg_path.clone(), svg.into_bytes()),
+        (png_path.clone(), png),
+    ])?;
     Ok(Written {
         svg: svg_path,
         png: png_path,
-    })
-}
-
-/// A temporary file name next to `path`, unique to this process, with the given extension.
-fn temp_name(path: &Path, ext: &str) -> PathBuf {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    // Unique per process and per call, so that figures written concurrently never collide.
-    static COUNTER: AtomicU64 = AtomicU64::new(0);
-    let k = COUNTER.fetch_add(1, Ordering::Relaxed);
-    path.with_file_name(format!(".{name}.tmp-{}-{k}.{ext}", std::process::id()))
-}
-
-/// Writes `bytes` to `path` through a temporary file in the same directory and a rename.
-pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FigureError> {
-    let tmp = temp_name(path, "tmp");
-    if let Err(source) = std::fs::write(&tmp, bytes) {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(FigureError::Io {
-            path: path.to_path_buf(),
-            source,
-        });
-    }
-    rename_into_place(&tmp, path)
-}
-
-fn rename_into_place(tmp: &Path, path: &Path) -> Result<(), FigureError> {
-    std::fs::rename(tmp, path).map_err(|source| {
-        let _ = std::fs::remove_file(tmp);
-        FigureError::Io {
-            path: path.to_path_buf(),
-            source,
-        }
     })
 }
 

@@ -4,21 +4,21 @@
 //! combines shards (`--shard I/N`) into the same tables as one unsharded run.
 //!
 //! The trials themselves, the rows and the tables are the library's
-//! ([`rollgrasp::sim::study`]); this module schedules trials on a rayon pool in batches (so
+//! ([`rollgrasp_study`]); this module schedules trials on a rayon pool in batches (so
 //! memory holds one batch of rows, whatever the number of trials), writes rows in trial order,
 //! shows a progress bar on a terminal, and draws the figures.
 
 use super::{Context, Status};
+use crate::figures::{BarChart, Line, LinePlot};
 use anyhow::{Context as _, bail};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
-use rollgrasp::figures::{BarChart, Line, LinePlot};
-use rollgrasp::sim::study::{
+use rollgrasp_study::{
     LogHistogram, Manifest, ROW_HEADER, Row, RowReader, Shard, StudyConfig, Summary, TrialRunner,
     merge_rows,
 };
 use std::fs::File;
-use std::io::{BufReader, BufWriter, IsTerminal, Write};
+use std::io::{BufReader, IsTerminal};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -99,7 +99,7 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
         .build()
         .context("starting the worker threads")?;
     let threads = pool.current_num_threads();
-    rollgrasp::sim::create_output_dir(&args.out)?;
+    crate::output::create_output_dir(&args.out)?;
     let manifest = Manifest {
         config: config.clone(),
         shard,
@@ -108,7 +108,7 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
     let indices: Vec<u64> = shard.trials(config.trials).collect();
     let progress = progress_bar(indices.len() as u64);
     let rows_path = args.out.join("rows.csv");
-    let mut rows = AtomicFile::create(&rows_path)?;
+    let mut rows = crate::output::StreamingFile::create(&rows_path, ROW_HEADER)?;
     let mut summary = Summary::default();
     let clock = Instant::now();
     let cpu_start = process_cpu_seconds();
@@ -137,7 +137,7 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
     progress.finish_and_clear();
     rows.commit()?;
     let manifest_path = args.out.join("study.ron");
-    rollgrasp::sim::write_atomic(&manifest_path, manifest.to_ron_string()?.as_bytes())?;
+    crate::output::write_atomic(&manifest_path, manifest.to_ron_string()?.as_bytes())?;
     let written = write_outputs(&summary, &args.out)?;
     let per_minute = indices.len() as f64 / elapsed * 60.0;
     // On a shared machine the wall clock also counts other programs' turns: the CPU time the
@@ -218,7 +218,7 @@ fn merge(args: &MergeArgs, ctx: &Context) -> anyhow::Result<Status> {
     let mut manifests = Vec::new();
     for dir in &args.shards {
         let path = dir.join("study.ron");
-        let text = rollgrasp::sim::read_text(&path)?;
+        let text = rollgrasp_sim::read_text(&path)?;
         manifests.push((
             dir,
             Manifest::from_ron_str(&text, &path.display().to_string())?,
@@ -270,9 +270,9 @@ fn merge(args: &MergeArgs, ctx: &Context) -> anyhow::Result<Status> {
             &path.display().to_string(),
         )?);
     }
-    rollgrasp::sim::create_output_dir(&args.out)?;
+    crate::output::create_output_dir(&args.out)?;
     let rows_path = args.out.join("rows.csv");
-    let mut rows = AtomicFile::create(&rows_path)?;
+    let mut rows = crate::output::StreamingFile::create(&rows_path, ROW_HEADER)?;
     let mut summary = Summary::default();
     let mut io_error = None;
     merge_rows(readers, &mut |row| {
@@ -283,7 +283,7 @@ fn merge(args: &MergeArgs, ctx: &Context) -> anyhow::Result<Status> {
         Ok(())
     })?;
     if let Some(e) = io_error {
-        return Err(e);
+        return Err(e.into());
     }
     if summary.trials != first.config.trials {
         bail!(
@@ -297,7 +297,7 @@ fn merge(args: &MergeArgs, ctx: &Context) -> anyhow::Result<Status> {
         config: first.config.clone(),
         shard: Shard::WHOLE,
     };
-    rollgrasp::sim::write_atomic(
+    crate::output::write_atomic(
         &args.out.join("study.ron"),
         manifest.to_ron_string()?.as_bytes(),
     )?;
@@ -323,74 +323,18 @@ fn merge(args: &MergeArgs, ctx: &Context) -> anyhow::Result<Status> {
     Ok(Status::Success)
 }
 
-/// A file written line by line under a temporary name and renamed into place by
-/// [`commit`](Self::commit), so that an interrupted study leaves no half-written rows file.
-struct AtomicFile {
-    tmp: PathBuf,
-    path: PathBuf,
-    out: Option<BufWriter<File>>,
-}
-
-impl AtomicFile {
-    fn create(path: &Path) -> anyhow::Result<AtomicFile> {
-        let name = path
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        let tmp = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
-        let file =
-            File::create(&tmp).with_context(|| format!("cannot write {}", path.display()))?;
-        let mut f = AtomicFile {
-            tmp,
-            path: path.to_path_buf(),
-            out: Some(BufWriter::new(file)),
-        };
-        f.line(ROW_HEADER)?;
-        Ok(f)
-    }
-
-    fn line(&mut self, text: &str) -> anyhow::Result<()> {
-        if let Some(out) = &mut self.out {
-            out.write_all(text.as_bytes())
-                .and_then(|()| out.write_all(b"\n"))
-                .with_context(|| format!("cannot write {}", self.path.display()))?;
-        }
-        Ok(())
-    }
-
-    fn commit(mut self) -> anyhow::Result<()> {
-        if let Some(out) = self.out.take() {
-            out.into_inner()
-                .map_err(|e| e.into_error())
-                .and_then(|f| f.sync_all())
-                .with_context(|| format!("cannot write {}", self.path.display()))?;
-        }
-        std::fs::rename(&self.tmp, &self.path)
-            .with_context(|| format!("cannot write {}", self.path.display()))
-    }
-}
-
-impl Drop for AtomicFile {
-    fn drop(&mut self) {
-        // Not committed (an error on the way): take the temporary file away.
-        if self.out.is_some() {
-            let _ = std::fs::remove_file(&self.tmp);
-        }
-    }
-}
-
 /// Writes the tables (Markdown and CSV) and the figures; returns every path written.
 fn write_outputs(summary: &Summary, dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
     let mut written = Vec::new();
     let md = dir.join("study.md");
-    rollgrasp::sim::write_atomic(
+    crate::output::write_atomic(
         &md,
         format!("## Study\n\n{}", summary.markdown()).as_bytes(),
     )?;
     written.push(md);
     for (stem, text) in summary.csv_tables() {
         let path = dir.join(format!("{stem}.csv"));
-        rollgrasp::sim::write_atomic(&path, text.as_bytes())?;
+        crate::output::write_atomic(&path, text.as_bytes())?;
         written.push(path);
     }
     if summary.accepted() == 0 {
@@ -423,7 +367,7 @@ impl Figure {
         &self,
         dir: &Path,
         stem: &str,
-    ) -> Result<rollgrasp::figures::Written, rollgrasp::figures::FigureError> {
+    ) -> Result<crate::figures::Written, crate::figures::FigureError> {
         match self {
             Figure::Bars(b) => b.write(dir, stem),
             Figure::Lines(l) => l.write(dir, stem),
@@ -506,7 +450,7 @@ fn figures(summary: &Summary) -> Vec<(&'static str, Figure)> {
     }
     let mut crb_lines = Vec::new();
     for name in &names {
-        let pts = |f: &dyn Fn(&rollgrasp::sim::study::CrbGroup) -> f64| -> Vec<(f64, f64)> {
+        let pts = |f: &dyn Fn(&rollgrasp_study::CrbGroup) -> f64| -> Vec<(f64, f64)> {
             let mut v: Vec<(f64, f64)> = summary
                 .crb
                 .iter()

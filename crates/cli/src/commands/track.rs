@@ -11,8 +11,8 @@
 
 use super::{Context, Status};
 use anyhow::Context as _;
-use rollgrasp::estimation::{LocalizeOptions, NoiseModel, OnlineLocalizer, OnlineOptions, Sample};
-use rollgrasp::sim::Scene;
+use rollgrasp_estimation::{LocalizeOptions, NoiseModel, OnlineLocalizer, OnlineOptions, Sample};
+use rollgrasp_sim::Scene;
 use serde::Deserialize;
 use std::io::{BufRead, Write};
 use std::path::PathBuf;
@@ -26,7 +26,7 @@ pub struct Args {
     #[arg(long, default_value_t = 0.01, value_name = "TOL")]
     pub tol: f64,
     /// After certification, repeat the global search every N updates.
-    #[arg(long, default_value_t = rollgrasp::estimation::online::DEFAULT_RECHECK_EVERY, value_name = "N")]
+    #[arg(long, default_value_t = rollgrasp_estimation::online::DEFAULT_RECHECK_EVERY, value_name = "N")]
     pub recheck: usize,
     /// Standard deviation of the tactile readings (default: the scene's `sensing.noise.u`).
     #[arg(long, value_name = "SIGMA")]

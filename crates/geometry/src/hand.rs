@@ -1,0 +1,92 @@
+//! The three boundaries of a two-finger hand and the names of its two fingers.
+
+use crate::shape::Shape;
+
+/// Which of the two fingers: the paper's `F` (positions `u`, `s`, rate `omega`) or `F-bar`
+/// (`u_bar`, `s_bar`, `omega_bar`). Printed as "finger 1" and "finger 2"; every layer names
+/// the fingers with this type, never with an index or a flag.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+pub enum Finger {
+    /// Finger 1 (`u`, `s`, `omega`).
+    First,
+    /// Finger 2 (`u_bar`, `s_bar`, `omega_bar`).
+    Second,
+}
+
+impl Finger {
+    /// Both fingers, first then second.
+    pub const BOTH: [Finger; 2] = [Finger::First, Finger::Second];
+
+    /// The other finger.
+    pub fn other(self) -> Finger {
+        match self {
+            Finger::First => Finger::Second,
+            Finger::Second => Finger::First,
+        }
+    }
+
+    /// 1 for the first finger, 2 for the second, as messages and files number them.
+    pub fn number(self) -> u8 {
+        match self {
+            Finger::First => 1,
+            Finger::Second => 2,
+        }
+    }
+}
+
+impl std::fmt::Display for Finger {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "finger {}", self.number())
+    }
+}
+
+/// The three boundaries: the object and the two fingers, each in its own body frame. The
+/// kinematics layer rolls it, the estimation layer localizes on it, the control layer plans on
+/// it, so that none of them can disagree about the geometry.
+#[derive(Debug, Clone)]
+pub struct Hand {
+    /// The object's boundary `beta`.
+    pub object: Shape,
+    /// Finger 1's boundary `alpha`.
+    pub finger: Shape,
+    /// Finger 2's boundary.
+    pub finger_bar: Shape,
+}
+
+impl Hand {
+    /// The boundary of `which` finger.
+    pub fn finger_shape(&self, which: Finger) -> &Shape {
+        match which {
+            Finger::First => &self.finger,
+            Finger::Second => &self.finger_bar,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Curve, ShapeSpec};
+
+    #[test]
+    fn fingers_are_named_and_numbered_one_way() {
+        assert_eq!(Finger::First.to_string(), "finger 1");
+        assert_eq!(Finger::Second.to_string(), "finger 2");
+        assert_eq!(Finger::First.other(), Finger::Second);
+        assert_eq!(Finger::BOTH.map(Finger::number), [1, 2]);
+        let disk = |radius| ShapeSpec::Disk { radius }.build().expect("disk");
+        let hand = Hand {
+            object: disk(2.0),
+            finger: disk(0.3),
+            finger_bar: disk(0.5),
+        };
+        assert_eq!(
+            hand.finger_shape(Finger::First).perimeter(),
+            hand.finger.perimeter()
+        );
+        assert_eq!(
+            hand.finger_shape(Finger::Second).perimeter(),
+            hand.finger_bar.perimeter()
+        );
+    }
+}

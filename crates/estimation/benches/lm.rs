@@ -5,7 +5,7 @@
 //! `LeastSquaresProblem` for it and call [`compare`] from `benches` below; `tests/lm_reference.rs`
 //! asserts that both solvers agree on the problems benchmarked here.
 
-#[path = "../tests/lm_common/mod.rs"]
+#[path = "../tests/it/common/lm.rs"]
 mod lm_common;
 
 use std::hint::black_box;

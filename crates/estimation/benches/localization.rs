@@ -10,7 +10,7 @@
 //! `/proc/thread-self/schedstat`, Linux only, accurate to a scheduler tick per sample).
 
 mod common;
-#[path = "../tests/lm_common/mod.rs"]
+#[path = "../tests/it/common/lm.rs"]
 mod lm_common;
 
 use std::hint::black_box;
@@ -94,6 +94,42 @@ fn benches<M: Measurement>(c: &mut Criterion<M>) {
             )
         })
     });
+    g.finish();
+
+    // Noisy data with the noise model: every equally good answer is moved to the generalized
+    // least-squares estimate (the residuals whitened by their covariance's Cholesky factor
+    // at every evaluation), and the uncertainty is the Cramer-Rao bound.
+    let noisy = common::figure6("figure6_noisy", 0.003);
+    let mut problem = LocalizationProblem::new(
+        &noisy.object,
+        &noisy.finger,
+        &noisy.finger_bar,
+        &noisy.samples,
+    )
+    .expect("problem");
+    let mut weighted = Localizer::new(LocalizeOptions {
+        noise: rollgrasp_estimation::NoiseModel {
+            u: noisy.sigma,
+            theta: noisy.sigma,
+        },
+        ..LocalizeOptions::default()
+    })
+    .expect("options");
+    let mut g = common::group(c, "localization/figure6_noisy");
+    for (name, strategy) in [
+        (
+            "single_start_near",
+            Strategy::SingleStart {
+                guess: Some((near[0], near[1])),
+                seed: 0,
+            },
+        ),
+        ("global", Strategy::Global),
+    ] {
+        g.bench_function(name, |b| {
+            b.iter(|| black_box(weighted.solve(&mut problem, &strategy).map(|l| l.s0).ok()))
+        });
+    }
     g.finish();
 
     // The ellipse: the same search, on an object whose evaluations need sine and cosine, and

@@ -5,21 +5,10 @@
 //! valley floor 0.3 to 2 cells away: the grid node next to the truth descends into that
 //! neighbour and so does the refinement. The fine window around the best answers finds it.
 
-mod localization_common;
-
-use localization_common as common;
+use crate::common::scenes as common;
 use rollgrasp_estimation::{LocalizeOptions, Strategy, localize};
-use rollgrasp_geometry::{Curve, ShapeSpec};
-
-type Shape = rollgrasp_geometry::Shape;
-
-fn shape(spec: ShapeSpec) -> Shape {
-    spec.build().expect("valid shape")
-}
-
-fn disk(radius: f64) -> Shape {
-    shape(ShapeSpec::Disk { radius })
-}
+use rollgrasp_geometry::{Curve, Hand, Shape, ShapeSpec};
+use rollgrasp_test_support::hands::{disk, shape};
 
 #[allow(clippy::too_many_arguments)]
 fn scene(
@@ -32,9 +21,11 @@ fn scene(
     samples: usize,
 ) -> common::Scene {
     common::Scene {
-        object: shape(object),
-        finger: fingers.0,
-        finger_bar: fingers.1,
+        hand: Hand {
+            object: shape(object),
+            finger: fingers.0,
+            finger_bar: fingers.1,
+        },
         s0: initial.0,
         s0_bar: initial.1,
         u0: initial.2,
@@ -215,15 +206,15 @@ fn global_finds_the_truth_next_to_a_neighbouring_minimum() {
     for scene in study_scenes() {
         let samples = common::samples(&scene).expect("a valid study scene");
         let found = localize(
-            &scene.object,
-            &scene.finger,
-            &scene.finger_bar,
+            &scene.hand.object,
+            &scene.hand.finger,
+            &scene.hand.finger_bar,
             &samples,
             &Strategy::Global,
             &LocalizeOptions::default(),
         )
         .expect("localizes");
-        let l = scene.object.perimeter();
+        let l = scene.hand.object.perimeter();
         let err = common::error_to_truth(&scene, found.s0, found.s0_bar);
         assert!(
             err <= 1e-9 * l,

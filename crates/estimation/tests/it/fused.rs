@@ -6,14 +6,12 @@ use rollgrasp_estimation::{
     LocalizeOptions, Localizer, NoiseModel, Sample, Strategy, check_jacobian, localize,
     localize_fused,
 };
-use rollgrasp_geometry::Hand;
-use rollgrasp_geometry::{Curve, Shape, ShapeSpec, periodic_distance, wrap};
+use rollgrasp_geometry::{Curve, Hand, ShapeSpec, periodic_distance, wrap};
 use rollgrasp_kinematics::{Initial, Motion, Profile, Rolling, RollingOptions};
+use rollgrasp_test_support::hands::{self, shape};
 
 struct Data {
-    object: Shape,
-    finger: Shape,
-    finger_bar: Shape,
+    hand: Hand,
     /// The samples without their offsets.
     samples: Vec<Sample>,
     offsets: Vec<(f64, f64)>,
@@ -37,13 +35,8 @@ impl Data {
 /// The ellipse fixture's scene: exact samples every 1/8 s for 2 s, with exact offsets.
 fn ellipse() -> Data {
     let hand = Hand {
-        object: ShapeSpec::Ellipse { a: 2.0, b: 1.2 }
-            .build()
-            .expect("ellipse"),
-        finger: ShapeSpec::Disk { radius: 0.4 }.build().expect("disk"),
-        finger_bar: ShapeSpec::Ellipse { a: 0.5, b: 0.35 }
-            .build()
-            .expect("finger"),
+        finger_bar: shape(ShapeSpec::Ellipse { a: 0.5, b: 0.35 }),
+        ..hands::ellipse()
     };
     let initial = Initial {
         s: 1.0,
@@ -81,9 +74,7 @@ fn ellipse() -> Data {
         })
         .collect();
     Data {
-        object: hand.object,
-        finger: hand.finger,
-        finger_bar: hand.finger_bar,
+        hand,
         samples,
         offsets,
         truth: (initial.s, initial.s_bar),
@@ -99,9 +90,9 @@ fn fused_keeps_only_the_true_symmetries_of_an_ellipse() {
     let d = ellipse();
     let options = LocalizeOptions::default();
     let plain = localize(
-        &d.object,
-        &d.finger,
-        &d.finger_bar,
+        &d.hand.object,
+        &d.hand.finger,
+        &d.hand.finger_bar,
         &d.samples,
         &Strategy::Global,
         &options,
@@ -110,9 +101,9 @@ fn fused_keeps_only_the_true_symmetries_of_an_ellipse() {
     let l = plain.perimeter;
     assert_eq!(plain.equivalent, 4, "{:?}", plain.solutions);
     let fused = localize_fused(
-        &d.object,
-        &d.finger,
-        &d.finger_bar,
+        &d.hand.object,
+        &d.hand.finger,
+        &d.hand.finger_bar,
         &d.samples,
         &d.offsets,
         &FusedOptions::default(),
@@ -149,9 +140,9 @@ fn fused_keeps_only_the_true_symmetries_of_an_ellipse() {
 fn fused_jacobian_matches_central_differences() {
     let d = ellipse();
     let mut problem = FusedProblem::new(
-        &d.object,
-        &d.finger,
-        &d.finger_bar,
+        &d.hand.object,
+        &d.hand.finger,
+        &d.hand.finger_bar,
         &d.with_offsets(),
         &LocalizeOptions {
             noise: NoiseModel {
@@ -192,18 +183,18 @@ fn offsets_shrink_the_uncertainty() {
         ..LocalizeOptions::default()
     };
     let plain = localize(
-        &d.object,
-        &d.finger,
-        &d.finger_bar,
+        &d.hand.object,
+        &d.hand.finger,
+        &d.hand.finger_bar,
         &d.samples,
         &Strategy::Global,
         &options,
     )
     .expect("localizes");
     let fused = localize_fused(
-        &d.object,
-        &d.finger,
-        &d.finger_bar,
+        &d.hand.object,
+        &d.hand.finger,
+        &d.hand.finger_bar,
         &d.samples,
         &d.offsets,
         &FusedOptions {
@@ -222,9 +213,9 @@ fn offsets_shrink_the_uncertainty() {
 fn fused_refuses_a_mismatched_offset_list() {
     let d = ellipse();
     let e = localize_fused(
-        &d.object,
-        &d.finger,
-        &d.finger_bar,
+        &d.hand.object,
+        &d.hand.finger,
+        &d.hand.finger_bar,
         &d.samples,
         &d.offsets[1..],
         &FusedOptions::default(),
@@ -249,18 +240,18 @@ fn fused_runs_through_localize_and_solve_with_the_samples_offsets() {
     assert_eq!(Strategy::for_samples(&samples), Strategy::Fused);
     assert_eq!(Strategy::for_samples(&d.samples), Strategy::Global);
     let through_localize = localize(
-        &d.object,
-        &d.finger,
-        &d.finger_bar,
+        &d.hand.object,
+        &d.hand.finger,
+        &d.hand.finger_bar,
         &samples,
         &Strategy::Fused,
         &options,
     )
     .expect("localizes");
     let through_fused = localize_fused(
-        &d.object,
-        &d.finger,
-        &d.finger_bar,
+        &d.hand.object,
+        &d.hand.finger,
+        &d.hand.finger_bar,
         &d.samples,
         &d.offsets,
         &FusedOptions {
@@ -274,9 +265,9 @@ fn fused_runs_through_localize_and_solve_with_the_samples_offsets() {
 
     let mut localizer = Localizer::new(options).expect("options");
     let mut problem = FusedProblem::new(
-        &d.object,
-        &d.finger,
-        &d.finger_bar,
+        &d.hand.object,
+        &d.hand.finger,
+        &d.hand.finger_bar,
         &samples,
         &options,
         None,
@@ -294,7 +285,8 @@ fn fused_runs_through_localize_and_solve_with_the_samples_offsets() {
     assert_eq!(plain.equivalent, 4);
     // An equation-(12) problem has no offsets to fuse.
     let mut bare =
-        LocalizationProblem::new(&d.object, &d.finger, &d.finger_bar, &samples).expect("problem");
+        LocalizationProblem::new(&d.hand.object, &d.hand.finger, &d.hand.finger_bar, &samples)
+            .expect("problem");
     let e = localizer
         .solve(&mut bare, &Strategy::Fused)
         .expect_err("no offsets");
@@ -308,9 +300,9 @@ fn fused_names_the_first_sample_without_an_offset() {
     samples[5].offset = None;
     samples[9].offset = None;
     let e = localize(
-        &d.object,
-        &d.finger,
-        &d.finger_bar,
+        &d.hand.object,
+        &d.hand.finger,
+        &d.hand.finger_bar,
         &samples,
         &Strategy::Fused,
         &LocalizeOptions::default(),
@@ -321,9 +313,9 @@ fn fused_names_the_first_sample_without_an_offset() {
     assert_eq!(Strategy::for_samples(&samples), Strategy::Global);
     samples[5].offset = Some((f64::NAN, 0.0));
     let e = localize(
-        &d.object,
-        &d.finger,
-        &d.finger_bar,
+        &d.hand.object,
+        &d.hand.finger,
+        &d.hand.finger_bar,
         &samples,
         &Strategy::Fused,
         &LocalizeOptions::default(),
@@ -357,9 +349,9 @@ fn fused_search_finds_the_minimum_a_dense_scan_finds() {
             ..LocalizeOptions::default()
         };
         let found = localize(
-            &d.object,
-            &d.finger,
-            &d.finger_bar,
+            &d.hand.object,
+            &d.hand.finger,
+            &d.hand.finger_bar,
             &samples,
             &Strategy::Fused,
             &options,
@@ -368,9 +360,9 @@ fn fused_search_finds_the_minimum_a_dense_scan_finds() {
         let m = 4 * found.grid_size.expect("grid");
         let l = found.perimeter;
         let problem = FusedProblem::new(
-            &d.object,
-            &d.finger,
-            &d.finger_bar,
+            &d.hand.object,
+            &d.hand.finger,
+            &d.hand.finger_bar,
             &samples,
             &options,
             Some((found.s0, found.s0_bar)),

@@ -2,7 +2,7 @@
 //! and NIST StRD nonlinear regression problems from both of NIST's starting points, checked
 //! against the certified parameters, standard deviations and residual sums of squares.
 
-mod lm_common;
+use crate::common::lm as lm_common;
 
 use lm_common::{Minpack, Nist, NistModel, PowellSingular, Rosenbrock};
 use rollgrasp_estimation::{

@@ -7,17 +7,17 @@
 
 use std::f64::consts::{PI, TAU};
 
-use rand::{Rng, SeedableRng};
+use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rollgrasp_estimation::{Localization, LocalizationError, Localizer, Sample, Strategy};
-use rollgrasp_geometry::{Curve, FIGURE6_POINTS, Shape, ShapeSpec, periodic_distance, wrap};
+use rollgrasp_geometry::{Curve, Hand, Shape, ShapeSpec, periodic_distance, wrap};
+use rollgrasp_test_support::hands;
+pub use rollgrasp_test_support::random::{normal, rng};
 
-/// One scene: shapes, true contacts, and the motion.
+/// One scene: the hand, true contacts, and the motion.
 #[derive(Debug, Clone)]
 pub struct Scene {
-    pub object: Shape,
-    pub finger: Shape,
-    pub finger_bar: Shape,
+    pub hand: Hand,
     pub s0: f64,
     pub s0_bar: f64,
     pub u0: f64,
@@ -41,9 +41,9 @@ impl Scene {
         strategy: &Strategy,
     ) -> Result<Localization, LocalizationError> {
         localizer.localize(
-            &self.object,
-            &self.finger,
-            &self.finger_bar,
+            &self.hand.object,
+            &self.hand.finger,
+            &self.hand.finger_bar,
             samples,
             strategy,
         )
@@ -52,16 +52,11 @@ impl Scene {
 
 /// The Figure 6 scene of the paper (section 5).
 pub fn figure6() -> Scene {
+    let (s0, s0_bar) = hands::FIGURE6_START;
     Scene {
-        object: ShapeSpec::ClosedSpline {
-            points: FIGURE6_POINTS.to_vec(),
-        }
-        .build()
-        .expect("the Figure 6 spline is valid"),
-        finger: ShapeSpec::Disk { radius: 0.4 }.build().expect("disk"),
-        finger_bar: ShapeSpec::Disk { radius: 0.4 }.build().expect("disk"),
-        s0: 2.44,
-        s0_bar: 6.41,
+        hand: hands::figure6(),
+        s0,
+        s0_bar,
         u0: 0.0,
         u0_bar: 0.0,
         omega: PI / 4.0,
@@ -159,8 +154,8 @@ fn readings(
 /// the scene breaks the contact condition or rolls too fast to unwrap.
 pub fn samples(scene: &Scene) -> Option<Vec<Sample>> {
     let u = readings(
-        &scene.finger,
-        &scene.object,
+        &scene.hand.finger,
+        &scene.hand.object,
         scene.u0,
         scene.s0,
         scene.omega_object - scene.omega,
@@ -168,16 +163,16 @@ pub fn samples(scene: &Scene) -> Option<Vec<Sample>> {
         scene.count,
     )?;
     let u_bar = readings(
-        &scene.finger_bar,
-        &scene.object,
+        &scene.hand.finger_bar,
+        &scene.hand.object,
         scene.u0_bar,
         scene.s0_bar,
         scene.omega_object - scene.omega_bar,
         scene.interval,
         scene.count,
     )?;
-    let lf = scene.finger.perimeter();
-    let lfb = scene.finger_bar.perimeter();
+    let lf = scene.hand.finger.perimeter();
+    let lfb = scene.hand.finger_bar.perimeter();
     Some(
         (0..scene.count)
             .map(|k| {
@@ -195,13 +190,6 @@ pub fn samples(scene: &Scene) -> Option<Vec<Sample>> {
     )
 }
 
-/// A standard normal draw (Box-Muller), so the tests need no distribution crate.
-pub fn normal(rng: &mut ChaCha8Rng) -> f64 {
-    let u1: f64 = 1.0 - rng.random::<f64>();
-    let u2: f64 = rng.random();
-    (-2.0 * u1.ln()).sqrt() * (TAU * u2).cos()
-}
-
 /// The samples with Gaussian noise as CONTRACT section 3 describes: `noise_u` on every
 /// reading (then wrapped), `noise_theta` on every rotation after the first sample.
 pub fn noisy(
@@ -211,8 +199,8 @@ pub fn noisy(
     noise_theta: f64,
     rng: &mut ChaCha8Rng,
 ) -> Vec<Sample> {
-    let lf = scene.finger.perimeter();
-    let lfb = scene.finger_bar.perimeter();
+    let lf = scene.hand.finger.perimeter();
+    let lfb = scene.hand.finger_bar.perimeter();
     clean
         .iter()
         .enumerate()
@@ -231,7 +219,7 @@ pub fn noisy(
 
 /// The truth and its symmetric equivalents: each contact may move by `L / symmetry`.
 pub fn equivalents(scene: &Scene) -> Vec<(f64, f64)> {
-    let l = scene.object.perimeter();
+    let l = scene.hand.object.perimeter();
     let k = scene.symmetry;
     let mut out = Vec::new();
     for a in 0..k {
@@ -252,7 +240,7 @@ pub fn placement_error(a: (f64, f64), b: (f64, f64), l: f64) -> f64 {
 
 /// Error to the nearest symmetric equivalent of the truth.
 pub fn error_to_truth(scene: &Scene, s0: f64, s0_bar: f64) -> f64 {
-    let l = scene.object.perimeter();
+    let l = scene.hand.object.perimeter();
     equivalents(scene)
         .into_iter()
         .map(|e| placement_error(e, (s0, s0_bar), l))
@@ -342,9 +330,11 @@ pub fn random_scene(rng: &mut ChaCha8Rng, index: usize) -> (Scene, Vec<Sample>) 
                 finger.spec(),
                 finger_bar.spec()
             ),
-            object,
-            finger,
-            finger_bar,
+            hand: Hand {
+                object,
+                finger,
+                finger_bar,
+            },
         };
         if let Some(samples) = samples(&scene) {
             return (scene, samples);
@@ -363,7 +353,7 @@ pub fn random_ellipses(seed: u64, count: usize) -> Vec<(usize, Scene, Vec<Sample
             break;
         }
         let (scene, samples) = random_scene(&mut rng, index);
-        if matches!(scene.object, Shape::Ellipse(_)) {
+        if matches!(scene.hand.object, Shape::Ellipse(_)) {
             found.push((index, scene, samples));
         }
     }
@@ -374,9 +364,4 @@ pub fn random_ellipses(seed: u64, count: usize) -> Vec<(usize, Scene, Vec<Sample
         found.len()
     );
     found
-}
-
-/// The seeded generator of every test.
-pub fn rng(seed: u64) -> ChaCha8Rng {
-    ChaCha8Rng::seed_from_u64(seed)
 }

@@ -1,13 +1,12 @@
 //! Input validation, the residuals and their Jacobian, and the observability warnings.
 
-mod localization_common;
-
-use localization_common as common;
+use crate::common::scenes as common;
 use rollgrasp_estimation::{
     LeastSquaresProblem, LocalizationError, LocalizationProblem, LocalizationWarning,
     LocalizeOptions, NoiseModel, Sample, Strategy, check_jacobian, localize,
 };
 use rollgrasp_geometry::{Curve, ShapeSpec};
+use rollgrasp_test_support::hands::{disk, shape};
 
 fn run(
     scene: &common::Scene,
@@ -15,9 +14,9 @@ fn run(
     strategy: Strategy,
 ) -> Result<rollgrasp_estimation::Localization, LocalizationError> {
     localize(
-        &scene.object,
-        &scene.finger,
-        &scene.finger_bar,
+        &scene.hand.object,
+        &scene.hand.finger,
+        &scene.hand.finger_bar,
         samples,
         &strategy,
         &LocalizeOptions::default(),
@@ -80,7 +79,7 @@ fn times_must_strictly_increase() {
 #[test]
 fn a_disk_cannot_be_localized() {
     let mut scene = common::figure6();
-    scene.object = ShapeSpec::Disk { radius: 1.5 }.build().expect("disk");
+    scene.hand.object = disk(1.5);
     let samples = common::samples(&scene).expect("valid on a disk");
     let err = run(&scene, &samples, Strategy::Global).expect_err("disk");
     assert!(
@@ -113,9 +112,9 @@ fn invalid_options_are_errors() {
     let samples = common::samples(&scene).expect("valid");
     let bad = |options: LocalizeOptions, strategy: Strategy| {
         localize(
-            &scene.object,
-            &scene.finger,
-            &scene.finger_bar,
+            &scene.hand.object,
+            &scene.hand.finger,
+            &scene.hand.finger_bar,
             &samples,
             &strategy,
             &options,
@@ -192,25 +191,25 @@ fn invalid_options_are_errors() {
 fn residuals_vanish_at_the_truth_and_the_jacobian_matches_differences() {
     let mut scene = common::figure6();
     // Non-disk fingers, so that the finger curvature terms are exercised too.
-    scene.finger = ShapeSpec::Ellipse { a: 0.5, b: 0.35 }
-        .build()
-        .expect("ellipse");
-    scene.finger_bar = ShapeSpec::Ellipse { a: 0.45, b: 0.4 }
-        .build()
-        .expect("ellipse");
+    scene.hand.finger = shape(ShapeSpec::Ellipse { a: 0.5, b: 0.35 });
+    scene.hand.finger_bar = shape(ShapeSpec::Ellipse { a: 0.45, b: 0.4 });
     scene.u0 = 0.3;
     scene.u0_bar = 1.1;
     let samples = common::samples(&scene).expect("valid");
-    let mut problem =
-        LocalizationProblem::new(&scene.object, &scene.finger, &scene.finger_bar, &samples)
-            .expect("problem");
+    let mut problem = LocalizationProblem::new(
+        &scene.hand.object,
+        &scene.hand.finger,
+        &scene.hand.finger_bar,
+        &samples,
+    )
+    .expect("problem");
     assert_eq!(problem.num_equations(), samples.len() - 1);
     let mut r = vec![0.0; problem.num_residuals()];
     problem.residuals(&[scene.s0, scene.s0_bar], &mut r);
     let worst = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     assert!(worst < 1e-11, "largest residual at the truth {worst}");
     // Positions are periodic: one lap later gives the same residuals.
-    let l = scene.object.perimeter();
+    let l = scene.hand.object.perimeter();
     let mut r2 = vec![0.0; r.len()];
     problem.residuals(&[scene.s0 + l, scene.s0_bar - 2.0 * l], &mut r2);
     for (a, b) in r.iter().zip(&r2) {
@@ -237,7 +236,7 @@ fn residuals_vanish_at_the_truth_and_the_jacobian_matches_differences() {
 fn wrapped_and_unwrapped_readings_give_the_same_answer() {
     let scene = common::figure6();
     let wrapped = common::samples(&scene).expect("valid");
-    let lf = scene.finger.perimeter();
+    let lf = scene.hand.finger.perimeter();
     // The second finger turns fast: its readings wrap past 0 several times.
     let wraps = wrapped
         .windows(2)
@@ -285,9 +284,7 @@ fn single_start_near_the_truth_converges_to_it() {
 #[test]
 fn nearly_disk_objects_and_little_rolling_are_flagged() {
     let mut scene = common::figure6();
-    scene.object = ShapeSpec::Ellipse { a: 1.5, b: 1.48 }
-        .build()
-        .expect("ellipse");
+    scene.hand.object = shape(ShapeSpec::Ellipse { a: 1.5, b: 1.48 });
     let samples = common::samples(&scene).expect("valid");
     let found = run(&scene, &samples, Strategy::Global).expect("localizes");
     assert!(
@@ -327,15 +324,18 @@ fn nearly_disk_objects_and_little_rolling_are_flagged() {
 
 #[test]
 fn same_answer_as_the_minpack_port() {
-    #[path = "lm_common/mod.rs"]
-    mod lm_common;
+    use crate::common::lm as lm_common;
     use rollgrasp_estimation::{LevenbergMarquardt, Workspace};
 
     let scene = common::figure6();
     let samples = common::samples(&scene).expect("valid");
-    let mut problem =
-        LocalizationProblem::new(&scene.object, &scene.finger, &scene.finger_bar, &samples)
-            .expect("problem");
+    let mut problem = LocalizationProblem::new(
+        &scene.hand.object,
+        &scene.hand.finger,
+        &scene.hand.finger_bar,
+        &samples,
+    )
+    .expect("problem");
     for start in [(2.54, 6.31), (2.3, 6.6), (2.6, 6.2)] {
         let mut x = [start.0, start.1];
         let report = LevenbergMarquardt::new()

@@ -1,7 +1,7 @@
 //! Solver behaviour beyond the reference problems: robust losses, covariance, the Jacobian
 //! checker, misuse errors and the evaluation budget.
 
-mod lm_common;
+use crate::common::lm as lm_common;
 
 use faer::MatMut;
 use lm_common::Rosenbrock;

@@ -1,10 +1,9 @@
 //! Noise-free localization: fixtures and random scenes from the test generator.
 
-mod localization_common;
-
-use localization_common as common;
+use crate::common::scenes as common;
 use rollgrasp_estimation::{LocalizeOptions, Localizer, Strategy, localize};
-use rollgrasp_geometry::{Curve, ShapeSpec};
+use rollgrasp_geometry::{Curve, Hand, ShapeSpec};
+use rollgrasp_test_support::hands::{disk, shape};
 
 #[test]
 fn figure6_global_finds_the_truth() {
@@ -12,9 +11,9 @@ fn figure6_global_finds_the_truth() {
     let samples = common::samples(&scene).expect("figure 6 is a valid scene");
     assert_eq!(samples.len(), 19);
     let found = localize(
-        &scene.object,
-        &scene.finger,
-        &scene.finger_bar,
+        &scene.hand.object,
+        &scene.hand.finger,
+        &scene.hand.finger_bar,
         &samples,
         &Strategy::Global,
         &LocalizeOptions::default(),
@@ -23,7 +22,7 @@ fn figure6_global_finds_the_truth() {
     let l = found.perimeter;
     eprintln!(
         "figure 6: L = {l}, k range {:?}, grid {:?}, {} refinements, solutions {:?}, warnings {:?}",
-        scene.object.curvature_range(),
+        scene.hand.object.curvature_range(),
         found.grid_size,
         found.reports.len(),
         &found.solutions,
@@ -66,13 +65,11 @@ fn check_equivalents(scene: &common::Scene, found: &rollgrasp_estimation::Locali
 #[test]
 fn ellipse_reports_all_four_equivalents() {
     let scene = common::Scene {
-        object: ShapeSpec::Ellipse { a: 2.0, b: 1.2 }
-            .build()
-            .expect("ellipse"),
-        finger: ShapeSpec::Disk { radius: 0.5 }.build().expect("disk"),
-        finger_bar: ShapeSpec::Ellipse { a: 0.6, b: 0.45 }
-            .build()
-            .expect("ellipse"),
+        hand: Hand {
+            object: shape(ShapeSpec::Ellipse { a: 2.0, b: 1.2 }),
+            finger: disk(0.5),
+            finger_bar: shape(ShapeSpec::Ellipse { a: 0.6, b: 0.45 }),
+        },
         s0: 0.7,
         s0_bar: 5.3,
         u0: 0.2,
@@ -94,9 +91,9 @@ fn ellipse_reports_all_four_equivalents() {
         },
     ] {
         let found = localize(
-            &scene.object,
-            &scene.finger,
-            &scene.finger_bar,
+            &scene.hand.object,
+            &scene.hand.finger,
+            &scene.hand.finger_bar,
             &samples,
             &strategy,
             &LocalizeOptions::default(),
@@ -122,7 +119,7 @@ fn random_scenes_global_always_succeeds() {
     let mut localizer = Localizer::new(LocalizeOptions::default()).expect("options");
     for index in 0..scenes {
         let (scene, samples) = common::random_scene(&mut rng, index);
-        let l = scene.object.perimeter();
+        let l = scene.hand.object.perimeter();
         let run = |localizer: &mut Localizer, strategy: Strategy| {
             scene
                 .localize(localizer, &samples, &strategy)

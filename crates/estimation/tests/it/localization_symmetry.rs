@@ -2,8 +2,7 @@
 //! symmetric family of answers, shifted to the others): the answers must be those of a search
 //! that knows nothing of the symmetry.
 
-#[path = "localization_common/mod.rs"]
-mod common;
+use crate::common::scenes as common;
 
 use rollgrasp_estimation::{Localization, LocalizeOptions, Localizer, Placement, Strategy};
 use rollgrasp_geometry::{Curve, periodic_distance, wrap};
@@ -89,7 +88,7 @@ fn global_on_ellipses_finds_what_a_symmetry_blind_search_finds() {
         .expect("options")
         .with_symmetry(false);
     for (index, scene, samples) in common::random_ellipses(77, 24) {
-        let l = scene.object.perimeter();
+        let l = scene.hand.object.perimeter();
         let run = |localizer: &mut Localizer, strategy: Strategy| {
             scene
                 .localize(localizer, &samples, &strategy)
@@ -168,7 +167,7 @@ fn global_on_ellipses_finds_what_a_symmetry_blind_search_finds() {
 #[test]
 fn global_with_an_odd_grid_on_ellipses_finds_what_a_symmetry_blind_search_finds() {
     for (_, scene, samples) in common::random_ellipses(78, 60) {
-        let l = scene.object.perimeter();
+        let l = scene.hand.object.perimeter();
         for grid_size in [33, 41, 45, 63, 97, 121] {
             let options = LocalizeOptions {
                 grid_size: Some(grid_size),

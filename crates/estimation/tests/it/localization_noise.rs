@@ -1,9 +1,7 @@
 //! Localization from noisy data: the spread of the estimate against the Cramer-Rao bound.
 
-mod localization_common;
-
+use crate::common::scenes as common;
 use faer::linalg::solvers::Solve;
-use localization_common as common;
 use rollgrasp_estimation::{LocalizationProblem, LocalizeOptions, Localizer, NoiseModel, Strategy};
 use rollgrasp_geometry::shortest_step;
 
@@ -42,11 +40,15 @@ fn figure6_rmse_is_near_the_cramer_rao_bound() {
         noise,
         ..LocalizeOptions::default()
     };
-    let truth_problem =
-        LocalizationProblem::new(&scene.object, &scene.finger, &scene.finger_bar, &clean)
-            .expect("problem");
+    let truth_problem = LocalizationProblem::new(
+        &scene.hand.object,
+        &scene.hand.finger,
+        &scene.hand.finger_bar,
+        &clean,
+    )
+    .expect("problem");
     let crb = cramer_rao(&truth_problem, scene.s0, scene.s0_bar, &noise);
-    let l = rollgrasp_geometry::Curve::perimeter(&scene.object);
+    let l = rollgrasp_geometry::Curve::perimeter(&scene.hand.object);
     let mut localizer = Localizer::new(options).expect("options");
     let mut rng = common::rng(7);
     let trials = 200;

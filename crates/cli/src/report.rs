@@ -19,10 +19,25 @@
 //! symmetric image of the truth (`plan.target` keeps the plan's own).
 
 use crate::figures::Written;
-use rollgrasp_estimation::Report;
+use rollgrasp_estimation::{Report, Strategy};
 use rollgrasp_sim::{ControlRun, Outcome, kind_name};
 use serde_json::{Value, json};
 use std::path::Path;
+
+/// The strategy as the report and the figures' captions name it: the variant, with the
+/// settings of the random starts (`Fused`, `MultiStart { starts: 20, seed: 1 }`).
+pub fn strategy_label(strategy: &Strategy) -> String {
+    match strategy {
+        Strategy::SingleStart(o) => {
+            format!("SingleStart {{ guess: {:?}, seed: {} }}", o.guess, o.seed)
+        }
+        Strategy::MultiStart(o) => {
+            format!("MultiStart {{ starts: {}, seed: {} }}", o.starts, o.seed)
+        }
+        Strategy::Fused(_) => "Fused".to_string(),
+        _ => "Global".to_string(),
+    }
+}
 
 /// Seconds taken outside the procedure proper, for the report's `timings`.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -96,7 +111,7 @@ pub fn report_json(
             "error": outcome.localization_error,
             "relative_error": outcome.localization_error / l,
             "cost": loc.cost,
-            "strategy": format!("{:?}", outcome.strategy),
+            "strategy": strategy_label(&outcome.strategy),
             "std": loc.std.map(|s| pair(s, "s0", "s0_bar")),
             "truth": pair((outcome.scene.initial.s, outcome.scene.initial.s_bar), "s0", "s0_bar"),
             "symmetry_order": outcome.symmetry,

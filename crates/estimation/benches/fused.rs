@@ -1,7 +1,7 @@
 //! Criterion benchmarks of the fused localization (equation 12 plus the measured finger
 //! offsets) against equation (12)'s global search on the same data: the Figure 6 scene (19
 //! samples, exact and with noise 0.003 on every reading, rotation and offset coordinate, as in
-//! the study) and the ellipse of `tests/fused.rs` (17 samples, exact).
+//! the study) and the ellipse of the fused tests (17 samples, exact).
 //!
 //! Run with `cargo bench -p rollgrasp-estimation --bench fused`. With `ROLLGRASP_BENCH_CPU=1`
 //! criterion measures this thread's CPU time (from `/proc/thread-self/schedstat`, Linux only)
@@ -18,7 +18,7 @@ use common::Case;
 use criterion::Criterion;
 use criterion::measurement::Measurement;
 use rollgrasp_estimation::{
-    FusedOptions, LocalizeOptions, Localizer, NoiseModel, Strategy, localize_fused,
+    FusedOptions, GridOptions, LocalizeOptions, Localizer, NoiseModel, Strategy,
 };
 
 fn cases() -> Vec<Case> {
@@ -29,57 +29,34 @@ fn cases() -> Vec<Case> {
     ]
 }
 
-fn options(sigma: f64) -> LocalizeOptions {
-    LocalizeOptions {
-        noise: NoiseModel {
-            u: sigma,
-            theta: sigma,
-        },
-        offset_noise: sigma,
-        ..LocalizeOptions::default()
-    }
-}
-
-/// One fused solve through the public entry point that every version of the crate has.
-fn fused(c: &Case) -> Option<f64> {
-    let offsets: Vec<(f64, f64)> = c.samples.iter().filter_map(|s| s.offset).collect();
-    localize_fused(
-        &c.object,
-        &c.finger,
-        &c.finger_bar,
-        &c.samples,
-        &offsets,
-        &FusedOptions {
-            offset_noise: c.sigma,
-        },
-        &options(c.sigma),
+/// The localizers of a case with noise `sigma` (a noise model of `sigma` on every reading,
+/// rotation and offset coordinate): equation (12)'s global search, and the fused one.
+fn localizers(sigma: f64) -> (Localizer, Localizer) {
+    let noise = NoiseModel::new(sigma, sigma);
+    let global = LocalizeOptions::new(Strategy::Global(GridOptions::default())).with_noise(noise);
+    let fused = global.with_strategy(Strategy::Fused(
+        FusedOptions::default().with_offset_noise(sigma),
+    ));
+    (
+        Localizer::new(global).expect("options"),
+        Localizer::new(fused).expect("options"),
     )
-    .ok()
-    .map(|l| l.s0)
 }
 
-fn global(localizer: &mut Localizer, c: &Case) -> Option<f64> {
-    localizer
-        .localize(
-            &c.object,
-            &c.finger,
-            &c.finger_bar,
-            &c.samples,
-            &Strategy::Global,
-        )
-        .ok()
-        .map(|l| l.s0)
+/// One solve of `localizer` on the case.
+fn solve(localizer: &mut Localizer, c: &Case) -> Option<f64> {
+    localizer.localize(&c.hand, &c.samples).ok().map(|l| l.s0)
 }
 
 fn benches<M: Measurement>(c: &mut Criterion<M>) {
     let mut g = common::group(c, "fused");
     for case in cases() {
-        let mut localizer = Localizer::new(options(case.sigma)).expect("options");
+        let (mut global, mut fused) = localizers(case.sigma);
         g.bench_function(format!("{}/global", case.name), |b| {
-            b.iter(|| black_box(global(&mut localizer, &case)))
+            b.iter(|| black_box(solve(&mut global, &case)))
         });
         g.bench_function(format!("{}/fused", case.name), |b| {
-            b.iter(|| black_box(fused(&case)))
+            b.iter(|| black_box(solve(&mut fused, &case)))
         });
     }
     g.finish();
@@ -100,15 +77,15 @@ fn main() {
             if only.as_deref().is_some_and(|o| o != case.name) {
                 continue;
             }
-            let mut localizer = Localizer::new(options(case.sigma)).expect("options");
+            let (mut global, mut fused) = localizers(case.sigma);
             let start = cpu_seconds();
             for _ in 0..n {
-                black_box(global(&mut localizer, &case));
+                black_box(solve(&mut global, &case));
             }
             let g = (cpu_seconds() - start) / n as f64;
             let start = cpu_seconds();
             for _ in 0..n {
-                black_box(fused(&case));
+                black_box(solve(&mut fused, &case));
             }
             let f = (cpu_seconds() - start) / n as f64;
             println!(

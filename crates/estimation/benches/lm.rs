@@ -2,8 +2,8 @@
 //! port) on the reference problems, plus the two normal-equation paths of this solver.
 //!
 //! Run with `cargo bench -p rollgrasp-estimation --bench lm`. To add a problem, implement
-//! `LeastSquaresProblem` for it and call [`compare`] from `benches` below; `tests/lm_reference.rs`
-//! asserts that both solvers agree on the problems benchmarked here.
+//! `LeastSquaresProblem` for it and call [`compare`] from `benches` below;
+//! `tests/it/lm_reference.rs` asserts that both solvers agree on the problems benchmarked here.
 
 #[path = "../tests/it/common/lm.rs"]
 mod lm_common;

@@ -1,8 +1,10 @@
 //! Criterion benchmarks of finger localization on the Figure 6 problem (18 equations): the
 //! residuals and Jacobian, Levenberg-Marquardt from a guess near the truth (this solver and the
 //! `levenberg-marquardt` crate, a MINPACK port, on the same problem, with the same answer), and
-//! the strategies end to end; and `Global` on the ellipse of `tests/fused.rs` (16 equations,
-//! four equally good answers), whose evaluations call sine and cosine.
+//! the strategies end to end; the strategies on noisy Figure 6 data with the noise model (the
+//! generalized least-squares estimate, whose residuals are whitened at every evaluation); and
+//! `Global` on the ellipse of the fused tests (16 equations, four equally good answers), whose
+//! evaluations call sine and cosine.
 //!
 //! Run with `cargo bench -p rollgrasp-estimation --bench localization`. On a shared machine
 //! wall-clock times include the time other processes hold the core; with
@@ -19,16 +21,14 @@ use criterion::Criterion;
 use criterion::measurement::Measurement;
 use lm_common::Minpack;
 use rollgrasp_estimation::{
-    LevenbergMarquardt, LocalizationProblem, LocalizeOptions, Localizer, Strategy, Workspace,
-    localize,
+    GridOptions, LevenbergMarquardt, LocalizationProblem, LocalizeOptions, Localizer,
+    MultiStartOptions, NoiseModel, SingleStartOptions, Strategy, Workspace,
 };
 
 fn benches<M: Measurement>(c: &mut Criterion<M>) {
     let scene = common::figure6("figure6", 0.0);
     let samples = &scene.samples;
-    let mut problem =
-        LocalizationProblem::new(&scene.object, &scene.finger, &scene.finger_bar, samples)
-            .expect("problem");
+    let mut problem = LocalizationProblem::new(&scene.hand, samples).expect("problem");
     let near = [scene.truth.0 + 0.1, scene.truth.1 - 0.1];
 
     let mut g = common::group(c, "localization/figure6");
@@ -56,41 +56,31 @@ fn benches<M: Measurement>(c: &mut Criterion<M>) {
         b.iter(|| black_box(Minpack::solve(problem.clone(), &near)))
     });
 
-    let mut localizer = Localizer::new(LocalizeOptions::default()).expect("options");
+    let global = Strategy::Global(GridOptions::default());
+    let mut localizer = Localizer::new(LocalizeOptions::new(global)).expect("options");
     for (name, strategy) in [
         (
             "single_start_near",
-            Strategy::SingleStart {
-                guess: Some((near[0], near[1])),
-                seed: 0,
-            },
+            Strategy::SingleStart(SingleStartOptions::new(Some((near[0], near[1])), 0)),
         ),
-        ("global", Strategy::Global),
+        ("global", global),
         (
             "multi_start_20",
-            Strategy::MultiStart {
-                starts: 20,
-                seed: 1,
-            },
+            Strategy::MultiStart(MultiStartOptions::new(20, 1)),
         ),
     ] {
+        localizer.set_strategy(strategy).expect("strategy");
         g.bench_function(name, |b| {
-            b.iter(|| black_box(localizer.solve(&mut problem, &strategy).map(|l| l.s0).ok()))
+            b.iter(|| black_box(localizer.localize(&scene.hand, samples).map(|l| l.s0).ok()))
         });
     }
     g.bench_function("global_from_samples", |b| {
         b.iter(|| {
             black_box(
-                localize(
-                    &scene.object,
-                    &scene.finger,
-                    &scene.finger_bar,
-                    black_box(samples),
-                    &Strategy::Global,
-                    &LocalizeOptions::default(),
-                )
-                .map(|l| l.s0)
-                .ok(),
+                Localizer::new(LocalizeOptions::new(global))
+                    .and_then(|mut l| l.localize(&scene.hand, black_box(samples)))
+                    .map(|l| l.s0)
+                    .ok(),
             )
         })
     });
@@ -100,34 +90,27 @@ fn benches<M: Measurement>(c: &mut Criterion<M>) {
     // least-squares estimate (the residuals whitened by their covariance's Cholesky factor
     // at every evaluation), and the uncertainty is the Cramer-Rao bound.
     let noisy = common::figure6("figure6_noisy", 0.003);
-    let mut problem = LocalizationProblem::new(
-        &noisy.object,
-        &noisy.finger,
-        &noisy.finger_bar,
-        &noisy.samples,
-    )
-    .expect("problem");
-    let mut weighted = Localizer::new(LocalizeOptions {
-        noise: rollgrasp_estimation::NoiseModel {
-            u: noisy.sigma,
-            theta: noisy.sigma,
-        },
-        ..LocalizeOptions::default()
-    })
-    .expect("options");
+    let options =
+        LocalizeOptions::new(global).with_noise(NoiseModel::new(noisy.sigma, noisy.sigma));
+    let mut weighted = Localizer::new(options).expect("options");
     let mut g = common::group(c, "localization/figure6_noisy");
     for (name, strategy) in [
         (
             "single_start_near",
-            Strategy::SingleStart {
-                guess: Some((near[0], near[1])),
-                seed: 0,
-            },
+            Strategy::SingleStart(SingleStartOptions::new(Some((near[0], near[1])), 0)),
         ),
-        ("global", Strategy::Global),
+        ("global", global),
     ] {
+        weighted.set_strategy(strategy).expect("strategy");
         g.bench_function(name, |b| {
-            b.iter(|| black_box(weighted.solve(&mut problem, &strategy).map(|l| l.s0).ok()))
+            b.iter(|| {
+                black_box(
+                    weighted
+                        .localize(&noisy.hand, &noisy.samples)
+                        .map(|l| l.s0)
+                        .ok(),
+                )
+            })
         });
     }
     g.finish();
@@ -135,15 +118,10 @@ fn benches<M: Measurement>(c: &mut Criterion<M>) {
     // The ellipse: the same search, on an object whose evaluations need sine and cosine, and
     // whose half-turn symmetry gives every answer three copies.
     let ellipse = common::ellipse();
-    let mut problem = LocalizationProblem::new(
-        &ellipse.object,
-        &ellipse.finger,
-        &ellipse.finger_bar,
-        &ellipse.samples,
-    )
-    .expect("problem");
+    let mut problem = LocalizationProblem::new(&ellipse.hand, &ellipse.samples).expect("problem");
+    localizer.set_strategy(global).expect("strategy");
     let found = localizer
-        .solve(&mut problem, &Strategy::Global)
+        .localize(&ellipse.hand, &ellipse.samples)
         .expect("localizes");
     assert_eq!(found.equivalent, 4, "{:?}", found.solutions);
     let mut g = common::group(c, "localization/ellipse");
@@ -152,7 +130,7 @@ fn benches<M: Measurement>(c: &mut Criterion<M>) {
         b.iter(|| {
             black_box(
                 localizer
-                    .solve(&mut problem, &Strategy::Global)
+                    .localize(&ellipse.hand, &ellipse.samples)
                     .map(|l| l.s0)
                     .ok(),
             )

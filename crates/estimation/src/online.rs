@@ -1,59 +1,13 @@
 //! Online localization: samples arrive one at a time while the fingers roll, and after each
-//! the localizer says where the fingers started and whether it is already sure (issue 6).
-//!
-//! # What "certain" means
-//!
-//! After an update the answer is *certain to `tolerance`* when
-//!
-//! * **it is unique**: the global search ([`Strategy::Global`], or the fused search when every
-//!   sample so far has an offset) finds no other placement that fits the data as well within
-//!   the noise, counting the images of the answer under the object's own rotational symmetry
-//!   (both contacts moved by the same `j L / k`, which is the same physical grasp) as one;
-//! * **it is precise**: both 1-sigma standard deviations are below `tolerance`;
-//! * at least [`OnlineOptions::min_samples`] samples have arrived.
-//!
-//! # Cost per update
-//!
-//! Each update rebuilds the least-squares problem from the samples so far (linear in their
-//! number) and runs Levenberg-Marquardt from the previous answer (the *warm start*), which
-//! converges in a few iterations since one sample moves the minimum little. The global search,
-//! which certifies uniqueness, runs only when it can change the verdict: on every update until
-//! the answer is unique, once more when the uncertainty first drops below the tolerance (so
-//! that "certain" always rests on a search over the data that include the last sample), every
-//! [`OnlineOptions::recheck_every`] updates afterwards, and whenever the warm-started cost
-//! jumps (the data left the basin). Each [`Update`] reports whether it searched globally and
-//! how long it took.
-//!
-//! ```
-//! use rollgrasp_estimation::{OnlineLocalizer, OnlineOptions, Sample};
-//! use rollgrasp_geometry::{Curve, ShapeSpec};
-//!
-//! let object = ShapeSpec::Ellipse { a: 2.0, b: 1.0 }.build()?;
-//! let finger = ShapeSpec::Disk { radius: 0.5 }.build()?;
-//! let (s0, s0_bar) = (1.0, 4.0);
-//! let mut online = OnlineLocalizer::new(&object, &finger, &finger, OnlineOptions::default())?;
-//! for k in 0..12 {
-//!     // Data that fit s0 = 1, s0_bar = 4 exactly (see the `localization` example).
-//!     let (u, u_bar) = (0.15 * k as f64, 0.1 * k as f64);
-//!     let object_turn = finger.total_curvature(0.0, u_bar)
-//!         - object.total_curvature(s0_bar, s0_bar - u_bar);
-//!     let theta = object_turn - finger.total_curvature(0.0, u) + object.total_curvature(s0, s0 - u);
-//!     let update = online.push(Sample { t: k as f64, u, u_bar, theta, theta_bar: 0.0, offset: None })?;
-//!     assert_eq!(update.samples, k + 1);
-//!     assert_eq!(update.estimate.is_some(), k >= 2);
-//!     // Without offsets an ellipse keeps four indistinguishable answers, only two of which
-//!     // are the same grasp: never certain.
-//!     assert!(!update.certain);
-//! }
-//! # Ok::<(), Box<dyn std::error::Error>>(())
-//! ```
+//! the localizer says where the fingers started and whether it is already sure. The
+//! [`OnlineLocalizer`] documents what "certain" means and what an update costs.
 
 use std::time::{Duration, Instant};
 
-use rollgrasp_geometry::{Curve, Shape, periodic_distance};
+use rollgrasp_geometry::{Curve, Hand, Shape, periodic_distance};
 
 use crate::localization::{
-    Localization, LocalizationError, LocalizeOptions, Localizer, Sample, Strategy,
+    FusedOptions, Localization, LocalizationError, LocalizeOptions, Localizer, Sample, Strategy,
 };
 
 /// Default [`OnlineOptions::recheck_every`].
@@ -66,6 +20,7 @@ const COST_JUMP: f64 = 4.0;
 
 /// Settings of the [`OnlineLocalizer`].
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
 pub struct OnlineOptions {
     /// The 1-sigma uncertainty, in arc length, below which both contacts count as known.
     pub tolerance: f64,
@@ -73,9 +28,10 @@ pub struct OnlineOptions {
     pub recheck_every: usize,
     /// No verdict "certain" before this many samples (at least 3).
     pub min_samples: usize,
-    /// Use the offsets (fused localization) when every sample so far has one.
-    pub use_offsets: bool,
-    /// The localization settings (noise model, offset noise, grid, solver).
+    /// The localization settings: the noise model, the solver, and the global search that
+    /// certifies the answers, [`Strategy::Global`] (equation (12) alone, offsets ignored) or
+    /// [`Strategy::Fused`] (with the offsets once every sample so far has one, equation (12)
+    /// on the same grid before). The default is `Fused` with its default settings.
     pub localize: LocalizeOptions,
 }
 
@@ -85,9 +41,39 @@ impl Default for OnlineOptions {
             tolerance: 0.01,
             recheck_every: DEFAULT_RECHECK_EVERY,
             min_samples: DEFAULT_MIN_SAMPLES,
-            use_offsets: true,
-            localize: LocalizeOptions::default(),
+            localize: LocalizeOptions::new(Strategy::Fused(FusedOptions::default())),
         }
+    }
+}
+
+impl OnlineOptions {
+    /// With the tolerance `tolerance` (arc length, finite and positive).
+    #[must_use]
+    pub fn with_tolerance(mut self, tolerance: f64) -> Self {
+        self.tolerance = tolerance;
+        self
+    }
+
+    /// Repeating the global search every `recheck_every` updates after certification.
+    #[must_use]
+    pub fn with_recheck_every(mut self, recheck_every: usize) -> Self {
+        self.recheck_every = recheck_every;
+        self
+    }
+
+    /// No verdict "certain" before `min_samples` samples.
+    #[must_use]
+    pub fn with_min_samples(mut self, min_samples: usize) -> Self {
+        self.min_samples = min_samples;
+        self
+    }
+
+    /// With the localization settings `localize` (strategy [`Strategy::Global`] or
+    /// [`Strategy::Fused`]).
+    #[must_use]
+    pub fn with_localize(mut self, localize: LocalizeOptions) -> Self {
+        self.localize = localize;
+        self
     }
 }
 
@@ -117,7 +103,7 @@ pub struct Update {
     pub samples: usize,
     /// The answer; `None` before three samples or while neither finger has rolled.
     pub estimate: Option<Estimate>,
-    /// Unique and precise to the tolerance (see the [module documentation](self)).
+    /// Unique and precise to the tolerance (see [`OnlineLocalizer`]).
     pub certain: bool,
     /// Whether this update ran the global search.
     pub global: bool,
@@ -125,14 +111,72 @@ pub struct Update {
     pub elapsed: Duration,
 }
 
-/// The online localizer: feed it samples with [`push`](Self::push).
+/// The online localizer: feed it samples with [`push`](Self::push); after each it says where
+/// the fingers started and whether it is already sure.
+///
+/// # What "certain" means
+///
+/// After an update the answer is *certain to `tolerance`* when
+///
+/// * **it is unique**: the global search ([`Strategy::Global`], or the fused search when every
+///   sample so far has an offset) finds no other placement that fits the data as well within
+///   the noise, counting the images of the answer under the object's own rotational symmetry
+///   (both contacts moved by the same `j L / k`, which is the same physical grasp) as one;
+/// * **it is precise**: both 1-sigma standard deviations are below `tolerance`;
+/// * at least [`OnlineOptions::min_samples`] samples have arrived.
+///
+/// # Cost per update
+///
+/// Each update rebuilds the least-squares problem from the samples so far (linear in their
+/// number) and runs Levenberg-Marquardt from the previous answer (the *warm start*,
+/// [`Localizer::localize_near`]), which converges in a few iterations since one sample moves
+/// the minimum little. The global search, which certifies uniqueness, runs only when it can
+/// change the verdict: on every update until the answer is unique, once more when the
+/// uncertainty first drops below the tolerance (so that "certain" always rests on a search
+/// over the data that include the last sample), every [`OnlineOptions::recheck_every`] updates
+/// afterwards, and whenever the warm-started cost jumps (the data left the basin). Each
+/// [`Update`] reports whether it searched globally and how long it took.
+///
+/// ```
+/// use rollgrasp_estimation::{OnlineLocalizer, OnlineOptions, Sample};
+/// use rollgrasp_geometry::{Curve, Hand, ShapeSpec};
+///
+/// let finger = ShapeSpec::Disk { radius: 0.5 }.build()?;
+/// let hand = Hand {
+///     object: ShapeSpec::Ellipse { a: 2.0, b: 1.0 }.build()?,
+///     finger: finger.clone(),
+///     finger_bar: finger.clone(),
+/// };
+/// let object = &hand.object;
+/// let (s0, s0_bar) = (1.0, 4.0);
+/// let mut online = OnlineLocalizer::new(&hand, OnlineOptions::default())?;
+/// for k in 0..12 {
+///     // Data that fit s0 = 1, s0_bar = 4 exactly (see the crate's example).
+///     let (u, u_bar) = (0.15 * k as f64, 0.1 * k as f64);
+///     let object_turn = finger.total_curvature(0.0, u_bar)
+///         - object.total_curvature(s0_bar, s0_bar - u_bar);
+///     let theta = object_turn - finger.total_curvature(0.0, u)
+///         + object.total_curvature(s0, s0 - u);
+///     let sample = Sample { t: k as f64, u, u_bar, theta, theta_bar: 0.0, offset: None };
+///     let update = online.push(sample)?;
+///     assert_eq!(update.samples, k + 1);
+///     assert_eq!(update.estimate.is_some(), k >= 2);
+///     // Without offsets an ellipse keeps four indistinguishable answers, only two of which
+///     // are the same grasp: never certain.
+///     assert!(!update.certain);
+/// }
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+
 #[derive(Debug)]
 pub struct OnlineLocalizer<'a> {
-    object: &'a Shape,
-    finger: &'a Shape,
-    finger_bar: &'a Shape,
+    hand: &'a Hand,
     options: OnlineOptions,
-    localizer: Localizer,
+    /// Equation (12) alone: the global search while the samples lack offsets (always with
+    /// [`Strategy::Global`]), and its warm starts.
+    plain: Localizer,
+    /// With [`Strategy::Fused`], the fused search and its warm starts.
+    fused: Option<Localizer>,
     samples: Vec<Sample>,
     symmetry: usize,
     last: Option<Estimate>,
@@ -144,18 +188,16 @@ pub struct OnlineLocalizer<'a> {
 }
 
 impl<'a> OnlineLocalizer<'a> {
-    /// A localizer for these shapes.
+    /// A localizer for `hand`'s fingers on its object.
     ///
     /// # Errors
     /// [`LocalizationError::ConstantCurvature`] for a disk-like object;
     /// [`LocalizationError::InvalidOption`] for a non-positive tolerance, `recheck_every == 0`,
-    /// `min_samples < 3`, or invalid localization options.
-    pub fn new(
-        object: &'a Shape,
-        finger: &'a Shape,
-        finger_bar: &'a Shape,
-        options: OnlineOptions,
-    ) -> Result<Self, LocalizationError> {
+    /// `min_samples < 3`, or invalid localization options;
+    /// [`LocalizationError::OnlineStrategy`] for a strategy other than [`Strategy::Global`]
+    /// and [`Strategy::Fused`].
+    pub fn new(hand: &'a Hand, options: OnlineOptions) -> Result<Self, LocalizationError> {
+        let object = &hand.object;
         if object.is_constant_curvature() {
             return Err(LocalizationError::ConstantCurvature {
                 curvature: object.curvature_range().1,
@@ -182,11 +224,22 @@ impl<'a> OnlineLocalizer<'a> {
                 reason: "must be at least 3",
             });
         }
+        let (plain, fused) = match options.localize.strategy {
+            Strategy::Global(_) => (Localizer::new(options.localize)?, None),
+            Strategy::Fused(fused) => (
+                Localizer::new(options.localize.with_strategy(Strategy::Global(fused.grid)))?,
+                Some(Localizer::new(options.localize)?),
+            ),
+            other => {
+                return Err(LocalizationError::OnlineStrategy {
+                    strategy: other.name(),
+                });
+            }
+        };
         Ok(Self {
-            object,
-            finger,
-            finger_bar,
-            localizer: Localizer::new(options.localize)?,
+            hand,
+            plain,
+            fused,
             options,
             samples: Vec::new(),
             symmetry: symmetry_order(object),
@@ -216,8 +269,8 @@ impl<'a> OnlineLocalizer<'a> {
     }
 
     /// Adds one sample (with its measured [`offset`](Sample::offset), if the hand reports
-    /// one) and updates the answer. The offsets are used once every sample so far has one
-    /// (and [`OnlineOptions::use_offsets`]).
+    /// one) and updates the answer. With [`Strategy::Fused`] the offsets are used once every
+    /// sample so far has one.
     ///
     /// # Errors
     /// [`LocalizationError::NonFinite`] or [`LocalizationError::TimeNotIncreasing`] for a bad
@@ -261,44 +314,21 @@ impl<'a> OnlineLocalizer<'a> {
 
     /// The offsets are used now.
     fn fused_now(&self) -> bool {
-        self.options.use_offsets && Strategy::for_samples(&self.samples) == Strategy::Fused
+        self.fused.is_some() && matches!(Strategy::for_samples(&self.samples), Strategy::Fused(_))
     }
 
+    /// The warm start from `warm`, or the global search; and whether it used the offsets.
     fn run(&mut self, warm: Option<(f64, f64)>) -> Result<(Localization, bool), LocalizationError> {
-        if self.fused_now() {
-            let found = match warm {
-                Some(guess) => self.localizer.localize_fused_near(
-                    self.object,
-                    self.finger,
-                    self.finger_bar,
-                    &self.samples,
-                    guess,
-                )?,
-                None => self.localizer.localize(
-                    self.object,
-                    self.finger,
-                    self.finger_bar,
-                    &self.samples,
-                    &Strategy::Fused,
-                )?,
-            };
-            return Ok((found, true));
-        }
-        let strategy = match warm {
-            Some(guess) => Strategy::SingleStart {
-                guess: Some(guess),
-                seed: 0,
-            },
-            None => Strategy::Global,
+        let fused = self.fused_now();
+        let localizer = match (fused, self.fused.as_mut()) {
+            (true, Some(localizer)) => localizer,
+            _ => &mut self.plain,
         };
-        let found = self.localizer.localize(
-            self.object,
-            self.finger,
-            self.finger_bar,
-            &self.samples,
-            &strategy,
-        )?;
-        Ok((found, false))
+        let found = match warm {
+            Some(near) => localizer.localize_near(self.hand, &self.samples, near)?,
+            None => localizer.localize(self.hand, &self.samples)?,
+        };
+        Ok((found, fused))
     }
 
     fn update(&mut self, global: &mut bool) -> Result<Estimate, LocalizationError> {

@@ -6,7 +6,7 @@
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use rollgrasp_estimation::{LocalizeOptions, NoiseModel, Strategy, localize};
+use rollgrasp_estimation::{GridOptions, LocalizeOptions, Localizer, NoiseModel, Strategy};
 use rollgrasp_geometry::{Curve, periodic_distance};
 use rollgrasp_sim::{Scene, StopOptions, sense_until_certain, simulate};
 use std::path::PathBuf;
@@ -183,29 +183,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
     println!("## Uncertainty on the Figure 6 scene, all 19 samples\n");
     let noise = &noisy.sensing.noise;
-    let options = LocalizeOptions {
-        noise: NoiseModel {
-            u: noise.u,
-            theta: noise.theta,
-        },
-        offset_noise: noise.offset,
-        ..LocalizeOptions::default()
-    };
+    let options = LocalizeOptions::default().with_noise(NoiseModel::new(noise.u, noise.theta));
     let samples = simulate(&noisy)?.measurements.estimation_samples();
     let hand = noisy.hand("figure6_noisy")?;
-    let timed = |strategy: Strategy| {
+    let timed = |mut strategy: Strategy| {
+        if let Strategy::Fused(fused) = &mut strategy {
+            fused.offset_noise = noise.offset;
+        }
         let t0 = Instant::now();
-        let found = localize(
-            &hand.object,
-            &hand.finger,
-            &hand.finger_bar,
-            &samples,
-            &strategy,
-            &options,
-        );
+        let found = Localizer::new(options.with_strategy(strategy))
+            .and_then(|mut localizer| localizer.localize(&hand, &samples));
         (found, t0.elapsed())
     };
-    let (plain, t_plain) = timed(Strategy::Global);
+    let (plain, t_plain) = timed(Strategy::Global(GridOptions::default()));
     let (fused, t_fused) = timed(Strategy::for_samples(&samples));
     let (plain, fused) = (plain?, fused?);
     let (a, b) = plain.std.unwrap_or((f64::NAN, f64::NAN));

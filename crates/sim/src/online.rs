@@ -11,11 +11,10 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use rollgrasp_estimation::{
-    Estimate, LocalizationError, LocalizeOptions, NoiseModel, OnlineLocalizer, OnlineOptions,
-    Sample, Update,
+    Estimate, FusedOptions, GridOptions, LocalizationError, LocalizeOptions, NoiseModel,
+    OnlineLocalizer, OnlineOptions, Sample, Strategy, Update,
 };
 use rollgrasp_geometry::Curve;
-use rollgrasp_geometry::Shape;
 use rollgrasp_kinematics::{Rolling, RollingOptions, State};
 use std::time::Duration;
 
@@ -67,7 +66,7 @@ impl Default for StopOptions {
             tolerance: 0.01,
             max_duration: None,
             offsets: true,
-            recheck_every: rollgrasp_estimation::online::DEFAULT_RECHECK_EVERY,
+            recheck_every: rollgrasp_estimation::DEFAULT_RECHECK_EVERY,
         }
     }
 }
@@ -208,22 +207,18 @@ pub(crate) fn feed(
     options: &StopOptions,
 ) -> Result<Fed, LocalizationError> {
     let noise = &scene.sensing.noise;
-    let online_options = OnlineOptions {
-        tolerance: options.tolerance,
-        recheck_every: options.recheck_every,
-        use_offsets: options.offsets,
-        localize: LocalizeOptions {
-            noise: NoiseModel {
-                u: noise.u,
-                theta: noise.theta,
-            },
-            offset_noise: noise.offset,
-            ..LocalizeOptions::default()
-        },
-        ..OnlineOptions::default()
+    let strategy = if options.offsets {
+        Strategy::Fused(FusedOptions::default().with_offset_noise(noise.offset))
+    } else {
+        Strategy::Global(GridOptions::default())
     };
-    let shapes: (&Shape, &Shape, &Shape) = (&hand.object, &hand.finger, &hand.finger_bar);
-    let mut online = OnlineLocalizer::new(shapes.0, shapes.1, shapes.2, online_options)?;
+    let online_options = OnlineOptions::default()
+        .with_tolerance(options.tolerance)
+        .with_recheck_every(options.recheck_every)
+        .with_localize(
+            LocalizeOptions::new(strategy).with_noise(NoiseModel::new(noise.u, noise.theta)),
+        );
+    let mut online = OnlineLocalizer::new(hand, online_options)?;
     let mut updates = Vec::new();
     let mut certain = false;
     for m in &measurements.samples {

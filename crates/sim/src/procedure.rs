@@ -56,7 +56,8 @@ use rollgrasp_control::{
     ObjectRateEstimator, Observation, PlanOptions, check_grasp, control_law, plan_grasp,
 };
 use rollgrasp_estimation::{
-    Localization, LocalizationError, LocalizeOptions, NoiseModel, Placement, Strategy, localize,
+    Localization, LocalizationError, LocalizeOptions, Localizer, NoiseModel, Placement,
+    SingleStartOptions, Strategy,
 };
 use rollgrasp_geometry::Hand;
 use rollgrasp_geometry::{Curve, FIGURE6_POINTS, ShapeSpec, periodic_distance, wrap};
@@ -573,27 +574,20 @@ pub fn run_procedure(
     progress(Stage::Localization);
     let clock = Instant::now();
     let samples = measurements.estimation_samples();
-    let localize_options = LocalizeOptions {
-        noise: NoiseModel {
-            u: scene.sensing.noise.u,
-            theta: scene.sensing.noise.theta,
-        },
-        offset_noise: scene.sensing.noise.offset,
-        ..LocalizeOptions::default()
-    };
-    let strategy = options
+    let mut strategy = options
         .strategy
         .or(settings.strategy)
         .unwrap_or_else(|| Strategy::for_samples(&samples));
-    let localization = localize(
-        &hand.object,
-        &hand.finger,
-        &hand.finger_bar,
-        &samples,
-        &strategy,
-        &localize_options,
-    )
-    .map_err(loc_err)?;
+    if let Strategy::Fused(fused) = &mut strategy {
+        fused.offset_noise = scene.sensing.noise.offset;
+    }
+    let localize_options = LocalizeOptions::new(strategy).with_noise(NoiseModel::new(
+        scene.sensing.noise.u,
+        scene.sensing.noise.theta,
+    ));
+    let localization = Localizer::new(localize_options)
+        .and_then(|mut localizer| localizer.localize(&hand, &samples))
+        .map_err(loc_err)?;
     timings.localization = clock.elapsed().as_secs_f64();
 
     let symmetry = symmetry_order(&hand.object);
@@ -618,17 +612,10 @@ pub fn run_procedure(
     // The paper's Figure 6 (c): one random guess and where a single start from it goes.
     let mut rng = ChaCha8Rng::seed_from_u64(scene.sensing.seed);
     let guess = (rng.random::<f64>() * l, rng.random::<f64>() * l);
-    let from_guess = localize(
-        &hand.object,
-        &hand.finger,
-        &hand.finger_bar,
-        &samples,
-        &Strategy::SingleStart {
-            guess: Some(guess),
-            seed: scene.sensing.seed,
-        },
-        &localize_options,
-    )
+    let from_guess = Localizer::new(localize_options.with_strategy(Strategy::SingleStart(
+        SingleStartOptions::new(Some(guess), scene.sensing.seed),
+    )))
+    .and_then(|mut localizer| localizer.localize(&hand, &samples))
     .ok()
     .map(|r| Placement {
         s0: r.s0,

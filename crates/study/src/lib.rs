@@ -56,7 +56,10 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rollgrasp_control::{ControlKind, check_grasp};
-use rollgrasp_estimation::{LocalizationError, LocalizeOptions, Localizer, NoiseModel, Strategy};
+use rollgrasp_estimation::{
+    FusedOptions, GridOptions, LocalizationError, LocalizeOptions, Localizer, MultiStartOptions,
+    NoiseModel, SingleStartOptions, Strategy,
+};
 use rollgrasp_geometry::Hand;
 use rollgrasp_geometry::{Curve, Shape, ShapeSpec, wrap};
 use rollgrasp_kinematics::{Initial, Rolling, State};
@@ -757,25 +760,19 @@ impl TrialRunner {
                 row.noise = sigma;
                 row.label = name.to_string();
                 let strategy = match name {
-                    SINGLE => Strategy::SingleStart {
-                        guess: None,
-                        seed: trial.seed,
-                    },
-                    MULTI => Strategy::MultiStart {
-                        starts: self.config.multistart,
-                        seed: trial.seed,
-                    },
-                    FUSED => Strategy::Fused,
-                    _ => Strategy::Global,
+                    SINGLE => Strategy::SingleStart(SingleStartOptions::new(None, trial.seed)),
+                    MULTI => Strategy::MultiStart(MultiStartOptions::new(
+                        self.config.multistart,
+                        trial.seed,
+                    )),
+                    FUSED => Strategy::Fused(FusedOptions::default().with_offset_noise(sigma)),
+                    _ => Strategy::Global(GridOptions::default()),
                 };
                 let clock = Instant::now();
-                let result = self.localizers[slot].localize(
-                    &hand.object,
-                    &hand.finger,
-                    &hand.finger_bar,
-                    &samples,
-                    &strategy,
-                );
+                let localizer = &mut self.localizers[slot];
+                let result = localizer
+                    .set_strategy(strategy)
+                    .and_then(|()| localizer.localize(hand, &samples));
                 row.time_us = clock.elapsed().as_secs_f64() * 1e6;
                 fill_localization(&mut row, result, &truths, symmetry, l);
                 rows.push(row);
@@ -789,14 +786,10 @@ impl TrialRunner {
 }
 
 fn localize_options(sigma: f64) -> LocalizeOptions {
-    LocalizeOptions {
-        noise: NoiseModel {
-            u: sigma,
-            theta: sigma,
-        },
-        offset_noise: sigma,
-        ..LocalizeOptions::default()
-    }
+    LocalizeOptions::new(Strategy::Fused(
+        FusedOptions::default().with_offset_noise(sigma),
+    ))
+    .with_noise(NoiseModel::new(sigma, sigma))
 }
 
 struct Simulated {

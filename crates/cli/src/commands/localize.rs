@@ -8,9 +8,10 @@
 use super::{Context, Status};
 use anyhow::Context as _;
 use rollgrasp_estimation::{
-    Localization, LocalizeOptions, Localizer, NoiseModel, Sample, Strategy,
+    FusedOptions, GridOptions, Localization, LocalizeOptions, Localizer, MultiStartOptions,
+    NoiseModel, Sample, SingleStartOptions, Strategy,
 };
-use rollgrasp_geometry::Shape;
+use rollgrasp_geometry::Hand;
 use rollgrasp_sim::{Measurements, Scene};
 use std::path::{Path, PathBuf};
 
@@ -79,25 +80,15 @@ fn parse_pair(text: &str) -> Result<(f64, f64), String> {
     Ok((num(a)?, num(b)?))
 }
 
-/// The object and the two fingers of a scene file, parsed leniently (see the module docs).
-pub struct Shapes {
-    /// The object.
-    pub object: Shape,
-    /// Finger 1.
-    pub finger: Shape,
-    /// Finger 2.
-    pub finger_bar: Shape,
-}
-
 /// Parses `path` as a scene without validating anything but its shapes, and builds them.
-pub fn load_shapes(path: &Path) -> anyhow::Result<Shapes> {
+pub fn load_shapes(path: &Path) -> anyhow::Result<Hand> {
     let scene = Scene::load_unvalidated(path)?;
     let origin = path.display();
     let build = |field: &str, spec: &rollgrasp_geometry::ShapeSpec| {
         spec.build()
             .with_context(|| format!("{origin}: field {field}"))
     };
-    Ok(Shapes {
+    Ok(Hand {
         object: build("object", &scene.object)?,
         finger: build("fingers.0", &scene.fingers.0)?,
         finger_bar: build("fingers.1", &scene.fingers.1)?,
@@ -109,16 +100,14 @@ pub fn load_shapes(path: &Path) -> anyhow::Result<Shapes> {
 pub fn strategy(search: &SearchArgs, samples: &[Sample]) -> Strategy {
     match search.strategy {
         None => Strategy::for_samples(samples),
-        Some(StrategyName::Single) => Strategy::SingleStart {
-            guess: search.guess,
-            seed: search.seed,
-        },
-        Some(StrategyName::Multi) => Strategy::MultiStart {
-            starts: search.starts,
-            seed: search.seed,
-        },
-        Some(StrategyName::Global) => Strategy::Global,
-        Some(StrategyName::Fused) => Strategy::Fused,
+        Some(StrategyName::Single) => {
+            Strategy::SingleStart(SingleStartOptions::new(search.guess, search.seed))
+        }
+        Some(StrategyName::Multi) => {
+            Strategy::MultiStart(MultiStartOptions::new(search.starts, search.seed))
+        }
+        Some(StrategyName::Global) => Strategy::Global(GridOptions::default()),
+        Some(StrategyName::Fused) => Strategy::Fused(FusedOptions::default()),
     }
 }
 
@@ -127,38 +116,29 @@ pub fn strategy_name(strategy: &Strategy) -> &'static str {
     match strategy {
         Strategy::SingleStart { .. } => "single",
         Strategy::MultiStart { .. } => "multi",
-        Strategy::Fused => "fused",
+        Strategy::Fused(_) => "fused",
         _ => "global",
     }
 }
 
-/// The localization options of the command-line flags.
-pub fn options(search: &SearchArgs) -> LocalizeOptions {
-    LocalizeOptions {
-        noise: NoiseModel {
-            u: search.noise_u,
-            theta: search.noise_theta,
-        },
-        offset_noise: search.noise_offset,
-        ..LocalizeOptions::default()
+/// The localization options of the command-line flags, with `strategy` (whose offset noise,
+/// when it is fused, is the flag's).
+pub fn options(search: &SearchArgs, mut strategy: Strategy) -> LocalizeOptions {
+    if let Strategy::Fused(fused) = &mut strategy {
+        fused.offset_noise = search.noise_offset;
     }
+    LocalizeOptions::new(strategy).with_noise(NoiseModel::new(search.noise_u, search.noise_theta))
 }
 
 /// Localizes `samples` as the flags say; a sample without an offset under `--strategy fused`
 /// is an error that names it.
 pub fn localize_samples(
-    shapes: &Shapes,
+    shapes: &Hand,
     samples: &[Sample],
     search: &SearchArgs,
 ) -> anyhow::Result<(Localization, &'static str)> {
     let strategy = strategy(search, samples);
-    let found = Localizer::new(options(search))?.localize(
-        &shapes.object,
-        &shapes.finger,
-        &shapes.finger_bar,
-        samples,
-        &strategy,
-    )?;
+    let found = Localizer::new(options(search, strategy))?.localize(shapes, samples)?;
     Ok((found, strategy_name(&strategy)))
 }
 

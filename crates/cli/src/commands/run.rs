@@ -9,7 +9,9 @@ use crate::report::{ExtraTimings, report_json, report_text};
 use anyhow::Context as _;
 use indicatif::{ProgressBar, ProgressStyle};
 use rollgrasp_control::ControlKind;
-use rollgrasp_estimation::Strategy;
+use rollgrasp_estimation::{
+    FusedOptions, GridOptions, MultiStartOptions, SingleStartOptions, Strategy,
+};
 use rollgrasp_sim::{ProcedureOptions, Scene, run_procedure};
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -122,16 +124,14 @@ fn procedure(
 ) -> anyhow::Result<Status> {
     let options = ProcedureOptions {
         strategy: common.strategy.map(|s| match s {
-            Search::Global => Strategy::Global,
-            Search::Fused => Strategy::Fused,
-            Search::MultiStart => Strategy::MultiStart {
-                starts: common.starts,
-                seed: scene.sensing.seed,
-            },
-            Search::SingleStart => Strategy::SingleStart {
-                guess: None,
-                seed: scene.sensing.seed,
-            },
+            Search::Global => Strategy::Global(GridOptions::default()),
+            Search::Fused => Strategy::Fused(FusedOptions::default()),
+            Search::MultiStart => {
+                Strategy::MultiStart(MultiStartOptions::new(common.starts, scene.sensing.seed))
+            }
+            Search::SingleStart => {
+                Strategy::SingleStart(SingleStartOptions::new(None, scene.sensing.seed))
+            }
         }),
         controller: common.controller.map(|c| match c {
             Law::Feedback => ControlKind::Feedback,

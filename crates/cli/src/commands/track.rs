@@ -11,7 +11,10 @@
 
 use super::{Context, Status};
 use anyhow::Context as _;
-use rollgrasp_estimation::{LocalizeOptions, NoiseModel, OnlineLocalizer, OnlineOptions, Sample};
+use rollgrasp_estimation::{
+    FusedOptions, GridOptions, LocalizeOptions, NoiseModel, OnlineLocalizer, OnlineOptions, Sample,
+    Strategy,
+};
 use rollgrasp_sim::Scene;
 use serde::Deserialize;
 use std::io::{BufRead, Write};
@@ -26,7 +29,7 @@ pub struct Args {
     #[arg(long, default_value_t = 0.01, value_name = "TOL")]
     pub tol: f64,
     /// After certification, repeat the global search every N updates.
-    #[arg(long, default_value_t = rollgrasp_estimation::online::DEFAULT_RECHECK_EVERY, value_name = "N")]
+    #[arg(long, default_value_t = rollgrasp_estimation::DEFAULT_RECHECK_EVERY, value_name = "N")]
     pub recheck: usize,
     /// Standard deviation of the tactile readings (default: the scene's `sensing.noise.u`).
     #[arg(long, value_name = "SIGMA")]
@@ -60,23 +63,22 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
     let scene = Scene::load_unvalidated(&args.scene)?;
     let shapes = super::localize::load_shapes(&args.scene)?;
     let noise = &scene.sensing.noise;
-    let options = OnlineOptions {
-        tolerance: args.tol,
-        recheck_every: args.recheck,
-        use_offsets: !args.no_offsets,
-        localize: LocalizeOptions {
-            noise: NoiseModel {
-                u: args.noise_u.unwrap_or(noise.u),
-                theta: args.noise_theta.unwrap_or(noise.theta),
-            },
-            offset_noise: args.noise_offset.unwrap_or(noise.offset),
-            ..LocalizeOptions::default()
-        },
-        ..OnlineOptions::default()
+    let strategy = if args.no_offsets {
+        Strategy::Global(GridOptions::default())
+    } else {
+        Strategy::Fused(
+            FusedOptions::default().with_offset_noise(args.noise_offset.unwrap_or(noise.offset)),
+        )
     };
-    let mut online =
-        OnlineLocalizer::new(&shapes.object, &shapes.finger, &shapes.finger_bar, options)
-            .with_context(|| format!("{}: cannot track this object", args.scene.display()))?;
+    let options = OnlineOptions::default()
+        .with_tolerance(args.tol)
+        .with_recheck_every(args.recheck)
+        .with_localize(LocalizeOptions::new(strategy).with_noise(NoiseModel::new(
+            args.noise_u.unwrap_or(noise.u),
+            args.noise_theta.unwrap_or(noise.theta),
+        )));
+    let mut online = OnlineLocalizer::new(&shapes, options)
+        .with_context(|| format!("{}: cannot track this object", args.scene.display()))?;
     let stdin = std::io::stdin();
     let mut stdout = std::io::stdout().lock();
     for (index, line) in stdin.lock().lines().enumerate() {

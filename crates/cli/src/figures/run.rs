@@ -30,8 +30,7 @@ pub fn write_run_figures(outcome: &Outcome, dir: &Path) -> Result<Vec<Written>, 
     };
     let samples = outcome.sensing.measurements.estimation_samples();
     let hand = outcome.rolling.hand();
-    let problem = LocalizationProblem::new(&hand.object, &hand.finger, &hand.finger_bar, &samples)
-        .map_err(|e| data(e.to_string()))?;
+    let problem = LocalizationProblem::new(hand, &samples).map_err(|e| data(e.to_string()))?;
     let mut written = Vec::with_capacity(FIGURE_STEMS.len());
     written.push(figure6(outcome).write(dir, FIGURE_STEMS[0])?);
     written.push(grasp(outcome).write(dir, FIGURE_STEMS[1])?);
@@ -208,8 +207,8 @@ fn figure6(outcome: &Outcome) -> Figure6 {
             vec![
                 motion_words(outcome),
                 format!(
-                    "Localization ({:?}) from the readings and the shapes alone: {} local minima found, {} as good as the best (object symmetry order {}).",
-                    outcome.strategy,
+                    "Localization ({}) from the readings and the shapes alone: {} local minima found, {} as good as the best (object symmetry order {}).",
+                    crate::report::strategy_label(&outcome.strategy),
                     loc.solutions.len(),
                     loc.equivalent,
                     outcome.symmetry
@@ -454,8 +453,9 @@ fn cost_map(outcome: &Outcome, problem: &LocalizationProblem<'_>) -> CostMap {
                     nearest_truth
                 ),
                 format!(
-                    "Best cost {:.2e}; the search: {:?}.",
-                    loc.cost, outcome.strategy
+                    "Best cost {:.2e}; the search: {}.",
+                    loc.cost,
+                    crate::report::strategy_label(&outcome.strategy)
                 ),
             ],
             125,

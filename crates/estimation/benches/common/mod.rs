@@ -1,5 +1,5 @@
-//! What the localization benchmarks share: the scenes (Figure 6 and the ellipse of
-//! `tests/fused.rs`, made by the exact kinematics, with the finger offsets a hand would
+//! What the localization benchmarks share: the scenes (Figure 6 and the ellipse of the fused
+//! tests, made by the exact kinematics, with the finger offsets a hand would
 //! measure) and a criterion measurement of this thread's CPU time.
 #![allow(dead_code)] // each benchmark uses its own part
 
@@ -10,16 +10,14 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rollgrasp_estimation::Sample;
 use rollgrasp_geometry::Hand;
-use rollgrasp_geometry::{Curve, FIGURE6_POINTS, Shape, ShapeSpec, wrap};
+use rollgrasp_geometry::{Curve, FIGURE6_POINTS, ShapeSpec, wrap};
 use rollgrasp_kinematics::{Initial, Motion, Profile, Rolling, RollingOptions};
 
-/// One benchmark scene: shapes, samples with offsets, the noise level of the data and the
+/// One benchmark scene: the hand, samples with offsets, the noise level of the data and the
 /// true contacts at the first sample.
 pub struct Case {
     pub name: &'static str,
-    pub object: Shape,
-    pub finger: Shape,
-    pub finger_bar: Shape,
+    pub hand: Hand,
     pub samples: Vec<Sample>,
     pub sigma: f64,
     pub truth: (f64, f64),
@@ -80,9 +78,7 @@ fn case(
         .collect();
     Case {
         name,
-        object: hand.object,
-        finger: hand.finger,
-        finger_bar: hand.finger_bar,
+        hand,
         samples,
         sigma,
         truth: (initial.s, initial.s_bar),
@@ -114,7 +110,7 @@ pub fn figure6(name: &'static str, sigma: f64) -> Case {
     )
 }
 
-/// The ellipse of `tests/fused.rs` (semi-axes 2 and 1.2, a disk and an elliptic finger): 17
+/// The ellipse of the fused tests (semi-axes 2 and 1.2, a disk and an elliptic finger): 17
 /// exact samples 1/8 s apart. Equation (12) alone has four equally good answers.
 pub fn ellipse() -> Case {
     case(

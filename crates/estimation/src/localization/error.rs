@@ -7,7 +7,7 @@ use crate::lm::LmError;
 /// Why a localization could not be carried out.
 ///
 /// Each variant names the sample, the field or the option at fault, so that whoever wrote the
-/// measurements can find it.
+/// measurements can find it, and has a stable machine-readable [`code`](Self::code).
 #[derive(Debug, Clone, PartialEq, Error)]
 #[non_exhaustive]
 pub enum LocalizationError {
@@ -28,7 +28,7 @@ pub enum LocalizationError {
         /// The offending value.
         value: f64,
     },
-    /// [`Strategy::Fused`](super::Strategy::Fused) needs every sample's measured offset.
+    /// [`Strategy::Fused`](crate::Strategy::Fused) needs every sample's measured offset.
     #[error(
         "sample {index} has no offset: the fused localization needs the measured finger offset of every sample"
     )]
@@ -72,8 +72,120 @@ pub enum LocalizationError {
         /// What the valid range is.
         reason: &'static str,
     },
+    /// The [`OnlineLocalizer`](crate::OnlineLocalizer) certifies its answers by a global
+    /// search, so its strategy is [`Global`](crate::Strategy::Global) or
+    /// [`Fused`](crate::Strategy::Fused).
+    #[error(
+        "the online localizer needs the Global or the Fused strategy, whose global search certifies its answers; got {strategy}"
+    )]
+    OnlineStrategy {
+        /// The strategy given.
+        strategy: &'static str,
+    },
     /// The least-squares solver refused the problem (a bug rather than bad input: the inputs
     /// are validated before the solver sees them).
     #[error("the least-squares solver failed: {0}")]
     Solver(#[from] LmError),
+}
+
+impl LocalizationError {
+    /// A stable, machine-readable name of the kind of error, in snake case, for tables and
+    /// JSON outputs (the message may change; the code does not):
+    ///
+    /// | variant | code |
+    /// |---|---|
+    /// | [`TooFewSamples`](Self::TooFewSamples) | `too_few_samples` |
+    /// | [`NonFinite`](Self::NonFinite) | `non_finite` |
+    /// | [`MissingOffset`](Self::MissingOffset) | `missing_offset` |
+    /// | [`TimeNotIncreasing`](Self::TimeNotIncreasing) | `time_not_increasing` |
+    /// | [`ConstantCurvature`](Self::ConstantCurvature) | `constant_curvature` |
+    /// | [`NoRolling`](Self::NoRolling) | `no_rolling` |
+    /// | [`InvalidOption`](Self::InvalidOption) | `invalid_option` |
+    /// | [`OnlineStrategy`](Self::OnlineStrategy) | `online_strategy` |
+    /// | [`Solver`](Self::Solver) | `solver` |
+    ///
+    /// ```
+    /// use rollgrasp_estimation::LocalizationError;
+    /// assert_eq!(LocalizationError::NoRolling.code(), "no_rolling");
+    /// ```
+    #[must_use]
+    pub fn code(&self) -> &'static str {
+        match self {
+            Self::TooFewSamples { .. } => "too_few_samples",
+            Self::NonFinite { .. } => "non_finite",
+            Self::MissingOffset { .. } => "missing_offset",
+            Self::TimeNotIncreasing { .. } => "time_not_increasing",
+            Self::ConstantCurvature { .. } => "constant_curvature",
+            Self::NoRolling => "no_rolling",
+            Self::InvalidOption { .. } => "invalid_option",
+            Self::OnlineStrategy { .. } => "online_strategy",
+            Self::Solver(_) => "solver",
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// One value of every variant.
+    fn every_variant() -> Vec<LocalizationError> {
+        vec![
+            LocalizationError::TooFewSamples { count: 2 },
+            LocalizationError::NonFinite {
+                index: 1,
+                field: "u",
+                value: f64::NAN,
+            },
+            LocalizationError::MissingOffset { index: 3 },
+            LocalizationError::TimeNotIncreasing {
+                index: 2,
+                previous: 1.0,
+                time: 1.0,
+            },
+            LocalizationError::ConstantCurvature { curvature: 2.0 },
+            LocalizationError::NoRolling,
+            LocalizationError::InvalidOption {
+                option: "starts",
+                value: 0.0,
+                reason: "must be at least 1",
+            },
+            LocalizationError::OnlineStrategy {
+                strategy: "SingleStart",
+            },
+            LocalizationError::Solver(LmError::DecompositionFailed),
+        ]
+    }
+
+    #[test]
+    fn every_variant_has_its_own_snake_case_code() {
+        let errors = every_variant();
+        let codes: Vec<&str> = errors.iter().map(LocalizationError::code).collect();
+        for (e, code) in errors.iter().zip(&codes) {
+            assert!(
+                !code.is_empty() && code.chars().all(|c| c.is_ascii_lowercase() || c == '_'),
+                "{e:?}: {code}"
+            );
+            assert!(!e.to_string().is_empty(), "{e:?}");
+        }
+        let mut distinct = codes.clone();
+        distinct.sort_unstable();
+        distinct.dedup();
+        assert_eq!(distinct.len(), codes.len(), "{codes:?}");
+        // The documented codes, which tables and JSON outputs rely on.
+        assert_eq!(
+            codes,
+            [
+                "too_few_samples",
+                "non_finite",
+                "missing_offset",
+                "time_not_increasing",
+                "constant_curvature",
+                "no_rolling",
+                "invalid_option",
+                "online_strategy",
+                "solver",
+            ]
+        );
+    }
 }

@@ -1,14 +1,22 @@
 //! The grid stage of the global strategy: the cost of equation (12) on an `M x M` grid over
-//! `[0, L)^2`, as one matrix product, and the grid's local minima. See the
-//! [module documentation](super) for why the grid is fine enough.
+//! `[0, L)^2`, as one matrix product, and the grid's local minima. See [`GridOptions`] for why
+//! the grid is fine enough.
+//!
+//! [`GridOptions`]: super::GridOptions
 
 use std::f64::consts::TAU;
 
 use faer::linalg::matmul::matmul;
 use faer::{Accum, MatMut, MatRef, Par};
-use rollgrasp_geometry::Curve;
+use rollgrasp_geometry::{Curve, Shape};
 
 use super::LocalizationProblem;
+
+/// The object's curvature spread `k_max - k_min`, which sets the grid side.
+pub(crate) fn curvature_spread(object: &Shape) -> f64 {
+    let (lo, hi) = object.curvature_range();
+    hi - lo
+}
 
 /// Smallest grid side: below this even a featureless object is sampled too coarsely for the
 /// refinement to start near a minimum.
@@ -204,7 +212,7 @@ pub(crate) fn cost_product(
     );
 }
 
-/// The grid's local minima and the band half-width of the module documentation.
+/// The grid's local minima and the band half-width of [`GridOptions`](super::GridOptions).
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct GridSearch {
     /// Local minima (each node below its 8 neighbours, periodically), cheapest first.

@@ -2,7 +2,7 @@
 //! them.
 
 use faer::{Mat, MatMut};
-use rollgrasp_geometry::{Curve, Shape, shortest_step};
+use rollgrasp_geometry::{Curve, Hand, Shape, shortest_step};
 
 use super::{LocalizationError, NoiseModel, Sample};
 use crate::lm::LeastSquaresProblem;
@@ -44,8 +44,8 @@ pub(crate) fn validate_samples(samples: &[Sample]) -> Result<(), LocalizationErr
 }
 
 /// Readings made continuous: each step between consecutive samples is taken the short way
-/// around the finger (CONTRACT section 3).
-fn unwrap_readings(readings: impl Iterator<Item = f64>, period: f64) -> Vec<f64> {
+/// around the finger.
+pub(crate) fn unwrap_readings(readings: impl Iterator<Item = f64>, period: f64) -> Vec<f64> {
     let mut out: Vec<f64> = Vec::new();
     let mut prev_raw = 0.0;
     for raw in readings {
@@ -96,19 +96,19 @@ pub struct LocalizationProblem<'a> {
 }
 
 impl<'a> LocalizationProblem<'a> {
-    /// Builds the problem from the shapes and the samples (CONTRACT section 3).
+    /// Builds the problem from the hand's shapes and the samples.
     ///
     /// # Errors
     /// [`LocalizationError::TooFewSamples`], [`LocalizationError::NonFinite`] and
     /// [`LocalizationError::TimeNotIncreasing`] name the sample at fault;
     /// [`LocalizationError::ConstantCurvature`] for a disk-like object;
     /// [`LocalizationError::NoRolling`] when no reading of either finger ever changes.
-    pub fn new(
-        object: &'a Shape,
-        finger: &Shape,
-        finger_bar: &Shape,
-        samples: &[Sample],
-    ) -> Result<Self, LocalizationError> {
+    pub fn new(hand: &'a Hand, samples: &[Sample]) -> Result<Self, LocalizationError> {
+        let Hand {
+            object,
+            finger,
+            finger_bar,
+        } = hand;
         validate_samples(samples)?;
         if object.is_constant_curvature() {
             return Err(LocalizationError::ConstantCurvature {
@@ -148,14 +148,12 @@ impl<'a> LocalizationProblem<'a> {
     }
 
     /// The object's perimeter `L`.
-    #[must_use]
-    pub fn perimeter(&self) -> f64 {
+    pub(crate) fn perimeter(&self) -> f64 {
         self.perimeter
     }
 
     /// The object.
-    #[must_use]
-    pub fn object(&self) -> &'a Shape {
+    pub(crate) fn object(&self) -> &'a Shape {
         self.object
     }
 
@@ -167,8 +165,7 @@ impl<'a> LocalizationProblem<'a> {
 
     /// How far each contact has rolled since sample 0 on the finger, `du_i = u_i - u_0`
     /// (unwrapped), for the first and the second finger; the object contact moved by `-du_i`.
-    #[must_use]
-    pub fn rolled(&self) -> (&[f64], &[f64]) {
+    pub(crate) fn rolled(&self) -> (&[f64], &[f64]) {
         (&self.du, &self.du_bar)
     }
 
@@ -210,7 +207,7 @@ impl<'a> LocalizationProblem<'a> {
     /// Covariance `n x n` of the residuals at `(s0, s0_bar)` caused by the measurement noise,
     /// to first order: every reading `u_k`, `u_bar_k` (sample 0 included) carries independent
     /// noise of standard deviation `noise.u`, every rotation `theta_k`, `theta_bar_k` with
-    /// `k >= 1` of `noise.theta` (CONTRACT section 3).
+    /// `k >= 1` of `noise.theta`.
     ///
     /// Residual `i` depends on `u_0` and `u_i` through both sides of equation (11):
     /// `dr_i/du_i = -(k_beta(s_i) + k_alpha(u_i))`, `dr_i/du_0 = k_beta(s_i) + k_alpha(u_0)`,

@@ -1,24 +1,27 @@
-//! Fuzzing the localization entry points ([`localize`] with every strategy including
-//! [`Strategy::Fused`](Search::Fused), [`localize_fused`] and [`OnlineLocalizer::push`]) with arbitrary
-//! samples: NaN and infinite values, huge values, repeated and decreasing times, readings that
-//! jump by many perimeters between samples, missing, partial or wild finger offsets, arbitrary
-//! guesses, start counts and noise levels. Every call must return within a time bound without
+//! Fuzzing the localization entry points ([`Localizer::localize`] with every strategy,
+//! including [`Strategy::Fused`](Search::Fused) with wild offset noise,
+//! [`Localizer::localize_near`] and [`OnlineLocalizer::push`]) with arbitrary samples: NaN and
+//! infinite values, huge values, repeated and decreasing times, readings that jump by many
+//! perimeters between samples, missing, partial or wild finger offsets, arbitrary guesses,
+//! start counts and noise levels. Every call must return within a time bound without
 //! panicking; an `Ok` answer must hold finite positions in `[0, L]` and a cost that is not NaN.
 //!
 //! The number of cases per property comes from `PROPTEST_CASES` (default 48 here, so that CI
-//! stays fast); run e.g. `PROPTEST_CASES=20000 cargo test -p rollgrasp-estimation --test
-//! fuzz_localize --release` for a longer session.
+//! stays fast); run e.g. `PROPTEST_CASES=20000 cargo test -p rollgrasp-estimation --release
+//! --test it fuzz_localize` for a longer session.
 
 use proptest::prelude::*;
 use rollgrasp_estimation::{
-    Estimate, FusedOptions, Localization, LocalizationError, LocalizeOptions, NoiseModel,
-    OnlineLocalizer, OnlineOptions, Sample, Strategy as Search, localize, localize_fused,
+    Estimate, FusedOptions, GridOptions, Localization, LocalizationError, LocalizeOptions,
+    Localizer, MultiStartOptions, NoiseModel, OnlineLocalizer, OnlineOptions, Sample,
+    SingleStartOptions, Strategy as Search,
 };
-use rollgrasp_geometry::{ClosedSpline, Curve, Disk, Ellipse, FIGURE6_POINTS, Shape};
+use rollgrasp_geometry::{Curve, Hand, ShapeSpec};
+use rollgrasp_test_support::hands::{self, disk, shape};
 use std::sync::{OnceLock, mpsc};
 use std::time::Duration;
 
-/// Generous on a loaded 2-core machine; a hang is orders of magnitude longer.
+/// Generous on a loaded machine; a hang is orders of magnitude longer.
 const TIMEOUT: Duration = Duration::from_secs(60);
 
 fn cases() -> u32 {
@@ -28,18 +31,18 @@ fn cases() -> u32 {
         .unwrap_or(48)
 }
 
-/// (object, finger, finger_bar) triples: a spline, an ellipse and a disk object (the last one
-/// must always be refused), disk and elliptic fingers.
-fn hands() -> &'static [(Shape, Shape, Shape)] {
-    static HANDS: OnceLock<Vec<(Shape, Shape, Shape)>> = OnceLock::new();
+/// The hands: a spline, an ellipse and a disk object (the last one must always be refused),
+/// disk and elliptic fingers.
+fn hands() -> &'static [Hand] {
+    static HANDS: OnceLock<Vec<Hand>> = OnceLock::new();
     HANDS.get_or_init(|| {
-        let disk = |r| Shape::Disk(Disk::new(r).expect("disk"));
-        let ellipse = |a, b| Shape::Ellipse(Ellipse::new(a, b).expect("ellipse"));
-        let spline = Shape::ClosedSpline(ClosedSpline::new(&FIGURE6_POINTS).expect("spline"));
         vec![
-            (spline, disk(0.4), disk(0.4)),
-            (ellipse(2.0, 1.2), disk(0.4), ellipse(0.5, 0.35)),
-            (disk(1.5), disk(0.4), disk(0.4)),
+            hands::figure6(),
+            Hand {
+                finger_bar: shape(ShapeSpec::Ellipse { a: 0.5, b: 0.35 }),
+                ..hands::ellipse()
+            },
+            hands::disk_hand(disk(1.5)),
         ]
     })
 }
@@ -165,19 +168,20 @@ fn messy_samples() -> impl Strategy<Value = Vec<Sample>> {
 
 fn strategy() -> impl Strategy<Value = Search> {
     prop_oneof![
-        2 => Just(Search::Global),
+        2 => Just(Search::Global(GridOptions::default())),
         1 => (prop::option::of((wild(), wild())), any::<u64>())
-            .prop_map(|(guess, seed)| Search::SingleStart { guess, seed }),
-        1 => (0usize..6, any::<u64>()).prop_map(|(starts, seed)| Search::MultiStart { starts, seed }),
-        2 => Just(Search::Fused),
+            .prop_map(|(guess, seed)| Search::SingleStart(SingleStartOptions::new(guess, seed))),
+        1 => (0usize..6, any::<u64>())
+            .prop_map(|(starts, seed)| Search::MultiStart(MultiStartOptions::new(starts, seed))),
+        2 => Just(Search::Fused(FusedOptions::default())),
     ]
 }
 
 fn noise() -> impl Strategy<Value = NoiseModel> {
     prop_oneof![
         3 => Just(NoiseModel::default()),
-        1 => (0.0..0.1f64, 0.0..0.1f64).prop_map(|(u, theta)| NoiseModel { u, theta }),
-        1 => (wild(), wild()).prop_map(|(u, theta)| NoiseModel { u, theta }),
+        1 => (0.0..0.1f64, 0.0..0.1f64).prop_map(|(u, theta)| NoiseModel::new(u, theta)),
+        1 => (wild(), wild()).prop_map(|(u, theta)| NoiseModel::new(u, theta)),
     ]
 }
 
@@ -216,14 +220,11 @@ fn run(
     noise: NoiseModel,
 ) -> Result<(), String> {
     bounded(move || {
-        let (o, f, fb) = &hands()[object];
-        let options = LocalizeOptions {
-            noise,
-            ..LocalizeOptions::default()
-        };
+        let hand = &hands()[object];
+        let options = LocalizeOptions::new(strategy).with_noise(noise);
         check(
-            localize(o, f, fb, &samples, &strategy, &options),
-            o.perimeter(),
+            Localizer::new(options).and_then(|mut localizer| localizer.localize(hand, &samples)),
+            hand.object.perimeter(),
             object,
         )
     })
@@ -255,8 +256,8 @@ fn check_estimate(estimate: &Estimate, object: usize) -> Result<(), String> {
 /// Feeds `samples` one by one; a refused sample must leave the stream usable and unchanged.
 fn run_online(object: usize, samples: Vec<Sample>, options: OnlineOptions) -> Result<(), String> {
     bounded(move || {
-        let (o, f, fb) = &hands()[object];
-        let mut online = match OnlineLocalizer::new(o, f, fb, options) {
+        let hand = &hands()[object];
+        let mut online = match OnlineLocalizer::new(hand, options) {
             Ok(online) => online,
             Err(e) if e.to_string().is_empty() => return Err("an error with no message".into()),
             Err(_) => return Ok(()),
@@ -295,22 +296,21 @@ fn online_options() -> impl Strategy<Value = OnlineOptions> {
         prop_oneof![3 => Just(0.01), 1 => wild()],
         prop_oneof![3 => Just(10usize), 1 => 0usize..4],
         prop_oneof![3 => Just(5usize), 1 => 0usize..8],
-        any::<bool>(),
+        // Offsets used, ignored, or a strategy the online localizer refuses.
+        prop_oneof![
+            3 => Just(Search::Fused(FusedOptions::default())),
+            3 => Just(Search::Global(GridOptions::default())),
+            1 => Just(Search::MultiStart(MultiStartOptions::default())),
+        ],
         noise(),
     )
-        .prop_map(
-            |(tolerance, recheck_every, min_samples, use_offsets, noise)| {
-                let mut options = OnlineOptions {
-                    tolerance,
-                    recheck_every,
-                    min_samples,
-                    use_offsets,
-                    ..OnlineOptions::default()
-                };
-                options.localize.noise = noise;
-                options
-            },
-        )
+        .prop_map(|(tolerance, recheck_every, min_samples, strategy, noise)| {
+            OnlineOptions::default()
+                .with_tolerance(tolerance)
+                .with_recheck_every(recheck_every)
+                .with_min_samples(min_samples)
+                .with_localize(LocalizeOptions::new(strategy).with_noise(noise))
+        })
 }
 
 proptest! {
@@ -342,15 +342,25 @@ proptest! {
         samples in messy_samples(),
         offsets in prop::collection::vec((wild(), wild()), 0..42),
         offset_noise in prop_oneof![3 => Just(0.0), 1 => wild()],
+        near in prop::option::of((wild(), wild())),
     ) {
         let outcome = bounded(move || {
-            let (o, f, fb) = &hands()[object];
-            let fused = FusedOptions { offset_noise };
-            check(
-                localize_fused(o, f, fb, &samples, &offsets, &fused, &LocalizeOptions::default()),
-                o.perimeter(),
-                object,
-            )
+            let hand = &hands()[object];
+            // Wild offsets in place of the samples' own, as many as there are (the samples
+            // past the end have none).
+            let samples: Vec<Sample> = samples
+                .iter()
+                .enumerate()
+                .map(|(k, s)| Sample { offset: offsets.get(k).copied(), ..*s })
+                .collect();
+            let fused = FusedOptions::default().with_offset_noise(offset_noise);
+            let result = Localizer::new(LocalizeOptions::new(Search::Fused(fused))).and_then(
+                |mut localizer| match near {
+                    Some(near) => localizer.localize_near(hand, &samples, near),
+                    None => localizer.localize(hand, &samples),
+                },
+            );
+            check(result, hand.object.perimeter(), object)
         });
         prop_assert_eq!(outcome.and_then(|r| r), Ok(()));
     }

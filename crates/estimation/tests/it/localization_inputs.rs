@@ -2,8 +2,9 @@
 
 use crate::common::scenes as common;
 use rollgrasp_estimation::{
-    LeastSquaresProblem, LocalizationError, LocalizationProblem, LocalizationWarning,
-    LocalizeOptions, NoiseModel, Sample, Strategy, check_jacobian, localize,
+    GridOptions, LeastSquaresProblem, LocalizationError, LocalizationProblem, LocalizationWarning,
+    LocalizeOptions, Localizer, MultiStartOptions, NoiseModel, Sample, SingleStartOptions,
+    Strategy, check_jacobian,
 };
 use rollgrasp_geometry::{Curve, ShapeSpec};
 use rollgrasp_test_support::hands::{disk, shape};
@@ -13,21 +14,19 @@ fn run(
     samples: &[Sample],
     strategy: Strategy,
 ) -> Result<rollgrasp_estimation::Localization, LocalizationError> {
-    localize(
-        &scene.hand.object,
-        &scene.hand.finger,
-        &scene.hand.finger_bar,
-        samples,
-        &strategy,
-        &LocalizeOptions::default(),
-    )
+    Localizer::new(LocalizeOptions::new(strategy))?.localize(&scene.hand, samples)
+}
+
+/// [`Strategy::Global`] with its default settings.
+fn global() -> Strategy {
+    Strategy::Global(GridOptions::default())
 }
 
 #[test]
 fn too_few_samples_is_an_error() {
     let scene = common::figure6();
     let samples = common::samples(&scene).expect("valid");
-    let err = run(&scene, &samples[..2], Strategy::Global).expect_err("two samples");
+    let err = run(&scene, &samples[..2], global()).expect_err("two samples");
     assert_eq!(err, LocalizationError::TooFewSamples { count: 2 });
     assert!(err.to_string().contains("at least 3 samples"), "{err}");
 }
@@ -47,7 +46,7 @@ fn non_finite_values_name_the_sample_and_field() {
     for (field, spoil) in cases {
         let mut samples = clean.clone();
         spoil(&mut samples[5]);
-        let err = run(&scene, &samples, Strategy::Global).expect_err("non-finite");
+        let err = run(&scene, &samples, global()).expect_err("non-finite");
         match &err {
             LocalizationError::NonFinite {
                 index, field: f, ..
@@ -68,7 +67,7 @@ fn times_must_strictly_increase() {
     let scene = common::figure6();
     let mut samples = common::samples(&scene).expect("valid");
     samples[7].t = samples[6].t;
-    let err = run(&scene, &samples, Strategy::Global).expect_err("repeated time");
+    let err = run(&scene, &samples, global()).expect_err("repeated time");
     assert!(
         matches!(err, LocalizationError::TimeNotIncreasing { index: 7, .. }),
         "{err:?}"
@@ -81,7 +80,7 @@ fn a_disk_cannot_be_localized() {
     let mut scene = common::figure6();
     scene.hand.object = disk(1.5);
     let samples = common::samples(&scene).expect("valid on a disk");
-    let err = run(&scene, &samples, Strategy::Global).expect_err("disk");
+    let err = run(&scene, &samples, global()).expect_err("disk");
     assert!(
         matches!(err, LocalizationError::ConstantCurvature { .. }),
         "{err:?}"
@@ -102,7 +101,7 @@ fn no_rolling_at_all_is_an_error() {
             offset: None,
         })
         .collect();
-    let err = run(&scene, &samples, Strategy::Global).expect_err("no rolling");
+    let err = run(&scene, &samples, global()).expect_err("no rolling");
     assert_eq!(err, LocalizationError::NoRolling);
 }
 
@@ -110,81 +109,66 @@ fn no_rolling_at_all_is_an_error() {
 fn invalid_options_are_errors() {
     let scene = common::figure6();
     let samples = common::samples(&scene).expect("valid");
-    let bad = |options: LocalizeOptions, strategy: Strategy| {
-        localize(
-            &scene.hand.object,
-            &scene.hand.finger,
-            &scene.hand.finger_bar,
-            &samples,
-            &strategy,
-            &options,
-        )
-        .expect_err("invalid option")
+    let bad = |options: LocalizeOptions| {
+        Localizer::new(options)
+            .and_then(|mut localizer| localizer.localize(&scene.hand, &samples))
+            .expect_err("invalid option")
     };
-    let base = LocalizeOptions::default();
+    let grid = GridOptions::default();
+    let base = LocalizeOptions::new(global());
     let cases = [
+        (base.with_noise(NoiseModel::new(-1.0, 0.0)), "noise.u"),
         (
-            LocalizeOptions {
-                noise: NoiseModel {
-                    u: -1.0,
-                    theta: 0.0,
-                },
-                ..base
-            },
-            Strategy::Global,
-            "noise.u",
-        ),
-        (
-            LocalizeOptions {
-                noise: NoiseModel {
-                    u: 0.0,
-                    theta: f64::NAN,
-                },
-                ..base
-            },
-            Strategy::Global,
+            base.with_noise(NoiseModel::new(0.0, f64::NAN)),
             "noise.theta",
         ),
         (
-            LocalizeOptions {
-                grid_size: Some(2),
-                ..base
-            },
-            Strategy::Global,
+            base.with_strategy(Strategy::Global(grid.with_size(2))),
             "grid_size",
         ),
         (
-            LocalizeOptions {
-                grid_resolution: 0.0,
-                ..base
-            },
-            Strategy::Global,
+            base.with_strategy(Strategy::Global(grid.with_resolution(0.0))),
             "grid_resolution",
         ),
         (
-            LocalizeOptions {
-                max_refine: 0,
-                ..base
-            },
-            Strategy::Global,
+            base.with_strategy(Strategy::Global(grid.with_max_refine(0))),
             "max_refine",
         ),
-        (base, Strategy::MultiStart { starts: 0, seed: 1 }, "starts"),
         (
-            base,
-            Strategy::SingleStart {
-                guess: Some((f64::NAN, 1.0)),
-                seed: 1,
-            },
+            base.with_strategy(Strategy::MultiStart(MultiStartOptions::new(0, 1))),
+            "starts",
+        ),
+        (
+            base.with_strategy(Strategy::SingleStart(SingleStartOptions::new(
+                Some((f64::NAN, 1.0)),
+                1,
+            ))),
             "guess.s0",
         ),
     ];
-    for (options, strategy, name) in cases {
-        match bad(options, strategy) {
+    for (options, name) in cases {
+        match bad(options) {
             LocalizationError::InvalidOption { option, .. } => assert_eq!(option, name),
             other => panic!("{name}: unexpected {other:?}"),
         }
     }
+    // A strategy changed on a localizer is checked the same way, and a refused one leaves the
+    // localizer as it was.
+    let mut localizer = Localizer::new(base).expect("options");
+    let e = localizer
+        .set_strategy(Strategy::MultiStart(MultiStartOptions::new(0, 1)))
+        .expect_err("zero starts");
+    assert!(
+        matches!(
+            e,
+            LocalizationError::InvalidOption {
+                option: "starts",
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    assert_eq!(localizer.options().strategy, global());
 }
 
 #[test]
@@ -196,13 +180,7 @@ fn residuals_vanish_at_the_truth_and_the_jacobian_matches_differences() {
     scene.u0 = 0.3;
     scene.u0_bar = 1.1;
     let samples = common::samples(&scene).expect("valid");
-    let mut problem = LocalizationProblem::new(
-        &scene.hand.object,
-        &scene.hand.finger,
-        &scene.hand.finger_bar,
-        &samples,
-    )
-    .expect("problem");
+    let mut problem = LocalizationProblem::new(&scene.hand, &samples).expect("problem");
     assert_eq!(problem.num_equations(), samples.len() - 1);
     let mut r = vec![0.0; problem.num_residuals()];
     problem.residuals(&[scene.s0, scene.s0_bar], &mut r);
@@ -254,8 +232,8 @@ fn wrapped_and_unwrapped_readings_give_the_same_answer() {
     for s in unwrapped.iter_mut() {
         s.u += 3.0 * lf;
     }
-    let a = run(&scene, &wrapped, Strategy::Global).expect("wrapped");
-    let b = run(&scene, &unwrapped, Strategy::Global).expect("unwrapped");
+    let a = run(&scene, &wrapped, global()).expect("wrapped");
+    let b = run(&scene, &unwrapped, global()).expect("unwrapped");
     let l = a.perimeter;
     assert!(common::placement_error((a.s0, a.s0_bar), (b.s0, b.s0_bar), l) < 1e-9 * l);
     assert!(common::error_to_truth(&scene, a.s0, a.s0_bar) < 1e-9 * l);
@@ -269,16 +247,32 @@ fn single_start_near_the_truth_converges_to_it() {
     let found = run(
         &scene,
         &samples,
-        Strategy::SingleStart {
-            guess: Some(guess),
-            seed: 0,
-        },
+        Strategy::SingleStart(SingleStartOptions::new(Some(guess), 0)),
     )
     .expect("localizes");
     assert_eq!(found.reports.len(), 1);
     assert!(found.reports[0].termination.is_converged());
     assert!(common::error_to_truth(&scene, found.s0, found.s0_bar) < 1e-9 * found.perimeter);
-    assert_eq!(Strategy::default(), Strategy::Global);
+    assert_eq!(Strategy::default(), global());
+    // The warm start is the same solve, whatever the localizer's strategy.
+    let mut localizer = Localizer::new(LocalizeOptions::new(global())).expect("options");
+    let near = localizer
+        .localize_near(&scene.hand, &samples, guess)
+        .expect("localizes");
+    assert_eq!(near, found);
+    let e = localizer
+        .localize_near(&scene.hand, &samples, (f64::NAN, 1.0))
+        .expect_err("a NaN guess");
+    assert!(
+        matches!(
+            e,
+            LocalizationError::InvalidOption {
+                option: "guess.s0",
+                ..
+            }
+        ),
+        "{e:?}"
+    );
 }
 
 #[test]
@@ -286,7 +280,7 @@ fn nearly_disk_objects_and_little_rolling_are_flagged() {
     let mut scene = common::figure6();
     scene.hand.object = shape(ShapeSpec::Ellipse { a: 1.5, b: 1.48 });
     let samples = common::samples(&scene).expect("valid");
-    let found = run(&scene, &samples, Strategy::Global).expect("localizes");
+    let found = run(&scene, &samples, global()).expect("localizes");
     assert!(
         found
             .warnings
@@ -300,7 +294,7 @@ fn nearly_disk_objects_and_little_rolling_are_flagged() {
     let mut scene = common::figure6();
     scene.omega = scene.omega_object - 0.01;
     let samples = common::samples(&scene).expect("valid");
-    let found = run(&scene, &samples, Strategy::Global).expect("localizes");
+    let found = run(&scene, &samples, global()).expect("localizes");
     assert!(
         found
             .warnings
@@ -316,7 +310,7 @@ fn nearly_disk_objects_and_little_rolling_are_flagged() {
     // The plain Figure 6 scene is well observed: no warning at all.
     let scene = common::figure6();
     let samples = common::samples(&scene).expect("valid");
-    let found = run(&scene, &samples, Strategy::Global).expect("localizes");
+    let found = run(&scene, &samples, global()).expect("localizes");
     assert!(found.warnings.is_empty(), "{:?}", found.warnings);
     let (a, b) = found.std.expect("an uncertainty");
     assert!(a.is_finite() && b.is_finite());
@@ -329,13 +323,7 @@ fn same_answer_as_the_minpack_port() {
 
     let scene = common::figure6();
     let samples = common::samples(&scene).expect("valid");
-    let mut problem = LocalizationProblem::new(
-        &scene.hand.object,
-        &scene.hand.finger,
-        &scene.hand.finger_bar,
-        &samples,
-    )
-    .expect("problem");
+    let mut problem = LocalizationProblem::new(&scene.hand, &samples).expect("problem");
     for start in [(2.54, 6.31), (2.3, 6.6), (2.6, 6.2)] {
         let mut x = [start.0, start.1];
         let report = LevenbergMarquardt::new()

@@ -6,7 +6,7 @@
 //! neighbour and so does the refinement. The fine window around the best answers finds it.
 
 use crate::common::scenes as common;
-use rollgrasp_estimation::{LocalizeOptions, Strategy, localize};
+use rollgrasp_estimation::Localizer;
 use rollgrasp_geometry::{Curve, Hand, Shape, ShapeSpec};
 use rollgrasp_test_support::hands::{disk, shape};
 
@@ -205,15 +205,10 @@ fn study_scenes() -> Vec<common::Scene> {
 fn global_finds_the_truth_next_to_a_neighbouring_minimum() {
     for scene in study_scenes() {
         let samples = common::samples(&scene).expect("a valid study scene");
-        let found = localize(
-            &scene.hand.object,
-            &scene.hand.finger,
-            &scene.hand.finger_bar,
-            &samples,
-            &Strategy::Global,
-            &LocalizeOptions::default(),
-        )
-        .expect("localizes");
+        let found = Localizer::new(common::global())
+            .expect("options")
+            .localize(&scene.hand, &samples)
+            .expect("localizes");
         let l = scene.hand.object.perimeter();
         let err = common::error_to_truth(&scene, found.s0, found.s0_bar);
         assert!(

@@ -2,7 +2,7 @@
 
 use crate::common::scenes as common;
 use faer::linalg::solvers::Solve;
-use rollgrasp_estimation::{LocalizationProblem, LocalizeOptions, Localizer, NoiseModel, Strategy};
+use rollgrasp_estimation::{LocalizationProblem, Localizer, NoiseModel};
 use rollgrasp_geometry::shortest_step;
 
 /// The Cramer-Rao bound of `(s0, s0_bar)` to first order: the measurements enter the `n`
@@ -32,21 +32,9 @@ fn cramer_rao(
 fn figure6_rmse_is_near_the_cramer_rao_bound() {
     let scene = common::figure6();
     let clean = common::samples(&scene).expect("figure 6 is valid");
-    let noise = NoiseModel {
-        u: 2e-3,
-        theta: 2e-3,
-    };
-    let options = LocalizeOptions {
-        noise,
-        ..LocalizeOptions::default()
-    };
-    let truth_problem = LocalizationProblem::new(
-        &scene.hand.object,
-        &scene.hand.finger,
-        &scene.hand.finger_bar,
-        &clean,
-    )
-    .expect("problem");
+    let noise = NoiseModel::new(2e-3, 2e-3);
+    let options = common::global().with_noise(noise);
+    let truth_problem = LocalizationProblem::new(&scene.hand, &clean).expect("problem");
     let crb = cramer_rao(&truth_problem, scene.s0, scene.s0_bar, &noise);
     let l = rollgrasp_geometry::Curve::perimeter(&scene.hand.object);
     let mut localizer = Localizer::new(options).expect("options");
@@ -56,8 +44,8 @@ fn figure6_rmse_is_near_the_cramer_rao_bound() {
     let (mut var0, mut var1) = (0.0, 0.0);
     for trial in 0..trials {
         let samples = common::noisy(&clean, &scene, noise.u, noise.theta, &mut rng);
-        let found = scene
-            .localize(&mut localizer, &samples, &Strategy::Global)
+        let found = localizer
+            .localize(&scene.hand, &samples)
             .expect("localizes");
         let e0 = shortest_step(scene.s0, found.s0, l);
         let e1 = shortest_step(scene.s0_bar, found.s0_bar, l);
@@ -100,14 +88,12 @@ fn figure6_rmse_is_near_the_cramer_rao_bound() {
     // Without a noise model the estimate is the plain minimum of equation (12), which cannot
     // discount the error that the shared first readings put into every equation: same data,
     // larger spread.
-    let mut plain = Localizer::new(LocalizeOptions::default()).expect("options");
+    let mut plain = Localizer::new(common::global()).expect("options");
     let mut rng = common::rng(7);
     let (mut sq0, mut sq1) = (0.0, 0.0);
     for _ in 0..trials {
         let samples = common::noisy(&clean, &scene, noise.u, noise.theta, &mut rng);
-        let found = scene
-            .localize(&mut plain, &samples, &Strategy::Global)
-            .expect("localizes");
+        let found = plain.localize(&scene.hand, &samples).expect("localizes");
         let e0 = shortest_step(scene.s0, found.s0, l);
         let e1 = shortest_step(scene.s0_bar, found.s0_bar, l);
         sq0 += e0 * e0;

@@ -1,7 +1,9 @@
 //! Noise-free localization: fixtures and random scenes from the test generator.
 
 use crate::common::scenes as common;
-use rollgrasp_estimation::{LocalizeOptions, Localizer, Strategy, localize};
+use rollgrasp_estimation::{
+    GridOptions, LocalizeOptions, Localizer, MultiStartOptions, SingleStartOptions, Strategy,
+};
 use rollgrasp_geometry::{Curve, Hand, ShapeSpec};
 use rollgrasp_test_support::hands::{disk, shape};
 
@@ -10,15 +12,10 @@ fn figure6_global_finds_the_truth() {
     let scene = common::figure6();
     let samples = common::samples(&scene).expect("figure 6 is a valid scene");
     assert_eq!(samples.len(), 19);
-    let found = localize(
-        &scene.hand.object,
-        &scene.hand.finger,
-        &scene.hand.finger_bar,
-        &samples,
-        &Strategy::Global,
-        &LocalizeOptions::default(),
-    )
-    .expect("localizes");
+    let found = Localizer::new(common::global())
+        .expect("options")
+        .localize(&scene.hand, &samples)
+        .expect("localizes");
     let l = found.perimeter;
     eprintln!(
         "figure 6: L = {l}, k range {:?}, grid {:?}, {} refinements, solutions {:?}, warnings {:?}",
@@ -84,21 +81,13 @@ fn ellipse_reports_all_four_equivalents() {
     };
     let samples = common::samples(&scene).expect("valid scene");
     for strategy in [
-        Strategy::Global,
-        Strategy::MultiStart {
-            starts: 40,
-            seed: 3,
-        },
+        Strategy::Global(GridOptions::default()),
+        Strategy::MultiStart(MultiStartOptions::new(40, 3)),
     ] {
-        let found = localize(
-            &scene.hand.object,
-            &scene.hand.finger,
-            &scene.hand.finger_bar,
-            &samples,
-            &strategy,
-            &LocalizeOptions::default(),
-        )
-        .expect("localizes");
+        let found = Localizer::new(LocalizeOptions::new(strategy))
+            .expect("options")
+            .localize(&scene.hand, &samples)
+            .expect("localizes");
         check_equivalents(&scene, &found, 1e-9);
         assert!(
             found.warnings.iter().any(|w| matches!(
@@ -116,16 +105,17 @@ fn random_scenes_global_always_succeeds() {
     let mut rng = common::rng(20240604);
     let scenes = 300;
     let (mut global, mut single, mut multi) = (0, 0, 0);
-    let mut localizer = Localizer::new(LocalizeOptions::default()).expect("options");
+    let mut localizer = Localizer::new(common::global()).expect("options");
     for index in 0..scenes {
         let (scene, samples) = common::random_scene(&mut rng, index);
         let l = scene.hand.object.perimeter();
         let run = |localizer: &mut Localizer, strategy: Strategy| {
-            scene
-                .localize(localizer, &samples, &strategy)
+            localizer.set_strategy(strategy).expect("strategy");
+            localizer
+                .localize(&scene.hand, &samples)
                 .unwrap_or_else(|e| panic!("{}: {e}", scene.description))
         };
-        let found = run(&mut localizer, Strategy::Global);
+        let found = run(&mut localizer, Strategy::Global(GridOptions::default()));
         let err = common::error_to_truth(&scene, found.s0, found.s0_bar);
         assert!(
             err <= 1e-9 * l,
@@ -138,11 +128,17 @@ fn random_scenes_global_always_succeeds() {
         check_equivalents(&scene, &found, 1e-9);
         global += 1;
         let seed = index as u64;
-        let found = run(&mut localizer, Strategy::SingleStart { guess: None, seed });
+        let found = run(
+            &mut localizer,
+            Strategy::SingleStart(SingleStartOptions::new(None, seed)),
+        );
         if common::error_to_truth(&scene, found.s0, found.s0_bar) <= 1e-9 * l {
             single += 1;
         }
-        let found = run(&mut localizer, Strategy::MultiStart { starts: 20, seed });
+        let found = run(
+            &mut localizer,
+            Strategy::MultiStart(MultiStartOptions::new(20, seed)),
+        );
         if common::error_to_truth(&scene, found.s0, found.s0_bar) <= 1e-9 * l {
             multi += 1;
         }

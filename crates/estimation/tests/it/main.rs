@@ -1,7 +1,8 @@
 //! The integration tests of rollgrasp-estimation, one binary: the solver on reference problems
 //! and its behaviour beyond them, the localization on noise-free and noisy data, its inputs,
-//! its search on symmetric objects and in narrow basins, the fused localization, and fuzzing
-//! of every entry point. The shared set-up is in [`common`]; what every crate's tests share
+//! its search in narrow basins, the fused localization, and fuzzing of every entry point
+//! (what needs the crate's internals, such as the search blind to an object's symmetry, is in
+//! its unit tests). The shared set-up is in [`common`]; what every crate's tests share
 //! (the paper's hands, seeded generators) comes from `rollgrasp-test-support`.
 
 mod common;
@@ -14,4 +15,3 @@ mod localization_inputs;
 mod localization_narrow_basins;
 mod localization_noise;
 mod localization_noise_free;
-mod localization_symmetry;

@@ -1,8 +1,8 @@
 //! The grid of the fused search: equation (12)'s cost on the `M x M` grid as one matrix
 //! product, the band that bounds it between nodes, and the offset term on the nodes the band
-//! cannot rule out (see the [fused module documentation](super)).
+//! cannot rule out (see [`FusedOptions`](crate::FusedOptions)).
 //!
-//! Equation (12)'s own grid (`super::super::grid`) keeps its cost matrix to itself, and the
+//! Equation (12)'s own grid (`localization::grid`) keeps its cost matrix to itself, and the
 //! fused search needs the object's points and tangents at the shifted nodes anyway (for the
 //! offsets), so the angles come from the same interpolation here; the band and the matrix
 //! product are that grid's own (`cell_margins`, `cost_product`).
@@ -11,8 +11,8 @@ use std::f64::consts::TAU;
 
 use rollgrasp_geometry::Curve;
 
-use super::super::grid::{NodeShift, cell_margins, cost_product, hermite, node_shift};
 use super::FusedProblem;
+use crate::localization::grid::{NodeShift, cell_margins, cost_product, hermite, node_shift};
 
 /// Buffers of the fused grid, kept between searches of the same size.
 #[derive(Debug, Default, Clone)]

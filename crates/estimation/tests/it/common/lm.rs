@@ -1,4 +1,4 @@
-//! Reference problems for the LM solver, shared by `tests/lm_*.rs` and `benches/lm.rs`
+//! Reference problems for the LM solver, shared by the `lm_*` tests and `benches/lm.rs`
 //! (included there with `#[path]`), and an adapter that runs any of them through the
 //! `levenberg-marquardt` crate (a MINPACK port) for comparison.
 //!

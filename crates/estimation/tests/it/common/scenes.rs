@@ -3,13 +3,15 @@
 //! reads `h(u) = Phi_alpha(u0, u) - Phi_beta(s0, s0 - (u - u0)) = (omega_object - omega) t`, and
 //! `h` is strictly monotone while the contact is valid (`k_alpha + k_beta > 0`), so each reading
 //! is found by marching and bisection, checking the contact condition densely along the way.
+//! The crate's unit tests include this file too (with `#[path]`), so that both kinds of test
+//! draw the same scenes.
 #![allow(dead_code)]
 
 use std::f64::consts::{PI, TAU};
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
-use rollgrasp_estimation::{Localization, LocalizationError, Localizer, Sample, Strategy};
+use rollgrasp_estimation::{GridOptions, LocalizeOptions, Sample, Strategy};
 use rollgrasp_geometry::{Curve, Hand, Shape, ShapeSpec, periodic_distance, wrap};
 use rollgrasp_test_support::hands;
 pub use rollgrasp_test_support::random::{normal, rng};
@@ -32,22 +34,9 @@ pub struct Scene {
     pub description: String,
 }
 
-impl Scene {
-    /// `localizer` on this scene's shapes and `samples`.
-    pub fn localize(
-        &self,
-        localizer: &mut Localizer,
-        samples: &[Sample],
-        strategy: &Strategy,
-    ) -> Result<Localization, LocalizationError> {
-        localizer.localize(
-            &self.hand.object,
-            &self.hand.finger,
-            &self.hand.finger_bar,
-            samples,
-            strategy,
-        )
-    }
+/// [`Strategy::Global`] with its default settings, what most tests localize with.
+pub fn global() -> LocalizeOptions {
+    LocalizeOptions::new(Strategy::Global(GridOptions::default()))
 }
 
 /// The Figure 6 scene of the paper (section 5).
@@ -190,7 +179,7 @@ pub fn samples(scene: &Scene) -> Option<Vec<Sample>> {
     )
 }
 
-/// The samples with Gaussian noise as CONTRACT section 3 describes: `noise_u` on every
+/// The samples with Gaussian noise as a sensor adds it: `noise_u` on every
 /// reading (then wrapped), `noise_theta` on every rotation after the first sample.
 pub fn noisy(
     clean: &[Sample],

@@ -1,11 +1,16 @@
 //! `Global` on ellipses, which it searches up to their half-turn symmetry (one refinement per
 //! symmetric family of answers, shifted to the others): the answers must be those of a search
-//! that knows nothing of the symmetry.
+//! that knows nothing of the symmetry, which only the crate itself can run. The scenes are the
+//! integration tests' own (`tests/it/common/scenes.rs`, included).
 
-use crate::common::scenes as common;
-
-use rollgrasp_estimation::{Localization, LocalizeOptions, Localizer, Placement, Strategy};
 use rollgrasp_geometry::{Curve, periodic_distance, wrap};
+
+use crate::{
+    GridOptions, Localization, LocalizeOptions, Localizer, MultiStartOptions, Placement, Strategy,
+};
+
+#[path = "../../tests/it/common/scenes.rs"]
+mod common;
 
 /// Costs equal up to the rounding of the residuals (noise-free answers cost about 1e-28).
 fn same_cost(a: &Placement, b: &Placement) -> bool {
@@ -24,7 +29,7 @@ fn all_matched(a: &[Placement], b: &[Placement], l: f64, place: f64, cost: f64) 
     })
 }
 
-/// Every minimum that `without` (a search blind to the symmetry, [`Localizer::with_symmetry`])
+/// Every minimum that `without` (a search blind to the symmetry, [`Localizer::without_symmetry`])
 /// reports, `with` (the search up to it) reports too. The equally good answers are polished
 /// to full precision: at the same places within 1e-9 L and at the same costs. The worse
 /// minima stop at the screening tolerances (a relative cost change of 1e-6, which in a shallow
@@ -86,15 +91,16 @@ fn global_on_ellipses_finds_what_a_symmetry_blind_search_finds() {
     let mut localizer = Localizer::new(LocalizeOptions::default()).expect("options");
     let mut blind = Localizer::new(LocalizeOptions::default())
         .expect("options")
-        .with_symmetry(false);
+        .without_symmetry();
     for (index, scene, samples) in common::random_ellipses(77, 24) {
         let l = scene.hand.object.perimeter();
         let run = |localizer: &mut Localizer, strategy: Strategy| {
-            scene
-                .localize(localizer, &samples, &strategy)
+            localizer.set_strategy(strategy).expect("strategy");
+            localizer
+                .localize(&scene.hand, &samples)
                 .expect("localizes")
         };
-        let global = run(&mut localizer, Strategy::Global);
+        let global = run(&mut localizer, Strategy::default());
         // Noise-free: the estimate is the truth or one of its copies, and exactly the four
         // copies are the equally good answers.
         assert!(
@@ -123,16 +129,13 @@ fn global_on_ellipses_finds_what_a_symmetry_blind_search_finds() {
             );
         }
         check_orbits(&global, &scene.description);
-        let blind_global = run(&mut blind, Strategy::Global);
+        let blind_global = run(&mut blind, Strategy::default());
         check_same_solutions(&global, &blind_global, &scene.description);
         // Random starts refine every copy on its own: each minimum they find is one that
         // Global reports, at the same cost.
         let multi = run(
             &mut localizer,
-            Strategy::MultiStart {
-                starts: 12,
-                seed: index as u64,
-            },
+            Strategy::MultiStart(MultiStartOptions::new(12, index as u64)),
         );
         for p in &multi.solutions {
             let reported = global.solutions.iter().find(|q| {
@@ -169,17 +172,19 @@ fn global_with_an_odd_grid_on_ellipses_finds_what_a_symmetry_blind_search_finds(
     for (_, scene, samples) in common::random_ellipses(78, 60) {
         let l = scene.hand.object.perimeter();
         for grid_size in [33, 41, 45, 63, 97, 121] {
-            let options = LocalizeOptions {
-                grid_size: Some(grid_size),
-                ..LocalizeOptions::default()
-            };
+            let options = LocalizeOptions::new(Strategy::Global(
+                GridOptions::default().with_size(grid_size),
+            ));
             let description = format!("{}, grid side {grid_size}", scene.description);
             let run = |symmetry: bool| {
-                let mut localizer = Localizer::new(options)
-                    .expect("options")
-                    .with_symmetry(symmetry);
-                scene
-                    .localize(&mut localizer, &samples, &Strategy::Global)
+                let localizer = Localizer::new(options).expect("options");
+                let mut localizer = if symmetry {
+                    localizer
+                } else {
+                    localizer.without_symmetry()
+                };
+                localizer
+                    .localize(&scene.hand, &samples)
                     .expect("localizes")
             };
             let global = run(true);

@@ -1,0 +1,327 @@
+//! The finish of every strategy: the distinct minima, the answers that fit equally well, the
+//! generalized least-squares estimate when the noise is known, the covariance, and the
+//! warnings. The fused search has its own weighting and covariance but shares the rest.
+
+use rollgrasp_geometry::{Curve, periodic_distance, wrap};
+
+use super::problem::{Whitened, cholesky, forward_substitute};
+use super::{
+    Localization, LocalizationError, LocalizationProblem, LocalizationWarning, Localizer, Placement,
+};
+use crate::lm::Report;
+
+/// Two placements closer than this fraction of the perimeter (in both coordinates, the short
+/// way round) are the same minimum found twice.
+pub(super) const SAME_MINIMUM: f64 = 1e-6;
+/// The same for a screened candidate (looser tolerances) against a polished answer.
+pub(super) const SCREENED_SAME: f64 = 1e-3;
+/// Per-equation cost below which two answers count as equally good even without noise: the
+/// residuals are then at the level of the arc-length tables' rounding.
+pub(super) const COST_FLOOR_PER_EQUATION: f64 = 1e-16;
+/// Answers whose cost exceeds the best by less than this many residual variances cannot be told
+/// apart by the data (a likelihood-ratio test with one degree of freedom at about 95 %).
+pub(super) const INDISTINGUISHABLE_VARIANCES: f64 = 4.0;
+/// Below this relative curvature spread the object is nearly a disk.
+const NEARLY_CONSTANT: f64 = 0.05;
+/// A finger whose object contact saw less than this fraction of the object's curvature spread
+/// barely informs its own position.
+const LITTLE_VARIATION: f64 = 0.05;
+/// A 1-sigma uncertainty above this fraction of the perimeter means the answer is barely
+/// determined.
+const LARGE_UNCERTAINTY: f64 = 0.02;
+/// Smallest over largest eigenvalue of `J^T J` below which the problem is unobservable.
+pub(super) const ILL_CONDITIONED: f64 = 1e-12;
+
+impl Localizer {
+    /// Sorting, deduplication, uncertainty and warnings, common to the strategies on equation
+    /// (12).
+    pub(super) fn finish(
+        &mut self,
+        problem: &mut LocalizationProblem<'_>,
+        mut found: Vec<(Placement, Report)>,
+        mut warnings: Vec<LocalizationWarning>,
+        grid_size: Option<usize>,
+    ) -> Result<Localization, LocalizationError> {
+        let l = problem.perimeter();
+        let (mut solutions, best_report) = distinct_solutions(&mut found, l);
+        let mut best = best_of(&solutions);
+
+        let (tolerance, residual_variance) = self.equivalence_tolerance(problem, &best);
+        let equivalent = equally_good(&solutions, tolerance);
+        if !self.options.noise.is_zero() {
+            // With a known noise model, the equally good answers move to the generalized
+            // least-squares estimate, which discounts the error that the shared readings u_0,
+            // u_bar_0 put into every equation.
+            for k in 0..equivalent.min(solutions.len()) {
+                if let Some(p) = self.generalized(problem, &solutions[k])? {
+                    solutions[k] = p;
+                }
+            }
+            solutions.sort_by(|a, b| a.cost.total_cmp(&b.cost));
+            best = best_of(&solutions);
+        }
+        solution_warnings(equivalent, best_report.as_ref(), &mut warnings);
+
+        let covariance = self.uncertainty(problem, &best, residual_variance, &mut warnings);
+        let std = standard_deviations(covariance, l, &mut warnings);
+        observability_warnings(problem, &best, &mut warnings);
+
+        Ok(Localization {
+            s0: best.s0,
+            s0_bar: best.s0_bar,
+            cost: best.cost,
+            perimeter: l,
+            solutions,
+            equivalent,
+            std,
+            covariance,
+            residual_variance,
+            warnings,
+            grid_size,
+            reports: std::mem::take(&mut self.log),
+        })
+    }
+
+    /// The generalized least-squares estimate from `p`: residuals whitened by their noise
+    /// covariance at `p`. `None` when that covariance is singular.
+    fn generalized(
+        &mut self,
+        problem: &mut LocalizationProblem<'_>,
+        p: &Placement,
+    ) -> Result<Option<Placement>, LocalizationError> {
+        let cov = problem.residual_covariance(p.s0, p.s0_bar, &self.options.noise);
+        let Some(factor) = cholesky(&cov) else {
+            return Ok(None);
+        };
+        let l = problem.perimeter();
+        let mut x = [wrap(p.s0, l) + l, wrap(p.s0_bar, l) + l];
+        let mut whitened = Whitened {
+            inner: problem,
+            factor,
+            column: Vec::new(),
+        };
+        let report = self
+            .options
+            .solver
+            .minimize_in_place(&mut whitened, &mut x, &mut self.ws)?;
+        self.log.push(report);
+        let (s0, s0_bar) = (wrap(x[0], l), wrap(x[1], l));
+        Ok(Some(Placement {
+            s0,
+            s0_bar,
+            cost: problem.cost(s0, s0_bar),
+        }))
+    }
+
+    /// First-order covariance of the estimate. With a noise model it is `(J^T S^-1 J)^-1`,
+    /// `S` the residual covariance of [`LocalizationProblem::residual_covariance`] (the
+    /// residuals share `u_0`, so `S` is not diagonal): the covariance of the generalized
+    /// least-squares estimate and the Cramer-Rao bound. Without, `sigma^2 (J^T J)^-1` with
+    /// `sigma^2` estimated from the residuals.
+    fn uncertainty(
+        &self,
+        problem: &LocalizationProblem<'_>,
+        best: &Placement,
+        residual_variance: f64,
+        warnings: &mut Vec<LocalizationWarning>,
+    ) -> Option<[[f64; 2]; 2]> {
+        if !best.s0.is_finite() {
+            return None;
+        }
+        let n = problem.num_equations();
+        let mut j = problem.jacobian_at(best.s0, best.s0_bar);
+        let noise = &self.options.noise;
+        let scale = if noise.is_zero() {
+            residual_variance
+        } else {
+            let cov = problem.residual_covariance(best.s0, best.s0_bar, noise);
+            let Some(factor) = cholesky(&cov) else {
+                warnings.push(LocalizationWarning::IllConditioned { ratio: 0.0 });
+                return None;
+            };
+            // Whiten J: the information matrix is then J~^T J~.
+            let mut column = vec![0.0; n];
+            for c in 0..2 {
+                for i in 0..n {
+                    column[i] = j[(i, c)];
+                }
+                forward_substitute(&factor, &mut column);
+                for i in 0..n {
+                    j[(i, c)] = column[i];
+                }
+            }
+            1.0
+        };
+        let (mut p, mut q, mut r) = (0.0, 0.0, 0.0);
+        for i in 0..n {
+            p += j[(i, 0)] * j[(i, 0)];
+            q += j[(i, 0)] * j[(i, 1)];
+            r += j[(i, 1)] * j[(i, 1)];
+        }
+        let mean = 0.5 * (p + r);
+        let root = (0.25 * (p - r) * (p - r) + q * q).sqrt();
+        let (lmax, lmin) = (mean + root, mean - root);
+        let ratio = if lmax > 0.0 { lmin / lmax } else { 0.0 };
+        if ratio.partial_cmp(&ILL_CONDITIONED) != Some(std::cmp::Ordering::Greater) {
+            warnings.push(LocalizationWarning::IllConditioned { ratio });
+            return None;
+        }
+        let det = p * r - q * q;
+        let inv = [[r / det, -q / det], [-q / det, p / det]];
+        Some(inv.map(|row| row.map(|v| v * scale)))
+    }
+
+    /// The cost margin within which answers count as equally good, and the residual variance
+    /// behind it: from the noise model, or from the best cost when the model is zero.
+    pub(super) fn equivalence_tolerance(
+        &self,
+        problem: &LocalizationProblem<'_>,
+        best: &Placement,
+    ) -> (f64, f64) {
+        let n = problem.num_equations();
+        let noise = &self.options.noise;
+        let residual_variance = if noise.is_zero() {
+            if n > 2 {
+                best.cost / (n - 2) as f64
+            } else {
+                0.0
+            }
+        } else {
+            let cov = problem.residual_covariance(best.s0, best.s0_bar, noise);
+            (0..n).map(|i| cov[(i, i)]).sum::<f64>() / n as f64
+        };
+        let tolerance =
+            n as f64 * COST_FLOOR_PER_EQUATION + INDISTINGUISHABLE_VARIANCES * residual_variance;
+        (tolerance, residual_variance)
+    }
+}
+
+/// Sorts `found` by cost and keeps one placement per distinct minimum (mod `l`), cheapest
+/// first, with the report of the run that found the best; shared by every strategy.
+pub(super) fn distinct_solutions(
+    found: &mut [(Placement, Report)],
+    l: f64,
+) -> (Vec<Placement>, Option<Report>) {
+    found.sort_by(|a, b| a.0.cost.total_cmp(&b.0.cost));
+    let mut solutions: Vec<Placement> = Vec::with_capacity(found.len());
+    let mut best_report = None;
+    for (p, r) in found.iter() {
+        if !solutions.iter().any(|q| same_place(p, q, l)) {
+            if solutions.is_empty() {
+                best_report = Some(*r);
+            }
+            solutions.push(*p);
+        }
+    }
+    (solutions, best_report)
+}
+
+/// The cheapest of `solutions`. They are never empty (every strategy refines at least once:
+/// the grid has at least its global minimum, and the band admits it), but a NaN placement
+/// rather than a panic keeps that an invariant of the strategies, not of this function.
+pub(super) fn best_of(solutions: &[Placement]) -> Placement {
+    solutions.first().copied().unwrap_or(Placement {
+        s0: f64::NAN,
+        s0_bar: f64::NAN,
+        cost: f64::NAN,
+    })
+}
+
+/// How many of `solutions` (sorted, cheapest first) fit within `tolerance` of the best; at
+/// least 1, so that the best always counts.
+pub(super) fn equally_good(solutions: &[Placement], tolerance: f64) -> usize {
+    let best = solutions.first().map_or(f64::NAN, |p| p.cost);
+    solutions
+        .iter()
+        .take_while(|p| p.cost <= best + tolerance)
+        .count()
+        .max(1)
+}
+
+/// The warnings about the answer itself: several equally good ones, or a best one whose
+/// solver run did not converge.
+pub(super) fn solution_warnings(
+    equivalent: usize,
+    best_report: Option<&Report>,
+    warnings: &mut Vec<LocalizationWarning>,
+) {
+    if equivalent > 1 {
+        warnings.push(LocalizationWarning::Indistinguishable { count: equivalent });
+    }
+    if let Some(r) = best_report {
+        if !r.termination.is_converged() {
+            warnings.push(LocalizationWarning::NotConverged {
+                reason: r.termination.to_string(),
+            });
+        }
+    }
+}
+
+/// The 1-sigma uncertainties from a covariance, with a warning when either exceeds
+/// [`LARGE_UNCERTAINTY`] of the perimeter `l`.
+pub(super) fn standard_deviations(
+    covariance: Option<[[f64; 2]; 2]>,
+    l: f64,
+    warnings: &mut Vec<LocalizationWarning>,
+) -> Option<(f64, f64)> {
+    let std = covariance.map(|c| (c[0][0].sqrt(), c[1][1].sqrt()));
+    if let Some((a, b)) = std {
+        if a.max(b) > LARGE_UNCERTAINTY * l {
+            warnings.push(LocalizationWarning::LargeUncertainty {
+                std: a.max(b),
+                perimeter: l,
+            });
+        }
+    }
+    std
+}
+
+/// Two placements are the same minimum found twice (mod `l`).
+pub(super) fn same_place(p: &Placement, q: &Placement, l: f64) -> bool {
+    periodic_distance(p.s0, q.s0, l) <= SAME_MINIMUM * l
+        && periodic_distance(p.s0_bar, q.s0_bar, l) <= SAME_MINIMUM * l
+}
+
+/// The warnings about what the data can say at all: an object that is nearly a disk, or a
+/// finger whose contact saw too little of the object's curvature.
+fn observability_warnings(
+    problem: &LocalizationProblem<'_>,
+    best: &Placement,
+    warnings: &mut Vec<LocalizationWarning>,
+) {
+    let object = problem.object();
+    let (lo, hi) = object.curvature_range();
+    let spread = hi - lo;
+    let scale = lo.abs().max(hi.abs());
+    if scale > 0.0 && spread < NEARLY_CONSTANT * scale {
+        warnings.push(LocalizationWarning::NearlyConstantCurvature {
+            relative_spread: spread / scale,
+        });
+        // Every finger then sees little variation; one warning says it.
+        return;
+    }
+    if !best.s0.is_finite() {
+        return;
+    }
+    let (du, du_bar) = problem.rolled();
+    for (finger, s0, rolled) in [(1, best.s0, du), (2, best.s0_bar, du_bar)] {
+        let (mut dmin, mut dmax) = (0.0f64, 0.0f64);
+        let k0 = object.curvature(s0);
+        let (mut kmin, mut kmax) = (k0, k0);
+        for &d in rolled {
+            dmin = dmin.min(d);
+            dmax = dmax.max(d);
+            let k = object.curvature(s0 - d);
+            kmin = kmin.min(k);
+            kmax = kmax.max(k);
+        }
+        let relative_variation = (kmax - kmin) / spread;
+        if relative_variation < LITTLE_VARIATION {
+            warnings.push(LocalizationWarning::LittleRolling {
+                finger,
+                swept: dmax - dmin,
+                relative_variation,
+            });
+        }
+    }
+}

@@ -2,13 +2,14 @@
 //! generalized least-squares estimate when the noise is known, the covariance, and the
 //! warnings. The fused search has its own weighting and covariance but shares the rest.
 
+use faer::MatRef;
 use rollgrasp_geometry::{Curve, periodic_distance, wrap};
 
 use super::problem::{Whitened, cholesky, forward_substitute};
 use super::{
     Localization, LocalizationError, LocalizationProblem, LocalizationWarning, Localizer, Placement,
 };
-use crate::lm::Report;
+use crate::lm::{LmError, Report, covariance};
 
 /// Two placements closer than this fraction of the perimeter (in both coordinates, the short
 /// way round) are the same minimum found twice.
@@ -30,7 +31,7 @@ const LITTLE_VARIATION: f64 = 0.05;
 /// determined.
 const LARGE_UNCERTAINTY: f64 = 0.02;
 /// Smallest over largest eigenvalue of `J^T J` below which the problem is unobservable.
-pub(super) const ILL_CONDITIONED: f64 = 1e-12;
+const ILL_CONDITIONED: f64 = 1e-12;
 
 impl Localizer {
     /// Sorting, deduplication, uncertainty and warnings, common to the strategies on equation
@@ -152,23 +153,13 @@ impl Localizer {
             }
             1.0
         };
-        let (mut p, mut q, mut r) = (0.0, 0.0, 0.0);
-        for i in 0..n {
-            p += j[(i, 0)] * j[(i, 0)];
-            q += j[(i, 0)] * j[(i, 1)];
-            r += j[(i, 1)] * j[(i, 1)];
+        match inverse_information(j.as_ref()) {
+            Ok(inv) => Some(scaled(inv, scale)),
+            Err(warning) => {
+                warnings.push(warning);
+                None
+            }
         }
-        let mean = 0.5 * (p + r);
-        let root = (0.25 * (p - r) * (p - r) + q * q).sqrt();
-        let (lmax, lmin) = (mean + root, mean - root);
-        let ratio = if lmax > 0.0 { lmin / lmax } else { 0.0 };
-        if ratio.partial_cmp(&ILL_CONDITIONED) != Some(std::cmp::Ordering::Greater) {
-            warnings.push(LocalizationWarning::IllConditioned { ratio });
-            return None;
-        }
-        let det = p * r - q * q;
-        let inv = [[r / det, -q / det], [-q / det, p / det]];
-        Some(inv.map(|row| row.map(|v| v * scale)))
     }
 
     /// The cost margin within which answers count as equally good, and the residual variance
@@ -194,6 +185,38 @@ impl Localizer {
             n as f64 * COST_FLOOR_PER_EQUATION + INDISTINGUISHABLE_VARIANCES * residual_variance;
         (tolerance, residual_variance)
     }
+}
+
+/// `(J^T J)^-1` for an `m x 2` Jacobian `j`, by the solver's SVD route ([`covariance`]: the
+/// thin SVD of `J`, never `J^T J` formed and inverted), or the warning that `J^T J` is
+/// (nearly) singular: its smallest over largest eigenvalue at most [`ILL_CONDITIONED`]. Every
+/// covariance of the localization comes from here.
+pub(super) fn inverse_information(
+    j: MatRef<'_, f64>,
+) -> Result<[[f64; 2]; 2], LocalizationWarning> {
+    let ill = |ratio| LocalizationWarning::IllConditioned { ratio };
+    let c = match covariance(j, 1.0) {
+        Ok(c) => c,
+        // The solver's ratio is of singular values, whose squares are the eigenvalues.
+        Err(LmError::RankDeficient { ratio, .. }) => return Err(ill(ratio * ratio)),
+        Err(_) => return Err(ill(f64::NAN)),
+    };
+    let inv = [[c[(0, 0)], c[(0, 1)]], [c[(1, 0)], c[(1, 1)]]];
+    // The eigenvalues of (J^T J)^-1 are those of J^T J inverted: the same ratio.
+    let (p, q, r) = (inv[0][0], inv[0][1], inv[1][1]);
+    let mean = 0.5 * (p + r);
+    let root = (0.25 * (p - r) * (p - r) + q * q).sqrt();
+    let (lmax, lmin) = (mean + root, mean - root);
+    let ratio = if lmax > 0.0 { lmin / lmax } else { 0.0 };
+    if ratio.partial_cmp(&ILL_CONDITIONED) != Some(std::cmp::Ordering::Greater) {
+        return Err(ill(ratio));
+    }
+    Ok(inv)
+}
+
+/// `m` times `scale`, entry by entry.
+pub(super) fn scaled(m: [[f64; 2]; 2], scale: f64) -> [[f64; 2]; 2] {
+    m.map(|row| row.map(|v| v * scale))
 }
 
 /// Sorts `found` by cost and keeps one placement per distinct minimum (mod `l`), cheapest

@@ -263,7 +263,7 @@ impl<'a> FusedProblem<'a> {
         ]
     }
 
-    /// `J^T J` and, with a noise model, the middle of the sandwich covariance,
+    /// The middle of the sandwich covariance (zero without a noise model),
     /// `sum_m sigma_m^2 (J^T g_m) (J^T g_m)^T` with `g_m` the change of the residuals per unit
     /// of measurement `m`: every reading, every rotation after the first sample and every
     /// offset coordinate. Every residual depends on the shared first readings and each offset
@@ -273,7 +273,11 @@ impl<'a> FusedProblem<'a> {
     /// (the opposite for the second finger), `dr_i/dtheta_i = -1`, `dr_i/dtheta_bar_i = 1`;
     /// `e_k` moves with `u_k` by `d_u - de/ds` (the reading and the object contact both move)
     /// and with `u_0` by `de/ds` (`s_k = s0 - (u_k - u_0)`), and with `o_k` by `-1`.
-    pub(super) fn information(&mut self, x: [f64; 2]) -> ([[f64; 2]; 2], [[f64; 2]; 2]) {
+    pub(super) fn sandwich_middle(&mut self, x: [f64; 2]) -> [[f64; 2]; 2] {
+        let mut mid = [[0.0; 2]; 2];
+        if self.variance == 0.0 {
+            return mid;
+        }
         self.refresh(x[0], x[1]);
         let m = self.du.len();
         let n = m - 1;
@@ -283,7 +287,6 @@ impl<'a> FusedProblem<'a> {
             .map(|k| self.offset_terms(k, &self.cache[k], &self.cache[m + k]))
             .collect();
         let rows: Vec<[f64; 2]> = (0..n).map(|i| self.row12(i)).collect();
-        let mut a = [[0.0; 2]; 2];
         let add = |acc: &mut [[f64; 2]; 2], v: [f64; 2], s: f64| {
             for r in 0..2 {
                 for c in 0..2 {
@@ -291,18 +294,6 @@ impl<'a> FusedProblem<'a> {
                 }
             }
         };
-        for row in &rows {
-            add(&mut a, *row, 1.0);
-        }
-        for t in &terms {
-            for axis in 0..2 {
-                add(&mut a, [w * t.d_s0[axis], w * t.d_s0_bar[axis]], 1.0);
-            }
-        }
-        let mut mid = [[0.0; 2]; 2];
-        if self.variance == 0.0 {
-            return (a, mid);
-        }
         // J^T g for g on one sample's offset rows, `w delta` there.
         let via_offset = |t: &OffsetTerms, delta: Vector2<f64>| {
             [w2 * t.d_s0.dot(&delta), w2 * t.d_s0_bar.dot(&delta)]
@@ -353,7 +344,7 @@ impl<'a> FusedProblem<'a> {
                 add(&mut mid, via_offset(t, delta), so2);
             }
         }
-        (a, mid)
+        mid
     }
 }
 

@@ -2,13 +2,14 @@
 //! (12)'s grid, pruned by its band, refined on the fused residuals; and the fused finish. The
 //! argument is at [`FusedOptions`](crate::FusedOptions).
 
+use faer::Mat;
 use rollgrasp_geometry::periodic_distance;
 
 use super::FusedProblem;
 use crate::lm::{LeastSquaresProblem, LevenbergMarquardt, Report};
 use crate::localization::finish::{
-    COST_FLOOR_PER_EQUATION, ILL_CONDITIONED, INDISTINGUISHABLE_VARIANCES, best_of,
-    distinct_solutions, equally_good, solution_warnings, standard_deviations,
+    COST_FLOOR_PER_EQUATION, INDISTINGUISHABLE_VARIANCES, best_of, distinct_solutions,
+    equally_good, inverse_information, scaled, solution_warnings, standard_deviations,
 };
 use crate::localization::grid::{curvature_spread, grid_side};
 use crate::localization::{
@@ -181,7 +182,8 @@ fn equivalence(problem: &FusedProblem<'_>, best_cost: f64) -> (f64, f64) {
 
 /// First-order covariance: the sandwich `A^-1 (sum_m sigma_m^2 J^T g_m g_m^T J) A^-1`,
 /// `A = J^T J`, `g_m` the change of the residuals per unit of measurement `m`, with a noise
-/// model; else `sigma^2 A^-1` with `sigma^2` estimated from the residuals.
+/// model; else `sigma^2 A^-1` with `sigma^2` estimated from the residuals. `A^-1` comes from
+/// the SVD of `J` ([`inverse_information`]).
 fn uncertainty(
     problem: &mut FusedProblem<'_>,
     best: &Placement,
@@ -191,21 +193,20 @@ fn uncertainty(
     if !best.s0.is_finite() {
         return None;
     }
-    let (a, mid) = problem.information([best.s0, best.s0_bar]);
-    let (p, q, r) = (a[0][0], a[0][1], a[1][1]);
-    let mean = 0.5 * (p + r);
-    let root = (0.25 * (p - r) * (p - r) + q * q).sqrt();
-    let (lmax, lmin) = (mean + root, mean - root);
-    let ratio = if lmax > 0.0 { lmin / lmax } else { 0.0 };
-    if ratio.is_nan() || ratio <= ILL_CONDITIONED {
-        warnings.push(LocalizationWarning::IllConditioned { ratio });
-        return None;
-    }
-    let det = p * r - q * q;
-    let inv = [[r / det, -q / det], [-q / det, p / det]];
+    let x = [best.s0, best.s0_bar];
+    let mut j = Mat::<f64>::zeros(problem.num_residuals(), 2);
+    problem.jacobian(&x, j.as_mut());
+    let inv = match inverse_information(j.as_ref()) {
+        Ok(inv) => inv,
+        Err(warning) => {
+            warnings.push(warning);
+            return None;
+        }
+    };
     if problem.variance == 0.0 {
-        return Some(inv.map(|row| row.map(|v| v * variance)));
+        return Some(scaled(inv, variance));
     }
+    let mid = problem.sandwich_middle(x);
     let mut out = [[0.0; 2]; 2];
     for a in 0..2 {
         for b in 0..2 {

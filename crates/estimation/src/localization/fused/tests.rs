@@ -44,7 +44,7 @@ fn analytic_sensitivities_match_rebuilt_problems() {
     let x = [1.3, 5.2];
     let at = Some((x[0], x[1]));
     let mut problem = FusedProblem::new(&hand, &data, noise, offset_noise, at).expect("ok");
-    let (_, mid) = problem.information(x);
+    let mid = problem.sandwich_middle(x);
     let rows = {
         let mut j = faer::Mat::<f64>::zeros(problem.num_residuals(), 2);
         problem.jacobian(&x, j.as_mut());

@@ -7,6 +7,7 @@
 //! * `commands`: one module per subcommand (`demo`, `run`, `simulate`, `localize`,
 //!   `antipodal`, `track`, `study`), with the output conventions and exit codes of [`run`].
 //! * [`report`]: `report.json` and the text report of a whole procedure.
+//! * [`json`]: what the JSON documents share, and how the tool writes one.
 //! * [`figures`]: plotters with a bundled font (no system font needed).
 //! * [`output`]: atomic file output, through which every file the tool writes goes.
 //!
@@ -27,6 +28,7 @@
 
 mod commands;
 pub mod figures;
+pub mod json;
 pub mod output;
 pub mod report;
 

@@ -1,7 +1,7 @@
 //! The report of one run of the procedure: `DIR/report.json`, and what `run --format json`
-//! prints (the same document).
+//! prints (the same document, [`ReportJson`]), and its few lines of text ([`report_text`]).
 //!
-//! The contract's keys (CONTRACT section 5) come first:
+//! The report leads with where the fingers were found and where the grasp ended:
 //!
 //! ```json
 //! {"localization": {"s0", "s0_bar", "error"},
@@ -13,15 +13,18 @@
 //! numbers); both control laws' errors when compared; the sensing phase (samples, seconds,
 //! whether the samples carry the finger offsets, and with `--stop-when-certain` when and
 //! whether the online localizer became certain: `sensing.stop_when_certain`); the time each
-//! phase took; the figures written. Positions are in `[0, L)`; errors are arc-length distances the short way round,
-//! the larger of the two fingers'. `grasp.target` is where the **true** contacts had to go:
-//! the plan's targets, moved back by the object's symmetry when the localization found a
-//! symmetric image of the truth (`plan.target` keeps the plan's own).
+//! phase took; the figures written. Positions are in `[0, L)`; errors are arc-length distances
+//! the short way round, the larger of the two fingers'. `grasp.target` is where the **true**
+//! contacts had to go: the plan's targets, moved back by the object's symmetry when the
+//! localization found a symmetric image of the truth (`plan.target` keeps the plan's own).
+//! `docs/formats.md` lists every field.
 
 use crate::figures::Written;
-use rollgrasp_estimation::Report;
-use rollgrasp_sim::{ControlRun, Outcome, kind_name};
-use serde_json::{Value, json};
+use crate::json::{Contacts, InitialContacts, Solution, messages};
+use rollgrasp_estimation::{Report, Strategy, Termination};
+use rollgrasp_sim::{ControlRun, Outcome, SensingStop, kind_name};
+use serde::Serialize;
+use std::collections::BTreeMap;
 use std::path::Path;
 
 /// Seconds taken outside the procedure proper, for the report's `timings`.
@@ -33,155 +36,499 @@ pub struct ExtraTimings {
     pub total: f64,
 }
 
-fn pair(a: (f64, f64), first: &str, second: &str) -> Value {
-    json!({ first: a.0, second: a.1 })
+/// How the report and the figure captions name a localization strategy: the variant's name
+/// and its parameters, `SingleStart { guess: None, seed: 7 }`, `MultiStart { starts: 20, seed:
+/// 7 }`, `Global`, `Fused`. Numbers are written as Rust writes an `f64` (`1.0`, `0.25`,
+/// `1e-7`). The text is this table's, not the library's `Debug`, so that the report's words
+/// stay put when the library's type changes.
+pub fn strategy_label(strategy: &Strategy) -> String {
+    match strategy {
+        Strategy::SingleStart { guess, seed } => {
+            let guess = match guess {
+                Some((a, b)) => format!("Some(({}, {}))", float(*a), float(*b)),
+                None => "None".to_string(),
+            };
+            format!("SingleStart {{ guess: {guess}, seed: {seed} }}")
+        }
+        Strategy::MultiStart { starts, seed } => {
+            format!("MultiStart {{ starts: {starts}, seed: {seed} }}")
+        }
+        Strategy::Global => "Global".to_string(),
+        Strategy::Fused => "Fused".to_string(),
+        // The library's enum is non-exhaustive: a strategy it adds is named here when the
+        // tool learns of it.
+        _ => "Other".to_string(),
+    }
 }
 
-fn solver_report(r: &Report) -> Value {
-    json!({
-        "iterations": r.iterations,
-        "residual_evaluations": r.residual_evaluations,
-        "jacobian_evaluations": r.jacobian_evaluations,
-        "initial_cost": r.initial_cost,
-        "final_cost": r.final_cost,
-        "termination": format!("{:?}", r.termination),
-        "converged": r.termination.is_converged(),
-    })
+/// `x` in Rust's own notation for an `f64` (the shortest text that reads back as `x`, with a
+/// `.0` on whole numbers), as a scene file would write it.
+fn float(x: f64) -> String {
+    format!("{x:?}")
 }
 
-fn control_run(run: &ControlRun, perimeter: f64) -> Value {
-    json!({
-        "law": kind_name(run.kind),
-        "final": pair(run.final_contacts, "s", "s_bar"),
-        "error": run.error,
-        "relative_error": run.error / perimeter,
-        "tau": run.tau,
-        "rate_hz": 1.0 / run.period,
-        "steps": run.steps.len(),
-    })
+/// Why a Levenberg-Marquardt run stopped, as the report names it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum TerminationJson {
+    /// Every residual is exactly zero.
+    ResidualsZero,
+    /// The relative cost reduction fell below `ftol`.
+    CostConverged,
+    /// The relative step fell below `xtol`.
+    StepConverged,
+    /// The gradient's cosine fell below `gtol`.
+    GradientConverged,
+    /// The evaluation budget ran out.
+    MaxEvaluations,
+    /// No step reduced the cost.
+    NoImprovement,
+    /// A reason the library added after this list (its enum is non-exhaustive).
+    Other,
 }
 
-/// The whole report as JSON.
-pub fn report_json(
-    outcome: &Outcome,
-    figures: &[Written],
-    out_dir: &Path,
-    extra: ExtraTimings,
-) -> Value {
-    let l = outcome.perimeter;
-    let loc = &outcome.localization;
-    let plan = &outcome.plan;
-    let run = &outcome.control;
-    let check = &outcome.check;
-    let t = &outcome.timings;
-    let rel = |p: &Path| {
-        p.strip_prefix(out_dir)
-            .unwrap_or(p)
-            .to_string_lossy()
-            .into_owned()
-    };
-    let mut comparison = serde_json::Map::new();
-    if let Some(other) = &outcome.comparison {
-        for r in [run, other] {
-            comparison.insert(kind_name(r.kind).to_string(), control_run(r, l));
+impl From<Termination> for TerminationJson {
+    fn from(t: Termination) -> TerminationJson {
+        match t {
+            Termination::ResidualsZero => TerminationJson::ResidualsZero,
+            Termination::CostConverged => TerminationJson::CostConverged,
+            Termination::StepConverged => TerminationJson::StepConverged,
+            Termination::GradientConverged => TerminationJson::GradientConverged,
+            Termination::MaxEvaluations => TerminationJson::MaxEvaluations,
+            Termination::NoImprovement => TerminationJson::NoImprovement,
+            _ => TerminationJson::Other,
         }
     }
-    let feasible = plan.candidates.iter().filter(|c| c.feasible).count();
-    json!({
-        "scene": outcome.scene.name,
-        "perimeter": l,
-        "localization": {
-            "s0": loc.s0,
-            "s0_bar": loc.s0_bar,
-            "error": outcome.localization_error,
-            "relative_error": outcome.localization_error / l,
-            "cost": loc.cost,
-            "strategy": format!("{:?}", outcome.strategy),
-            "std": loc.std.map(|s| pair(s, "s0", "s0_bar")),
-            "truth": pair((outcome.scene.initial.s, outcome.scene.initial.s_bar), "s0", "s0_bar"),
-            "symmetry_order": outcome.symmetry,
-            "truth_equivalents": outcome.truth_equivalents.iter().map(|e| pair(*e, "s0", "s0_bar")).collect::<Vec<_>>(),
-            "equivalent": loc.equivalent,
-            "solutions": loc.solutions.iter().map(|p| json!({"s0": p.s0, "s0_bar": p.s0_bar, "cost": p.cost})).collect::<Vec<_>>(),
-            "warnings": loc.warnings.iter().map(|w| w.to_string()).collect::<Vec<_>>(),
-            "grid_size": loc.grid_size,
-            "solver": {
-                "runs": loc.reports.len(),
-                "reports": loc.reports.iter().map(solver_report).collect::<Vec<_>>(),
+}
+
+/// `report.json`: the whole report of one run of the procedure (see the module documentation).
+#[derive(Debug, Clone, Serialize)]
+pub struct ReportJson {
+    /// Both control laws by name (`feedback`, `open-loop`), when `--compare-control` ran the
+    /// other law too; else `null`.
+    pub control_comparison: Option<BTreeMap<&'static str, ControlRunJson>>,
+    /// The figure files written, relative to the output folder.
+    pub figures: Vec<String>,
+    /// The controlled rolling and the grasp check.
+    pub grasp: GraspJson,
+    /// The localization.
+    pub localization: LocalizationJson,
+    /// The object's perimeter `L`.
+    pub perimeter: f64,
+    /// The grasp plan.
+    pub plan: PlanJson,
+    /// The scene's name.
+    pub scene: String,
+    /// The sensing phase.
+    pub sensing: SensingJson,
+    /// Seconds each phase took.
+    pub timings: TimingsJson,
+}
+
+/// The report's `localization`.
+#[derive(Debug, Clone, Serialize)]
+pub struct LocalizationJson {
+    /// The cost (12) at the estimate.
+    pub cost: f64,
+    /// How many of the solutions are as good as the best.
+    pub equivalent: usize,
+    /// Distance (arc length, the short way round, the larger of the two fingers') from the
+    /// estimate to the nearest of the truth's equally good answers.
+    pub error: f64,
+    /// The global search's grid size, when a grid ran.
+    pub grid_size: Option<usize>,
+    /// One seeded random guess and where a single start from it ends (the paper's Figure 6 c).
+    pub random_guess: RandomGuessJson,
+    /// `error / L`.
+    pub relative_error: f64,
+    /// The estimate of finger 1's contact at `t_0`, in `[0, L)`.
+    pub s0: f64,
+    /// The estimate of finger 2's contact at `t_0`, in `[0, L)`.
+    pub s0_bar: f64,
+    /// Every local minimum found, best first.
+    pub solutions: Vec<Solution>,
+    /// The Levenberg-Marquardt runs.
+    pub solver: SolverJson,
+    /// 1-sigma of the estimate, when known.
+    pub std: Option<InitialContacts>,
+    /// The strategy that ran ([`strategy_label`]).
+    pub strategy: String,
+    /// The object's rotational symmetry order (1 when it has none).
+    pub symmetry_order: usize,
+    /// The true contacts at `t_0`.
+    pub truth: InitialContacts,
+    /// The truth's equally good answers, in `[0, L)`, the truth first.
+    pub truth_equivalents: Vec<InitialContacts>,
+    /// The localization's warnings.
+    pub warnings: Vec<String>,
+}
+
+/// The report's `localization.random_guess`.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct RandomGuessJson {
+    /// The guess.
+    pub guess: InitialContacts,
+    /// Where a single Levenberg-Marquardt start from it ended; `null` if that run failed.
+    pub single_start_result: Option<Solution>,
+}
+
+/// The report's `localization.solver`.
+#[derive(Debug, Clone, Serialize)]
+pub struct SolverJson {
+    /// Each run's report.
+    pub reports: Vec<SolverReportJson>,
+    /// How many runs.
+    pub runs: usize,
+}
+
+/// One Levenberg-Marquardt run.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct SolverReportJson {
+    /// Whether a convergence test passed.
+    pub converged: bool,
+    /// The cost at the end.
+    pub final_cost: f64,
+    /// The cost at the start.
+    pub initial_cost: f64,
+    /// Iterations.
+    pub iterations: usize,
+    /// Jacobian evaluations.
+    pub jacobian_evaluations: usize,
+    /// Residual evaluations.
+    pub residual_evaluations: usize,
+    /// Why it stopped.
+    pub termination: TerminationJson,
+}
+
+impl From<&Report> for SolverReportJson {
+    fn from(r: &Report) -> SolverReportJson {
+        SolverReportJson {
+            converged: r.termination.is_converged(),
+            final_cost: r.final_cost,
+            initial_cost: r.initial_cost,
+            iterations: r.iterations,
+            jacobian_evaluations: r.jacobian_evaluations,
+            residual_evaluations: r.residual_evaluations,
+            termination: r.termination.into(),
+        }
+    }
+}
+
+/// The report's `plan`.
+#[derive(Debug, Clone, Serialize)]
+pub struct PlanJson {
+    /// How many antipodal pairs the object has.
+    pub antipodal_pairs: usize,
+    /// How many candidate targets the planner weighed.
+    pub candidates: usize,
+    /// The signed arc length each contact rolls.
+    pub delta: Contacts,
+    /// How many candidates were feasible.
+    pub feasible_candidates: usize,
+    /// The speed limit `|omega - omega_object|`, rad/s.
+    pub omega_max: f64,
+    /// The object's rate estimated over the sensing phase, when its motion is prescribed.
+    pub omega_object_estimate: Option<f64>,
+    /// The chosen antipodal pair.
+    pub pair: PairJson,
+    /// Why this plan, in words.
+    pub reason: String,
+    /// The contacts at the end of sensing as the hand knows them (unwrapped).
+    pub start: Contacts,
+    /// The plan's targets, in `[0, L)`.
+    pub target: Contacts,
+    /// The arrival time, seconds after the control starts.
+    pub tau: f64,
+}
+
+/// The report's `plan.pair`.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct PairJson {
+    /// Its index among the object's antipodal pairs.
+    pub index: usize,
+    /// Its first position.
+    pub s: Option<f64>,
+    /// Its second position.
+    pub s_bar: Option<f64>,
+    /// The chord's length.
+    pub width: f64,
+}
+
+/// The report's `grasp`.
+#[derive(Debug, Clone, Serialize)]
+pub struct GraspJson {
+    /// The grasp check's numbers.
+    pub check: CheckJson,
+    /// The larger distance (the short way round) between a true final contact and its target.
+    pub error: f64,
+    /// The true final contacts, in `[0, L)`.
+    #[serde(rename = "final")]
+    pub final_contacts: Contacts,
+    /// Whether the grasp check passed.
+    pub holds: bool,
+    /// The control law that drove.
+    pub law: &'static str,
+    /// The control rate, Hz.
+    pub rate_hz: f64,
+    /// `error / L`.
+    pub relative_error: f64,
+    /// Where the true contacts had to go: the plan's targets, moved back by the object's
+    /// symmetry when the localization found a symmetric image of the truth.
+    pub target: Contacts,
+    /// The arrival time used (whole control periods), seconds.
+    pub tau: f64,
+}
+
+/// The report's `grasp.check`.
+#[derive(Debug, Clone, Serialize)]
+pub struct CheckJson {
+    /// Each contact's angle between the chord and its normal, radians.
+    pub cone_angles: [f64; 2],
+    /// The friction cone's half-angle `atan(mu)`, radians.
+    pub friction_limit: f64,
+    /// The friction coefficient.
+    pub mu: f64,
+    /// How far the two normals are from opposite, radians.
+    pub normal_angle_error: f64,
+    /// The largest `normal_angle_error` allowed, radians.
+    pub normal_tolerance: f64,
+    /// The verdict in words.
+    pub reason: String,
+    /// The chord's length.
+    pub width: f64,
+}
+
+/// One control law's run, in the report's `control_comparison`.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct ControlRunJson {
+    /// As `grasp.error`.
+    pub error: f64,
+    /// The true final contacts, in `[0, L)`.
+    #[serde(rename = "final")]
+    pub final_contacts: Contacts,
+    /// The law.
+    pub law: &'static str,
+    /// The control rate, Hz.
+    pub rate_hz: f64,
+    /// `error / L`.
+    pub relative_error: f64,
+    /// Control steps taken.
+    pub steps: usize,
+    /// The arrival time used, seconds.
+    pub tau: f64,
+}
+
+impl ControlRunJson {
+    fn new(run: &ControlRun, perimeter: f64) -> ControlRunJson {
+        ControlRunJson {
+            error: run.error,
+            final_contacts: run.final_contacts.into(),
+            law: kind_name(run.kind),
+            rate_hz: 1.0 / run.period,
+            relative_error: run.error / perimeter,
+            steps: run.steps.len(),
+            tau: run.tau,
+        }
+    }
+}
+
+/// The report's `sensing`.
+#[derive(Debug, Clone, Serialize)]
+pub struct SensingJson {
+    /// The scene's sensing duration, seconds.
+    pub duration: f64,
+    /// The scene's sampling interval, seconds.
+    pub interval: f64,
+    /// Whether every sample carries the measured finger offset.
+    pub offsets: bool,
+    /// Samples taken.
+    pub samples: usize,
+    /// The time of the last sample, seconds (0 without samples).
+    pub seconds: f64,
+    /// With `--stop-when-certain`: when and whether the online localizer became certain.
+    pub stop_when_certain: Option<StopJson>,
+    /// The sensors' warnings.
+    pub warnings: Vec<String>,
+}
+
+/// The report's `sensing.stop_when_certain`.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct StopJson {
+    /// Whether the online localizer became certain within the scene's duration.
+    pub certain: bool,
+    /// The scene's full sensing duration, seconds.
+    pub full_duration: f64,
+    /// Samples of the full duration.
+    pub full_samples: usize,
+    /// Samples taken.
+    pub samples: usize,
+    /// Seconds of rolling: the time of the last sample taken.
+    pub seconds: f64,
+    /// The requested 1-sigma tolerance.
+    pub tolerance: f64,
+    /// The longest online update, seconds.
+    pub update_max: f64,
+    /// Total time of the online updates, seconds.
+    pub update_total: f64,
+}
+
+impl From<SensingStop> for StopJson {
+    fn from(s: SensingStop) -> StopJson {
+        StopJson {
+            certain: s.certain,
+            full_duration: s.duration,
+            full_samples: s.full_samples,
+            samples: s.samples,
+            seconds: s.seconds,
+            tolerance: s.tolerance,
+            update_max: s.update_max,
+            update_total: s.update_total,
+        }
+    }
+}
+
+/// The report's `timings`: seconds each phase took.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct TimingsJson {
+    /// The grasp check.
+    pub check: f64,
+    /// The other control law, when compared.
+    pub comparison: f64,
+    /// The controlled rolling.
+    pub control: f64,
+    /// Writing the figures.
+    pub figures: f64,
+    /// The localization.
+    pub localization: f64,
+    /// The grasp planning.
+    pub planning: f64,
+    /// The sensing phase's simulation.
+    pub sensing: f64,
+    /// The whole command.
+    pub total: f64,
+}
+
+impl ReportJson {
+    /// The report of `outcome`; `figures` are the figures written into `out_dir`.
+    pub fn new(
+        outcome: &Outcome,
+        figures: &[Written],
+        out_dir: &Path,
+        extra: ExtraTimings,
+    ) -> ReportJson {
+        let l = outcome.perimeter;
+        let loc = &outcome.localization;
+        let plan = &outcome.plan;
+        let run = &outcome.control;
+        let check = &outcome.check;
+        let t = &outcome.timings;
+        let samples = &outcome.sensing.measurements.samples;
+        let rel = |p: &Path| {
+            p.strip_prefix(out_dir)
+                .unwrap_or(p)
+                .to_string_lossy()
+                .into_owned()
+        };
+        let control_comparison = outcome.comparison.as_ref().map(|other| {
+            [run, other]
+                .into_iter()
+                .map(|r| (kind_name(r.kind), ControlRunJson::new(r, l)))
+                .collect()
+        });
+        let chosen = plan.pairs.get(plan.pair_index);
+        ReportJson {
+            control_comparison,
+            figures: figures
+                .iter()
+                .flat_map(|w| [rel(&w.svg), rel(&w.png)])
+                .collect(),
+            grasp: GraspJson {
+                check: CheckJson {
+                    cone_angles: [check.cone_angles.0, check.cone_angles.1],
+                    friction_limit: check.friction_limit,
+                    mu: check.mu,
+                    normal_angle_error: check.normal_angle_error,
+                    normal_tolerance: check.normal_tolerance,
+                    reason: check.reason.clone(),
+                    width: check.width,
+                },
+                error: run.error,
+                final_contacts: run.final_contacts.into(),
+                holds: check.holds,
+                law: kind_name(run.kind),
+                rate_hz: 1.0 / run.period,
+                relative_error: run.error / l,
+                target: outcome.grasp_target.into(),
+                tau: run.tau,
             },
-            "random_guess": {
-                "guess": pair(outcome.random_guess.guess, "s0", "s0_bar"),
-                "single_start_result": outcome.random_guess.result.map(|p| json!({"s0": p.s0, "s0_bar": p.s0_bar, "cost": p.cost})),
+            localization: LocalizationJson {
+                cost: loc.cost,
+                equivalent: loc.equivalent,
+                error: outcome.localization_error,
+                grid_size: loc.grid_size,
+                random_guess: RandomGuessJson {
+                    guess: outcome.random_guess.guess.into(),
+                    single_start_result: outcome.random_guess.result.as_ref().map(Solution::from),
+                },
+                relative_error: outcome.localization_error / l,
+                s0: loc.s0,
+                s0_bar: loc.s0_bar,
+                solutions: loc.solutions.iter().map(Solution::from).collect(),
+                solver: SolverJson {
+                    reports: loc.reports.iter().map(SolverReportJson::from).collect(),
+                    runs: loc.reports.len(),
+                },
+                std: loc.std.map(InitialContacts::from),
+                strategy: strategy_label(&outcome.strategy),
+                symmetry_order: outcome.symmetry,
+                truth: (outcome.scene.initial.s, outcome.scene.initial.s_bar).into(),
+                truth_equivalents: outcome
+                    .truth_equivalents
+                    .iter()
+                    .map(|&e| e.into())
+                    .collect(),
+                warnings: messages(&loc.warnings),
             },
-        },
-        "plan": {
-            "start": pair(plan.start, "s", "s_bar"),
-            "target": pair(plan.target, "s", "s_bar"),
-            "delta": pair(plan.delta, "s", "s_bar"),
-            "tau": plan.tau,
-            "omega_max": plan.omega_max,
-            "pair": {
-                "index": plan.pair_index,
-                "s": plan.pairs.get(plan.pair_index).map(|p| p.s),
-                "s_bar": plan.pairs.get(plan.pair_index).map(|p| p.s_bar),
-                "width": plan.width,
+            perimeter: l,
+            plan: PlanJson {
+                antipodal_pairs: plan.pairs.len(),
+                candidates: plan.candidates.len(),
+                delta: plan.delta.into(),
+                feasible_candidates: plan.candidates.iter().filter(|c| c.feasible).count(),
+                omega_max: plan.omega_max,
+                omega_object_estimate: outcome.omega_object_estimate,
+                pair: PairJson {
+                    index: plan.pair_index,
+                    s: chosen.map(|p| p.s),
+                    s_bar: chosen.map(|p| p.s_bar),
+                    width: plan.width,
+                },
+                reason: plan.reason.clone(),
+                start: plan.start.into(),
+                target: plan.target.into(),
+                tau: plan.tau,
             },
-            "reason": plan.reason,
-            "antipodal_pairs": plan.pairs.len(),
-            "candidates": plan.candidates.len(),
-            "feasible_candidates": feasible,
-            "omega_object_estimate": outcome.omega_object_estimate,
-        },
-        "grasp": {
-            "target": pair(outcome.grasp_target, "s", "s_bar"),
-            "final": pair(run.final_contacts, "s", "s_bar"),
-            "error": run.error,
-            "relative_error": run.error / l,
-            "law": kind_name(run.kind),
-            "tau": run.tau,
-            "rate_hz": 1.0 / run.period,
-            "holds": check.holds,
-            "check": {
-                "normal_angle_error": check.normal_angle_error,
-                "normal_tolerance": check.normal_tolerance,
-                "cone_angles": [check.cone_angles.0, check.cone_angles.1],
-                "friction_limit": check.friction_limit,
-                "mu": check.mu,
-                "width": check.width,
-                "reason": check.reason,
+            scene: outcome.scene.name.clone(),
+            sensing: SensingJson {
+                duration: outcome.scene.sensing.duration,
+                interval: outcome.scene.sensing.interval,
+                offsets: samples.iter().all(|m| m.offset.is_some()),
+                samples: samples.len(),
+                seconds: samples.last().map_or(0.0, |m| m.t),
+                stop_when_certain: outcome.sensing.stop.map(StopJson::from),
+                warnings: messages(&outcome.sensing.warnings),
             },
-        },
-        "control_comparison": if comparison.is_empty() { Value::Null } else { Value::Object(comparison) },
-        "sensing": {
-            "samples": outcome.sensing.measurements.samples.len(),
-            "seconds": outcome.sensing.measurements.samples.last().map_or(0.0, |m| m.t),
-            "duration": outcome.scene.sensing.duration,
-            "interval": outcome.scene.sensing.interval,
-            "offsets": outcome.sensing.measurements.samples.iter().all(|m| m.offset.is_some()),
-            "warnings": outcome.sensing.warnings.iter().map(|w| w.to_string()).collect::<Vec<_>>(),
-            "stop_when_certain": outcome.sensing.stop.map(|s| json!({
-                "tolerance": s.tolerance,
-                "certain": s.certain,
-                "samples": s.samples,
-                "seconds": s.seconds,
-                "full_samples": s.full_samples,
-                "full_duration": s.duration,
-                "update_total": s.update_total,
-                "update_max": s.update_max,
-            })),
-        },
-        "timings": {
-            "sensing": t.sensing,
-            "localization": t.localization,
-            "planning": t.planning,
-            "control": t.control,
-            "comparison": t.comparison,
-            "check": t.check,
-            "figures": extra.figures,
-            "total": extra.total,
-        },
-        "figures": figures.iter().flat_map(|w| [rel(&w.svg), rel(&w.png)]).collect::<Vec<_>>(),
-    })
+            timings: TimingsJson {
+                check: t.check,
+                comparison: t.comparison,
+                control: t.control,
+                figures: extra.figures,
+                localization: t.localization,
+                planning: t.planning,
+                sensing: t.sensing,
+                total: extra.total,
+            },
+        }
+    }
 }
 
 /// The report in a few lines for people (`--format text`).
@@ -257,4 +604,80 @@ pub fn report_text(outcome: &Outcome, report_path: &Path, extra: ExtraTimings) -
         report_path.display()
     ));
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::json::tests::assert_keys_sorted;
+    use rollgrasp_sim::{ProcedureOptions, Scene, run_procedure};
+
+    #[test]
+    fn strategies_are_named_with_their_parameters() {
+        let cases = [
+            (
+                Strategy::SingleStart {
+                    guess: None,
+                    seed: 7,
+                },
+                "SingleStart { guess: None, seed: 7 }",
+            ),
+            (
+                Strategy::SingleStart {
+                    guess: Some((2.0, 6.4e-7)),
+                    seed: 3,
+                },
+                "SingleStart { guess: Some((2.0, 6.4e-7)), seed: 3 }",
+            ),
+            (
+                Strategy::MultiStart {
+                    starts: 20,
+                    seed: 1,
+                },
+                "MultiStart { starts: 20, seed: 1 }",
+            ),
+            (Strategy::Global, "Global"),
+            (Strategy::Fused, "Fused"),
+        ];
+        for (strategy, label) in cases {
+            assert_eq!(strategy_label(&strategy), label);
+        }
+    }
+
+    #[test]
+    fn terminations_are_written_as_their_names() {
+        let text = serde_json::to_string(&TerminationJson::from(Termination::StepConverged))
+            .expect("serializes");
+        assert_eq!(text, "\"StepConverged\"");
+        assert_eq!(
+            TerminationJson::from(Termination::NoImprovement),
+            TerminationJson::NoImprovement
+        );
+    }
+
+    #[test]
+    fn the_report_keeps_its_keys_sorted_with_every_optional_part_present() {
+        let options = ProcedureOptions {
+            compare_control: true,
+            stop_when_certain: Some(0.01),
+            ..ProcedureOptions::default()
+        };
+        let outcome =
+            run_procedure(&Scene::figure6(), "figure6", &options, &mut |_| {}).expect("runs");
+        let report = ReportJson::new(&outcome, &[], Path::new("out"), ExtraTimings::default());
+        assert!(
+            report
+                .control_comparison
+                .as_ref()
+                .is_some_and(|c| c.len() == 2)
+        );
+        assert!(report.sensing.stop_when_certain.is_some());
+        assert_keys_sorted(&report);
+        let value = serde_json::to_value(&report).expect("serializes");
+        assert_eq!(value["localization"]["s0"], outcome.localization.s0);
+        assert_eq!(
+            value["grasp"]["final"]["s"],
+            outcome.control.final_contacts.0
+        );
+    }
 }

@@ -1,11 +1,13 @@
 //! `rollgrasp localize SCENE MEASUREMENTS`: where the fingers touched the object at `t_0`, from
-//! the measurements and the scene's shapes alone (CONTRACT sections 3 and 5).
+//! the measurements and the scene's shapes alone (both files as `docs/formats.md` describes
+//! them).
 //!
 //! The scene is parsed but not validated: only its three shapes are built, so a scene whose
 //! fingers overlap or whose motion is invalid still localizes (a real hand's data need no
 //! simulated motion).
 
 use super::{Context, Status};
+use crate::json::{Solution, messages};
 use anyhow::Context as _;
 use rollgrasp_estimation::{
     Localization, LocalizeOptions, Localizer, NoiseModel, Sample, Strategy,
@@ -167,22 +169,45 @@ pub fn samples_of(m: &Measurements) -> Vec<Sample> {
     m.estimation_samples()
 }
 
-/// The contract's JSON of a localization, with a few extras (`equivalent`, `std`, `strategy`,
-/// `warnings`).
-pub fn to_json(found: &Localization, strategy: &str) -> serde_json::Value {
-    serde_json::json!({
-        "s0": found.s0,
-        "s0_bar": found.s0_bar,
-        "cost": found.cost,
-        "perimeter": found.perimeter,
-        "solutions": found.solutions.iter().map(|p| serde_json::json!({
-            "s0": p.s0, "s0_bar": p.s0_bar, "cost": p.cost,
-        })).collect::<Vec<_>>(),
-        "equivalent": found.equivalent,
-        "std": found.std.map(|(a, b)| [a, b]),
-        "strategy": strategy,
-        "warnings": found.warnings.iter().map(ToString::to_string).collect::<Vec<_>>(),
-    })
+/// What `localize --format json` prints: the estimate, its cost, every local minimum found,
+/// the 1-sigma and the strategy (keys in alphabetical order, as [`crate::json`] says).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct LocalizeJson {
+    /// The cost (12) at the estimate.
+    pub cost: f64,
+    /// How many of the solutions are as good as the best.
+    pub equivalent: usize,
+    /// The object's perimeter `L`.
+    pub perimeter: f64,
+    /// Finger 1's contact at `t_0`, in `[0, L)`.
+    pub s0: f64,
+    /// Finger 2's contact at `t_0`, in `[0, L)`.
+    pub s0_bar: f64,
+    /// Every local minimum found, best first.
+    pub solutions: Vec<Solution>,
+    /// 1-sigma of `[s0, s0_bar]`, when known.
+    pub std: Option<[f64; 2]>,
+    /// The strategy as the flag names it ([`strategy_name`]).
+    pub strategy: &'static str,
+    /// The localization's warnings.
+    pub warnings: Vec<String>,
+}
+
+impl LocalizeJson {
+    /// The document of `found`, searched with `strategy`.
+    pub fn new(found: &Localization, strategy: &'static str) -> LocalizeJson {
+        LocalizeJson {
+            cost: found.cost,
+            equivalent: found.equivalent,
+            perimeter: found.perimeter,
+            s0: found.s0,
+            s0_bar: found.s0_bar,
+            solutions: found.solutions.iter().map(Solution::from).collect(),
+            std: found.std.map(|(a, b)| [a, b]),
+            strategy,
+            warnings: messages(&found.warnings),
+        }
+    }
 }
 
 fn to_text(found: &Localization, strategy: &str) -> String {
@@ -220,6 +245,9 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
     for w in &found.warnings {
         ctx.warn(w);
     }
-    ctx.result(|| to_text(&found, strategy), &to_json(&found, strategy))?;
+    ctx.result(
+        || to_text(&found, strategy),
+        &LocalizeJson::new(&found, strategy),
+    )?;
     Ok(Status::Success)
 }

@@ -109,15 +109,11 @@ impl Context {
     pub fn result(
         &self,
         text: impl FnOnce() -> String,
-        json: &serde_json::Value,
+        json: &impl serde::Serialize,
     ) -> anyhow::Result<()> {
         let out = match self.format {
             Format::Text => text(),
-            Format::Json => {
-                let mut s = serde_json::to_string_pretty(json).context("formatting JSON")?;
-                s.push('\n');
-                s
-            }
+            Format::Json => crate::json::pretty(json).context("formatting JSON")?,
         };
         let mut stdout = std::io::stdout().lock();
         match stdout

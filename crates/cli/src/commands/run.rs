@@ -5,7 +5,7 @@
 use super::{Context, Format, Status};
 use crate::figures::write_run_figures;
 use crate::output::{create_output_dir, write_atomic};
-use crate::report::{ExtraTimings, report_json, report_text};
+use crate::report::{ExtraTimings, ReportJson, report_text};
 use anyhow::Context as _;
 use indicatif::{ProgressBar, ProgressStyle};
 use rollgrasp_control::ControlKind;
@@ -178,10 +178,9 @@ fn procedure(
         total: 0.0,
     };
     extra.total = started.elapsed().as_secs_f64();
-    let report = report_json(&outcome, &figures, &common.out, extra);
+    let report = ReportJson::new(&outcome, &figures, &common.out, extra);
     let path = common.out.join("report.json");
-    let mut text = serde_json::to_string_pretty(&report).context("formatting the report")?;
-    text.push('\n');
+    let text = crate::json::pretty(&report).context("formatting the report")?;
     write_atomic(&path, text.as_bytes())?;
     ctx.result(|| report_text(&outcome, &path, extra), &report)?;
     if outcome.check.holds {

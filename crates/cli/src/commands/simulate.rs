@@ -8,11 +8,26 @@ use std::path::PathBuf;
 /// Arguments of `simulate`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// The scene file (RON, CONTRACT section 4).
+    /// The scene file (RON, described in docs/formats.md).
     pub scene: PathBuf,
     /// The directory to write measurements.ron and truth.ron into (created if needed).
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
+}
+
+/// What `simulate --format json` prints.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct SimulateJson {
+    /// The measurements file written.
+    pub measurements: String,
+    /// How many samples it holds.
+    pub samples: usize,
+    /// The scene's name.
+    pub scene: String,
+    /// The truth file written.
+    pub truth: String,
+    /// The sensors' warnings.
+    pub warnings: Vec<String>,
 }
 
 /// Loads and validates the scene, simulates it, then writes both files atomically: on any
@@ -43,13 +58,13 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
                 truth.display()
             )
         },
-        &serde_json::json!({
-            "scene": scene.name,
-            "samples": samples,
-            "measurements": measurements.display().to_string(),
-            "truth": truth.display().to_string(),
-            "warnings": output.warnings.iter().map(ToString::to_string).collect::<Vec<_>>(),
-        }),
+        &SimulateJson {
+            measurements: measurements.display().to_string(),
+            samples,
+            scene: scene.name.clone(),
+            truth: truth.display().to_string(),
+            warnings: crate::json::messages(&output.warnings),
+        },
     )?;
     Ok(Status::Success)
 }

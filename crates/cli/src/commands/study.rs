@@ -166,20 +166,20 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
                 args.out.display()
             )
         },
-        &serde_json::json!({
-            "seed": config.seed,
-            "shard": shard.to_string(),
-            "trials": summary.trials,
-            "accepted": summary.accepted(),
-            "rejected": summary.trials - summary.accepted(),
-            "threads": threads,
-            "elapsed_s": elapsed,
-            "trials_per_minute": per_minute,
-            "cpu_s": cpu,
-            "trials_per_minute_cpu": per_minute_cpu,
-            "out": args.out.display().to_string(),
-            "files": written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
-        }),
+        &StudyJson {
+            accepted: summary.accepted(),
+            cpu_s: cpu,
+            elapsed_s: elapsed,
+            files: displayed(&written),
+            out: args.out.display().to_string(),
+            rejected: summary.trials - summary.accepted(),
+            seed: config.seed,
+            shard: shard.to_string(),
+            threads,
+            trials: summary.trials,
+            trials_per_minute: per_minute,
+            trials_per_minute_cpu: per_minute_cpu,
+        },
     )?;
     Ok(Status::Success)
 }
@@ -313,14 +313,61 @@ fn merge(args: &MergeArgs, ctx: &Context) -> anyhow::Result<Status> {
                 args.out.display()
             )
         },
-        &serde_json::json!({
-            "shards": manifests.len(),
-            "trials": summary.trials,
-            "out": args.out.display().to_string(),
-            "files": written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
-        }),
+        &MergeJson {
+            files: displayed(&written),
+            out: args.out.display().to_string(),
+            shards: manifests.len(),
+            trials: summary.trials,
+        },
     )?;
     Ok(Status::Success)
+}
+
+/// What `study --format json` prints.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct StudyJson {
+    /// Trials whose scene was accepted.
+    pub accepted: u64,
+    /// CPU time the trials took, all threads, seconds (Linux only; else `null`).
+    pub cpu_s: Option<f64>,
+    /// Wall-clock time of the trials, seconds.
+    pub elapsed_s: f64,
+    /// Every file written besides the rows.
+    pub files: Vec<String>,
+    /// The output folder.
+    pub out: String,
+    /// Trials whose random scene was rejected.
+    pub rejected: u64,
+    /// The study's seed.
+    pub seed: u64,
+    /// The shard run, `I/N`.
+    pub shard: String,
+    /// Worker threads.
+    pub threads: usize,
+    /// Trials run.
+    pub trials: u64,
+    /// Trials per minute of wall-clock time.
+    pub trials_per_minute: f64,
+    /// Trials per minute of CPU time per thread, when the CPU time is known.
+    pub trials_per_minute_cpu: Option<f64>,
+}
+
+/// What `study merge --format json` prints.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct MergeJson {
+    /// Every file written besides the rows.
+    pub files: Vec<String>,
+    /// The output folder.
+    pub out: String,
+    /// How many shards were merged.
+    pub shards: usize,
+    /// Trials in the merged study.
+    pub trials: u64,
+}
+
+/// The paths as the JSON documents list them.
+fn displayed(paths: &[PathBuf]) -> Vec<String> {
+    paths.iter().map(|p| p.display().to_string()).collect()
 }
 
 /// Writes the tables (Markdown and CSV) and the figures; returns every path written.

@@ -11,9 +11,11 @@
 
 use super::{Context, Status};
 use anyhow::Context as _;
-use rollgrasp_estimation::{LocalizeOptions, NoiseModel, OnlineLocalizer, OnlineOptions, Sample};
+use rollgrasp_estimation::{
+    LocalizeOptions, NoiseModel, OnlineLocalizer, OnlineOptions, Sample, Update,
+};
 use rollgrasp_sim::Scene;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use std::io::{BufRead, Write};
 use std::path::PathBuf;
 
@@ -53,6 +55,50 @@ struct Line {
     theta_bar: f64,
     #[serde(default)]
     offset: Option<[f64; 2]>,
+}
+
+/// One output line of `track` (written compact, one line per accepted sample).
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct TrackLine {
+    /// How many distinct minima are as good as the best; `null` before an estimate.
+    pub alternatives: Option<usize>,
+    /// Whether the answer is unique and both 1-sigma are below `--tol`.
+    pub certain: bool,
+    /// Whether the estimate used the finger offsets; `null` before an estimate.
+    pub fused: Option<bool>,
+    /// Whether this update ran the global search.
+    pub global: bool,
+    /// Finger 1's contact at `t_0`; `null` before an estimate.
+    pub s0: Option<f64>,
+    /// Finger 2's contact at `t_0`; `null` before an estimate.
+    pub s0_bar: Option<f64>,
+    /// Samples accepted so far.
+    pub samples: usize,
+    /// 1-sigma of `[s0, s0_bar]`, when known.
+    pub std: Option<[f64; 2]>,
+    /// The sample's time.
+    pub t: f64,
+    /// How long the update took, microseconds.
+    pub update_us: f64,
+}
+
+impl TrackLine {
+    /// The line for `update`, the localizer's answer after the sample at time `t`.
+    pub fn new(update: &Update, t: f64) -> TrackLine {
+        let e = update.estimate;
+        TrackLine {
+            alternatives: e.map(|e| e.alternatives),
+            certain: update.certain,
+            fused: e.map(|e| e.fused),
+            global: update.global,
+            s0: e.map(|e| e.s0),
+            s0_bar: e.map(|e| e.s0_bar),
+            samples: update.samples,
+            std: e.and_then(|e| e.std).map(|(a, b)| [a, b]),
+            t,
+            update_us: update.elapsed.as_secs_f64() * 1e6,
+        }
+    }
 }
 
 /// Runs `track`.
@@ -107,19 +153,7 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
                 continue;
             }
         };
-        let e = update.estimate;
-        let json = serde_json::json!({
-            "samples": update.samples,
-            "t": sample.t,
-            "s0": e.map(|e| e.s0),
-            "s0_bar": e.map(|e| e.s0_bar),
-            "std": e.and_then(|e| e.std).map(|(a, b)| [a, b]),
-            "certain": update.certain,
-            "alternatives": e.map(|e| e.alternatives),
-            "fused": e.map(|e| e.fused),
-            "global": update.global,
-            "update_us": update.elapsed.as_secs_f64() * 1e6,
-        });
+        let json = TrackLine::new(&update, sample.t);
         let mut text = serde_json::to_string(&json).context("formatting JSON")?;
         text.push('\n');
         match stdout

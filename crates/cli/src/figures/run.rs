@@ -5,6 +5,7 @@ use super::{
     Cone, Configuration, ContactHistory, CostMap, Figure6, FigureError, FingerHistory,
     GraspPicture, P2, Phase, ResidualPlot, ScenePanel, Series, Written,
 };
+use crate::report::strategy_label;
 use nalgebra::{Isometry2, Point2};
 use rollgrasp_estimation::{LeastSquaresProblem, LocalizationProblem};
 use rollgrasp_geometry::{Curve, Shape, periodic_distance, wrap};
@@ -208,8 +209,8 @@ fn figure6(outcome: &Outcome) -> Figure6 {
             vec![
                 motion_words(outcome),
                 format!(
-                    "Localization ({:?}) from the readings and the shapes alone: {} local minima found, {} as good as the best (object symmetry order {}).",
-                    outcome.strategy,
+                    "Localization ({}) from the readings and the shapes alone: {} local minima found, {} as good as the best (object symmetry order {}).",
+                    strategy_label(&outcome.strategy),
                     loc.solutions.len(),
                     loc.equivalent,
                     outcome.symmetry
@@ -454,8 +455,9 @@ fn cost_map(outcome: &Outcome, problem: &LocalizationProblem<'_>) -> CostMap {
                     nearest_truth
                 ),
                 format!(
-                    "Best cost {:.2e}; the search: {:?}.",
-                    loc.cost, outcome.strategy
+                    "Best cost {:.2e}; the search: {}.",
+                    loc.cost,
+                    strategy_label(&outcome.strategy)
                 ),
             ],
             125,

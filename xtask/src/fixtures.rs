@@ -513,7 +513,7 @@ mod tests {
     }
 
     #[test]
-    fn the_definitions_cover_what_the_issue_asks_for() {
+    fn the_definitions_cover_every_shape_noise_motion_and_profile_kind() {
         let defs = definitions();
         let names: Vec<&str> = defs.iter().map(|d| d.scene.name.as_str()).collect();
         assert!(names.contains(&"figure6"));

@@ -6,23 +6,28 @@
 //!   [`fixtures::definitions`], and beside each `<name>.ron` its simulated
 //!   `<name>.measurements.ron` and `<name>.truth.ron`. `cargo xtask fixtures --check`
 //!   regenerates in memory and fails, naming the first stale, missing or unexpected file.
-//!   A test of this crate runs the check, so `cargo test --workspace` catches a forgotten
-//!   regeneration.
+//! * `cargo xtask layers` checks that the crates depend on each other as the layer diagram of
+//!   `docs/architecture.md` says, and that no library crate pulls in the command line's
+//!   dependencies ([`layers`]); it prints how many crates each workspace crate pulls in.
 //! * `cargo xtask proptest [--cases N]` runs the property suite of equation (10)
 //!   (`cargo test -p rollgrasp-kinematics --test eq10`, on the optimized dev profile) with
 //!   `PROPTEST_CASES=N`.
 //!
-//! The library part exists so that tests can call the fixture check directly.
+//! Tests of this crate run the fixture and layer checks, so `cargo test --workspace` catches a
+//! forgotten regeneration or a dependency that breaks the layers. The library part exists so
+//! that those tests can call the checks directly.
 //!
 //! ```no_run
 //! let root = xtask::workspace_root();
 //! xtask::fixtures::check(&root)?;
-//! # Ok::<(), xtask::fixtures::FixtureError>(())
+//! xtask::layers::check(&root)?;
+//! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
 #![deny(missing_docs)]
 
 pub mod fixtures;
+pub mod layers;
 
 use std::path::PathBuf;
 

@@ -3,6 +3,7 @@
 use std::process::ExitCode;
 
 const USAGE: &str = "usage: cargo xtask fixtures [--check]
+       cargo xtask layers
        cargo xtask proptest [--cases N]";
 
 fn main() -> ExitCode {
@@ -11,6 +12,7 @@ fn main() -> ExitCode {
     match args.as_slice() {
         ["fixtures"] => fixtures(false),
         ["fixtures", "--check"] => fixtures(true),
+        ["layers"] => layers(),
         ["proptest"] => proptest(None),
         ["proptest", "--cases", n] => match n.parse::<u32>() {
             Ok(n) if n > 0 => proptest(Some(n)),
@@ -43,6 +45,23 @@ fn fixtures(check: bool) -> ExitCode {
         }
         Err(e) => {
             eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn layers() -> ExitCode {
+    match xtask::layers::check(&xtask::workspace_root()) {
+        Ok(summary) => {
+            eprint!("{summary}");
+            eprintln!("the dependencies match the layers of docs/architecture.md");
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprint!("error: {e}");
+            if !e.to_string().ends_with('\n') {
+                eprintln!();
+            }
             ExitCode::FAILURE
         }
     }

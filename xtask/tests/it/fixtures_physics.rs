@@ -1,5 +1,5 @@
 //! The fixtures' truth obeys the paper's equations, and Figure 6 matches an independent
-//! high-accuracy computation (issue 3).
+//! high-accuracy computation.
 
 use rollgrasp_geometry::{Curve, ShapeSpec, wrap};
 use rollgrasp_sim::{Measurements, Scene, Truth};

@@ -15,7 +15,9 @@
 //! * `study` (with the `study` feature): the Monte Carlo study over random scenes.
 //!
 //! The layers depend on each other in that order only (geometry knows nothing of motion,
-//! kinematics nothing of files).
+//! kinematics nothing of files), and none of them, nor this crate, pulls in the command line's
+//! dependencies: `cargo xtask layers` checks both in CI. A project that needs only some layers
+//! depends on those crates directly (`rollgrasp-geometry`, `rollgrasp-estimation`, ...).
 //!
 //! ## Example
 //!

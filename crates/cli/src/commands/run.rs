@@ -1,6 +1,7 @@
 //! `rollgrasp run SCENE --out DIR` and `rollgrasp demo --out DIR`: the whole procedure
-//! (sense, localize, plan, roll to the grasp, check it), then `DIR/report.json` and the
-//! figures (CONTRACT section 5). `demo` runs the built-in Figure 6 scene.
+//! (sense, localize, plan, roll to the grasp, check it), then `DIR/report.json`
+//! ([`ReportJson`](crate::report::ReportJson)) and the figures. `demo` runs the built-in
+//! Figure 6 scene.
 
 use super::{Context, Format, Status};
 use crate::figures::write_run_figures;
@@ -18,8 +19,8 @@ use std::time::{Duration, Instant};
 /// Arguments of `run`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// The scene file (RON, CONTRACT section 4; the optional `grasp: (...)` block sets the
-    /// controller, tau, control rate, friction and speed limit).
+    /// The scene file (RON, described in docs/formats.md; the optional `grasp: (...)` block
+    /// sets the controller, tau, control rate, friction and speed limit).
     pub scene: PathBuf,
     #[command(flatten)]
     pub common: Common,

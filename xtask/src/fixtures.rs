@@ -235,7 +235,7 @@ pub fn definitions() -> Vec<Definition> {
                         frequency: 0.5,
                         phase: 0.0,
                     },
-                    Profile::Steps(vec![(1.0, 1.5), (0.5, -0.5), (1.0, 2.0)]),
+                    Profile::Steps(vec![(1.0, 1.5), (0.5, -0.5), (1.0, 2.0)].into()),
                     Profile::Constant(-0.4),
                 ),
                 exact_sensing(3.0, 0.25),

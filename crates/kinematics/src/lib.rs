@@ -112,5 +112,5 @@ pub use contact::{
 };
 pub use error::KinematicsError;
 pub use motion::Motion;
-pub use profile::Profile;
+pub use profile::{Profile, Steps};
 pub use rolling::{Initial, Poses, Rolling, RollingOptions, State};

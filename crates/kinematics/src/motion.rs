@@ -2,9 +2,10 @@
 
 use crate::error::KinematicsError;
 use crate::profile::Profile;
+use rollgrasp_geometry::Finger;
 use serde::{Deserialize, Serialize};
 
-/// How the hand and the object move (CONTRACT section 2).
+/// How the hand and the object move.
 ///
 /// RON: `Prescribed(omega: ..., omega_bar: ..., omega_object: ...)` or
 /// `Gripper(omega: ..., omega_bar: ...)`.
@@ -65,12 +66,35 @@ impl Motion {
         }
     }
 
+    /// The profile of `finger` (`omega` or `omega_bar`).
+    pub fn finger_profile(&self, finger: Finger) -> &Profile {
+        match finger {
+            Finger::First => self.omega(),
+            Finger::Second => self.omega_bar(),
+        }
+    }
+
+    /// The object's profile under `Prescribed` (`None` under `Gripper`, where the object's
+    /// rate follows from the fingers').
+    pub fn object_profile(&self) -> Option<&Profile> {
+        match self {
+            Motion::Prescribed { omega_object, .. } => Some(omega_object),
+            Motion::Gripper { .. } => None,
+        }
+    }
+
     /// All rate breakpoints in `(0, t_end)`, sorted, without duplicates.
     pub fn breakpoints(&self, t_end: f64) -> Vec<f64> {
-        let mut all = self.omega().breakpoints(t_end);
-        all.extend(self.omega_bar().breakpoints(t_end));
-        if let Motion::Prescribed { omega_object, .. } = self {
-            all.extend(omega_object.breakpoints(t_end));
+        self.breakpoints_between(f64::NEG_INFINITY, t_end)
+    }
+
+    /// The rate breakpoints after 0 and strictly between `lo` and `hi`, sorted, without
+    /// duplicates: logarithmic in the number of steps plus the number returned.
+    pub fn breakpoints_between(&self, lo: f64, hi: f64) -> Vec<f64> {
+        let mut all = self.omega().breakpoints_between(lo, hi);
+        all.extend(self.omega_bar().breakpoints_between(lo, hi));
+        if let Some(omega_object) = self.object_profile() {
+            all.extend(omega_object.breakpoints_between(lo, hi));
         }
         all.sort_by(f64::total_cmp);
         all.dedup();

@@ -101,7 +101,8 @@ fn profile_strategy() -> impl Strategy<Value = Profile> {
             frequency: f,
             phase: p,
         }),
-        prop::collection::vec((0.15..0.9f64, -1.0..1.0f64), 1..4).prop_map(Profile::Steps),
+        prop::collection::vec((0.15..0.9f64, -1.0..1.0f64), 1..4)
+            .prop_map(|steps| Profile::Steps(steps.into())),
     ]
 }
 
@@ -473,7 +474,7 @@ fn knot_crossing_inside_one_ode_step() {
                 frequency: 0.637229987900322,
                 phase: 6.227396058866382,
             },
-            Profile::Steps(vec![(0.15, 0.8498439459817652)]),
+            Profile::Steps(vec![(0.15, 0.8498439459817652)].into()),
         ),
         duration: 1.5038831747584185,
         samples: 7,
@@ -514,10 +515,13 @@ fn dip_beside_the_contact_is_a_collision() {
         gripper: false,
         profiles: (
             Profile::Constant(0.0),
-            Profile::Steps(vec![
-                (0.8959423259973115, 0.7558350766660203),
-                (0.15, -0.3096132835256637),
-            ]),
+            Profile::Steps(
+                vec![
+                    (0.8959423259973115, 0.7558350766660203),
+                    (0.15, -0.3096132835256637),
+                ]
+                .into(),
+            ),
             Profile::Constant(0.6505627028978956),
         ),
         duration: 1.4670523621189457,

@@ -23,7 +23,7 @@ fn gripper(hand: Hand, initial: Initial) -> Rolling {
             frequency: 0.5,
             phase: 0.1,
         },
-        omega_bar: Profile::Steps(vec![(0.7, -0.4), (1.0, 0.5)]),
+        omega_bar: Profile::Steps(vec![(0.7, -0.4), (1.0, 0.5)].into()),
     };
     Rolling::new(hand, initial, motion, RollingOptions::default()).expect("valid gripper scene")
 }

@@ -16,8 +16,11 @@
 //! of jumping when the basin splits, so the checks between which the motion is budgeted
 //! cannot step over it.
 
+use crate::per_finger::PerFinger;
 use nalgebra::{Isometry2, Point2, Vector2};
-use rollgrasp_geometry::{Curve, CurvePoint, GeometryError, Shape, ShapeQuery, polygonize, wrap};
+use rollgrasp_geometry::{
+    Curve, CurvePoint, Finger, GeometryError, Hand, Shape, ShapeQuery, polygonize, wrap,
+};
 
 /// Vertices per bounding circle.
 const GROUP: usize = 16;
@@ -151,35 +154,38 @@ pub(crate) struct Collider {
     tangents: Vec<Vector2<f64>>,
     /// The object's smallest curvature around each vertex (at it and half-way to each
     /// neighbour).
-    kmin: Vec<f64>,
-    pub fingers: [FingerSolid; 2],
+    min_curvature: Vec<f64>,
+    pub fingers: PerFinger<FingerSolid>,
+}
+
+/// The largest absolute curvature of a shape.
+fn curvature_bound(shape: &Shape) -> f64 {
+    let (lo, hi) = shape.curvature_range();
+    lo.abs().max(hi.abs())
 }
 
 impl Collider {
-    /// `tolerance` bounds the discretization error of the measures (absolute length).
-    pub fn new(
-        object: &Shape,
-        fingers: [&Shape; 2],
-        tolerance: f64,
-    ) -> Result<Collider, GeometryError> {
-        let kobj = {
-            let (lo, hi) = object.curvature_range();
-            lo.abs().max(hi.abs())
-        };
-        let kf = fingers
+    /// The measures for `hand`; `tolerance` bounds their discretization error (absolute
+    /// length).
+    pub fn new(hand: &Hand, tolerance: f64) -> Result<Collider, GeometryError> {
+        let object = &hand.object;
+        let object_curvature = curvature_bound(object);
+        let finger_curvature = Finger::BOTH
             .iter()
-            .map(|f| {
-                let (lo, hi) = f.curvature_range();
-                lo.abs().max(hi.abs())
-            })
+            .map(|&f| curvature_bound(hand.finger_shape(f)))
             .fold(0.0, f64::max);
         // Vertex spacing must also resolve the fingers' curvature: a chord between two vertices
         // outside a finger can come closer to it than either vertex by spacing^2 k_f / 8.
-        let tol = 0.25 * tolerance * (kobj / kf.max(kobj)).min(1.0);
-        let polygon = polygonize(object, tol)?;
-        let both_disks = fingers.iter().all(|f| matches!(f, Shape::Disk(_)));
-        let f0 = FingerSolid::new(fingers[0], 0.25 * tolerance, !both_disks)?;
-        let f1 = FingerSolid::new(fingers[1], 0.25 * tolerance, !both_disks)?;
+        let polygon_tolerance =
+            0.25 * tolerance * (object_curvature / finger_curvature.max(object_curvature)).min(1.0);
+        let polygon = polygonize(object, polygon_tolerance)?;
+        let both_disks = Finger::BOTH
+            .iter()
+            .all(|&f| matches!(hand.finger_shape(f), Shape::Disk(_)));
+        let solid =
+            |f: Finger| FingerSolid::new(hand.finger_shape(f), 0.25 * tolerance, !both_disks);
+        let first = solid(Finger::First)?;
+        let second = solid(Finger::Second)?;
         let groups = polygon
             .vertices
             .chunks(GROUP)
@@ -213,7 +219,7 @@ impl Collider {
             at_vertex.push(e.curvature);
             half_way.push(object.curvature(0.5 * (p + next)));
         }
-        let kmin = (0..n)
+        let min_curvature = (0..n)
             .map(|j| at_vertex[j].min(half_way[j]).min(half_way[(j + n - 1) % n]))
             .collect();
         Ok(Collider {
@@ -222,18 +228,18 @@ impl Collider {
             groups,
             perimeter: l,
             tangents,
-            kmin,
-            fingers: [f0, f1],
+            min_curvature,
+            fingers: PerFinger { first, second },
         })
     }
 
-    /// The largest distance between two points of finger `i`: how far a point of it can be
+    /// The largest distance between two points of `finger`: how far a point of it can be
     /// from its contact.
-    pub fn reach(&self, i: usize) -> f64 {
-        2.0 * self.fingers[i].circumradius
+    pub fn reach(&self, finger: Finger) -> f64 {
+        2.0 * self.fingers[finger].circumradius
     }
 
-    /// The clearance between finger `i` (posed by `pose` in the object frame) and the object's
+    /// The clearance between `finger` (posed by `pose` in the object frame) and the object's
     /// boundary away from the contact at object position `s`: the smallest signed distance of
     /// an object boundary point outside the contact's basin to the finger's solid (negative:
     /// penetration depth).
@@ -249,15 +255,15 @@ impl Collider {
     /// position on the finger.
     pub fn object_clearance(
         &self,
-        i: usize,
+        finger: Finger,
         pose: &Isometry2<f64>,
         contact: &CurvePoint,
         s: f64,
         u: f64,
     ) -> f64 {
-        let finger = &self.fingers[i];
+        let solid = &self.fingers[finger];
         let guard = Guard {
-            bins: finger.curvature_bins.as_ref(),
+            bins: solid.curvature_bins.as_ref(),
             point: contact.point,
             tangent: contact.tangent,
             normal: contact.normal(),
@@ -266,79 +272,79 @@ impl Collider {
         // The smallest distance of a watched basin point.
         let mut near = f64::INFINITY;
         let n = self.vertices.len();
-        let cap = self.reach(i);
-        let sd = |j: usize| {
+        let cap = self.reach(finger);
+        let distance = |j: usize| {
             let q = pose.inverse_transform_point(&self.vertices[j % n]);
-            finger.signed_distance(&q, cap)
+            solid.signed_distance(&q, cap)
         };
-        let sw = wrap(s, self.perimeter);
-        let j1 = self.positions.partition_point(|&p| p <= sw) % n;
+        let s_wrapped = wrap(s, self.perimeter);
+        let j1 = self.positions.partition_point(|&p| p <= s_wrapped) % n;
         let j0 = (j1 + n - 1) % n;
         // Arc length from the contact to vertex j, walking forward or backward.
         let l = self.perimeter;
-        let ahead = |j: usize| (self.positions[j] - sw).rem_euclid(l);
-        let behind = |j: usize| (sw - self.positions[j]).rem_euclid(l);
+        let ahead = |j: usize| (self.positions[j] - s_wrapped).rem_euclid(l);
+        let behind = |j: usize| (s_wrapped - self.positions[j]).rem_euclid(l);
         // Walk forward from j1 and backward from j0 while the distance grows. The object's
         // points ahead meet the finger's points behind its contact (rolling: s - d meets u + d).
-        let mut fwd = 0; // vertices after j1 in the basin
-        let mut prev = sd(j1);
+        let mut ahead_in_basin = 0; // basin vertices after j1
+        let mut prev = distance(j1);
         let mut walk = guard.start(-1);
         if self.watched(&guard, j1, ahead(j1), &mut walk) {
             near = near.min(prev);
         }
-        while fwd + 2 < n {
-            let v = sd(j1 + fwd + 1);
+        while ahead_in_basin + 2 < n {
+            let v = distance(j1 + ahead_in_basin + 1);
             if v < prev || prev > cap {
                 break;
             }
             prev = v;
-            fwd += 1;
-            let j = (j1 + fwd) % n;
+            ahead_in_basin += 1;
+            let j = (j1 + ahead_in_basin) % n;
             if self.watched(&guard, j, ahead(j), &mut walk) {
                 near = near.min(v);
             }
         }
-        let mut bwd = 0;
-        let mut prev = sd(j0);
+        let mut behind_in_basin = 0;
+        let mut prev = distance(j0);
         let mut walk = guard.start(1);
         if self.watched(&guard, j0, behind(j0), &mut walk) {
             near = near.min(prev);
         }
-        while bwd + fwd + 2 < n {
-            let v = sd(j0 + n - bwd - 1);
+        while behind_in_basin + ahead_in_basin + 2 < n {
+            let v = distance(j0 + n - behind_in_basin - 1);
             if v < prev || prev > cap {
                 break;
             }
             prev = v;
-            bwd += 1;
-            let j = (j0 + n - bwd) % n;
+            behind_in_basin += 1;
+            let j = (j0 + n - behind_in_basin) % n;
             if self.watched(&guard, j, behind(j), &mut walk) {
                 near = near.min(v);
             }
         }
-        let basin = fwd + bwd + 2;
+        let basin = ahead_in_basin + behind_in_basin + 2;
         if basin >= n {
             return near;
         }
-        // Non-basin vertices: from j1 + fwd + 1 forward, count n - basin.
-        let start = (j1 + fwd + 1) % n;
+        // Non-basin vertices: from j1 + ahead_in_basin + 1 forward, count n - basin.
+        let start = (j1 + ahead_in_basin + 1) % n;
         let count = n - basin;
         let in_range = |j: usize| (j + n - start) % n < count;
         let center_of_finger = Point2::from(pose.translation.vector);
         // The vertices just outside the basin are usually the nearest: they seed the bound that
         // lets whole runs be skipped.
-        let mut best = sd(start).min(sd(start + count - 1)).min(near);
+        let mut best = distance(start).min(distance(start + count - 1)).min(near);
         for (g, group) in self.groups.iter().enumerate() {
             let lo = g * GROUP;
             let hi = (lo + GROUP).min(n);
             let bound =
-                (group.center - center_of_finger).norm() - group.radius - finger.circumradius;
+                (group.center - center_of_finger).norm() - group.radius - solid.circumradius;
             if bound >= best {
                 continue;
             }
             for j in lo..hi {
                 if in_range(j) {
-                    best = best.min(sd(j));
+                    best = best.min(distance(j));
                 }
             }
         }
@@ -355,46 +361,46 @@ impl Collider {
     /// the same abscissas. Those finger points lie within arc length `2 sigma` of the finger's
     /// contact on the matching side while the finger turns by up to 60 degrees there (an arc
     /// is then at most twice its abscissa; exact for disks, whose curvature is constant, and
-    /// an approximation for other fingers), whose curvature bound `walk.kf` is widened as the
-    /// walk goes on.
+    /// an approximation for other fingers), whose curvature bound `walk.finger_curvature` is
+    /// widened as the walk goes on.
     #[inline]
-    fn watched(&self, g: &Guard, j: usize, sigma: f64, walk: &mut Walk) -> bool {
-        let Some(bins) = g.bins else {
+    fn watched(&self, guard: &Guard, j: usize, sigma: f64, walk: &mut Walk) -> bool {
+        let Some(bins) = guard.bins else {
             return false;
         };
         if walk.safe {
-            let reach = g.u + walk.dir as f64 * 2.0 * sigma;
+            let reach = guard.u + walk.dir as f64 * 2.0 * sigma;
             // Clamped so that absurd sizes (fuzzed scenes) cannot overflow the index arithmetic
             // below; the walk takes at most one lap of bins anyway.
             let last = (reach / bins.width).floor().clamp(-1e15, 1e15) as i64;
             while (last - walk.next) * walk.dir >= 0 && walk.taken < bins.mins.len() {
-                walk.kf = walk.kf.min(bins.bin(walk.next));
+                walk.finger_curvature = walk.finger_curvature.min(bins.bin(walk.next));
                 walk.next += walk.dir;
                 walk.taken += 1;
             }
-            if self.kmin[j] + walk.kf <= 0.0 || self.tangents[j].dot(&g.tangent) <= 0.0 {
+            if self.min_curvature[j] + walk.finger_curvature <= 0.0
+                || self.tangents[j].dot(&guard.tangent) <= 0.0
+            {
                 walk.safe = false;
             }
         }
         // A convex finger lies on its side of the common tangent line.
-        !walk.safe && (self.vertices[j] - g.point).dot(&g.normal) <= 0.0
+        !walk.safe && (self.vertices[j] - guard.point).dot(&guard.normal) <= 0.0
     }
 
-    /// The gap between the two fingers (posed in the object frame): negative for disks that
-    /// overlap, 0 for other shapes that overlap.
-    pub fn finger_gap(&self, pose0: &Isometry2<f64>, pose1: &Isometry2<f64>) -> f64 {
-        let [f0, f1] = &self.fingers;
-        match (f0.disk, f1.disk, &f0.query, &f1.query) {
-            (Some(r0), Some(r1), _, _) => {
-                (pose0.translation.vector - pose1.translation.vector).norm() - r0 - r1
-            }
-            (_, _, Some(q0), Some(q1)) => q0.distance(pose0, q1, pose1),
+    /// The gap between the two fingers (posed in the object frame by `first` and `second`):
+    /// negative for disks that overlap, 0 for other shapes that overlap.
+    pub fn finger_gap(&self, first: &Isometry2<f64>, second: &Isometry2<f64>) -> f64 {
+        let PerFinger {
+            first: solid1,
+            second: solid2,
+        } = &self.fingers;
+        let between = || (first.translation.vector - second.translation.vector).norm();
+        match (solid1.disk, solid2.disk, &solid1.query, &solid2.query) {
+            (Some(r1), Some(r2), _, _) => between() - r1 - r2,
+            (_, _, Some(q1), Some(q2)) => q1.distance(first, q2, second),
             // Unreachable by construction (queries exist unless both are disks); a lower bound.
-            _ => {
-                (pose0.translation.vector - pose1.translation.vector).norm()
-                    - f0.circumradius
-                    - f1.circumradius
-            }
+            _ => between() - solid1.circumradius - solid2.circumradius,
         }
     }
 }
@@ -413,7 +419,7 @@ struct Guard<'a> {
 impl Guard<'_> {
     /// A walk whose finger window grows in direction `dir` (+1 or -1) from the contact.
     fn start(&self, dir: i64) -> Walk {
-        let (kf, next) = match self.bins {
+        let (finger_curvature, next) = match self.bins {
             Some(b) => {
                 // Wrapped in f64 before the cast: an absurd `u` (1e68 from a fuzzed scene)
                 // would saturate the cast and overflow the walk's next index.
@@ -424,7 +430,7 @@ impl Guard<'_> {
         };
         Walk {
             safe: true,
-            kf,
+            finger_curvature,
             next,
             dir,
             taken: 1,
@@ -436,7 +442,7 @@ impl Guard<'_> {
 struct Walk {
     safe: bool,
     /// Lower bound of the finger's curvature over the window so far.
-    kf: f64,
+    finger_curvature: f64,
     /// The next finger bin to take into the window.
     next: i64,
     dir: i64,

@@ -1,5 +1,5 @@
 //! Contact kinematics of one finger on the object (equations 4 to 8) and the gripper model's
-//! closed form for the object's angular velocity (CONTRACT section 2).
+//! closed form for the object's angular velocity.
 
 use crate::error::KinematicsError;
 use nalgebra::{Isometry2, Point2, Vector2};
@@ -11,7 +11,7 @@ pub const SINGULAR_TOLERANCE: f64 = 1e-9;
 
 /// The finger's pose in the object's frame when the finger's boundary point `alpha(u)` touches
 /// the object's boundary point `beta(s)`: orientation `psi = phi_beta(s) - phi_alpha(u) + pi`,
-/// origin `p = beta(s) - R(psi) alpha(u)` (CONTRACT section 2).
+/// origin `p = beta(s) - R(psi) alpha(u)`.
 ///
 /// The two tangents are then opposite at the contact and the finger lies on the outer side of
 /// the object there. `psi` is the lifted angle (not wrapped), so that differences of it count
@@ -39,12 +39,13 @@ pub fn finger_pose_in_object<A: Curve + ?Sized, B: Curve + ?Sized>(
     pose_from_points(&a, &b)
 }
 
-/// [`finger_pose_in_object`] from already evaluated boundary points.
+/// [`finger_pose_in_object`] from already evaluated boundary points: the finger's `alpha(u)`
+/// and the object's `beta(s)`.
 #[inline]
-pub(crate) fn pose_from_points(a: &CurvePoint, b: &CurvePoint) -> Isometry2<f64> {
-    let psi = b.angle - a.angle + PI;
-    let iso = Isometry2::rotation(psi);
-    let p = b.point.coords - iso.rotation * a.point.coords;
+pub(crate) fn pose_from_points(alpha: &CurvePoint, beta: &CurvePoint) -> Isometry2<f64> {
+    let psi = beta.angle - alpha.angle + PI;
+    let turn = Isometry2::rotation(psi);
+    let p = beta.point.coords - turn.rotation * alpha.point.coords;
     Isometry2::new(p, psi)
 }
 
@@ -112,8 +113,12 @@ impl GripperTerms {
     /// The object's world orientation that puts finger 2's origin on the positive x-axis,
     /// `-atan2(g_y, g_x)` in `(-pi, pi]`.
     pub fn theta_object(&self) -> f64 {
-        let t = -self.g.y.atan2(self.g.x);
-        if t <= -PI { t + 2.0 * PI } else { t }
+        let angle = -self.g.y.atan2(self.g.x);
+        if angle <= -PI {
+            angle + 2.0 * PI
+        } else {
+            angle
+        }
     }
 }
 
@@ -127,14 +132,14 @@ pub(crate) fn gripper_terms_from(
     c2: Point2<f64>,
 ) -> Option<GripperTerms> {
     let g = p2 - p1;
-    let g2 = g.norm_squared();
-    if !(g2 > 0.0 && g2.is_finite()) {
+    let g_squared = g.norm_squared();
+    if !(g_squared > 0.0 && g_squared.is_finite()) {
         return None;
     }
     Some(GripperTerms {
         g,
-        a: g.dot(&(p1 - c1)) / g2,
-        b: g.dot(&(c2 - p2)) / g2,
+        a: g.dot(&(p1 - c1)) / g_squared,
+        b: g.dot(&(c2 - p2)) / g_squared,
     })
 }
 
@@ -152,19 +157,19 @@ where
     B: Curve + ?Sized,
     C: Curve + ?Sized,
 {
-    let b1 = object.eval(s);
-    let b2 = object.eval(s_bar);
-    let p1 = pose_from_points(&finger.eval(u), &b1);
-    let p2 = pose_from_points(&finger_bar.eval(u_bar), &b2);
+    let c1 = object.eval(s);
+    let c2 = object.eval(s_bar);
+    let p1 = pose_from_points(&finger.eval(u), &c1);
+    let p2 = pose_from_points(&finger_bar.eval(u_bar), &c2);
     gripper_terms_from(
         Point2::from(p1.translation.vector),
-        b1.point,
+        c1.point,
         Point2::from(p2.translation.vector),
-        b2.point,
+        c2.point,
     )
 }
 
-/// The object's angular velocity under the gripper model (CONTRACT section 2):
+/// The object's angular velocity under the gripper model:
 /// `omega_object = (A omega + B omega_bar) / (1 + A + B)`.
 ///
 /// `t` only labels the error: [`KinematicsError::Singular`] when `|1 + A + B|` is at most

@@ -103,6 +103,7 @@ mod contact;
 mod error;
 mod knots;
 mod motion;
+mod per_finger;
 mod profile;
 mod rolling;
 

@@ -103,6 +103,7 @@ mod contact;
 mod error;
 mod knots;
 mod motion;
+mod per_finger;
 mod profile;
 mod rolling;
 
@@ -112,5 +113,5 @@ pub use contact::{
 };
 pub use error::KinematicsError;
 pub use motion::Motion;
-pub use profile::Profile;
+pub use profile::{Profile, Steps};
 pub use rolling::{Initial, Poses, Rolling, RollingOptions, State};

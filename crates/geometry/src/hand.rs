@@ -32,6 +32,15 @@ impl Finger {
             Finger::Second => 2,
         }
     }
+
+    /// This finger's value of a pair written in the paper's order, `(x, x_bar)`: the first
+    /// for [`Finger::First`], the second for [`Finger::Second`].
+    pub fn pick<T>(self, pair: (T, T)) -> T {
+        match self {
+            Finger::First => pair.0,
+            Finger::Second => pair.1,
+        }
+    }
 }
 
 impl std::fmt::Display for Finger {
@@ -74,6 +83,7 @@ mod tests {
         assert_eq!(Finger::Second.to_string(), "finger 2");
         assert_eq!(Finger::First.other(), Finger::Second);
         assert_eq!(Finger::BOTH.map(Finger::number), [1, 2]);
+        assert_eq!(Finger::BOTH.map(|f| f.pick(("u", "u_bar"))), ["u", "u_bar"]);
         let disk = |radius| ShapeSpec::Disk { radius }.build().expect("disk");
         let hand = Hand {
             object: disk(2.0),

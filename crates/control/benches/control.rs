@@ -2,18 +2,24 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use rollgrasp_control::{
-    ControlLaw, ControlOptions, ControlStart, Feedback, GraspPlanner, ObjectMotion, Observation,
-    PlanOptions,
+    ContactEstimate, ControlLaw, ControlOptions, ControlStart, Feedback, GraspPlanner,
+    ObjectMotion, Observation, PlanOptions,
 };
+use rollgrasp_test_support::hands::figure6;
 use std::hint::black_box;
-use test_support::{FIGURE6_CONTACTS, figure6};
 
-#[path = "../src/test_support.rs"]
-mod test_support;
+/// Contacts on the Figure 6 hand away from every antipodal pair, so that a plan from them has
+/// somewhere to roll (the integration tests' `FIGURE6_CONTACTS`).
+const CONTACTS: ContactEstimate = ContactEstimate {
+    u: 1.9,
+    u_bar: 0.7,
+    s: 3.1,
+    s_bar: 8.0,
+};
 
 fn benches(c: &mut Criterion) {
     let hand = figure6();
-    let contacts = FIGURE6_CONTACTS;
+    let contacts = CONTACTS;
     c.bench_function("planner_new_figure6", |b| {
         b.iter(|| GraspPlanner::new(black_box(&hand), PlanOptions::default()))
     });
@@ -41,8 +47,8 @@ fn benches(c: &mut Criterion) {
             t += 1e-3;
             law.command(black_box(&Observation {
                 t,
-                u: FIGURE6_CONTACTS.u,
-                u_bar: FIGURE6_CONTACTS.u_bar,
+                u: CONTACTS.u,
+                u_bar: CONTACTS.u_bar,
                 theta: 0.0,
                 theta_bar: 0.0,
             }))

@@ -2,7 +2,7 @@
 //! localization, and the unwrapping of tactile readings.
 
 use crate::error::{ControlError, finite};
-use rollgrasp_geometry::{Curve, Shape, shortest_step, wrap};
+use rollgrasp_geometry::{Curve, Finger, Shape, shortest_step, wrap};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
@@ -26,7 +26,9 @@ impl ContactEstimate {
     /// `s0`, `s0_bar` are the localized object contacts at the sensing start, when the readings
     /// were `u0`, `u0_bar`; `u`, `u_bar` are the readings now, **unwrapped** relative to `u0`,
     /// `u0_bar` (followed through every sample by the shortest step, as [`ContactTracker`] does).
-    /// Rolling without slipping gives `s = s0 - (u - u0)` (CONTRACT section 2).
+    /// Rolling without slipping moves the two points of a contact by equal arc lengths in
+    /// opposite directions (`ds/dt = -du/dt`, the paper's equations (7) and (8)), so
+    /// `s = s0 - (u - u0)`.
     pub fn from_localization(
         s0: f64,
         s0_bar: f64,
@@ -40,6 +42,14 @@ impl ContactEstimate {
             u_bar,
             s: s0 - (u - u0),
             s_bar: s0_bar - (u_bar - u0_bar),
+        }
+    }
+
+    /// `(u, s)` of `which` finger: its contact on its own boundary and on the object.
+    pub(crate) fn positions(&self, which: Finger) -> (f64, f64) {
+        match which {
+            Finger::First => (self.u, self.s),
+            Finger::Second => (self.u_bar, self.s_bar),
         }
     }
 
@@ -98,8 +108,10 @@ impl ContactTracker {
     }
 }
 
-/// The contract's finger pose in the object frame and relative curvature, from the kinematics
-/// layer (the same formulas the simulator uses).
+/// A finger's pose in the object frame when it touches the object with its point at `u` at the
+/// object's `s` (orientation `psi = phi_beta(s) - phi_alpha(u) + pi`, origin
+/// `beta(s) - R(psi) alpha(u)`), and the relative curvature `k_alpha(u) + k_beta(s)`: the
+/// kinematics layer's formulas, the same the simulator uses.
 pub(crate) use rollgrasp_kinematics::{finger_pose_in_object as finger_pose, relative_curvature};
 
 /// The finger's orientation relative to the object, `psi(u, s)`, with the lifted tangent
@@ -112,35 +124,41 @@ pub(crate) fn relative_orientation(object: &Shape, finger: &Shape, u: f64, s: f6
 mod tests {
     use super::*;
     use rollgrasp_geometry::ShapeSpec;
+    use rollgrasp_test_support::hands::shape;
 
     #[test]
     fn tracker_unwraps_across_the_finger_origin() {
         let l = 2.0;
         let start = ContactEstimate::from_localization(5.0, 1.0, 0.0, 0.0, 1.9, 0.1);
         assert_eq!(start.s, 3.1);
-        let mut tr = ContactTracker::new(start, l, l);
+        let mut tracker = ContactTracker::new(start, l, l);
         // Finger 1 crosses its origin forwards (1.9 -> 0.05 is +0.15), finger 2 backwards.
-        let e = tr.update(0.05, 1.95);
-        assert!((e.u - 2.05).abs() < 1e-12, "u = {}", e.u);
-        assert!((e.s - (5.0 - 2.05)).abs() < 1e-12);
-        assert!((e.u_bar - (-0.05)).abs() < 1e-12, "u_bar = {}", e.u_bar);
-        assert!((e.s_bar - 1.05).abs() < 1e-12);
+        let estimate = tracker.update(0.05, 1.95);
+        assert!((estimate.u - 2.05).abs() < 1e-12, "u = {}", estimate.u);
+        assert!((estimate.s - (5.0 - 2.05)).abs() < 1e-12);
+        assert!(
+            (estimate.u_bar - (-0.05)).abs() < 1e-12,
+            "u_bar = {}",
+            estimate.u_bar
+        );
+        assert!((estimate.s_bar - 1.05).abs() < 1e-12);
+        assert_eq!(estimate.positions(Finger::First), (estimate.u, estimate.s));
+        assert_eq!(
+            estimate.positions(Finger::Second),
+            (estimate.u_bar, estimate.s_bar)
+        );
     }
 
     #[test]
     fn finger_pose_puts_the_contact_points_together_with_opposite_tangents() {
-        let object = ShapeSpec::Ellipse { a: 2.0, b: 1.0 }
-            .build()
-            .unwrap_or_else(|e| panic!("{e}"));
-        let finger = ShapeSpec::Ellipse { a: 0.5, b: 0.3 }
-            .build()
-            .unwrap_or_else(|e| panic!("{e}"));
+        let object = shape(ShapeSpec::Ellipse { a: 2.0, b: 1.0 });
+        let finger = shape(ShapeSpec::Ellipse { a: 0.5, b: 0.3 });
         for (u, s) in [(0.1, 0.2), (1.0, 4.0), (-0.7, 8.5)] {
             let pose = finger_pose(&object, &finger, u, s);
-            let pf = pose * finger.point(u);
-            assert!((pf - object.point(s)).norm() < 1e-12);
-            let tf = pose.rotation * finger.tangent(u);
-            assert!((tf + object.tangent(s)).norm() < 1e-12);
+            let finger_point = pose * finger.point(u);
+            assert!((finger_point - object.point(s)).norm() < 1e-12);
+            let finger_tangent = pose.rotation * finger.tangent(u);
+            assert!((finger_tangent + object.tangent(s)).norm() < 1e-12);
             let psi = relative_orientation(&object, &finger, u, s);
             assert!(
                 (pose.rotation.angle() - psi).rem_euclid(std::f64::consts::TAU) < 1e-9

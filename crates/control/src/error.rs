@@ -1,11 +1,13 @@
 //! The error type of the control layer.
 
+use crate::plan::RejectionCounts;
 use rollgrasp_geometry::GeometryError;
 use thiserror::Error;
 
 /// Everything that can stop grasp planning or a control law.
 ///
-/// Each variant names the value, option or time at fault.
+/// Each variant names the value, option or time at fault, and has a stable machine-readable
+/// [`code`](ControlError::code).
 #[derive(Debug, Clone, PartialEq, Error)]
 #[non_exhaustive]
 pub enum ControlError {
@@ -18,13 +20,13 @@ pub enum ControlError {
     NoAntipodalPairs,
     /// Every candidate target was rejected.
     #[error(
-        "no feasible grasp: all {candidates} candidates (antipodal pairs x finger assignments x directions) were rejected ({summary})"
+        "no feasible grasp: all {candidates} candidates (antipodal pairs x finger assignments x directions) were rejected ({rejections})"
     )]
     NoFeasibleGrasp {
         /// How many candidates were examined.
         candidates: usize,
-        /// The rejection reasons, counted.
-        summary: String,
+        /// How many were rejected for each reason.
+        rejections: RejectionCounts,
     },
     /// An option is out of its range.
     #[error("{field} = {value}: {reason}")]
@@ -56,6 +58,31 @@ pub enum ControlError {
     },
 }
 
+impl ControlError {
+    /// A stable, machine-readable name of the variant, in snake case, for tables and JSON:
+    ///
+    /// | variant | code |
+    /// |---|---|
+    /// | `Geometry` | `geometry` (the inner [`GeometryError::code`] says which) |
+    /// | `NoAntipodalPairs` | `no_antipodal_pairs` |
+    /// | `NoFeasibleGrasp` | `no_feasible_grasp` |
+    /// | `InvalidOption` | `invalid_option` |
+    /// | `NonFinite` | `non_finite` |
+    /// | `TimeNotIncreasing` | `time_not_increasing` |
+    ///
+    /// A code never changes once given; a new variant gets a new code.
+    pub fn code(&self) -> &'static str {
+        match self {
+            ControlError::Geometry(_) => "geometry",
+            ControlError::NoAntipodalPairs => "no_antipodal_pairs",
+            ControlError::NoFeasibleGrasp { .. } => "no_feasible_grasp",
+            ControlError::InvalidOption { .. } => "invalid_option",
+            ControlError::NonFinite { .. } => "non_finite",
+            ControlError::TimeNotIncreasing { .. } => "time_not_increasing",
+        }
+    }
+}
+
 /// Rejects a non-finite value, naming it.
 pub(crate) fn finite(what: &'static str, value: f64, t: f64) -> Result<f64, ControlError> {
     if value.is_finite() {
@@ -75,5 +102,71 @@ pub(crate) fn positive(field: &'static str, value: f64) -> Result<f64, ControlEr
             value,
             reason: "must be a finite positive number",
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::collections::BTreeSet;
+
+    /// One value of every variant: the match makes a new variant a compile error here, so it
+    /// cannot be added without a code and a place in the distinctness test.
+    fn one_of_each() -> Vec<ControlError> {
+        let all = vec![
+            ControlError::Geometry(GeometryError::ContinuumOfAntipodalPairs),
+            ControlError::NoAntipodalPairs,
+            ControlError::NoFeasibleGrasp {
+                candidates: 0,
+                rejections: RejectionCounts::default(),
+            },
+            ControlError::InvalidOption {
+                field: "plan.omega_max",
+                value: 0.0,
+                reason: "must be a finite positive number",
+            },
+            ControlError::NonFinite {
+                what: "observation u",
+                value: f64::NAN,
+                t: 0.0,
+            },
+            ControlError::TimeNotIncreasing {
+                previous: 1.0,
+                t: 1.0,
+            },
+        ];
+        for e in &all {
+            match e {
+                ControlError::Geometry(_)
+                | ControlError::NoAntipodalPairs
+                | ControlError::NoFeasibleGrasp { .. }
+                | ControlError::InvalidOption { .. }
+                | ControlError::NonFinite { .. }
+                | ControlError::TimeNotIncreasing { .. } => {}
+            }
+        }
+        all
+    }
+
+    #[test]
+    fn every_variant_has_its_own_snake_case_code() {
+        let all = one_of_each();
+        let codes: BTreeSet<&str> = all.iter().map(ControlError::code).collect();
+        assert_eq!(codes.len(), all.len(), "{codes:?}");
+        for code in codes {
+            assert!(
+                !code.is_empty()
+                    && code
+                        .chars()
+                        .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_')
+                    && !code.starts_with('_')
+                    && !code.ends_with('_'),
+                "{code}"
+            );
+        }
+        assert_eq!(
+            ControlError::Geometry(GeometryError::ContinuumOfAntipodalPairs).code(),
+            "geometry"
+        );
     }
 }

@@ -10,10 +10,10 @@
 //!   keeps the candidates whose whole paths keep the contact condition, keep the fingers apart
 //!   and out of the object, and whose chord runs inside the object, and picks the one reached
 //!   soonest under a limit on the fingers' angular speed relative to the object. The
-//!   [`GraspPlan`] says why, and lists every alternative with its time and rejection.
+//!   [`GraspPlan`] says why, and lists every alternative with its time and [`Rejection`].
 //! * **The object's rate**: [`ObjectRateEstimator`] differences the object's orientation, which
 //!   follows from a finger's rotation and its contacts (`Prescribed`), or evaluates the gripper
-//!   model at the estimated contacts (`Gripper`); see its module documentation.
+//!   model at the estimated contacts (`Gripper`); its documentation gives the method.
 //! * **How**: two [`ControlLaw`]s, [`OpenLoop`] (the paper's law, corrected to move from the
 //!   present contacts to the targets) and [`Feedback`] (time to go on the tactile readings,
 //!   so errors do not accumulate). A law sees only [`Observation`]s, what a hand would
@@ -21,15 +21,18 @@
 //! * **Did it work**: [`check_grasp`] tests the final contacts: normals opposite within a
 //!   tolerance, chord inside both friction cones.
 //!
-//! Conventions are the contract's (CONTRACT section 2): `s` on the object, `u` on a finger,
-//! `ds/dt = -du/dt = (omega - omega_object) / (k_alpha(u) + k_beta(s))`. Every position a law
-//! keeps is unwrapped (followed continuously); readings come in wrapped, as a sensor reports
-//! them, and are unwrapped by the shortest step ([`ContactTracker`]).
+//! Conventions: `s` is the arc-length position of a contact on the object, `u` on a finger,
+//! each counter-clockwise on its own boundary, barred for finger 2; rolling without slipping
+//! moves them by `ds/dt = -du/dt = (omega - omega_object) / (k_alpha(u) + k_beta(s))` (the
+//! paper's equations (7) and (8)), so a contact exists only while `k_alpha(u) + k_beta(s) > 0`.
+//! Every position a law keeps is unwrapped (followed continuously); readings come in wrapped,
+//! as a sensor reports them, and are unwrapped by the shortest step ([`ContactTracker`]).
+//! Errors are [`ControlError`]s and rejections [`Rejection`]s, each with a stable `code()`.
 //!
-//! The shapes come as the kinematics layer's [`Hand`](rollgrasp_geometry::Hand) (the same
-//! value the simulator is built from), and the finger poses and relative curvatures are that
-//! layer's formulas, so the controller and the simulator cannot disagree about the geometry;
-//! what they must never share is the state.
+//! The shapes come as the geometry layer's [`Hand`](rollgrasp_geometry::Hand) (the same
+//! value the simulator is built from), and the finger poses and relative curvatures are the
+//! kinematics layer's formulas, so the controller and the simulator cannot disagree about the
+//! geometry; what they must never share is the state.
 //!
 //! ## Example
 //!
@@ -89,11 +92,6 @@ mod error;
 mod law;
 mod plan;
 mod rate;
-#[cfg(test)]
-mod test_support;
-// So that `test_support` can name this crate as `tests/` and `benches/` do.
-#[cfg(test)]
-extern crate self as rollgrasp_control;
 
 pub use check::{GraspCheck, GraspCheckOptions, check_grasp};
 pub use contact::{ContactEstimate, ContactTracker};
@@ -102,5 +100,8 @@ pub use law::{
     Command, ControlKind, ControlLaw, ControlOptions, ControlStart, Feedback, Observation,
     OpenLoop, control_law,
 };
-pub use plan::{Candidate, GraspPlan, GraspPlanner, PairTarget, PlanOptions, plan_grasp};
+pub use plan::{
+    Candidate, GraspPlan, GraspPlanner, PairTarget, PlanOptions, Rejection, RejectionCounts,
+    RejectionKind, plan_grasp,
+};
 pub use rate::{ObjectMotion, ObjectRateEstimator, gripper_coefficients, object_orientation};

@@ -1,36 +1,5 @@
-//! The object's angular velocity `omega_object`, as the hand can know it.
-//!
-//! # Prescribed motion: from the fingers' own data
-//!
-//! The paper (section 4) notes that once the contacts are known, the object's orientation
-//! follows from a finger's: the finger's world orientation is `theta_object + psi(u, s)` with
-//! `psi = phi_beta(s) - phi_alpha(u) + pi` (CONTRACT section 2). The hand knows how far each
-//! finger has turned (`theta`, cumulative) and its contacts (`u` from the tactile sensor,
-//! `s = s0 - (u - u0)` from the localization), so
-//!
-//! `theta_object = theta - psi(u, s) + const`, and likewise from finger 2.
-//!
-//! The unknown constant (each finger's world orientation at the sensing start) vanishes when
-//! the orientation is differenced over time, so [`object_orientation`] averages the two
-//! fingers' estimates and [`ObjectRateEstimator`] fits a straight line, by least squares, to
-//! the estimates of the last `window` seconds: its slope is `omega_object`. Differencing
-//! `theta - psi` over one step is exactly equation (10) rearranged, so a constant rate is
-//! recovered to rounding whatever the window; the window only trades noise (tactile noise
-//! `sigma_u` makes each orientation wrong by about `K sigma_u`) against lag (half the window
-//! for a changing rate).
-//!
-//! # Gripper motion: from the model
-//!
-//! Under `Gripper` the object's rate is not an independent input: it is whatever keeps finger 2
-//! on the gripper's axis, `omega_object = (A omega + B omega_bar) / (1 + A + B)` (CONTRACT
-//! section 2), with `A = g.(p1 - c1) / |g|^2`, `B = g.(c2 - p2) / |g|^2` from the finger origins
-//! `p` and contact points `c` in the object frame at the estimated contacts. A controller that
-//! wants the relative rates `w = omega - omega_object`, `w_bar = omega_bar - omega_object`
-//! (the rates that move the contacts) has to command `omega = omega_object + w`; substituting
-//! into the model gives the fixed point `omega_object = A w + B w_bar`, with no division, which
-//! is what [`ObjectRateEstimator::estimate`] returns. (`1 + A + B = 0`, the model's
-//! singularity, is where a chosen `omega` cannot be realized; the fixed point stays finite there
-//! and the simulator reports the singularity.)
+//! The object's angular velocity `omega_object`, as the hand can know it: from the fingers'
+//! own data, or from the gripper model ([`ObjectRateEstimator`]).
 
 use crate::contact::{ContactEstimate, finger_pose, relative_orientation};
 use crate::error::{ControlError, finite};
@@ -76,7 +45,8 @@ pub fn object_orientation(
     0.5 * ((theta - psi) + (theta_bar - psi_bar))
 }
 
-/// The gripper model's coefficients `(A, B)` at the given contacts (module docs).
+/// The gripper model's coefficients `(A, B)` at the given contacts (see
+/// [`ObjectRateEstimator`]).
 pub fn gripper_coefficients(hand: &Hand, contacts: &ContactEstimate) -> (f64, f64) {
     let p1 = finger_pose(&hand.object, &hand.finger, contacts.u, contacts.s);
     let p2 = finger_pose(
@@ -94,7 +64,41 @@ pub fn gripper_coefficients(hand: &Hand, contacts: &ContactEstimate) -> (f64, f6
     (g.dot(&(o1 - c1)) / g2, g.dot(&(c2 - o2)) / g2)
 }
 
-/// Estimates `omega_object` as the module docs describe, for either motion model.
+/// Estimates `omega_object`, for either motion model.
+///
+/// # Prescribed motion: from the fingers' own data
+///
+/// The paper (section 4) notes that once the contacts are known, the object's orientation
+/// follows from a finger's: the finger's world orientation is `theta_object + psi(u, s)` with
+/// `psi = phi_beta(s) - phi_alpha(u) + pi` (the finger's pose at a contact, as the kinematics
+/// layer computes it). The hand knows how far each finger has turned (`theta`, cumulative) and
+/// its contacts (`u` from the tactile sensor, `s = s0 - (u - u0)` from the localization), so
+///
+/// `theta_object = theta - psi(u, s) + const`, and likewise from finger 2.
+///
+/// The unknown constant (each finger's world orientation at the sensing start) vanishes when
+/// the orientation is differenced over time, so [`object_orientation`] averages the two
+/// fingers' estimates and the estimator fits a straight line, by least squares, to
+/// the estimates of the last `window` seconds: its slope is `omega_object`. Differencing
+/// `theta - psi` over one step is exactly equation (10) rearranged, so a constant rate is
+/// recovered to rounding whatever the window; the window only trades noise (tactile noise
+/// `sigma_u` makes each orientation wrong by about `K sigma_u`) against lag (half the window
+/// for a changing rate).
+///
+/// # Gripper motion: from the model
+///
+/// Under `Gripper` the object's rate is not an independent input: it is whatever keeps finger 2
+/// on the gripper's axis, `omega_object = (A omega + B omega_bar) / (1 + A + B)` (the
+/// kinematics layer's gripper model: finger 1's origin fixed, finger 2's sliding along the axis
+/// `g` between the two origins), with `A = g.(p1 - c1) / |g|^2`, `B = g.(c2 - p2) / |g|^2` from
+/// the finger origins `p` and contact points `c` in the object frame at the estimated contacts
+/// ([`gripper_coefficients`]). A controller that
+/// wants the relative rates `w = omega - omega_object`, `w_bar = omega_bar - omega_object`
+/// (the rates that move the contacts) has to command `omega = omega_object + w`; substituting
+/// into the model gives the fixed point `omega_object = A w + B w_bar`, with no division, which
+/// is what [`estimate`](Self::estimate) returns. (`1 + A + B = 0`, the model's
+/// singularity, is where a chosen `omega` cannot be realized; the fixed point stays finite there
+/// and the simulator reports the singularity.)
 ///
 /// Feed it every observation with [`observe`](Self::observe) (under `Gripper` that is a
 /// no-op), including, if available, the sensing phase's last samples (with times before the
@@ -209,7 +213,7 @@ impl ObjectRateEstimator {
 mod tests {
     use super::*;
     use crate::contact::relative_curvature;
-    use crate::test_support::figure6;
+    use rollgrasp_test_support::hands::{FIGURE6_START, figure6};
 
     /// Rolls both contacts exactly (constant relative rates on disk fingers: the contact speed
     /// follows from `K ds = w dt`) and checks that the estimator recovers the object's rate.
@@ -217,9 +221,9 @@ mod tests {
     fn prescribed_rate_is_recovered_from_rotations_and_contacts() {
         let hand = figure6();
         let omega_object = -0.4;
-        let mut est = ObjectRateEstimator::new(ObjectMotion::Prescribed, 0.1, None)
+        let mut estimator = ObjectRateEstimator::new(ObjectMotion::Prescribed, 0.1, None)
             .unwrap_or_else(|e| panic!("{e}"));
-        let (mut c, mut th, mut thb) = (
+        let (mut c, mut theta, mut theta_bar) = (
             ContactEstimate {
                 u: 0.3,
                 u_bar: 1.0,
@@ -231,32 +235,33 @@ mod tests {
         );
         let dt = 0.005;
         for k in 0..60 {
-            est.observe(&hand, k as f64 * dt, &c, th, thb)
+            estimator
+                .observe(&hand, k as f64 * dt, &c, theta, theta_bar)
                 .unwrap_or_else(|e| panic!("{e}"));
             // Contact displacements of this step; the rotations then follow from equation (10):
             // dtheta = domega_object + Phi_beta(s, s+d) + Phi_alpha(u-d, u).
-            let (d, db) = (0.004 * (1.0 + (k as f64 * 0.1).sin()), -0.006);
-            let o = &hand.object;
-            th += omega_object * dt
-                + o.total_curvature(c.s, c.s + d)
+            let (d, d_bar) = (0.004 * (1.0 + (k as f64 * 0.1).sin()), -0.006);
+            let object = &hand.object;
+            theta += omega_object * dt
+                + object.total_curvature(c.s, c.s + d)
                 + hand.finger.total_curvature(c.u - d, c.u);
-            thb += omega_object * dt
-                + o.total_curvature(c.s_bar, c.s_bar + db)
-                + hand.finger_bar.total_curvature(c.u_bar - db, c.u_bar);
+            theta_bar += omega_object * dt
+                + object.total_curvature(c.s_bar, c.s_bar + d_bar)
+                + hand.finger_bar.total_curvature(c.u_bar - d_bar, c.u_bar);
             c.s += d;
             c.u -= d;
-            c.s_bar += db;
-            c.u_bar -= db;
-            assert!(relative_curvature(o, &hand.finger, c.u, c.s) > 0.0);
+            c.s_bar += d_bar;
+            c.u_bar -= d_bar;
+            assert!(relative_curvature(object, &hand.finger, c.u, c.s) > 0.0);
         }
-        let r = est.estimate(&hand, &c, (0.0, 0.0));
-        assert!((r - omega_object).abs() < 1e-9, "estimated {r}");
+        let rate = estimator.estimate(&hand, &c, (0.0, 0.0));
+        assert!((rate - omega_object).abs() < 1e-9, "estimated {rate}");
     }
 
     #[test]
     fn prior_is_used_until_half_a_window_is_spanned() {
         let hand = figure6();
-        let mut est = ObjectRateEstimator::new(ObjectMotion::Prescribed, 1.0, Some(0.25))
+        let mut estimator = ObjectRateEstimator::new(ObjectMotion::Prescribed, 1.0, Some(0.25))
             .unwrap_or_else(|e| panic!("{e}"));
         let c = ContactEstimate {
             u: 0.0,
@@ -264,16 +269,19 @@ mod tests {
             s: 1.0,
             s_bar: 5.0,
         };
-        est.observe(&hand, 0.0, &c, 0.0, 0.0)
+        estimator
+            .observe(&hand, 0.0, &c, 0.0, 0.0)
             .unwrap_or_else(|e| panic!("{e}"));
-        est.observe(&hand, 0.1, &c, 0.1, 0.1)
+        estimator
+            .observe(&hand, 0.1, &c, 0.1, 0.1)
             .unwrap_or_else(|e| panic!("{e}"));
-        assert_eq!(est.measured_rate(), 0.25);
-        est.observe(&hand, 0.6, &c, 0.6, 0.6)
+        assert_eq!(estimator.measured_rate(), 0.25);
+        estimator
+            .observe(&hand, 0.6, &c, 0.6, 0.6)
             .unwrap_or_else(|e| panic!("{e}"));
-        assert!((est.measured_rate() - 1.0).abs() < 1e-12);
+        assert!((estimator.measured_rate() - 1.0).abs() < 1e-12);
         assert!(matches!(
-            est.observe(&hand, 0.6, &c, 0.6, 0.6),
+            estimator.observe(&hand, 0.6, &c, 0.6, 0.6),
             Err(ControlError::TimeNotIncreasing { .. })
         ));
     }
@@ -283,46 +291,50 @@ mod tests {
     #[test]
     fn gripper_rate_keeps_the_finger_axis_fixed() {
         let hand = figure6();
+        let (s, s_bar) = FIGURE6_START;
         let c = ContactEstimate {
             u: 0.2,
             u_bar: -0.4,
-            s: 2.44,
-            s_bar: 6.41,
+            s,
+            s_bar,
         };
-        let (w, wb) = (0.8, -1.3);
-        let est = ObjectRateEstimator::new(ObjectMotion::Gripper, 0.1, None)
+        let (w, w_bar) = (0.8, -1.3);
+        let estimator = ObjectRateEstimator::new(ObjectMotion::Gripper, 0.1, None)
             .unwrap_or_else(|e| panic!("{e}"));
-        let omega_object = est.estimate(&hand, &c, (w, wb));
-        let o = &hand.object;
-        let k1 = relative_curvature(o, &hand.finger, c.u, c.s);
-        let k2 = relative_curvature(o, &hand.finger_bar, c.u_bar, c.s_bar);
+        let omega_object = estimator.estimate(&hand, &c, (w, w_bar));
+        let object = &hand.object;
+        let k = relative_curvature(object, &hand.finger, c.u, c.s);
+        let k_bar = relative_curvature(object, &hand.finger_bar, c.u_bar, c.s_bar);
         let axis_angle = |c: &ContactEstimate| {
-            let p1 = finger_pose(o, &hand.finger, c.u, c.s).translation.vector;
-            let p2 = finger_pose(o, &hand.finger_bar, c.u_bar, c.s_bar)
+            let origin = finger_pose(object, &hand.finger, c.u, c.s)
                 .translation
                 .vector;
-            let g = p2 - p1;
+            let origin_bar = finger_pose(object, &hand.finger_bar, c.u_bar, c.s_bar)
+                .translation
+                .vector;
+            let g = origin_bar - origin;
             g.y.atan2(g.x)
         };
         // World angle of g = theta_object + angle in the object frame: its rate must vanish.
         let h = 1e-6;
         let step = |c: &ContactEstimate, sign: f64| {
-            let (d, db) = (sign * h * w / k1, sign * h * wb / k2);
+            let (d, d_bar) = (sign * h * w / k, sign * h * w_bar / k_bar);
             ContactEstimate {
                 u: c.u - d,
                 s: c.s + d,
-                u_bar: c.u_bar - db,
-                s_bar: c.s_bar + db,
+                u_bar: c.u_bar - d_bar,
+                s_bar: c.s_bar + d_bar,
             }
         };
-        let dangle = (axis_angle(&step(&c, 1.0)) - axis_angle(&step(&c, -1.0))) / (2.0 * h);
+        let axis_rate = (axis_angle(&step(&c, 1.0)) - axis_angle(&step(&c, -1.0))) / (2.0 * h);
         assert!(
-            (omega_object + dangle).abs() < 1e-6,
-            "omega_object {omega_object}, axis turns at {dangle}"
+            (omega_object + axis_rate).abs() < 1e-6,
+            "omega_object {omega_object}, axis turns at {axis_rate}"
         );
-        // And the contract's form of the model agrees at the fixed point.
+        // And the model's closed form, `(A omega + B omega_bar) / (1 + A + B)`, agrees at the
+        // fixed point.
         let (a, b) = gripper_coefficients(&hand, &c);
-        let (om, omb) = (omega_object + w, omega_object + wb);
-        assert!(((a * om + b * omb) / (1.0 + a + b) - omega_object).abs() < 1e-12);
+        let (omega, omega_bar) = (omega_object + w, omega_object + w_bar);
+        assert!(((a * omega + b * omega_bar) / (1.0 + a + b) - omega_object).abs() < 1e-12);
     }
 }

@@ -8,9 +8,10 @@
 //!   regenerates in memory and fails, naming the first stale, missing or unexpected file.
 //!   A test of this crate runs the check, so `cargo test --workspace` catches a forgotten
 //!   regeneration.
-//! * `cargo xtask proptest [--cases N]` runs the property suite of equation (10)
-//!   (`cargo test -p rollgrasp-kinematics --test eq10`, on the optimized dev profile) with
-//!   `PROPTEST_CASES=N`.
+//! * `cargo xtask proptest [--cases N]` runs the property suite of equation (10), the `eq10`
+//!   module of the kinematics crate's integration tests
+//!   (`cargo test -p rollgrasp-kinematics --test it -- eq10::`, on the optimized dev profile),
+//!   with `PROPTEST_CASES=N`.
 //!
 //! The library part exists so that tests can call the fixture check directly.
 //!

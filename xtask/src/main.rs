@@ -58,7 +58,9 @@ fn proptest(cases: Option<u32>) -> ExitCode {
         "-p",
         "rollgrasp-kinematics",
         "--test",
-        "eq10",
+        "it",
+        "--",
+        "eq10::",
     ]);
     if let Some(n) = cases {
         command.env("PROPTEST_CASES", n.to_string());

@@ -2,21 +2,18 @@
 //! (target: at most 200 us median) and the ODE path beside it.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use rollgrasp_geometry::Hand;
-use rollgrasp_geometry::{ClosedSpline, Disk, FIGURE6_POINTS, Shape};
 use rollgrasp_kinematics::{Initial, Motion, Profile, Rolling, RollingOptions};
+use rollgrasp_test_support::hands::{self, FIGURE6_START};
 use std::f64::consts::PI;
 use std::hint::black_box;
 
+/// The Figure 6 scene, hand included (what `figure6_build` measures).
 fn figure6() -> Option<Rolling> {
-    let hand = Hand {
-        object: Shape::ClosedSpline(ClosedSpline::new(&FIGURE6_POINTS).ok()?),
-        finger: Shape::Disk(Disk::new(0.4).ok()?),
-        finger_bar: Shape::Disk(Disk::new(0.4).ok()?),
-    };
+    let hand = hands::figure6();
+    let (s, s_bar) = FIGURE6_START;
     let initial = Initial {
-        s: 2.44,
-        s_bar: 6.41,
+        s,
+        s_bar,
         u: 0.0,
         u_bar: 0.0,
         theta_object: 0.0,

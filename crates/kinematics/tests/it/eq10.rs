@@ -1,4 +1,4 @@
-//! The property suite of equation (10) (issue 3): random objects (ellipses and smooth splines
+//! The property suite of equation (10): random objects (ellipses and smooth splines
 //! with mild concave parts), random disk and ellipse fingers, random `Constant`, `Sine` and
 //! `Steps` profiles, both motion models. For every case the simulator accepts:
 //!
@@ -15,21 +15,21 @@
 //! Both ODE runs use rtol = atol = 1e-13, since the round trip adds the two runs' errors. The
 //! spline objects' curvature has corners at the knots (a C2 cubic's third derivative jumps);
 //! the ODE path stops and restarts wherever a contact crosses one, since a Dop853 step across
-//! a corner is only second-order accurate and its error estimate can miss it (the regression
-//! case below left 2.4e-8 when it did not).
+//! a corner is only second-order accurate and its error estimate can miss it (without the
+//! stops, the knot-crossing case below is off by 2.4e-8).
 //!
 //! Cases that break the contact condition or collide are rejected by the simulator with an
 //! error; they are counted and printed (`cargo test -- --nocapture`), and the ODE path must
 //! reject them too. The case count comes from `PROPTEST_CASES` (default 48 here);
-//! `cargo xtask proptest --cases N` sets it.
+//! `cargo xtask proptest --cases N` sets it and runs this module alone
+//! (`cargo test -p rollgrasp-kinematics --test it -- eq10::`).
 
+use crate::eq10_residuals;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngAlgorithm, TestCaseError, TestRng, TestRunner};
-use rollgrasp_geometry::Hand;
-use rollgrasp_geometry::{ClosedSpline, Curve, Disk, Ellipse, Shape};
-use rollgrasp_kinematics::{
-    Initial, KinematicsError, Motion, Profile, Rolling, RollingOptions, State,
-};
+use rollgrasp_geometry::{Curve, Finger, Hand, Shape, ShapeSpec};
+use rollgrasp_kinematics::{Initial, KinematicsError, Motion, Profile, Rolling, RollingOptions};
+use rollgrasp_test_support::hands::{disk, shape};
 use std::cell::Cell;
 use std::f64::consts::TAU;
 
@@ -140,17 +140,18 @@ fn case_strategy() -> impl Strategy<Value = Case> {
 
 fn build_finger(f: &FingerSpec) -> Shape {
     match f {
-        FingerSpec::Disk(r) => Shape::Disk(Disk::new(*r).expect("positive radius")),
-        FingerSpec::Ellipse(a, b) => Shape::Ellipse(Ellipse::new(*a, *b).expect("positive axes")),
+        FingerSpec::Disk(r) => disk(*r),
+        FingerSpec::Ellipse(a, b) => shape(ShapeSpec::Ellipse { a: *a, b: *b }),
     }
 }
 
 fn build(case: &Case) -> Result<Rolling, KinematicsError> {
     let object = match &case.object {
-        ObjectSpec::Ellipse(a, b) => Shape::Ellipse(Ellipse::new(*a, *b).expect("positive axes")),
+        ObjectSpec::Ellipse(a, b) => shape(ShapeSpec::Ellipse { a: *a, b: *b }),
         ObjectSpec::Spline(radii) => {
             let n = radii.len();
-            let pts: Vec<(f64, f64)> = radii
+            // A star-shaped counter-clockwise spline.
+            let points: Vec<(f64, f64)> = radii
                 .iter()
                 .enumerate()
                 .map(|(i, r)| {
@@ -158,7 +159,7 @@ fn build(case: &Case) -> Result<Rolling, KinematicsError> {
                     (r * th.cos(), r * th.sin())
                 })
                 .collect();
-            Shape::ClosedSpline(ClosedSpline::new(&pts).expect("a star-shaped CCW spline"))
+            shape(ShapeSpec::ClosedSpline { points })
         }
     };
     let finger = build_finger(&case.fingers.0);
@@ -194,19 +195,6 @@ fn build(case: &Case) -> Result<Rolling, KinematicsError> {
         motion,
         RollingOptions::default(),
     )
-}
-
-fn eq10(rolling: &Rolling, a: &State, b: &State) -> [f64; 2] {
-    let h = rolling.hand();
-    let d_obj = b.theta_object - a.theta_object;
-    [
-        h.finger.total_curvature(a.u, b.u) - h.object.total_curvature(a.s, b.s)
-            + (b.theta - a.theta)
-            - d_obj,
-        h.finger_bar.total_curvature(a.u_bar, b.u_bar) - h.object.total_curvature(a.s_bar, b.s_bar)
-            + (b.theta_bar - a.theta_bar)
-            - d_obj,
-    ]
 }
 
 fn is_motion_failure(e: &KinematicsError) -> bool {
@@ -322,7 +310,7 @@ fn check_case(case: &Case, counts: &Counts) -> Result<(), TestCaseError> {
     );
     let ode = ode.unwrap_or_default();
     let l = rolling.hand().object.perimeter();
-    let s0 = exact[0];
+    let initial_state = exact[0];
     for (a, b) in exact.iter().zip(&ode) {
         prop_assert_eq!(a.t, b.t);
         prop_assert!(
@@ -340,20 +328,23 @@ fn check_case(case: &Case, counts: &Counts) -> Result<(), TestCaseError> {
             b.u_bar
         );
         for st in [a, b] {
-            prop_assert!((st.s - (s0.s - (st.u - s0.u))).abs() <= 1e-12 * (1.0 + st.s.abs()));
             prop_assert!(
-                (st.s_bar - (s0.s_bar - (st.u_bar - s0.u_bar))).abs()
+                (st.s - (initial_state.s - (st.u - initial_state.u))).abs()
+                    <= 1e-12 * (1.0 + st.s.abs())
+            );
+            prop_assert!(
+                (st.s_bar - (initial_state.s_bar - (st.u_bar - initial_state.u_bar))).abs()
                     <= 1e-12 * (1.0 + st.s_bar.abs())
             );
         }
-        for r in eq10(&rolling, &ode[0], b) {
+        for r in eq10_residuals(&rolling, &ode[0], b) {
             prop_assert!(
                 r.abs() <= 1e-8,
                 "ODE path, t = {}: eq. (10) residual {r:e}",
                 b.t
             );
         }
-        for r in eq10(&rolling, &exact[0], a) {
+        for r in eq10_residuals(&rolling, &exact[0], a) {
             prop_assert!(
                 r.abs() <= 1e-11,
                 "exact path, t = {}: eq. (10) residual {r:e}",
@@ -362,7 +353,7 @@ fn check_case(case: &Case, counts: &Counts) -> Result<(), TestCaseError> {
         }
     }
     for w in ode.windows(2) {
-        for r in eq10(&rolling, &w[0], &w[1]) {
+        for r in eq10_residuals(&rolling, &w[0], &w[1]) {
             prop_assert!(
                 r.abs() <= 1e-8,
                 "ODE path, [{}, {}]: residual {r:e}",
@@ -384,18 +375,18 @@ fn check_case(case: &Case, counts: &Counts) -> Result<(), TestCaseError> {
     let start = back[back.len() - 1];
     prop_assert_eq!(start.t, 0.0);
     prop_assert!(
-        (start.u - s0.u).abs() <= 1e-9,
+        (start.u - initial_state.u).abs() <= 1e-9,
         "back to u {} from {}",
         start.u,
-        s0.u
+        initial_state.u
     );
     prop_assert!(
-        (start.u_bar - s0.u_bar).abs() <= 1e-9,
+        (start.u_bar - initial_state.u_bar).abs() <= 1e-9,
         "back to u_bar {} from {}",
         start.u_bar,
-        s0.u_bar
+        initial_state.u_bar
     );
-    prop_assert!((start.theta_object - s0.theta_object).abs() <= 1e-9);
+    prop_assert!((start.theta_object - initial_state.theta_object).abs() <= 1e-9);
     bump(&counts.accepted);
     Ok(())
 }
@@ -434,8 +425,8 @@ fn equation_10_property_suite() {
     );
 }
 
-/// A case the suite found at 2000 cases before the ODE path stopped at knots: finger 2's
-/// object contact crosses a knot of the spline inside one long Dop853 step.
+/// A case of the suite where finger 2's object contact crosses a knot of the spline inside one
+/// long Dop853 step: the ODE path must stop at the knot to stay within the suite's bounds.
 #[test]
 fn knot_crossing_inside_one_ode_step() {
     let case = Case {
@@ -486,10 +477,10 @@ fn knot_crossing_inside_one_ode_step() {
     assert_eq!(counts.accepted.get(), 1, "the case must be a valid motion");
 }
 
-/// A case the suite found at 6,000 cases: a disk rolls into a tightening dent and dips into
-/// the object right beside its contact (depth 10 times the tolerance at the end) while the
-/// clearance away from the contact, measured outside the contact's basin, still read 1.8.
-/// Both paths must stop it.
+/// A case of the suite (one in 6,000): a disk rolls into a tightening dent and dips into
+/// the object right beside its contact (depth 10 times the tolerance at the end), inside the
+/// contact's basin, while the clearance of the boundary outside the basin is 1.8. Watching the
+/// basin's points catches it: both paths must stop it.
 #[test]
 fn dip_beside_the_contact_is_a_collision() {
     let case = Case {
@@ -541,7 +532,7 @@ fn dip_beside_the_contact_is_a_collision() {
     let KinematicsError::FingerObjectCollision { t, finger, .. } = err else {
         panic!("unexpected error {err}");
     };
-    assert_eq!(finger, rollgrasp_geometry::Finger::Second);
+    assert_eq!(finger, Finger::Second);
     let tol = rolling.options().collision_tolerance * rolling.hand().object.perimeter();
     let before = rolling
         .exact(&[t * (1.0 - 1e-9)])

@@ -1,46 +1,27 @@
-//! The replica of the paper's Figure 6 (issue 3): values from an independent high-accuracy
+//! The replica of the paper's Figure 6: values from an independent high-accuracy
 //! computation.
 
-use rollgrasp_geometry::Hand;
-use rollgrasp_geometry::{ClosedSpline, Curve, Disk, FIGURE6_POINTS, Shape};
-use rollgrasp_kinematics::{Initial, Motion, Profile, Rolling, RollingOptions, State};
+use crate::{eq10_residuals, initial, prescribed};
+use rollgrasp_geometry::Curve;
+use rollgrasp_kinematics::{Rolling, RollingOptions};
+use rollgrasp_test_support::hands::{self, FIGURE6_START};
 use std::f64::consts::PI;
 
+/// The paper's Figure 6 motion: constant rates pi/4, 3 pi/2 and -0.4 rad/s from the contacts
+/// at `s = 2.44` and `s_bar = 6.41`.
 fn figure6() -> Rolling {
-    let hand = Hand {
-        object: Shape::ClosedSpline(ClosedSpline::new(&FIGURE6_POINTS).expect("spline")),
-        finger: Shape::Disk(Disk::new(0.4).expect("disk")),
-        finger_bar: Shape::Disk(Disk::new(0.4).expect("disk")),
-    };
-    let initial = Initial {
-        s: 2.44,
-        s_bar: 6.41,
-        u: 0.0,
-        u_bar: 0.0,
-        theta_object: 0.0,
-    };
-    let motion = Motion::Prescribed {
-        omega: Profile::Constant(PI / 4.0),
-        omega_bar: Profile::Constant(3.0 * PI / 2.0),
-        omega_object: Profile::Constant(-0.4),
-    };
-    Rolling::new(hand, initial, motion, RollingOptions::default()).expect("valid scene")
+    let (s, s_bar) = FIGURE6_START;
+    Rolling::new(
+        hands::figure6(),
+        initial(s, s_bar),
+        prescribed(PI / 4.0, 3.0 * PI / 2.0, -0.4),
+        RollingOptions::default(),
+    )
+    .expect("valid scene")
 }
 
 fn sample_times() -> Vec<f64> {
     (0..=18).map(|k| k as f64 * (1.0 / 6.0)).collect()
-}
-
-fn eq10_residuals(rolling: &Rolling, a: &State, b: &State) -> [f64; 2] {
-    let h = rolling.hand();
-    let r1 = h.finger.total_curvature(a.u, b.u) - h.object.total_curvature(a.s, b.s)
-        + (b.theta - a.theta)
-        - (b.theta_object - a.theta_object);
-    let r2 = h.finger_bar.total_curvature(a.u_bar, b.u_bar)
-        - h.object.total_curvature(a.s_bar, b.s_bar)
-        + (b.theta_bar - a.theta_bar)
-        - (b.theta_object - a.theta_object);
-    [r1, r2]
 }
 
 #[test]
@@ -114,9 +95,9 @@ fn smallest_relative_curvature_and_finger_gap_along_the_way() {
     // it only linearly: no sample may go below it, and the densest come close.
     assert!(kmin >= 2.5 + kobj - 1e-9, "{kmin} below {}", 2.5 + kobj);
     assert!(kmin - (2.5 + kobj) < 2e-3, "{kmin} vs {}", 2.5 + kobj);
-    // The issue quotes 1.4978; the object's own curvature minimum (-1.00466, inside the swept
-    // arc, and -1.004619 in the issue's own figures) bounds it by 2.5 - 1.0046 = 1.4954, so
-    // the quoted digit cannot be reproduced; we hold it to within 3e-3.
+    // The replica's reference value is 1.4978, whose last digit cannot be reproduced: the
+    // object's own curvature minimum (-1.00466, inside the swept arc) bounds the smallest
+    // relative curvature by 2.5 - 1.0046 = 1.4954. It is held to within 3e-3.
     assert!(
         (kmin - 1.4978).abs() < 3e-3,
         "smallest relative curvature {kmin}"

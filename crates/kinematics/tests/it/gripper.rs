@@ -1,17 +1,19 @@
 //! The `Gripper` motion model: finger 1 pinned at the origin, finger 2 on the positive x-axis.
 
-use rollgrasp_geometry::Hand;
-use rollgrasp_geometry::{Curve, Disk, Ellipse, Shape};
+use crate::eq10_residuals;
+use rollgrasp_geometry::{Curve, Hand, ShapeSpec};
 use rollgrasp_kinematics::{
-    Initial, KinematicsError, Motion, Profile, Rolling, RollingOptions, State, gripper_terms,
+    Initial, KinematicsError, Motion, Profile, Rolling, RollingOptions, gripper_terms,
 };
+use rollgrasp_test_support::hands;
 use std::f64::consts::PI;
 
-fn ellipse_hand(fa: f64, fb: f64) -> Hand {
+/// The `ellipse` hand (semi-axes 2 and 1.2, disks of radius 0.4) with finger 1 an ellipse of
+/// semi-axes `a` and `b`.
+fn ellipse_hand(a: f64, b: f64) -> Hand {
     Hand {
-        object: Shape::Ellipse(Ellipse::new(2.0, 1.2).expect("ellipse")),
-        finger: Shape::Ellipse(Ellipse::new(fa, fb).expect("ellipse")),
-        finger_bar: Shape::Disk(Disk::new(0.4).expect("disk")),
+        finger: hands::shape(ShapeSpec::Ellipse { a, b }),
+        ..hands::ellipse()
     }
 }
 
@@ -30,7 +32,7 @@ fn gripper(hand: Hand, initial: Initial) -> Rolling {
 
 fn initial() -> Initial {
     // Roughly opposite contacts, not quite antipodal; theta_object is ignored by Gripper.
-    let l = Ellipse::new(2.0, 1.2).expect("ellipse").perimeter();
+    let l = hands::ellipse().object.perimeter();
     Initial {
         s: 0.3,
         s_bar: 0.5 * l + 0.4,
@@ -92,19 +94,6 @@ fn finger_1_stays_pinned_and_finger_2_on_the_axis() {
     }
 }
 
-fn eq10(rolling: &Rolling, a: &State, b: &State) -> [f64; 2] {
-    let h = rolling.hand();
-    let d_obj = b.theta_object - a.theta_object;
-    [
-        h.finger.total_curvature(a.u, b.u) - h.object.total_curvature(a.s, b.s)
-            + (b.theta - a.theta)
-            - d_obj,
-        h.finger_bar.total_curvature(a.u_bar, b.u_bar) - h.object.total_curvature(a.s_bar, b.s_bar)
-            + (b.theta_bar - a.theta_bar)
-            - d_obj,
-    ]
-}
-
 #[test]
 fn ode_path_agrees_with_the_exact_path() {
     let rolling = gripper(ellipse_hand(0.5, 0.3), initial());
@@ -128,10 +117,10 @@ fn ode_path_agrees_with_the_exact_path() {
             "t = {}",
             a.t
         );
-        for r in eq10(&rolling, &exact[0], a) {
+        for r in eq10_residuals(&rolling, &exact[0], a) {
             assert!(r.abs() < 1e-12, "exact t = {}: {r:e}", a.t);
         }
-        for r in eq10(&rolling, &ode[0], b) {
+        for r in eq10_residuals(&rolling, &ode[0], b) {
             assert!(r.abs() < 1e-8, "ode t = {}: {r:e}", b.t);
         }
         moved = moved.max((a.theta_object - exact[0].theta_object).abs());

@@ -1,34 +1,14 @@
 //! Contact loss and collisions stop the motion with an error naming the time and the finger,
 //! at the start and in mid-motion, on both paths.
 
-use rollgrasp_geometry::{ClosedSpline, Disk, Ellipse, FIGURE6_POINTS, Shape};
-use rollgrasp_geometry::{Finger, Hand};
-use rollgrasp_kinematics::{Initial, KinematicsError, Motion, Profile, Rolling, RollingOptions};
+use crate::{initial, prescribed};
+use rollgrasp_geometry::{Finger, Hand, Shape, ShapeSpec};
+use rollgrasp_kinematics::{KinematicsError, Rolling, RollingOptions};
+use rollgrasp_test_support::hands::{self, FIGURE6_START, disk, figure6_object};
 
-fn figure6_object() -> Shape {
-    Shape::ClosedSpline(ClosedSpline::new(&FIGURE6_POINTS).expect("spline"))
-}
-
-fn disk(r: f64) -> Shape {
-    Shape::Disk(Disk::new(r).expect("disk"))
-}
-
-fn prescribed(w: f64, wb: f64, wo: f64) -> Motion {
-    Motion::Prescribed {
-        omega: Profile::Constant(w),
-        omega_bar: Profile::Constant(wb),
-        omega_object: Profile::Constant(wo),
-    }
-}
-
-fn init(s: f64, s_bar: f64) -> Initial {
-    Initial {
-        s,
-        s_bar,
-        u: 0.0,
-        u_bar: 0.0,
-        theta_object: 0.0,
-    }
+/// The ellipse with semi-axes 2 and 1.
+fn ellipse_2_1() -> Shape {
+    hands::shape(ShapeSpec::Ellipse { a: 2.0, b: 1.0 })
 }
 
 /// A disk of radius 1.2 cannot stay in contact in the object's concave spot (curvature down to
@@ -42,7 +22,7 @@ fn big_finger_into_the_dent() -> Rolling {
     // s decreases from 3.4 towards the dent at 2.78 (du/dt > 0 when omega_object > omega).
     Rolling::new(
         hand,
-        init(3.4, 6.41),
+        initial(3.4, 6.41),
         prescribed(-0.5, 0.0, 0.0),
         RollingOptions::default(),
     )
@@ -99,16 +79,12 @@ fn contact_loss_in_a_concave_spot_names_time_and_finger() {
 
 #[test]
 fn fingers_rolling_into_each_other_collide() {
-    let hand = Hand {
-        object: Shape::Ellipse(Ellipse::new(2.0, 1.0).expect("ellipse")),
-        finger: disk(0.4),
-        finger_bar: disk(0.4),
-    };
+    let hand = hands::disk_hand(ellipse_2_1());
     // Finger 1 on the upper right, finger 2 on the upper left; finger 1's contact moves
     // counter-clockwise towards finger 2 (ds/dt > 0 when omega > omega_object).
     let rolling = Rolling::new(
         hand,
-        init(1.0, 2.6),
+        initial(1.0, 2.6),
         prescribed(1.0, 0.0, 0.0),
         RollingOptions::default(),
     )
@@ -135,14 +111,10 @@ fn fingers_rolling_into_each_other_collide() {
 #[test]
 fn invalid_starts_are_refused_at_t_0() {
     // Overlapping fingers.
-    let hand = Hand {
-        object: Shape::Ellipse(Ellipse::new(2.0, 1.0).expect("ellipse")),
-        finger: disk(0.4),
-        finger_bar: disk(0.4),
-    };
+    let hand = hands::disk_hand(ellipse_2_1());
     let err = Rolling::new(
         hand.clone(),
-        init(1.0, 1.3),
+        initial(1.0, 1.3),
         prescribed(0.0, 0.0, 0.0),
         RollingOptions::default(),
     )
@@ -159,7 +131,7 @@ fn invalid_starts_are_refused_at_t_0() {
     };
     let err = Rolling::new(
         hand,
-        init(6.41, 2.78),
+        initial(6.41, 2.78),
         prescribed(0.0, 0.0, 0.0),
         RollingOptions::default(),
     )
@@ -173,14 +145,10 @@ fn invalid_starts_are_refused_at_t_0() {
         other => panic!("unexpected {other}"),
     }
     // Non-finite input names the field.
-    let hand = Hand {
-        object: figure6_object(),
-        finger: disk(0.4),
-        finger_bar: disk(0.4),
-    };
+    let hand = hands::figure6();
     let err = Rolling::new(
         hand,
-        init(f64::NAN, 6.41),
+        initial(f64::NAN, 6.41),
         prescribed(0.0, 0.0, 0.0),
         RollingOptions::default(),
     )
@@ -201,33 +169,14 @@ fn times_must_not_decrease() {
 
 #[test]
 fn absurd_rates_are_an_error_not_a_hang() {
-    use rollgrasp_geometry::Hand;
-    use rollgrasp_geometry::{FIGURE6_POINTS, ShapeSpec};
-    use rollgrasp_kinematics::{Initial, KinematicsError, Motion, Profile, Rolling};
-    let object = ShapeSpec::ClosedSpline {
-        points: FIGURE6_POINTS.to_vec(),
-    }
-    .build()
-    .expect("object");
-    let disk = ShapeSpec::Disk { radius: 0.4 }.build().expect("disk");
-    let hand = Hand {
-        object,
-        finger: disk.clone(),
-        finger_bar: disk,
-    };
-    let initial = Initial {
-        s: 2.44,
-        s_bar: 6.41,
-        u: 0.0,
-        u_bar: 0.0,
-        theta_object: 0.0,
-    };
-    let motion = Motion::Prescribed {
-        omega: Profile::Constant(0.7),
-        omega_bar: Profile::Constant(4.7),
-        omega_object: Profile::Constant(1e12),
-    };
-    let rolling = Rolling::new(hand, initial, motion, Default::default()).expect("valid start");
+    let (s, s_bar) = FIGURE6_START;
+    let rolling = Rolling::new(
+        hands::figure6(),
+        initial(s, s_bar),
+        prescribed(0.7, 4.7, 1e12),
+        Default::default(),
+    )
+    .expect("valid start");
     let err = rolling.exact(&[0.0, 0.5, 1.0]).expect_err("cannot follow");
     // Either the budget or a contact/collision failure must stop it; never a hang.
     assert!(

@@ -4,8 +4,8 @@
 //! (the cubic pieces' third derivatives differ). The ODE path's right-hand side
 //! `(omega_object - omega) / (k_alpha + k_beta)` then has a corner wherever a contact passes a
 //! knot, and a Runge-Kutta step across a corner is only second-order accurate while its error
-//! estimate, built from the same stages, can miss it (measured: a Dop853 step of 0.2 s across
-//! a knot left an 8.6e-9 error at rtol = atol = 1e-13). So the integrator is stopped at every
+//! estimate, built from the same stages, can miss it (a Dop853 step of 0.2 s across a knot
+//! leaves an 8.6e-9 error at rtol = atol = 1e-13). So the integrator is stopped at every
 //! crossing, as at a `Steps` breakpoint.
 
 use rollgrasp_geometry::{Curve, Shape};

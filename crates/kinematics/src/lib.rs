@@ -2,9 +2,8 @@
 //!
 //! The second layer of rollgrasp, on top of [`rollgrasp_geometry`]: how the contacts of two
 //! fingers move on an object's boundary when everything rolls without slipping (the paper's
-//! sections 2 and 3, CONTRACT section 2). It knows curves, time and angular velocities; it
-//! knows nothing about sensors, noise, estimation or files beyond the serde forms of its
-//! inputs.
+//! sections 2 and 3). It knows curves, time and angular velocities; it knows nothing about
+//! sensors, noise, estimation or files beyond the serde forms of its inputs.
 //!
 //! ## Pieces
 //!
@@ -17,46 +16,61 @@
 //! * [`Profile`] (`Constant`, `Sine`, `Steps`) and [`Motion`]: who turns how. `Prescribed`
 //!   gives all three angular velocities (the paper's simulation); `Gripper` pins finger 1's
 //!   origin at the world origin and slides finger 2's on the positive x-axis, and the object's
-//!   rate follows in closed form, [`gripper_omega_object`] (`1 + A + B = 0` is an error).
+//!   rate follows in closed form, [`gripper_omega_object`] (`1 + A + B = 0` is an error). A
+//!   [`Steps`] list keeps running sums of its durations and rotations, so a profile is
+//!   evaluated in time logarithmic in its number of steps.
 //! * [`Rolling`]: the simulator. [`Rolling::exact`] gives exact configurations at any times,
 //!   [`Rolling::integrate`] the ODE path, [`Rolling::advance`] one step with held rates (what a
 //!   controller does), [`Rolling::poses`] the world poses.
+//! * [`KinematicsError`]: why a motion stops or a description is refused, each variant with a
+//!   stable machine-readable [`code`](KinematicsError::code).
 //!
 //! ## Method
 //!
-//! **Exact path.** Equation (10) fixes each contact from the rotations alone: for a finger,
-//! `h(u) = Phi_alpha(u0, u) - Phi_beta(s0, s0 - (u - u0))` must equal
-//! `Delta theta_object - Delta theta`, and `h' = k_alpha + k_beta > 0` while the contact is
-//! valid. The rotations are closed-form integrals of the profiles, so under `Prescribed` each
-//! contact is a monotone 1-D root, found by Newton steps of at most a scan length (the contact
-//! condition is checked at every iterate, so at least every scan length along the way) kept
-//! inside a bracket once the root is passed: exact to rounding. Under `Gripper` the object's
-//! orientation is unknown; eliminating it leaves two equations in `(u, u_bar)`, equation (10)
-//! between the fingers and the axis constraint `theta_object + atan2(g_y, g_x) = 0`, whose
-//! Jacobian `[[-K1, K2], [K1 (1 + A), K2 B]]` (determinant `-K1 K2 (1 + A + B)`) gives a
-//! Newton solve continued from step to step.
+//! **Exact path** (module `rolling::exact`). Equation (10) fixes each contact from the
+//! rotations alone: for a finger, `h(u) = Phi_alpha(u0, u) - Phi_beta(s0, s0 - (u - u0))` must
+//! equal `Delta theta_object - Delta theta`, and `h' = k_alpha + k_beta > 0` while the contact
+//! is valid. The rotations are closed-form integrals of the profiles (`rolling::drive`), so
+//! under `Prescribed` each contact is a monotone 1-D root, found by Newton steps of at most a
+//! scan length (the contact condition is checked at every iterate, so at least every scan
+//! length along the way) kept inside a bracket once the root is passed: exact to rounding.
+//! Under `Gripper` the object's orientation is unknown; eliminating it leaves two equations in
+//! `(u, u_bar)`, equation (10) between the fingers and the axis constraint
+//! `theta_object + atan2(g_y, g_x) = 0`, whose Jacobian `[[-K1, K2], [K1 (1 + A), K2 B]]`
+//! (determinant `-K1 K2 (1 + A + B)`) gives a Newton solve continued from step to step.
 //!
-//! **ODE path.** Equations (4) to (8) integrated by `ode_solvers`' Dop853 (order 8, error
-//! controlled), piece by piece between sample times and `Steps` breakpoints, so it lands
-//! exactly on both. It also stops wherever a contact crosses a knot of a spline (object or
-//! finger), where the curvature has a corner: a step across a corner is only second-order
-//! accurate and its error estimate can miss it (measured: 8.6e-9 at rtol 1e-13). The crossing
-//! is located by Newton's method in time on short integrations, and the integration restarts
-//! there. ode_solvers 0.6.2's DOP853 tableau has `c12 = 0` where Hairer's has 1,
-//! which evaluates one stage of a time-dependent system at the wrong time (measured: 659 steps
-//! instead of one over 0.01 s with a `Sine` rate, and a 1e-9 error at rtol 1e-12); the system
-//! is therefore integrated in autonomous form, time being a fourth state component.
+//! **ODE path** (module `rolling::ode`). Equations (4) to (8) integrated by `ode_solvers`'
+//! Dop853 (order 8, error controlled), piece by piece between sample times and `Steps`
+//! breakpoints, so it lands exactly on both. It also stops wherever a contact crosses a knot of
+//! a spline (object or finger, module `knots`), where the curvature has a corner: a step across
+//! a corner is only second-order accurate and its error estimate can miss it (a 0.2 s step
+//! across a knot leaves an 8.6e-9 error at rtol 1e-13). The crossing is located by Newton's
+//! method in time on short integrations, and the integration restarts there. ode_solvers
+//! 0.6.2's DOP853 tableau has `c12 = 0` where Hairer's has 1, which evaluates one stage of a
+//! time-dependent system at the wrong time (659 steps instead of one over 0.01 s with a `Sine`
+//! rate, and a 1e-9 error at rtol 1e-12); the system is therefore integrated in autonomous
+//! form, time being a fourth state component.
 //!
-//! **Checks along the motion.** Both paths stop at the first time a contact condition fails,
-//! a finger passes into the object away from its contact, the fingers touch, or (under
-//! `Gripper`) the configuration is singular, with an error naming the time and the finger.
-//! Between two collision checks a finger can move, relative to the object, by at most its
-//! rotation relative to the object times its diameter (it rolls about its contact), so each
-//! check's clearance sets how far the motion may go before the next one (conservative
+//! **Checks along the motion** (modules `rolling::stepper`, `rolling::checks`, `collide`). Both
+//! paths march through the requested times by steps, and stop at the first time a contact
+//! condition fails, a finger passes into the object away from its contact, the fingers touch,
+//! or (under `Gripper`) the configuration is singular, with an error naming the time and the
+//! finger. Between two collision checks a finger can move, relative to the object, by at most
+//! its rotation relative to the object times its diameter (it rolls about its contact), so
+//! each check's clearance sets how far the motion may go before the next one (conservative
 //! advancement). A failure is then narrowed down by bisection in time to its first instant.
 //! For disk fingers a collision check is closed-form distances to the object's inscribed
 //! polygon, skipping runs of vertices by bounding circles; other fingers use
 //! [`rollgrasp_geometry::ShapeQuery`].
+//!
+//! ## Modules
+//!
+//! `contact` (one contact, the gripper's closed form), `profile` and `motion` (who turns how),
+//! `rolling` (the simulator: `state` the types a caller gives and gets, `request` what a
+//! request must satisfy, `drive` the rotations and rates a march follows, `evaluated` a state
+//! with its contacts evaluated, `stepper` the march, `checks`, `exact`, `ode`), `collide` (the
+//! collision measures), `knots` (the curvature corners of splines), `per_finger` (one value
+//! per finger, indexed by [`rollgrasp_geometry::Finger`]), `error`.
 //!
 //! ## Example
 //!

@@ -4,10 +4,10 @@
 //! Between two collision checks a finger can move, relative to the object, by at most its
 //! rotation relative to the object times its diameter (it rolls about its contact). Each
 //! check's clearance is a budget of such motion; a step spends from it, and a check whose
-//! budget runs low is made again, which sets a new budget. Under `Gripper` the exact path also
-//! bounds how far a contact travels per step (its Newton solve continues from the last
-//! state), and with `Sine` profiles how long a step may be before the contact condition could
-//! fail unseen between its ends.
+//! budget runs low is made again, which sets a new budget. On the exact path, under `Gripper`
+//! a step is also bounded by how far a contact may travel (its Newton solve continues from the
+//! last state), and with `Sine` profiles, whose rates change, by how far a contact could swing
+//! out and back between the step's ends, unseen by the solve that joins them.
 
 use super::Rolling;
 use super::checks::Clearances;

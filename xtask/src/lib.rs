@@ -9,9 +9,10 @@
 //! * `cargo xtask layers` checks that the crates depend on each other as the layer diagram of
 //!   `docs/architecture.md` says, and that no library crate pulls in the command line's
 //!   dependencies ([`layers`]); it prints how many crates each workspace crate pulls in.
-//! * `cargo xtask proptest [--cases N]` runs the property suite of equation (10)
-//!   (`cargo test -p rollgrasp-kinematics --test eq10`, on the optimized dev profile) with
-//!   `PROPTEST_CASES=N`.
+//! * `cargo xtask proptest [--cases N]` runs the property suite of equation (10), the `eq10`
+//!   module of the kinematics crate's integration tests
+//!   (`cargo test -p rollgrasp-kinematics --test it -- eq10::`, on the optimized dev profile),
+//!   with `PROPTEST_CASES=N`.
 //!
 //! Tests of this crate run the fixture and layer checks, so `cargo test --workspace` catches a
 //! forgotten regeneration or a dependency that breaks the layers. The library part exists so

@@ -235,7 +235,7 @@ pub fn definitions() -> Vec<Definition> {
                         frequency: 0.5,
                         phase: 0.0,
                     },
-                    Profile::Steps(vec![(1.0, 1.5), (0.5, -0.5), (1.0, 2.0)]),
+                    Profile::Steps(vec![(1.0, 1.5), (0.5, -0.5), (1.0, 2.0)].into()),
                     Profile::Constant(-0.4),
                 ),
                 exact_sensing(3.0, 0.25),
@@ -513,7 +513,7 @@ mod tests {
     }
 
     #[test]
-    fn the_definitions_cover_what_the_issue_asks_for() {
+    fn the_definitions_cover_every_shape_noise_motion_and_profile_kind() {
         let defs = definitions();
         let names: Vec<&str> = defs.iter().map(|d| d.scene.name.as_str()).collect();
         assert!(names.contains(&"figure6"));

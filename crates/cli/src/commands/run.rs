@@ -1,11 +1,12 @@
 //! `rollgrasp run SCENE --out DIR` and `rollgrasp demo --out DIR`: the whole procedure
-//! (sense, localize, plan, roll to the grasp, check it), then `DIR/report.json` and the
-//! figures (CONTRACT section 5). `demo` runs the built-in Figure 6 scene.
+//! (sense, localize, plan, roll to the grasp, check it), then `DIR/report.json`
+//! ([`ReportJson`](crate::report::ReportJson)) and the figures. `demo` runs the built-in
+//! Figure 6 scene.
 
 use super::{Context, Format, Status};
 use crate::figures::write_run_figures;
 use crate::output::{create_output_dir, write_atomic};
-use crate::report::{ExtraTimings, report_json, report_text};
+use crate::report::{ExtraTimings, ReportJson, report_text};
 use anyhow::Context as _;
 use indicatif::{ProgressBar, ProgressStyle};
 use rollgrasp_control::ControlKind;
@@ -20,8 +21,8 @@ use std::time::{Duration, Instant};
 /// Arguments of `run`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// The scene file (RON, CONTRACT section 4; the optional `grasp: (...)` block sets the
-    /// controller, tau, control rate, friction and speed limit).
+    /// The scene file (RON, described in docs/formats.md; the optional `grasp: (...)` block
+    /// sets the controller, tau, control rate, friction and speed limit).
     pub scene: PathBuf,
     #[command(flatten)]
     pub common: Common,
@@ -178,10 +179,9 @@ fn procedure(
         total: 0.0,
     };
     extra.total = started.elapsed().as_secs_f64();
-    let report = report_json(&outcome, &figures, &common.out, extra);
+    let report = ReportJson::new(&outcome, &figures, &common.out, extra);
     let path = common.out.join("report.json");
-    let mut text = serde_json::to_string_pretty(&report).context("formatting the report")?;
-    text.push('\n');
+    let text = crate::json::pretty(&report).context("formatting the report")?;
     write_atomic(&path, text.as_bytes())?;
     ctx.result(|| report_text(&outcome, &path, extra), &report)?;
     if outcome.check.holds {

@@ -5,6 +5,7 @@ use super::{
     Cone, Configuration, ContactHistory, CostMap, Figure6, FigureError, FingerHistory,
     GraspPicture, P2, Phase, ResidualPlot, ScenePanel, Series, Written,
 };
+use crate::report::strategy_label;
 use nalgebra::{Isometry2, Point2};
 use rollgrasp_estimation::{LeastSquaresProblem, LocalizationProblem};
 use rollgrasp_geometry::{Curve, Shape, periodic_distance, wrap};
@@ -208,7 +209,7 @@ fn figure6(outcome: &Outcome) -> Figure6 {
                 motion_words(outcome),
                 format!(
                     "Localization ({}) from the readings and the shapes alone: {} local minima found, {} as good as the best (object symmetry order {}).",
-                    crate::report::strategy_label(&outcome.strategy),
+                    strategy_label(&outcome.strategy),
                     loc.solutions.len(),
                     loc.equivalent,
                     outcome.symmetry
@@ -455,7 +456,7 @@ fn cost_map(outcome: &Outcome, problem: &LocalizationProblem<'_>) -> CostMap {
                 format!(
                     "Best cost {:.2e}; the search: {}.",
                     loc.cost,
-                    crate::report::strategy_label(&outcome.strategy)
+                    strategy_label(&outcome.strategy)
                 ),
             ],
             125,

@@ -1,27 +1,7 @@
 //! `rollgrasp simulate`: the built binary on the fixtures, its outputs, messages and exit codes.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn rollgrasp(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rollgrasp"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .expect("the binary runs")
-}
-
-fn code(out: &Output) -> i32 {
-    out.status.code().expect("exited normally, not by a signal")
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
+use crate::common::{code, rollgrasp, root, stderr};
+use std::path::Path;
 
 /// The file's text after its leading `//` comment lines (the fixtures' preamble).
 fn without_preamble(path: &Path) -> String {

@@ -2,17 +2,14 @@
 //! documented words on stderr, and nothing written into the output folder. The table is parsed
 //! from the document itself, so the document and the program cannot drift apart.
 
-use std::path::{Path, PathBuf};
+use crate::common::root;
+use std::path::Path;
 use std::process::{Command, Output, Stdio};
 use std::sync::mpsc;
 use std::time::Duration;
 
 /// No bad input may hang the program; a row that runs this long has failed.
 const TIMEOUT: Duration = Duration::from_secs(300);
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
 
 /// The folder the table's `B/` stands for, relative to the repository root.
 const BAD_INPUTS: &str = "crates/cli/tests/bad_inputs/";

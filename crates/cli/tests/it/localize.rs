@@ -1,36 +1,11 @@
 //! `rollgrasp localize`, `antipodal` and `track`: the built binary on the fixtures, checked
-//! against the truth files, the contract's JSON, messages and exit codes.
+//! against the truth files, the JSON documents, messages and exit codes.
 
+use crate::common::{code, json, rollgrasp, rollgrasp_with_stdin, root, stderr};
 use rollgrasp_sim::Truth;
 use serde_json::Value;
 use std::io::Write;
-use std::path::PathBuf;
-use std::process::{Command, Output, Stdio};
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn rollgrasp(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rollgrasp"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .expect("the binary runs")
-}
-
-fn code(out: &Output) -> i32 {
-    out.status.code().expect("exited normally")
-}
-
-fn stderr(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
-
-fn json(out: &Output) -> Value {
-    assert_eq!(code(out), 0, "{}", stderr(out));
-    serde_json::from_slice(&out.stdout).expect("stdout is one JSON document")
-}
+use std::process::Output;
 
 fn localize_json(name: &str, extra: &[&str]) -> Value {
     let scene = format!("fixtures/{name}.ron");
@@ -64,8 +39,8 @@ fn pair(v: &Value) -> (f64, f64) {
     )
 }
 
-/// The contract's shape: keys, positions in [0, L), solutions sorted by cost, first = best.
-fn check_contract(v: &Value) -> f64 {
+/// The documented shape: keys, positions in [0, L), solutions sorted by cost, first = best.
+fn check_document(v: &Value) -> f64 {
     let l = v["perimeter"].as_f64().expect("perimeter");
     assert!(v["cost"].as_f64().expect("cost") >= 0.0);
     let sols = v["solutions"].as_array().expect("solutions");
@@ -87,7 +62,7 @@ fn check_contract(v: &Value) -> f64 {
 fn localize_finds_the_truth_on_the_fixtures() {
     for name in ["figure6", "gripper", "sine_steps"] {
         let v = localize_json(name, &[]);
-        let l = check_contract(&v);
+        let l = check_document(&v);
         let ((s, sb), tl) = truth(name);
         assert!((l - tl).abs() < 1e-12 * tl, "{name}: perimeter");
         let (a, b) = pair(&v);
@@ -107,7 +82,7 @@ fn the_ellipse_gives_its_four_equivalent_answers() {
     // symmetries only (`offsets_make_fused_the_default_and_leave_only_true_symmetries`).
     assert_eq!(localize_json("ellipse", &[])["equivalent"], 2);
     let v = localize_json("ellipse", &["--strategy", "global"]);
-    let l = check_contract(&v);
+    let l = check_document(&v);
     let ((s, sb), _) = truth("ellipse");
     assert_eq!(v["equivalent"], 4, "{v}");
     let sols = v["solutions"].as_array().expect("solutions");
@@ -134,7 +109,7 @@ fn every_strategy_can_be_chosen() {
         &["--strategy", "single", "--guess", "2.5,6.3"],
     ] {
         let v = localize_json("figure6", extra);
-        check_contract(&v);
+        check_document(&v);
         let (a, b) = pair(&v);
         assert!(
             dist(a, s, l) < 1e-9 * l && dist(b, sb, l) < 1e-9 * l,
@@ -365,6 +340,13 @@ fn antipodal_lists_each_pair_once() {
     );
 }
 
+/// `rollgrasp track SCENE EXTRA...` with `input` on stdin.
+fn track(scene: &str, input: &str, extra: &[&str]) -> Output {
+    let mut args = vec!["track", scene];
+    args.extend_from_slice(extra);
+    rollgrasp_with_stdin(&args, input)
+}
+
 /// A measurements fixture's samples as JSON lines.
 fn json_lines(name: &str) -> Vec<String> {
     let m =
@@ -377,26 +359,6 @@ fn json_lines(name: &str) -> Vec<String> {
                 .to_string()
         })
         .collect()
-}
-
-fn track(scene: &str, input: &str, extra: &[&str]) -> Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_rollgrasp"))
-        .arg("track")
-        .arg(scene)
-        .args(extra)
-        .current_dir(root())
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("spawns");
-    child
-        .stdin
-        .take()
-        .expect("stdin")
-        .write_all(input.as_bytes())
-        .expect("writes");
-    child.wait_with_output().expect("finishes")
 }
 
 #[test]
@@ -484,7 +446,7 @@ fn offsets_make_fused_the_default_and_leave_only_true_symmetries() {
         "fixtures/ellipse.ron",
         path,
     ]));
-    let l = check_contract(&v);
+    let l = check_document(&v);
     assert_eq!(v["strategy"], "fused");
     assert_eq!(v["equivalent"], 2, "{v}");
     let ((s, sb), _) = truth("ellipse");

@@ -1,22 +1,10 @@
 //! End-to-end tests of `rollgrasp run` and `rollgrasp demo` on the built binary: the report's
-//! keys and numbers, the figures, the exit codes (CONTRACT section 5).
+//! keys and numbers, the figures, the exit codes.
 
+use crate::common::{assert_exit, fixture, rollgrasp, stdout_json as json};
 use serde_json::Value;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn rollgrasp(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rollgrasp"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
-fn fixture(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../fixtures")
-        .join(name)
-}
+use std::path::Path;
+use std::process::Output;
 
 /// `rollgrasp run SCENE --out OUT_DIR EXTRA...`.
 fn run_scene(scene: &Path, out_dir: &Path, extra: &[&str]) -> Output {
@@ -37,31 +25,12 @@ fn run_json(scene: &Path, out_dir: &Path, extra: &[&str]) -> Output {
     run_scene(scene, out_dir, &args)
 }
 
-/// The process exited with one of `codes`; the message shows its stderr.
-fn assert_exit(out: &Output, codes: &[i32]) {
-    assert!(
-        out.status.code().is_some_and(|c| codes.contains(&c)),
-        "exit {:?}, expected one of {codes:?}; stderr: {}",
-        out.status.code(),
-        String::from_utf8_lossy(&out.stderr)
-    );
-}
-
 /// The `report.json` written into `out_dir`.
 fn read_report(out_dir: &Path) -> Value {
     serde_json::from_str(
         &std::fs::read_to_string(out_dir.join("report.json")).expect("report.json"),
     )
     .expect("report.json is JSON")
-}
-
-fn json(out: &Output) -> Value {
-    serde_json::from_slice(&out.stdout).unwrap_or_else(|e| {
-        panic!(
-            "stdout is not JSON ({e}); stderr: {}",
-            String::from_utf8_lossy(&out.stderr)
-        )
-    })
 }
 
 fn num(v: &Value, path: &[&str]) -> f64 {

@@ -1,15 +1,9 @@
 //! `rollgrasp study`: a tiny study from the built binary writes its rows, tables and figures;
 //! two shards merged give the same rows and tables as one unsharded run; bad usage is refused.
 
+use crate::common::rollgrasp;
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn rollgrasp(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_rollgrasp"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
+use std::process::Output;
 
 fn ok(out: &Output) {
     assert_eq!(
@@ -61,6 +55,7 @@ fn a_tiny_study_writes_rows_tables_and_figures() {
     ]);
     ok(&o);
     let json: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON on stdout");
+    crate::json_documents::assert_documented_form(&String::from_utf8_lossy(&o.stdout));
     assert_eq!(json["trials"], 12);
     let accepted = json["accepted"].as_u64().expect("accepted");
     assert!(accepted > 0, "{json}");
@@ -144,14 +139,24 @@ fn two_shards_merged_equal_one_unsharded_run() {
     run(&["--shard", "1/2", "--threads", "1"], &p("b"));
     run(&["--shard", "0/2"], &p("a"));
     // Shards in any order on the command line.
-    ok(&rollgrasp(&[
+    let o = rollgrasp(&[
+        "--format",
+        "json",
         "study",
         "merge",
         "--out",
         &p("merged"),
         &p("b"),
         &p("a"),
-    ]));
+    ]);
+    ok(&o);
+    let printed = String::from_utf8_lossy(&o.stdout);
+    crate::json_documents::assert_documented_form(&printed);
+    let json: serde_json::Value = serde_json::from_str(&printed).expect("JSON on stdout");
+    assert_eq!(
+        (json["shards"].as_u64(), json["trials"].as_u64()),
+        (Some(2), Some(10))
+    );
 
     let (whole, merged) = (dir.path().join("whole"), dir.path().join("merged"));
     assert_eq!(untimed_rows(&whole), untimed_rows(&merged));

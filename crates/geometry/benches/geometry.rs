@@ -1,4 +1,4 @@
-//! Speed targets of the geometry layer on the Figure 6 spline (issue 2): one `Phi(a, b)` and
+//! Speed targets of the geometry layer on the Figure 6 spline: one `Phi(a, b)` and
 //! one point + tangent + curvature at most 100 ns, building the curve and finding all
 //! antipodal pairs at most 1 ms each; shape queries for the kinematics layer; and the
 //! ellipse's evaluations (a sine and a cosine each), whole and as the localization residuals
@@ -9,6 +9,7 @@ use nalgebra::{Isometry2, Point2};
 use rollgrasp_geometry::{
     ClosedSpline, Curve, FIGURE6_POINTS, ShapeQuery, ShapeSpec, antipodal_pairs,
 };
+use rollgrasp_test_support::hands;
 use std::hint::black_box;
 
 fn figure6() -> ClosedSpline {
@@ -39,9 +40,8 @@ fn curve(c: &mut Criterion) {
     c.bench_function("figure6/antipodal_pairs", |b| {
         b.iter(|| black_box(antipodal_pairs(black_box(&spline))))
     });
-    let ellipse = ShapeSpec::Ellipse { a: 2.0, b: 1.2 }
-        .build()
-        .expect("ellipse is valid");
+    // The `ellipse` fixture's object.
+    let ellipse = hands::ellipse().object;
     let l = ellipse.perimeter();
     c.bench_function("ellipse/point_tangent_curvature", |b| {
         b.iter(|| {
@@ -63,24 +63,16 @@ fn curve(c: &mut Criterion) {
 }
 
 fn queries(c: &mut Criterion) {
-    let shape = ShapeSpec::ClosedSpline {
-        points: FIGURE6_POINTS.to_vec(),
-    }
-    .build()
-    .expect("valid");
-    let q = ShapeQuery::new(&shape, 1e-3).expect("query");
-    let finger = ShapeQuery::new(
-        &ShapeSpec::Disk { radius: 0.4 }.build().expect("valid"),
-        1e-3,
-    )
-    .expect("query");
+    let shape = hands::figure6_object();
+    let query = ShapeQuery::new(&shape, 1e-3).expect("query");
+    let finger = ShapeQuery::new(&hands::disk(0.4), 1e-3).expect("query");
     let mut k = 0usize;
     c.bench_function("figure6/signed_distance", |b| {
         b.iter(|| {
             k = (k + 1) % 101;
             let a = std::f64::consts::TAU * k as f64 / 101.0;
             let r = 1.0 + 0.01 * k as f64;
-            black_box(q.signed_distance(&Point2::new(r * a.cos(), r * a.sin())))
+            black_box(query.signed_distance(&Point2::new(r * a.cos(), r * a.sin())))
         })
     });
     c.bench_function("figure6/query_new", |b| {
@@ -89,10 +81,10 @@ fn queries(c: &mut Criterion) {
     let id = Isometry2::identity();
     let pose = Isometry2::translation(2.6, 0.3);
     c.bench_function("figure6/distance_to_disk", |b| {
-        b.iter(|| black_box(q.distance(&id, &finger, black_box(&pose))))
+        b.iter(|| black_box(query.distance(&id, &finger, black_box(&pose))))
     });
     c.bench_function("figure6/penetration_of_disk", |b| {
-        b.iter(|| black_box(q.penetration(&id, &finger, black_box(&pose), Some((3.0, 0.3)))))
+        b.iter(|| black_box(query.penetration(&id, &finger, black_box(&pose), Some((3.0, 0.3)))))
     });
 }
 

@@ -1,13 +1,14 @@
-//! Acceptance tests of the curves (issue 2): arc-length inversion, tangent angle and total
-//! curvature, derivatives, the ellipse perimeter. The references are computed here
-//! independently: the contract's spline from its own equations, arc length and total curvature
-//! by Gauss-Legendre quadrature in the curve parameter, the ellipse perimeter by the AGM.
+//! The curves against independent references: arc-length inversion, tangent angle and total
+//! curvature, derivatives, the ellipse perimeter. The references are computed here: the
+//! periodic cubic spline through the points with knots `t_i = i` from its own equations, arc
+//! length and total curvature by Gauss-Legendre quadrature in the curve parameter, the ellipse
+//! perimeter by the AGM.
 
-mod common;
-
+use crate::common;
 use nalgebra::Vector2;
 use proptest::prelude::*;
 use rollgrasp_geometry::{ClosedSpline, Curve, Ellipse, FIGURE6_POINTS, cross};
+use rollgrasp_test_support::tolerance::{ARC_LENGTH_RELATIVE, ROUNDING};
 use std::f64::consts::{PI, TAU};
 
 /// A parametric reference curve: `c'(t)`, `c''(t)` and the point.
@@ -37,7 +38,7 @@ impl Reference for RefEllipse {
     }
 }
 
-/// The contract's periodic cubic spline with knots `t_i = i`, from the second-derivative form,
+/// The periodic cubic spline through the points with knots `t_i = i`, from the second-derivative form,
 /// solved by dense Gaussian elimination (independent of the crate's Sherman-Morrison solve).
 struct RefSpline {
     y: Vec<Vector2<f64>>,
@@ -180,7 +181,7 @@ fn check_curve<C: Curve, R: Reference>(c: &C, r: &R, param_at: impl Fn(f64) -> f
     let l = c.perimeter();
     let l_ref = arc_length(r, 0.0, r.period());
     assert!(
-        (l - l_ref).abs() <= 1e-12 * l_ref,
+        (l - l_ref).abs() <= ARC_LENGTH_RELATIVE * l_ref,
         "perimeter {l} vs {l_ref}"
     );
     for i in 0..37 {
@@ -188,7 +189,10 @@ fn check_curve<C: Curve, R: Reference>(c: &C, r: &R, param_at: impl Fn(f64) -> f
         let t = param_at(s);
         // Arc-length inversion: the exact length up to t(s) is s.
         let s_ref = arc_length(r, 0.0, t);
-        assert!((s_ref - s).abs() <= 1e-12 * l, "s {s}: S(t(s)) = {s_ref}");
+        assert!(
+            (s_ref - s).abs() <= ARC_LENGTH_RELATIVE * l,
+            "s {s}: S(t(s)) = {s_ref}"
+        );
         let (p, d1, d2) = r.d(t);
         let e = c.eval(s);
         assert!((e.point.coords - p).norm() <= 1e-12 * l, "point at {s}");
@@ -250,10 +254,10 @@ fn check_curve<C: Curve, R: Reference>(c: &C, r: &R, param_at: impl Fn(f64) -> f
 fn check_phi_laws<C: Curve>(c: &C, a: f64, b: f64, d: f64) {
     let l = c.perimeter();
     let lap = c.total_curvature(a, a + l);
-    assert!((lap - TAU).abs() <= 1e-12, "one lap from {a}: {lap}");
+    assert!((lap - TAU).abs() <= ROUNDING, "one lap from {a}: {lap}");
     let back = c.total_curvature(a + l, a);
     assert!(
-        (back + TAU).abs() <= 1e-12,
+        (back + TAU).abs() <= ROUNDING,
         "one lap backwards from {a}: {back}"
     );
     let sum = c.total_curvature(a, b) + c.total_curvature(b, d);

@@ -1,7 +1,7 @@
 //! Every invalid input gives its own error naming what is wrong; no input panics. Also the
-//! RON form of shapes in the contract's syntax.
+//! RON form of shapes in the scene files' syntax.
 
-mod common;
+use crate::common;
 
 use proptest::prelude::*;
 use rollgrasp_geometry::{
@@ -142,7 +142,7 @@ fn non_positive_sizes_are_named() {
 }
 
 #[test]
-fn ron_round_trip_in_contract_syntax() {
+fn ron_round_trip_in_the_scene_file_syntax() {
     let texts = [
         "Disk(radius: 0.4)",
         "Ellipse(a: 2.0, b: 1.0)",

@@ -1,13 +1,14 @@
 //! Antipodal pairs: known cases, the two defining conditions, and an independent brute-force
 //! search that must find nothing the method missed.
 
-mod common;
+use crate::common;
 
 use proptest::prelude::*;
 use rollgrasp_geometry::{
     AntipodalPair, ClosedSpline, Curve, Disk, Ellipse, FIGURE6_POINTS, GeometryError, Shape,
-    ShapeSpec, antipodal_pairs, periodic_distance,
+    antipodal_pairs, periodic_distance,
 };
+use rollgrasp_test_support::hands::disk;
 use std::f64::consts::{PI, TAU};
 
 /// Both conditions of footnote 2, within `tol`.
@@ -58,7 +59,7 @@ fn disk_is_a_continuum() {
         antipodal_pairs(&d),
         Err(GeometryError::ContinuumOfAntipodalPairs)
     );
-    let shape: Shape = ShapeSpec::Disk { radius: 2.0 }.build().expect("valid");
+    let shape: Shape = disk(2.0);
     assert_eq!(
         antipodal_pairs(&shape),
         Err(GeometryError::ContinuumOfAntipodalPairs)

@@ -1,6 +1,5 @@
-//! Shared helpers of the acceptance tests: seeded proptest configuration and random shapes.
-
-#![allow(dead_code)]
+//! Set-up of this crate's tests that the shared test-support crate does not have: a seeded
+//! proptest configuration and random star-shaped splines.
 
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};

@@ -2,16 +2,9 @@
 
 use nalgebra::{Isometry2, Point2, Vector2};
 use rollgrasp_geometry::{
-    Curve, FIGURE6_POINTS, Shape, ShapeQuery, ShapeSpec, cross, periodic_distance, polygonize,
+    Curve, Shape, ShapeQuery, ShapeSpec, cross, periodic_distance, polygonize,
 };
-
-fn figure6() -> Shape {
-    ShapeSpec::ClosedSpline {
-        points: FIGURE6_POINTS.to_vec(),
-    }
-    .build()
-    .expect("figure 6 spline is valid")
-}
+use rollgrasp_test_support::hands::{disk, figure6_object as figure6, shape};
 
 /// A star-shaped spline with concave parts (a blob with dents).
 fn dented() -> Shape {
@@ -23,7 +16,7 @@ fn dented() -> Shape {
             (r * a.cos(), r * a.sin())
         })
         .collect();
-    ShapeSpec::ClosedSpline { points }.build().expect("valid")
+    shape(ShapeSpec::ClosedSpline { points })
 }
 
 fn brute_closest(c: &Shape, p: &Point2<f64>) -> (f64, f64) {
@@ -59,10 +52,8 @@ fn polygon_is_within_tolerance_and_ccw() {
     for shape in [
         figure6(),
         dented(),
-        ShapeSpec::Ellipse { a: 2.0, b: 0.5 }
-            .build()
-            .expect("valid"),
-        ShapeSpec::Disk { radius: 0.4 }.build().expect("valid"),
+        shape(ShapeSpec::Ellipse { a: 2.0, b: 0.5 }),
+        disk(0.4),
     ] {
         for tol in [1e-2, 1e-3, 1e-5] {
             let poly = polygonize(&shape, tol).expect("polygon");
@@ -80,8 +71,8 @@ fn polygon_is_within_tolerance_and_ccw() {
                 assert!((shape.point(s0) - a).norm() < 1e-12, "vertex on the curve");
                 let chord = b - a;
                 for k in 1..20 {
-                    let q = shape.point(s0 + (s1 - s0) * k as f64 / 20.0);
-                    worst = worst.max(cross(chord, q - a).abs() / chord.norm());
+                    let on_arc = shape.point(s0 + (s1 - s0) * k as f64 / 20.0);
+                    worst = worst.max(cross(chord, on_arc - a).abs() / chord.norm());
                 }
             }
             assert!(area > 0.0, "counter-clockwise");
@@ -107,31 +98,30 @@ fn bad_tolerance_is_an_error() {
 #[test]
 fn disk_signed_distance_is_exact() {
     let r = 0.7;
-    let q = ShapeQuery::new(&ShapeSpec::Disk { radius: r }.build().expect("valid"), 1e-3)
-        .expect("query");
+    let query = ShapeQuery::new(&disk(r), 1e-3).expect("query");
     for i in 0..50 {
         let a = 0.37 * i as f64;
         let rho = 0.05 + 0.04 * i as f64;
         let p = Point2::new(rho * a.cos(), rho * a.sin());
-        let sd = q.signed_distance(&p);
-        assert!((sd - (rho - r)).abs() < 1e-12, "rho {rho}: {sd}");
-        let (s, d) = q.closest_position(&p);
+        let signed = query.signed_distance(&p);
+        assert!((signed - (rho - r)).abs() < 1e-12, "rho {rho}: {signed}");
+        let (s, d) = query.closest_position(&p);
         assert!(
             periodic_distance(
                 s,
                 a.rem_euclid(std::f64::consts::TAU) * r,
-                q.shape().perimeter()
+                query.shape().perimeter()
             ) < 1e-9
         );
         assert!((d - (rho - r).abs()).abs() < 1e-12);
     }
-    assert!(q.signed_distance(&Point2::new(f64::NAN, 0.0)).is_nan());
+    assert!(query.signed_distance(&Point2::new(f64::NAN, 0.0)).is_nan());
 }
 
 #[test]
 fn closest_position_matches_brute_force() {
     for shape in [figure6(), dented()] {
-        let q = ShapeQuery::new(&shape, 1e-3).expect("query");
+        let query = ShapeQuery::new(&shape, 1e-3).expect("query");
         let l = shape.perimeter();
         for i in 0..40 {
             // Points around the boundary, inside and outside, at different depths.
@@ -139,23 +129,26 @@ fn closest_position_matches_brute_force() {
             let c = shape.eval(s);
             let off = 0.3 * (i as f64 * 1.7 + 0.5).sin();
             let p = c.point + c.normal() * off;
-            let (bs, bd) = brute_closest(&shape, &p);
-            let (qs, qd) = q.closest_position(&p);
-            assert!((qd - bd).abs() < 1e-9, "point {i}: distance {qd} vs {bd}");
+            let (brute_s, brute_distance) = brute_closest(&shape, &p);
+            let (query_s, query_distance) = query.closest_position(&p);
+            assert!(
+                (query_distance - brute_distance).abs() < 1e-9,
+                "point {i}: distance {query_distance} vs {brute_distance}"
+            );
             // Positions agree unless two boundary points are (nearly) equally close.
-            let alt = (shape.point(qs) - p).norm();
-            assert!((alt - qd).abs() < 1e-12);
-            if (qd - bd).abs() < 1e-12 {
-                let gap = periodic_distance(qs, bs, l);
+            let alt = (shape.point(query_s) - p).norm();
+            assert!((alt - query_distance).abs() < 1e-12);
+            if (query_distance - brute_distance).abs() < 1e-12 {
+                let gap = periodic_distance(query_s, brute_s, l);
                 assert!(
-                    gap < 1e-5 || (alt - bd).abs() < 1e-10,
-                    "point {i}: {qs} vs {bs}"
+                    gap < 1e-5 || (alt - brute_distance).abs() < 1e-10,
+                    "point {i}: {query_s} vs {brute_s}"
                 );
             }
-            let sd = q.signed_distance(&p);
+            let signed = query.signed_distance(&p);
             let inside = off > 0.0;
-            assert_eq!(sd < 0.0, inside, "point {i} sign");
-            assert!((sd.abs() - bd).abs() < 1e-9);
+            assert_eq!(signed < 0.0, inside, "point {i} sign");
+            assert!((signed.abs() - brute_distance).abs() < 1e-9);
         }
     }
 }
@@ -163,16 +156,8 @@ fn closest_position_matches_brute_force() {
 #[test]
 fn disk_disk_distance_in_closed_form() {
     let (r1, r2) = (0.4, 1.3);
-    let a = ShapeQuery::new(
-        &ShapeSpec::Disk { radius: r1 }.build().expect("valid"),
-        1e-3,
-    )
-    .expect("query");
-    let b = ShapeQuery::new(
-        &ShapeSpec::Disk { radius: r2 }.build().expect("valid"),
-        1e-3,
-    )
-    .expect("query");
+    let a = ShapeQuery::new(&disk(r1), 1e-3).expect("query");
+    let b = ShapeQuery::new(&disk(r2), 1e-3).expect("query");
     for i in 0..30 {
         let gap = -0.5 + 0.1 * i as f64;
         let dir = 0.4 * i as f64;
@@ -200,11 +185,7 @@ fn disk_disk_distance_in_closed_form() {
 
 #[test]
 fn containment_counts_as_overlap() {
-    let small = ShapeQuery::new(
-        &ShapeSpec::Disk { radius: 0.3 }.build().expect("valid"),
-        1e-3,
-    )
-    .expect("query");
+    let small = ShapeQuery::new(&disk(0.3), 1e-3).expect("query");
     for big in [figure6(), dented()] {
         let big = ShapeQuery::new(&big, 1e-3).expect("query");
         let id = Isometry2::identity();
@@ -225,10 +206,9 @@ fn containment_counts_as_overlap() {
 #[test]
 fn distance_to_spline_matches_brute_force() {
     let shape = figure6();
-    let q = ShapeQuery::new(&shape, 1e-3).expect("query");
+    let query = ShapeQuery::new(&shape, 1e-3).expect("query");
     let r = 0.4;
-    let disk = ShapeQuery::new(&ShapeSpec::Disk { radius: r }.build().expect("valid"), 1e-3)
-        .expect("query");
+    let disk_query = ShapeQuery::new(&disk(r), 1e-3).expect("query");
     let l = shape.perimeter();
     for i in 0..20 {
         let s = l * i as f64 / 20.0;
@@ -236,9 +216,13 @@ fn distance_to_spline_matches_brute_force() {
         let gap = 0.01 + 0.05 * i as f64;
         let center = c.point - c.normal() * (r + gap);
         let pose = Isometry2::new(center.coords, 0.3 * i as f64);
-        let d = q.distance(&Isometry2::identity(), &disk, &pose);
-        let (_, bd) = brute_closest(&shape, &center);
-        assert!((d - (bd - r)).abs() < 1e-8, "sample {i}: {d} vs {}", bd - r);
+        let d = query.distance(&Isometry2::identity(), &disk_query, &pose);
+        let (_, brute_distance) = brute_closest(&shape, &center);
+        assert!(
+            (d - (brute_distance - r)).abs() < 1e-8,
+            "sample {i}: {d} vs {}",
+            brute_distance - r
+        );
     }
 }
 
@@ -247,8 +231,7 @@ fn penetration_ignores_the_rolling_contact() {
     let shape = figure6();
     let obj = ShapeQuery::new(&shape, 1e-3).expect("query");
     let r = 0.4;
-    let finger = ShapeQuery::new(&ShapeSpec::Disk { radius: r }.build().expect("valid"), 1e-3)
-        .expect("query");
+    let finger = ShapeQuery::new(&disk(r), 1e-3).expect("query");
     let l = shape.perimeter();
     // A disk touching the convex part from outside: depth ~0 at contact, negative elsewhere.
     let s = 0.3;

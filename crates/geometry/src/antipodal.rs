@@ -1,44 +1,7 @@
 //! Antipodal pairs: positions whose inward normals are opposite and lie along their chord
 //! (paper section 4 and footnote 2).
-//!
-//! # Method
-//!
-//! A pair `(s, s_bar)` is antipodal when
-//!
-//! 1. the normals are opposite, `N(s) = -N(s_bar)`, i.e. `phi(s_bar) = phi(s) + pi + 2 pi k`
-//!    for some integer `k` (lifted tangent angles), and
-//! 2. the chord runs along the normals, `T(s) . (p(s_bar) - p(s)) = 0`, with `N(s)` pointing
-//!    toward `p(s_bar)` (the inward normals face each other).
-//!
-//! Condition 1 alone defines curves in the `(s, s_bar)` torus, the *parallel-tangent partners*.
-//! They are found without missing any as follows.
-//!
-//! * **Monotone pieces.** The boundary is cut at its inflection points (sign changes of the
-//!   curvature, bracketed on a grid and refined; a quadratic through each cell's ends and
-//!   midpoint also catches a dip of the curvature below zero inside one cell). On each piece
-//!   `phi` is strictly monotone, hence invertible. A convex curve is one piece.
-//! * **Branches.** For pieces `i`, `j` and an integer `k`, the partners with `s` on piece `i`
-//!   and `s_bar` on piece `j` form exactly one branch, `theta -> (s, s_bar) =
-//!   (phi_i^-1(theta), phi_j^-1(theta + pi + 2 pi k))`, over the interval of `theta` where both
-//!   inverses exist. Each unordered pair is looked for on one branch only (swapping `s` and
-//!   `s_bar` maps `k` to `-k - 1`).
-//! * **Roots along a branch.** The chord function `G(theta) = T(s) . (p(s_bar) - p(s))` is
-//!   sampled at every angle where `s` or `s_bar` crosses a grid node, so that between two
-//!   samples each of them moves by at most one grid cell. The grid spacing is set from the
-//!   curvature bound: the tangent turns by at most 0.05 rad per cell. Every sign change of `G`
-//!   is then polished by Newton's method on both conditions jointly in `(s, s_bar)`, and the
-//!   result is kept when both conditions hold to rounding and the inward normals face each
-//!   other.
-//!
-//! A root can be missed only if two antipodal pairs lie within one grid cell of each other
-//! along the same branch, that is, when they are about to merge (a degenerate, non-transversal
-//! configuration). Pairs whose chord leaves a non-convex object are reported too: the grasp
-//! planner, not this list, rejects those.
-//!
-//! A disk (constant curvature) has every diameter as an antipodal pair: that continuum is an
-//! error, [`GeometryError::ContinuumOfAntipodalPairs`].
 
-use crate::curve::{Curve, wrap};
+use crate::curve::{Curve, periodic_distance, wrap};
 use crate::error::GeometryError;
 use std::f64::consts::{PI, TAU};
 
@@ -67,7 +30,7 @@ struct Piece {
     /// Lifted tangent angle at the nodes, strictly monotone.
     phi: Vec<f64>,
     /// +1 where the curvature is positive on the piece, -1 where negative.
-    dir: f64,
+    direction: f64,
 }
 
 impl Piece {
@@ -83,7 +46,7 @@ impl Piece {
         let n = self.phi.len();
         // Nodes in increasing angle order: index map.
         let key = |k: usize| -> f64 {
-            if self.dir > 0.0 {
+            if self.direction > 0.0 {
                 self.phi[k]
             } else {
                 self.phi[n - 1 - k]
@@ -105,56 +68,96 @@ impl Piece {
         } else {
             0.0
         };
-        let idx = |k: usize| if self.dir > 0.0 { k } else { n - 1 - k };
-        let (sa, sb) = (self.s[idx(lo)], self.s[idx(hi)]);
-        sa + f * (sb - sa)
+        let node = |k: usize| if self.direction > 0.0 { k } else { n - 1 - k };
+        let (s_lo, s_hi) = (self.s[node(lo)], self.s[node(hi)]);
+        s_lo + f * (s_hi - s_lo)
     }
 }
 
 /// Every antipodal pair of `curve`, each unordered pair once with `s < s_bar`, both in
-/// `[0, L)`, sorted by `s` (see the module docs for the method).
+/// `[0, L)`, sorted by `s`: the pairs whose inward normals are opposite and lie along their
+/// chord (paper section 4 and footnote 2).
 ///
 /// Errors: [`GeometryError::ContinuumOfAntipodalPairs`] for a curve of constant curvature.
+///
+/// # Method
+///
+/// A pair `(s, s_bar)` is antipodal when
+///
+/// 1. the normals are opposite, `N(s) = -N(s_bar)`, i.e. `phi(s_bar) = phi(s) + pi + 2 pi k`
+///    for some integer `k` (lifted tangent angles), and
+/// 2. the chord runs along the normals, `T(s) . (p(s_bar) - p(s)) = 0`, with `N(s)` pointing
+///    toward `p(s_bar)` (the inward normals face each other).
+///
+/// Condition 1 alone defines curves in the `(s, s_bar)` torus, the *parallel-tangent partners*.
+/// They are found without missing any as follows.
+///
+/// * **Monotone pieces.** The boundary is cut at its inflection points (sign changes of the
+///   curvature, bracketed on a grid and refined; a quadratic through each cell's ends and
+///   midpoint also catches a dip of the curvature below zero inside one cell). On each piece
+///   `phi` is strictly monotone, hence invertible. A convex curve is one piece.
+/// * **Branches.** For pieces `i`, `j` and an integer `k`, the partners with `s` on piece `i`
+///   and `s_bar` on piece `j` form exactly one branch, `theta -> (s, s_bar) =
+///   (phi_i^-1(theta), phi_j^-1(theta + pi + 2 pi k))`, over the interval of `theta` where both
+///   inverses exist. Each unordered pair is looked for on one branch only (swapping `s` and
+///   `s_bar` maps `k` to `-k - 1`).
+/// * **Roots along a branch.** The chord function `G(theta) = T(s) . (p(s_bar) - p(s))` is
+///   sampled at every angle where `s` or `s_bar` crosses a grid node, so that between two
+///   samples each of them moves by at most one grid cell. The grid spacing is set from the
+///   curvature bound: the tangent turns by at most 0.05 rad per cell. Every sign change of `G`
+///   is then polished by Newton's method on both conditions jointly in `(s, s_bar)`, and the
+///   result is kept when both conditions hold to rounding and the inward normals face each
+///   other.
+///
+/// A root can be missed only if two antipodal pairs lie within one grid cell of each other
+/// along the same branch, that is, when they are about to merge (a degenerate, non-transversal
+/// configuration). Pairs whose chord leaves a non-convex object are reported too: the grasp
+/// planner, not this list, rejects those.
+///
+/// A disk (constant curvature) has every diameter as an antipodal pair: that continuum is an
+/// error, [`GeometryError::ContinuumOfAntipodalPairs`].
 pub fn antipodal_pairs<C: Curve + ?Sized>(curve: &C) -> Result<Vec<AntipodalPair>, GeometryError> {
     let l = curve.perimeter();
     let (kmin, kmax) = curve.curvature_range();
-    let kbound = kmin.abs().max(kmax.abs());
-    if (kmax - kmin) <= 1e-12 * kbound {
+    let curvature_bound = kmin.abs().max(kmax.abs());
+    if (kmax - kmin) <= 1e-12 * curvature_bound {
         return Err(GeometryError::ContinuumOfAntipodalPairs);
     }
-    let cells = ((l * kbound / MAX_TURN_PER_CELL).ceil() as usize).clamp(MIN_CELLS, MAX_CELLS);
+    let cells =
+        ((l * curvature_bound / MAX_TURN_PER_CELL).ceil() as usize).clamp(MIN_CELLS, MAX_CELLS);
     let h = l / cells as f64;
 
     // Curvature at the nodes and the cell midpoints, for the inflection points.
-    let k_node: Vec<f64> = (0..=cells).map(|i| curve.curvature(i as f64 * h)).collect();
+    let k_at_nodes: Vec<f64> = (0..=cells).map(|i| curve.curvature(i as f64 * h)).collect();
     let mut inflections = Vec::new();
     for i in 0..cells {
         let a = i as f64 * h;
-        let (k0, k1) = (k_node[i], k_node[i + 1]);
+        let (k0, k1) = (k_at_nodes[i], k_at_nodes[i + 1]);
         if (k0 > 0.0) != (k1 > 0.0) {
             inflections.push(refine_zero(curve, a, a + h, k0, k1));
             continue;
         }
         // Same sign at the ends: a dip through zero inside the cell shows in the parabola
         // through the ends and the midpoint.
-        let km = curve.curvature(a + 0.5 * h);
-        if (km > 0.0) != (k0 > 0.0) {
-            inflections.push(refine_zero(curve, a, a + 0.5 * h, k0, km));
-            inflections.push(refine_zero(curve, a + 0.5 * h, a + h, km, k1));
+        let k_mid = curve.curvature(a + 0.5 * h);
+        if (k_mid > 0.0) != (k0 > 0.0) {
+            inflections.push(refine_zero(curve, a, a + 0.5 * h, k0, k_mid));
+            inflections.push(refine_zero(curve, a + 0.5 * h, a + h, k_mid, k1));
         } else {
             // Parabola k(x) = k0 + b x + c x^2 on x in [0, 1].
-            let b = 4.0 * km - 3.0 * k0 - k1;
-            let c = 2.0 * (k0 + k1 - 2.0 * km);
+            let b = 4.0 * k_mid - 3.0 * k0 - k1;
+            let c = 2.0 * (k0 + k1 - 2.0 * k_mid);
             if c != 0.0 {
-                let xv = -b / (2.0 * c);
-                if xv > 0.0 && xv < 1.0 {
-                    let kv = k0 + b * xv + c * xv * xv;
-                    if (kv > 0.0) != (k0 > 0.0) {
-                        let sv = a + xv * h;
-                        let kvt = curve.curvature(sv);
-                        if (kvt > 0.0) != (k0 > 0.0) {
-                            inflections.push(refine_zero(curve, a, sv, k0, kvt));
-                            inflections.push(refine_zero(curve, sv, a + h, kvt, k1));
+                // The parabola's vertex, where it comes closest to zero.
+                let x_vertex = -b / (2.0 * c);
+                if x_vertex > 0.0 && x_vertex < 1.0 {
+                    let k_parabola = k0 + b * x_vertex + c * x_vertex * x_vertex;
+                    if (k_parabola > 0.0) != (k0 > 0.0) {
+                        let s_vertex = a + x_vertex * h;
+                        let k_vertex = curve.curvature(s_vertex);
+                        if (k_vertex > 0.0) != (k0 > 0.0) {
+                            inflections.push(refine_zero(curve, a, s_vertex, k0, k_vertex));
+                            inflections.push(refine_zero(curve, s_vertex, a + h, k_vertex, k1));
                         }
                     }
                 }
@@ -199,34 +202,34 @@ pub fn antipodal_pairs<C: Curve + ?Sized>(curve: &C) -> Result<Vec<AntipodalPair
                 .collect();
             let phi: Vec<f64> = s.iter().map(|&x| curve.tangent_angle(x)).collect();
             let mid = curve.curvature(0.5 * (a + b));
-            let dir = if phi[n] > phi[0] || (phi[n] == phi[0] && mid > 0.0) {
+            let direction = if phi[n] > phi[0] || (phi[n] == phi[0] && mid > 0.0) {
                 1.0
             } else {
                 -1.0
             };
-            Piece { s, phi, dir }
+            Piece { s, phi, direction }
         })
         .collect();
 
     let mut found: Vec<(f64, f64)> = Vec::new();
-    for (i, pi_) in pieces.iter().enumerate() {
-        let (ai, bi) = pi_.range();
-        for (j, pj) in pieces.iter().enumerate().skip(i) {
-            let (aj, bj) = pj.range();
-            // phi_j = phi_i + pi + 2 pi k must be reachable.
-            let kmin_ = ((aj - bi - PI) / TAU).floor() as i64;
-            let kmax_ = ((bj - ai - PI) / TAU).ceil() as i64;
-            for k in kmin_..=kmax_ {
+    for (i, piece) in pieces.iter().enumerate() {
+        let (phi_lo, phi_hi) = piece.range();
+        for (j, piece_bar) in pieces.iter().enumerate().skip(i) {
+            let (phi_bar_lo, phi_bar_hi) = piece_bar.range();
+            // phi_bar = phi + pi + 2 pi k must be reachable.
+            let first_k = ((phi_bar_lo - phi_hi - PI) / TAU).floor() as i64;
+            let last_k = ((phi_bar_hi - phi_lo - PI) / TAU).ceil() as i64;
+            for k in first_k..=last_k {
                 if i == j && k < 0 {
                     continue;
                 }
-                let c = PI + TAU * k as f64;
-                let lo = ai.max(aj - c);
-                let hi = bi.min(bj - c);
+                let shift = PI + TAU * k as f64;
+                let lo = phi_lo.max(phi_bar_lo - shift);
+                let hi = phi_hi.min(phi_bar_hi - shift);
                 if lo > hi {
                     continue;
                 }
-                branch_roots(curve, pi_, pj, c, lo, hi, &mut found);
+                branch_roots(curve, piece, piece_bar, shift, lo, hi, &mut found);
             }
         }
     }
@@ -235,11 +238,11 @@ pub fn antipodal_pairs<C: Curve + ?Sized>(curve: &C) -> Result<Vec<AntipodalPair
         .into_iter()
         .map(|(a, b)| {
             // A position a rounding error below L is the origin point.
-            let snap = |x: f64| {
+            let in_first_lap = |x: f64| {
                 let w = wrap(x, l);
                 if l - w <= 1e-12 * l { 0.0 } else { w }
             };
-            let (a, b) = (snap(a), snap(b));
+            let (a, b) = (in_first_lap(a), in_first_lap(b));
             let (s, s_bar) = if a <= b { (a, b) } else { (b, a) };
             AntipodalPair {
                 s,
@@ -250,8 +253,8 @@ pub fn antipodal_pairs<C: Curve + ?Sized>(curve: &C) -> Result<Vec<AntipodalPair
         .collect();
     pairs.sort_by(|x, y| x.s.total_cmp(&y.s).then(x.s_bar.total_cmp(&y.s_bar)));
     let same = |x: &AntipodalPair, y: &AntipodalPair| {
-        crate::curve::periodic_distance(x.s, y.s, l) <= 1e-8 * l
-            && crate::curve::periodic_distance(x.s_bar, y.s_bar, l) <= 1e-8 * l
+        periodic_distance(x.s, y.s, l) <= 1e-8 * l
+            && periodic_distance(x.s_bar, y.s_bar, l) <= 1e-8 * l
     };
     let mut unique: Vec<AntipodalPair> = Vec::with_capacity(pairs.len());
     for p in pairs {
@@ -299,102 +302,115 @@ fn refine_zero<C: Curve + ?Sized>(curve: &C, a: f64, b: f64, ka: f64, kb: f64) -
 }
 
 /// Roots of the chord condition along one branch of parallel-tangent partners,
-/// `phi(s_bar) = phi(s) + c` with `s` on `pi_`, `s_bar` on `pj`, `theta = phi(s)` in
-/// `[lo, hi]`.
+/// `phi(s_bar) = phi(s) + shift` with `s` on `piece`, `s_bar` on `piece_bar`, `theta = phi(s)`
+/// in `[lo, hi]`.
 fn branch_roots<C: Curve + ?Sized>(
     curve: &C,
-    pi_: &Piece,
-    pj: &Piece,
-    c: f64,
+    piece: &Piece,
+    piece_bar: &Piece,
+    shift: f64,
     lo: f64,
     hi: f64,
     out: &mut Vec<(f64, f64)>,
 ) {
-    let mut thetas: Vec<f64> = Vec::with_capacity(pi_.phi.len() + pj.phi.len() + 2);
+    let mut thetas: Vec<f64> = Vec::with_capacity(piece.phi.len() + piece_bar.phi.len() + 2);
     thetas.push(lo);
     thetas.push(hi);
-    thetas.extend(pi_.phi.iter().copied().filter(|&t| t > lo && t < hi));
-    thetas.extend(pj.phi.iter().map(|&t| t - c).filter(|&t| t > lo && t < hi));
+    thetas.extend(piece.phi.iter().copied().filter(|&t| t > lo && t < hi));
+    thetas.extend(
+        piece_bar
+            .phi
+            .iter()
+            .map(|&t| t - shift)
+            .filter(|&t| t > lo && t < hi),
+    );
     thetas.sort_by(f64::total_cmp);
-    let g = |theta: f64| -> (f64, f64, f64) {
-        let s = pi_.invert(theta);
-        let sb = pj.invert(theta + c);
-        let e = curve.eval(s);
-        let pb = curve.point(sb);
-        (e.tangent.dot(&(pb - e.point)), s, sb)
+    // The chord condition `T(s) . (p(s_bar) - p(s))` at `theta`, with `s` and `s_bar`.
+    let chord_condition = |theta: f64| -> (f64, f64, f64) {
+        let s = piece.invert(theta);
+        let s_bar = piece_bar.invert(theta + shift);
+        let at = curve.eval(s);
+        let point_bar = curve.point(s_bar);
+        (at.tangent.dot(&(point_bar - at.point)), s, s_bar)
     };
-    let mut prev = g(thetas[0]);
+    let mut prev = chord_condition(thetas[0]);
     let mut prev_theta = thetas[0];
     // A root right at a branch end shows no sign change: polish any end sample near zero.
     let near_zero = |v: f64| v.abs() <= 1e-9 * curve.perimeter();
     if near_zero(prev.0) {
-        polish(curve, prev.1, prev.2, c, out);
+        polish(curve, prev.1, prev.2, shift, out);
     }
     if let Some(&last) = thetas.last() {
-        let end = g(last);
+        let end = chord_condition(last);
         if near_zero(end.0) {
-            polish(curve, end.1, end.2, c, out);
+            polish(curve, end.1, end.2, shift, out);
         }
     }
     for &theta in &thetas[1..] {
         if theta <= prev_theta {
             continue;
         }
-        let cur = g(theta);
-        if cur.0 == 0.0 {
-            polish(curve, cur.1, cur.2, c, out);
-        } else if prev.0 != 0.0 && (cur.0 > 0.0) != (prev.0 > 0.0) {
-            let f = prev.0 / (prev.0 - cur.0);
-            let s = prev.1 + f * (cur.1 - prev.1);
-            let sb = prev.2 + f * (cur.2 - prev.2);
-            polish(curve, s, sb, c, out);
+        let current = chord_condition(theta);
+        if current.0 == 0.0 {
+            polish(curve, current.1, current.2, shift, out);
+        } else if prev.0 != 0.0 && (current.0 > 0.0) != (prev.0 > 0.0) {
+            let f = prev.0 / (prev.0 - current.0);
+            let s = prev.1 + f * (current.1 - prev.1);
+            let s_bar = prev.2 + f * (current.2 - prev.2);
+            polish(curve, s, s_bar, shift, out);
         }
-        prev = cur;
+        prev = current;
         prev_theta = theta;
     }
 }
 
 /// Newton's method on both antipodal conditions in `(s, s_bar)`:
-/// `F1 = phi(s_bar) - phi(s) - c`, `F2 = T(s) . (p(s_bar) - p(s))`. Keeps the pair when both
-/// hold to rounding and the inward normal at `s` points toward `p(s_bar)`.
-fn polish<C: Curve + ?Sized>(curve: &C, s0: f64, sb0: f64, c: f64, out: &mut Vec<(f64, f64)>) {
+/// `F1 = phi(s_bar) - phi(s) - shift`, `F2 = T(s) . (p(s_bar) - p(s))`. Keeps the pair when
+/// both hold to rounding and the inward normal at `s` points toward `p(s_bar)`.
+fn polish<C: Curve + ?Sized>(
+    curve: &C,
+    s_start: f64,
+    s_bar_start: f64,
+    shift: f64,
+    out: &mut Vec<(f64, f64)>,
+) {
     let l = curve.perimeter();
-    let (mut s, mut sb) = (s0, sb0);
+    let (mut s, mut s_bar) = (s_start, s_bar_start);
     for _ in 0..20 {
-        let e = curve.eval(s);
-        let eb = curve.eval(sb);
-        let d = eb.point - e.point;
-        let f1 = eb.angle - e.angle - c;
-        let f2 = e.tangent.dot(&d);
+        let at = curve.eval(s);
+        let at_bar = curve.eval(s_bar);
+        let d = at_bar.point - at.point;
+        let f1 = at_bar.angle - at.angle - shift;
+        let f2 = at.tangent.dot(&d);
         // Jacobian rows: d/ds, d/ds_bar.
-        let j11 = -e.curvature;
-        let j12 = eb.curvature;
-        let j21 = e.curvature * e.normal().dot(&d) - 1.0;
-        let j22 = e.tangent.dot(&eb.tangent);
+        let j11 = -at.curvature;
+        let j12 = at_bar.curvature;
+        let j21 = at.curvature * at.normal().dot(&d) - 1.0;
+        let j22 = at.tangent.dot(&at_bar.tangent);
         let det = j11 * j22 - j12 * j21;
         if det == 0.0 || !det.is_finite() {
             return;
         }
         let ds = -(j22 * f1 - j12 * f2) / det;
-        let dsb = -(j11 * f2 - j21 * f1) / det;
+        let ds_bar = -(j11 * f2 - j21 * f1) / det;
         // A step longer than a few cells means Newton left this root's basin.
         let step_cap = 0.05 * l;
-        if ds.abs() > step_cap || dsb.abs() > step_cap {
+        if ds.abs() > step_cap || ds_bar.abs() > step_cap {
             return;
         }
         s += ds;
-        sb += dsb;
-        if ds.abs() + dsb.abs() <= 1e-15 * l {
+        s_bar += ds_bar;
+        if ds.abs() + ds_bar.abs() <= 1e-15 * l {
             break;
         }
     }
-    let e = curve.eval(s);
-    let eb = curve.eval(sb);
-    let d = eb.point - e.point;
-    let f1 = eb.angle - e.angle - c;
-    let f2 = e.tangent.dot(&d);
+    let at = curve.eval(s);
+    let at_bar = curve.eval(s_bar);
+    let d = at_bar.point - at.point;
+    let f1 = at_bar.angle - at.angle - shift;
+    let f2 = at.tangent.dot(&d);
     let width = d.norm();
-    if f1.abs() <= 1e-10 && f2.abs() <= 1e-10 * width.max(l * 1e-3) && e.normal().dot(&d) > 0.0 {
-        out.push((s, sb));
+    if f1.abs() <= 1e-10 && f2.abs() <= 1e-10 * width.max(l * 1e-3) && at.normal().dot(&d) > 0.0 {
+        out.push((s, s_bar));
     }
 }

@@ -27,7 +27,7 @@
 //! by default, checked at 17 points per piece; Chebyshev interpolation of an analytic function
 //! converges geometrically, so between those points the error is of the same order.
 
-use crate::cheb::{Cheb, estrin, gauss_legendre, node, to_monomial};
+use crate::cheb::{ChebyshevSeries, estrin, gauss_legendre, node, to_monomial};
 use crate::curve::{CurvePoint, cross};
 use crate::error::GeometryError;
 use nalgebra::{Point2, Vector2};
@@ -44,8 +44,8 @@ pub(crate) trait Parametric {
 
     fn curvature_at(&self, t: f64) -> f64 {
         let (_, d1, d2) = self.derivs(t);
-        let sp = d1.norm();
-        cross(d1, d2) / (sp * sp * sp)
+        let speed = d1.norm();
+        cross(d1, d2) / (speed * speed * speed)
     }
 }
 
@@ -64,7 +64,7 @@ struct Piece {
     /// Coefficient `k` of the two power series in `y = local * scale - 1` in [-1, 1], side by
     /// side: `[t_k, phi_k]` for the inverse `t(y)` and the lifted tangent angle `phi(y)`, so
     /// that a query touches one run of memory for both.
-    c: [[f64; 2]; INVERSE_TERMS],
+    coefficients: [[f64; 2]; INVERSE_TERMS],
     /// Maps local position to [-1, 1].
     scale: f64,
 }
@@ -74,19 +74,22 @@ impl Piece {
     /// the CPU overlaps.
     #[inline(always)]
     fn both(&self, y: f64) -> [f64; 2] {
-        [estrin16_lane(&self.c, 0, y), estrin16_lane(&self.c, 1, y)]
+        [
+            estrin16_lane(&self.coefficients, 0, y),
+            estrin16_lane(&self.coefficients, 1, y),
+        ]
     }
 
     /// `phi(y)` alone, as [`estrin`] would give it.
     #[inline(always)]
     fn phi(&self, y: f64) -> f64 {
-        estrin16_lane(&self.c, 1, y)
+        estrin16_lane(&self.coefficients, 1, y)
     }
 
     /// `t(y)` alone, as [`estrin`] would give it.
     #[inline(always)]
     fn t(&self, y: f64) -> f64 {
-        estrin16_lane(&self.c, 0, y)
+        estrin16_lane(&self.coefficients, 0, y)
     }
 }
 
@@ -103,21 +106,22 @@ fn estrin16_lane(c: &[[f64; 2]; 16], lane: usize, y: f64) -> f64 {
     let y2 = y * y;
     let y4 = y2 * y2;
     let y8 = y4 * y4;
-    let l0 = a(0) + a(1) * y;
-    let l1 = a(2) + a(3) * y;
-    let l2 = a(4) + a(5) * y;
-    let l3 = a(6) + a(7) * y;
-    let l4 = a(8) + a(9) * y;
-    let l5 = a(10) + a(11) * y;
-    let l6 = a(12) + a(13) * y;
-    let l7 = a(14) + a(15) * y;
-    let m0 = l0 + l1 * y2;
-    let m1 = l2 + l3 * y2;
-    let m2 = l4 + l5 * y2;
-    let m3 = l6 + l7 * y2;
-    let h0 = m0 + m1 * y4;
-    let h1 = m2 + m3 * y4;
-    h0 + h1 * y8
+    // The tree's levels: the coefficients combined by twos, fours and eights.
+    let twos0 = a(0) + a(1) * y;
+    let twos1 = a(2) + a(3) * y;
+    let twos2 = a(4) + a(5) * y;
+    let twos3 = a(6) + a(7) * y;
+    let twos4 = a(8) + a(9) * y;
+    let twos5 = a(10) + a(11) * y;
+    let twos6 = a(12) + a(13) * y;
+    let twos7 = a(14) + a(15) * y;
+    let fours0 = twos0 + twos1 * y2;
+    let fours1 = twos2 + twos3 * y2;
+    let fours2 = twos4 + twos5 * y2;
+    let fours3 = twos6 + twos7 * y2;
+    let eights0 = fours0 + fours1 * y4;
+    let eights1 = fours2 + fours3 * y4;
+    eights0 + eights1 * y8
 }
 
 /// One accepted piece before assembly.
@@ -126,9 +130,9 @@ struct RawPiece {
     t1: f64,
     len: f64,
     /// Power-basis inverse series.
-    t: Vec<f64>,
+    inverse: Vec<f64>,
     /// Power-basis series of the tangent angle relative to the tangent at t0.
-    rel: Vec<f64>,
+    angle: Vec<f64>,
     /// The exact turn of the tangent over the piece.
     turn: f64,
 }
@@ -193,25 +197,25 @@ impl<P: Parametric> ArcLengthMap<P> {
         let (_, d0, _) = param.derivs(breaks[0]);
         let mut phi = d0.y.atan2(d0.x);
         let phi_start = phi;
-        for rp in &raw {
+        for raw_piece in &raw {
             let mut t = [0.0; INVERSE_TERMS];
-            t.copy_from_slice(&rp.t);
+            t.copy_from_slice(&raw_piece.inverse);
             // Pin the ends, t(-1) = t0 and t(1) = t1, with a linear correction (of the size of
             // the interpolation error): the map is then continuous across pieces and the
             // origin point is exactly the curve's t = 0.
-            pin_ends(&mut t, rp.t0, rp.t1);
-            let mut a = [0.0; ANGLE_TERMS];
-            a.copy_from_slice(&rp.rel);
-            a[0] += phi;
+            pin_ends(&mut t, raw_piece.t0, raw_piece.t1);
+            let mut angle = [0.0; ANGLE_TERMS];
+            angle.copy_from_slice(&raw_piece.angle);
+            angle[0] += phi;
             // The same for the angle: the pieces join exactly, so a lap is exactly 2 pi.
-            pin_ends(&mut a, phi, phi + rp.turn);
+            pin_ends(&mut angle, phi, phi + raw_piece.turn);
             starts.push(s);
             pieces.push(Piece {
-                c: std::array::from_fn(|k| [t[k], a[k]]),
-                scale: 2.0 / rp.len,
+                coefficients: std::array::from_fn(|k| [t[k], angle[k]]),
+                scale: 2.0 / raw_piece.len,
             });
-            s += rp.len;
-            phi += rp.turn;
+            s += raw_piece.len;
+            phi += raw_piece.turn;
         }
         let turning = phi - phi_start;
         if (turning - TAU).abs() > 1e-6 {
@@ -229,10 +233,11 @@ impl<P: Parametric> ArcLengthMap<P> {
             .zip(starts.iter().skip(1).chain([s].iter()))
             .map(|(a, b)| b - a)
             .fold(f64::INFINITY, f64::min);
-        let nb = ((1.25 * s / shortest).ceil() as usize).clamp(4 * pieces.len(), 64 * pieces.len());
-        let buckets = (0..nb)
+        let bucket_count =
+            ((1.25 * s / shortest).ceil() as usize).clamp(4 * pieces.len(), 64 * pieces.len());
+        let buckets = (0..bucket_count)
             .map(|b| {
-                let x = s * b as f64 / nb as f64;
+                let x = s * b as f64 / bucket_count as f64;
                 (starts.partition_point(|&v| v <= x).saturating_sub(1)) as u32
             })
             .collect();
@@ -244,7 +249,7 @@ impl<P: Parametric> ArcLengthMap<P> {
             pieces,
             buckets,
             perimeter: s,
-            buckets_per_length: nb as f64 / s,
+            buckets_per_length: bucket_count as f64 / s,
             kmin,
             kmax,
         })
@@ -301,8 +306,8 @@ impl<P: Parametric> ArcLengthMap<P> {
     /// Piece index and parameter for position `r` in `[0, L)`, passing `laps` through.
     #[inline(always)]
     fn locate_in_lap(&self, r: f64, laps: f64) -> (usize, f64, f64) {
-        let nb = self.buckets.len();
-        let b = ((r * self.buckets_per_length) as usize).min(nb - 1);
+        let bucket_count = self.buckets.len();
+        let b = ((r * self.buckets_per_length) as usize).min(bucket_count - 1);
         let mut j = self.buckets[b] as usize;
         if self.starts[j + 1] <= r {
             j += 1;
@@ -334,8 +339,8 @@ impl<P: Parametric> ArcLengthMap<P> {
         let (j, y, laps) = self.locate(s);
         let [t, phi] = self.pieces[j].both(y);
         let (_, d1, d2) = self.param.derivs(t);
-        let sp = d1.norm();
-        (phi + laps * TAU, cross(d1, d2) / (sp * sp * sp))
+        let speed = d1.norm();
+        (phi + laps * TAU, cross(d1, d2) / (speed * speed * speed))
     }
 
     #[inline]
@@ -344,11 +349,11 @@ impl<P: Parametric> ArcLengthMap<P> {
         let [t, phi] = self.pieces[j].both(y);
         let angle = phi + laps * TAU;
         let (p, d1, d2) = self.param.derivs(t);
-        let sp = d1.norm();
+        let speed = d1.norm();
         CurvePoint {
             point: p,
-            tangent: d1 / sp,
-            curvature: cross(d1, d2) / (sp * sp * sp),
+            tangent: d1 / speed,
+            curvature: cross(d1, d2) / (speed * speed * speed),
             angle,
         }
     }
@@ -372,14 +377,14 @@ fn pin_ends<const N: usize>(a: &mut [f64; N], at_minus: f64, at_plus: f64) {
 /// Builds one piece, or `None` when it must be split. Returns the length, the inverse series and
 /// the curvature range seen on it.
 fn try_piece<P: Parametric>(param: &P, t0: f64, t1: f64, tol: f64) -> Option<(RawPiece, f64, f64)> {
-    let speed = Cheb::fit(t0, t1, FORWARD_TERMS, |t| param.speed(t));
+    let speed = ChebyshevSeries::fit(t0, t1, FORWARD_TERMS, |t| param.speed(t));
     let arc = speed.integral();
     let len = arc.eval(t1);
     if !(len.is_finite() && len > 0.0) {
         return None;
     }
-    let gl = gauss_legendre(t0, t1, |t| param.speed(t));
-    if (gl - len).abs() > 0.1 * tol {
+    let quadrature_len = gauss_legendre(t0, t1, |t| param.speed(t));
+    if (quadrature_len - len).abs() > 0.1 * tol {
         return None;
     }
     for k in 0..FORWARD_TERMS - 1 {
@@ -418,7 +423,7 @@ fn try_piece<P: Parametric>(param: &P, t0: f64, t1: f64, tol: f64) -> Option<(Ra
     let values: Vec<f64> = (0..INVERSE_TERMS)
         .map(|k| solve(node(0.0, len, INVERSE_TERMS, k)))
         .collect();
-    let inv = Cheb::from_values(0.0, len, &values);
+    let inverse = ChebyshevSeries::from_values(0.0, len, &values);
     let mut kmin = f64::INFINITY;
     let mut kmax = f64::NEG_INFINITY;
     let mut tests: Vec<f64> = (0..INVERSE_TERMS - 1)
@@ -427,7 +432,7 @@ fn try_piece<P: Parametric>(param: &P, t0: f64, t1: f64, tol: f64) -> Option<(Ra
     tests.push(0.0);
     tests.push(len);
     for s in tests {
-        let t = inv.eval(s);
+        let t = inverse.eval(s);
         if (arc.eval(t) - s).abs() > tol {
             return None;
         }
@@ -445,25 +450,25 @@ fn try_piece<P: Parametric>(param: &P, t0: f64, t1: f64, tol: f64) -> Option<(Ra
         return None;
     }
     // The power form of the inverse must agree with the Chebyshev form.
-    let t_mono = to_monomial(&inv.c);
+    let inverse_power = to_monomial(&inverse.c);
     let y_tests: Vec<f64> = (0..=32).map(|i| -1.0 + i as f64 / 16.0).collect();
     for &y in &y_tests {
-        let mono: f64 = t_mono.iter().rev().fold(0.0, |acc, a| acc * y + a);
-        if (mono - crate::cheb::clenshaw(&inv.c, y)).abs() > 1e-15 * (1.0 + t1.abs()) {
+        let power: f64 = inverse_power.iter().rev().fold(0.0, |acc, a| acc * y + a);
+        if (power - crate::cheb::clenshaw(&inverse.c, y)).abs() > 1e-15 * (1.0 + t1.abs()) {
             return None;
         }
     }
     // The tangent angle relative to the tangent at t0, as a series in local position, checked
     // against the exact angle between its nodes.
     let (_, d_start, _) = param.derivs(t0);
-    let t_ref = d_start / d_start.norm();
-    let rel_at = |t: f64| -> f64 {
+    let start_tangent = d_start / d_start.norm();
+    let angle_from_start = |t: f64| -> f64 {
         let (_, d, _) = param.derivs(t);
-        cross(t_ref, d).atan2(t_ref.dot(&d))
+        cross(start_tangent, d).atan2(start_tangent.dot(&d))
     };
     // Same nodes as the inverse series (ANGLE_TERMS == INVERSE_TERMS), so reuse its solves.
-    let angle_values: Vec<f64> = values.iter().map(|&t| rel_at(t)).collect();
-    let angle = Cheb::from_values(0.0, len, &angle_values);
+    let angle_values: Vec<f64> = values.iter().map(|&t| angle_from_start(t)).collect();
+    let angle = ChebyshevSeries::from_values(0.0, len, &angle_values);
     // The reference angle itself is only as good as the parameter: a few ulps of t, times the
     // turning rate dphi/dt = k |c'|.
     let rate = values
@@ -474,24 +479,23 @@ fn try_piece<P: Parametric>(param: &P, t0: f64, t1: f64, tol: f64) -> Option<(Ra
     let angle_tol = ANGLE_TOL + 8.0 * f64::EPSILON * (1.0 + t1.abs()) * rate;
     for k in 0..ANGLE_TERMS - 1 {
         let s = 0.5 * (node(0.0, len, ANGLE_TERMS, k) + node(0.0, len, ANGLE_TERMS, k + 1));
-        if (angle.eval(s) - rel_at(solve(s))).abs() > angle_tol {
+        if (angle.eval(s) - angle_from_start(solve(s))).abs() > angle_tol {
             return None;
         }
     }
-    let turn = rel_at(t1);
+    let turn = angle_from_start(t1);
     for (s, exact) in [(0.0, 0.0), (len, turn)] {
         if (angle.eval(s) - exact).abs() > angle_tol {
             return None;
         }
     }
-    let rel = to_monomial(&angle.c);
     Some((
         RawPiece {
             t0,
             t1,
             len,
-            t: t_mono,
-            rel,
+            inverse: inverse_power,
+            angle: to_monomial(&angle.c),
             turn,
         },
         kmin,

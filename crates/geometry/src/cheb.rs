@@ -1,25 +1,25 @@
 //! Chebyshev series on an interval, the building block of the arc-length tables, and the sine
-//! and cosine that the tables' curves are evaluated with.
+//! and cosine that the curves are evaluated with.
 
 use std::f64::consts::{FRAC_2_PI, PI};
 
 /// A Chebyshev series `sum c_j T_j(y)` with `y = (2x - a - b) / (b - a)` on `[a, b]`.
 #[derive(Debug, Clone)]
-pub(crate) struct Cheb {
+pub(crate) struct ChebyshevSeries {
     pub(crate) a: f64,
     pub(crate) b: f64,
     pub(crate) c: Vec<f64>,
 }
 
-impl Cheb {
+impl ChebyshevSeries {
     /// Interpolates `f` at the `n` Chebyshev points of the first kind on `[a, b]`.
-    pub(crate) fn fit(a: f64, b: f64, n: usize, mut f: impl FnMut(f64) -> f64) -> Cheb {
+    pub(crate) fn fit(a: f64, b: f64, n: usize, mut f: impl FnMut(f64) -> f64) -> ChebyshevSeries {
         let values: Vec<f64> = (0..n).map(|k| f(node(a, b, n, k))).collect();
-        Cheb::from_values(a, b, &values)
+        ChebyshevSeries::from_values(a, b, &values)
     }
 
     /// Coefficients from values at [`node`]`(a, b, n, k)`, `k = 0..n`.
-    pub(crate) fn from_values(a: f64, b: f64, values: &[f64]) -> Cheb {
+    pub(crate) fn from_values(a: f64, b: f64, values: &[f64]) -> ChebyshevSeries {
         let n = values.len();
         let mut c = vec![0.0; n];
         // c_j = 2/n sum_k v_k T_j(x_k), with T_j(x_k) by the three-term recurrence (stable on
@@ -41,7 +41,7 @@ impl Cheb {
             *cj *= 2.0 / n as f64;
         }
         c[0] *= 0.5;
-        Cheb { a, b, c }
+        ChebyshevSeries { a, b, c }
     }
 
     /// Clenshaw evaluation.
@@ -52,25 +52,25 @@ impl Cheb {
     }
 
     /// The antiderivative that vanishes at `a`.
-    pub(crate) fn integral(&self) -> Cheb {
+    pub(crate) fn integral(&self) -> ChebyshevSeries {
         let n = self.c.len();
         let h = 0.5 * (self.b - self.a);
         let get = |j: usize| if j < n { self.c[j] } else { 0.0 };
-        let mut big = vec![0.0; n + 1];
-        big[1] = h * (get(0) - 0.5 * get(2));
-        for (k, item) in big.iter_mut().enumerate().skip(2) {
+        let mut antiderivative = vec![0.0; n + 1];
+        antiderivative[1] = h * (get(0) - 0.5 * get(2));
+        for (k, item) in antiderivative.iter_mut().enumerate().skip(2) {
             *item = h * (get(k - 1) - get(k + 1)) / (2.0 * k as f64);
         }
         // Choose the constant so that the antiderivative is zero at y = -1.
         let mut at_minus_one = 0.0;
-        for (k, item) in big.iter().enumerate().skip(1) {
+        for (k, item) in antiderivative.iter().enumerate().skip(1) {
             at_minus_one += if k % 2 == 0 { *item } else { -*item };
         }
-        big[0] = -at_minus_one;
-        Cheb {
+        antiderivative[0] = -at_minus_one;
+        ChebyshevSeries {
             a: self.a,
             b: self.b,
-            c: big,
+            c: antiderivative,
         }
     }
 }
@@ -152,7 +152,7 @@ pub(crate) fn estrin<const N: usize>(a: &[f64; N], y: f64) -> f64 {
 }
 
 /// 20-point Gauss-Legendre nodes and weights on [-1, 1] (positive half).
-const GL_X: [f64; 10] = [
+const GAUSS_LEGENDRE_NODES: [f64; 10] = [
     0.076_526_521_133_497_33,
     0.227_785_851_141_645_08,
     0.373_706_088_715_419_56,
@@ -164,7 +164,7 @@ const GL_X: [f64; 10] = [
     0.963_971_927_277_913_8,
     0.993_128_599_185_094_9,
 ];
-const GL_W: [f64; 10] = [
+const GAUSS_LEGENDRE_WEIGHTS: [f64; 10] = [
     0.152_753_387_130_725_85,
     0.149_172_986_472_603_75,
     0.142_096_109_318_382_05,
@@ -182,7 +182,10 @@ pub(crate) fn gauss_legendre(a: f64, b: f64, mut f: impl FnMut(f64) -> f64) -> f
     let m = 0.5 * (a + b);
     let h = 0.5 * (b - a);
     let mut sum = 0.0;
-    for (x, w) in GL_X.iter().zip(GL_W.iter()) {
+    for (x, w) in GAUSS_LEGENDRE_NODES
+        .iter()
+        .zip(GAUSS_LEGENDRE_WEIGHTS.iter())
+    {
         sum += w * (f(m - h * x) + f(m + h * x));
     }
     sum * h
@@ -196,11 +199,18 @@ pub(crate) fn gauss_legendre(a: f64, b: f64, mut f: impl FnMut(f64) -> f64) -> f
 /// VEX-encoded, while this crate is compiled for baseline SSE2. faer's x86 matrix kernels
 /// (hand-written AVX-512/AVX2 assembly) return without `vzeroupper`, leaving the upper halves
 /// of the vector registers dirty; from then on every call from SSE code into VEX code and back
-/// pays a state transition. Measured on the development machine: 16 ns per `sin_cos` before
-/// a faer product, 250 ns after it, so an ellipse evaluated in a Levenberg-Marquardt loop
-/// after the localization grid's product ran ten times slower (the spline, which calls no
-/// C library function, was unaffected). This version compiles to the same SSE2 code as the
-/// rest of the crate, so it pays nothing.
+/// pays an SSE/AVX state transition that makes the call many times slower, so an ellipse
+/// evaluated in a Levenberg-Marquardt loop after the localization grid's faer product would
+/// run several times slower than the spline, which calls no C library function. This version
+/// compiles to the same SSE2 code as the rest of the crate, so it pays nothing.
+///
+/// # Why not `libm::sincos`
+///
+/// libm (plain Rust as well, so free of the transition, and as accurate) evaluates the sine of
+/// `|x| <= pi/4` with fdlibm's kernel in its tail-free form, which rounds differently from this
+/// version's reduce-then-kernel path in the last bit for about one argument in a hundred there;
+/// those last bits change the command line's outputs (which of two equally good answers is
+/// listed first, the last digits of costs), so the curves keep this version.
 ///
 /// # Method and accuracy
 ///
@@ -210,8 +220,8 @@ pub(crate) fn gauss_legendre(a: f64, b: f64, mut f: impl FnMut(f64) -> f64) -> f
 /// `cos` on `[-pi/4, pi/4]` with the tail of `y`, and the quadrant. The error is below one ulp
 /// (the kernels' documented bound), like the C library's (checked in the tests against values
 /// correctly rounded from 300-bit arithmetic, and against the C library to one ulp on a dense
-/// grid). Larger or non-finite arguments, which the curves never produce (their parameters
-/// stay in one period), go to `f64::sin_cos`.
+/// grid). Larger or non-finite arguments (the tables' parameters stay in one period, but a
+/// disk's angle `s / r` is unbounded) go to `f64::sin_cos`.
 #[inline(always)]
 pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
     if x.abs().partial_cmp(&1.0e5) != Some(std::cmp::Ordering::Less) {
@@ -244,24 +254,24 @@ const TO_INT: f64 = 1.5 / f64::EPSILON;
 #[inline(always)]
 fn reduce_half_pi(x: f64) -> (i64, f64, f64) {
     let biased_exponent = |v: f64| ((v.to_bits() >> 52) & 0x7ff) as i64;
-    let f_n = (x * FRAC_2_PI + TO_INT) - TO_INT;
-    let n = f_n as i64;
-    let mut r = x - f_n * PIO2_1;
-    let mut w = f_n * PIO2_1T;
+    let n_float = (x * FRAC_2_PI + TO_INT) - TO_INT;
+    let n = n_float as i64;
+    let mut r = x - n_float * PIO2_1;
+    let mut w = n_float * PIO2_1T;
     let mut y0 = r - w;
-    let ex = biased_exponent(x);
-    if ex - biased_exponent(y0) > 16 {
+    let x_exponent = biased_exponent(x);
+    if x_exponent - biased_exponent(y0) > 16 {
         // x is close to a multiple of pi/2: the first part cancelled, take more bits.
         let t = r;
-        w = f_n * PIO2_2;
+        w = n_float * PIO2_2;
         r = t - w;
-        w = f_n * PIO2_2T - ((t - r) - w);
+        w = n_float * PIO2_2T - ((t - r) - w);
         y0 = r - w;
-        if ex - biased_exponent(y0) > 49 {
+        if x_exponent - biased_exponent(y0) > 49 {
             let t = r;
-            w = f_n * PIO2_3;
+            w = n_float * PIO2_3;
             r = t - w;
-            w = f_n * PIO2_3T - ((t - r) - w);
+            w = n_float * PIO2_3T - ((t - r) - w);
             y0 = r - w;
         }
     }
@@ -455,7 +465,7 @@ mod tests {
 
     #[test]
     fn fit_and_integral_of_cosine() {
-        let f = Cheb::fit(0.3, 1.7, 24, f64::cos);
+        let f = ChebyshevSeries::fit(0.3, 1.7, 24, f64::cos);
         for i in 0..=10 {
             let x = 0.3 + 1.4 * i as f64 / 10.0;
             assert!((f.eval(x) - x.cos()).abs() < 1e-14);
@@ -465,7 +475,7 @@ mod tests {
 
     #[test]
     fn monomial_form_matches_clenshaw() {
-        let f = Cheb::fit(-1.0, 1.0, 16, |x| (0.7 * x).exp() + x.sin());
+        let f = ChebyshevSeries::fit(-1.0, 1.0, 16, |x| (0.7 * x).exp() + x.sin());
         let m = to_monomial(&f.c);
         let mut a = [0.0; 16];
         a.copy_from_slice(&m);

@@ -24,7 +24,8 @@ impl CurvePoint {
 }
 
 /// A closed, simple, regular, C2 planar curve, oriented counter-clockwise, addressed by
-/// arc-length position (CONTRACT section 1).
+/// arc-length position `s` from the curve's origin point (the point at parameter 0), in the
+/// curve's own body frame.
 ///
 /// Positions are periodic with the perimeter: `s` and `s + L` name the same point, but the
 /// tangent angle is lifted, `phi(s + L) = phi(s) + 2 pi`, so that

@@ -4,7 +4,8 @@ use thiserror::Error;
 
 /// Everything that can go wrong when a curve is built or queried.
 ///
-/// Each variant names the value or point at fault so that a scene author can find it.
+/// Each variant names the value or point at fault so that a scene author can find it, and has a
+/// stable machine-readable [`code`](GeometryError::code).
 #[derive(Debug, Clone, PartialEq, Error)]
 #[non_exhaustive]
 pub enum GeometryError {
@@ -53,7 +54,8 @@ pub enum GeometryError {
         /// y coordinate of the repeated point.
         y: f64,
     },
-    /// The points run clockwise; the contract requires counter-clockwise order.
+    /// The points run clockwise; every curve runs counter-clockwise (its inward normal is the
+    /// tangent turned left, its curvature positive where it is convex).
     #[error(
         "ClosedSpline points are listed clockwise (signed area {area}); list them counter-clockwise"
     )]
@@ -125,4 +127,139 @@ pub enum GeometryError {
         /// The value.
         value: f64,
     },
+}
+
+impl GeometryError {
+    /// A stable, machine-readable name of the variant, in snake case, for tables and JSON:
+    ///
+    /// | variant | code |
+    /// |---|---|
+    /// | `NonPositive` | `non_positive` |
+    /// | `NonFinitePoint` | `non_finite_point` |
+    /// | `TooFewPoints` | `too_few_points` |
+    /// | `TooManyPoints` | `too_many_points` |
+    /// | `DuplicatePoint` | `duplicate_point` |
+    /// | `Clockwise` | `clockwise` |
+    /// | `NotRegular` | `not_regular` |
+    /// | `SelfIntersecting` | `self_intersecting` |
+    /// | `ArcLength` | `arc_length` |
+    /// | `ContinuumOfAntipodalPairs` | `continuum_of_antipodal_pairs` |
+    /// | `ToleranceTooSmall` | `tolerance_too_small` |
+    /// | `NonFinite` | `non_finite` |
+    ///
+    /// A code never changes once given; a new variant gets a new code.
+    pub fn code(&self) -> &'static str {
+        match self {
+            GeometryError::NonPositive { .. } => "non_positive",
+            GeometryError::NonFinitePoint { .. } => "non_finite_point",
+            GeometryError::TooFewPoints { .. } => "too_few_points",
+            GeometryError::TooManyPoints { .. } => "too_many_points",
+            GeometryError::DuplicatePoint { .. } => "duplicate_point",
+            GeometryError::Clockwise { .. } => "clockwise",
+            GeometryError::NotRegular { .. } => "not_regular",
+            GeometryError::SelfIntersecting { .. } => "self_intersecting",
+            GeometryError::ArcLength { .. } => "arc_length",
+            GeometryError::ContinuumOfAntipodalPairs => "continuum_of_antipodal_pairs",
+            GeometryError::ToleranceTooSmall { .. } => "tolerance_too_small",
+            GeometryError::NonFinite { .. } => "non_finite",
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::collections::BTreeSet;
+
+    /// One value of every variant; the match makes a new variant a compile error here, so it
+    /// cannot be added without a code and a place in the distinctness test.
+    fn one_of_each() -> Vec<GeometryError> {
+        let all = vec![
+            GeometryError::NonPositive {
+                what: "Disk radius",
+                value: 0.0,
+            },
+            GeometryError::NonFinitePoint {
+                index: 0,
+                x: f64::NAN,
+                y: 0.0,
+            },
+            GeometryError::TooFewPoints { count: 2 },
+            GeometryError::TooManyPoints {
+                count: 10_001,
+                max: 10_000,
+            },
+            GeometryError::DuplicatePoint {
+                first: 1,
+                second: 2,
+                x: 0.0,
+                y: 0.0,
+            },
+            GeometryError::Clockwise { area: -1.0 },
+            GeometryError::NotRegular {
+                t: 0.5,
+                from: 0,
+                to: 1,
+                speed: 0.0,
+            },
+            GeometryError::SelfIntersecting {
+                piece_a: 0,
+                next_a: 1,
+                piece_b: 2,
+                next_b: 3,
+                x: 0.0,
+                y: 0.0,
+            },
+            GeometryError::ArcLength {
+                tolerance: 1e-13,
+                t: 0.0,
+            },
+            GeometryError::ContinuumOfAntipodalPairs,
+            GeometryError::ToleranceTooSmall {
+                tolerance: 1e-300,
+                vertices: 1e150,
+            },
+            GeometryError::NonFinite {
+                what: "position",
+                value: f64::NAN,
+            },
+        ];
+        for e in &all {
+            match e {
+                GeometryError::NonPositive { .. }
+                | GeometryError::NonFinitePoint { .. }
+                | GeometryError::TooFewPoints { .. }
+                | GeometryError::TooManyPoints { .. }
+                | GeometryError::DuplicatePoint { .. }
+                | GeometryError::Clockwise { .. }
+                | GeometryError::NotRegular { .. }
+                | GeometryError::SelfIntersecting { .. }
+                | GeometryError::ArcLength { .. }
+                | GeometryError::ContinuumOfAntipodalPairs
+                | GeometryError::ToleranceTooSmall { .. }
+                | GeometryError::NonFinite { .. } => {}
+            }
+        }
+        all
+    }
+
+    #[test]
+    fn every_variant_has_its_own_snake_case_code() {
+        let all = one_of_each();
+        let codes: BTreeSet<&str> = all.iter().map(GeometryError::code).collect();
+        assert_eq!(codes.len(), all.len(), "{codes:?}");
+        for code in codes {
+            assert!(
+                !code.is_empty()
+                    && code.chars().all(|c| c.is_ascii_lowercase() || c == '_')
+                    && !code.starts_with('_')
+                    && !code.ends_with('_'),
+                "{code}"
+            );
+        }
+        assert_eq!(
+            GeometryError::TooFewPoints { count: 2 }.code(),
+            "too_few_points"
+        );
+    }
 }

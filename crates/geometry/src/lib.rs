@@ -9,8 +9,10 @@
 //! `Phi(a, b) = phi(b) - phi(a)` for any reals `a`, `b` (the paper's section 3.1).
 //!
 //! The shapes are [`Disk`] (closed form), [`Ellipse`] and [`ClosedSpline`] (arc-length tables,
-//! see below). [`ShapeSpec`] is their serde form in the contract's RON syntax, and [`Shape`] the
-//! validated runtime enum.
+//! see below). [`ShapeSpec`] is their serde form, as scene files write them in RON
+//! (`Disk(radius: 0.4)`), and [`Shape`] the validated runtime enum. [`Hand`] holds the three
+//! boundaries of a two-finger hand and [`Finger`] names its fingers. Errors are
+//! [`GeometryError`]s, each with a stable [`code`](GeometryError::code).
 //!
 //! ## Arc length
 //!
@@ -43,9 +45,9 @@
 //! which the chord condition `T(s) . (p(s_bar) - p(s)) = 0` is sampled wherever either point
 //! crosses a grid node (spacing set so the tangent turns at most 0.05 rad per cell), and each
 //! sign change is polished by Newton's method on both conditions. Non-convex curves lose no
-//! pair this way (a pair can only be missed where two pairs are about to merge); the module
-//! `antipodal` gives the details. A disk's continuum of pairs is an error.
-
+//! pair this way (a pair can only be missed where two pairs are about to merge);
+//! its documentation gives the details. A disk's continuum of pairs is an error.
+//!
 //! ## Design
 //!
 //! Geometry knows nothing about time, motion, solvers or files beyond the shape description.

@@ -57,9 +57,9 @@ pub fn polygonize<C: Curve + ?Sized>(curve: &C, tolerance: f64) -> Result<Polygo
     }
     let l = curve.perimeter();
     let (kmin, kmax) = curve.curvature_range();
-    let kbound = kmin.abs().max(kmax.abs());
+    let curvature_bound = kmin.abs().max(kmax.abs());
     // Rough count from the sagitta with the worst curvature, to refuse absurd requests early.
-    let estimate = l * (kbound / (8.0 * tolerance)).sqrt();
+    let estimate = l * (curvature_bound / (8.0 * tolerance)).sqrt();
     if estimate > MAX_VERTICES as f64 {
         return Err(GeometryError::ToleranceTooSmall {
             tolerance,
@@ -67,10 +67,9 @@ pub fn polygonize<C: Curve + ?Sized>(curve: &C, tolerance: f64) -> Result<Polygo
         });
     }
     let mut positions = Vec::new();
-    let n0 = MIN_VERTICES;
-    for i in 0..n0 {
-        let a = l * i as f64 / n0 as f64;
-        let b = l * (i + 1) as f64 / n0 as f64;
+    for i in 0..MIN_VERTICES {
+        let a = l * i as f64 / MIN_VERTICES as f64;
+        let b = l * (i + 1) as f64 / MIN_VERTICES as f64;
         split_arc(curve, a, b, tolerance, &mut positions, 0);
         if positions.len() > MAX_VERTICES {
             return Err(GeometryError::ToleranceTooSmall {
@@ -96,16 +95,16 @@ fn split_arc<C: Curve + ?Sized>(
     out: &mut Vec<f64>,
     depth: usize,
 ) {
-    let pa = curve.eval(a);
-    let pb = curve.point(b);
-    let chord = pb - pa.point;
+    let start = curve.eval(a);
+    let end = curve.point(b);
+    let chord = end - start.point;
     let h = chord.norm();
-    let mut kmax = pa.curvature.abs();
+    let mut kmax = start.curvature.abs();
     let mut measured: f64 = 0.0;
     for f in [0.25, 0.5, 0.75] {
         let c = curve.eval(a + f * (b - a));
         kmax = kmax.max(c.curvature.abs());
-        let off = c.point - pa.point;
+        let off = c.point - start.point;
         let dev = if h > 0.0 {
             crate::curve::cross(chord, off).abs() / h
         } else {
@@ -116,8 +115,8 @@ fn split_arc<C: Curve + ?Sized>(
     kmax = kmax.max(curve.curvature(b).abs());
     // The arc is longer than the chord, so bound the sagitta with the arc length.
     let arc = b - a;
-    let sag = 1.1 * kmax * arc * arc / 8.0;
-    if (sag > tol || measured > tol) && depth < 40 {
+    let sagitta = 1.1 * kmax * arc * arc / 8.0;
+    if (sagitta > tol || measured > tol) && depth < 40 {
         let m = 0.5 * (a + b);
         split_arc(curve, a, m, tol, out, depth + 1);
         split_arc(curve, m, b, tol, out, depth + 1);
@@ -197,21 +196,21 @@ impl ShapeQuery {
     /// Arc-length position of the nearest polygon point, and the length of its edge.
     #[inline]
     fn polygon_position(&self, p: &Point2<f64>) -> (f64, f64) {
-        let (_, (seg, loc)) = self.polyline.project_local_point_and_get_location(p, false);
+        let (_, (segment, location)) = self.polyline.project_local_point_and_get_location(p, false);
         let n = self.polygon.positions.len();
-        let i = seg as usize % n;
+        let i = segment as usize % n;
         let s0 = self.polygon.positions[i];
         let s1 = if i + 1 == n {
             self.perimeter
         } else {
             self.polygon.positions[i + 1]
         };
-        let frac = match loc {
+        let fraction = match location {
             SegmentPointLocation::OnVertex(0) => 0.0,
             SegmentPointLocation::OnVertex(_) => 1.0,
             SegmentPointLocation::OnEdge(w) => w[1],
         };
-        (s0 + frac * (s1 - s0), s1 - s0)
+        (s0 + fraction * (s1 - s0), s1 - s0)
     }
 
     /// Newton on the foot-point condition `T(s) . (p(s) - q) = 0`, from `s`, with steps limited
@@ -224,25 +223,29 @@ impl ShapeQuery {
         let mut dist2 = d.norm_squared();
         for _ in 0..8 {
             let f = c.tangent.dot(&d);
-            let fp = 1.0 + c.curvature * c.normal().dot(&d);
+            let slope = 1.0 + c.curvature * c.normal().dot(&d);
             // Beyond the center of curvature the distance has a maximum here, not a minimum:
             // walk downhill instead of taking the Newton step.
-            let mut step = if fp > 1e-9 { -f / fp } else { -f.signum() * h };
+            let mut step = if slope > 1e-9 {
+                -f / slope
+            } else {
+                -f.signum() * h
+            };
             step = step.clamp(-h, h);
             if step.abs() <= 1e-15 * self.perimeter {
                 break;
             }
             let mut accepted = false;
             for _ in 0..3 {
-                let cn = self.shape.eval(s + step);
-                let dn = cn.point - q;
-                let dn2 = dn.norm_squared();
+                let next = self.shape.eval(s + step);
+                let next_d = next.point - q;
+                let next_dist2 = next_d.norm_squared();
                 // Near the foot the distance is flat to rounding; allow that much slack.
-                if dn2 <= dist2 * (1.0 + 1e-14) {
+                if next_dist2 <= dist2 * (1.0 + 1e-14) {
                     s += step;
-                    c = cn;
-                    d = dn;
-                    dist2 = dn2;
+                    c = next;
+                    d = next_d;
+                    dist2 = next_dist2;
                     accepted = true;
                     break;
                 }
@@ -276,8 +279,8 @@ impl ShapeQuery {
             return (f64::NAN, f64::NAN);
         }
         let (s0, h) = self.polygon_position(p);
-        let (s, sd) = self.refine(p, s0, h);
-        (s, sd.abs())
+        let (s, signed_distance) = self.refine(p, s0, h);
+        (s, signed_distance.abs())
     }
 
     /// True when the polygon of `self` contains the point (body frame).
@@ -300,40 +303,41 @@ impl ShapeQuery {
         other: &ShapeQuery,
         other_pose: &Isometry2<f64>,
     ) -> f64 {
-        let rel = pose.inv_mul(other_pose);
-        if !(rel.translation.vector.x.is_finite()
-            && rel.translation.vector.y.is_finite()
-            && rel.rotation.re.is_finite()
-            && rel.rotation.im.is_finite())
+        let relative = pose.inv_mul(other_pose);
+        if !(relative.translation.vector.x.is_finite()
+            && relative.translation.vector.y.is_finite()
+            && relative.rotation.re.is_finite()
+            && relative.rotation.im.is_finite())
         {
             return f64::NAN;
         }
         // Whole containment is an overlap that boundary-only shapes do not see.
-        let v_other = rel * other.polygon.vertices[0];
-        let v_self = rel.inverse() * self.polygon.vertices[0];
-        if self.polygon_contains(&v_other) || other.polygon_contains(&v_self) {
+        let other_vertex = relative * other.polygon.vertices[0];
+        let self_vertex = relative.inverse() * self.polygon.vertices[0];
+        if self.polygon_contains(&other_vertex) || other.polygon_contains(&self_vertex) {
             return 0.0;
         }
-        let cp = DefaultQueryDispatcher.closest_points(&rel, self.parry(), other.parry(), f64::MAX);
-        match cp {
-            Ok(ClosestPoints::WithinMargin(pa, pb)) => {
-                let d0 = (rel * pb - pa).norm();
-                refine_pair(self, other, &rel, &pb, d0)
+        let closest =
+            DefaultQueryDispatcher.closest_points(&relative, self.parry(), other.parry(), f64::MAX);
+        match closest {
+            Ok(ClosestPoints::WithinMargin(witness, witness_other)) => {
+                let polygon_distance = (relative * witness_other - witness).norm();
+                refine_pair(self, other, &relative, &witness_other, polygon_distance)
             }
             Ok(_) => 0.0,
             // Every pair of our shapes is supported; keep a correct, if slower, answer anyway.
-            Err(_) => self.min_vertex_distance(&rel, other),
+            Err(_) => self.min_vertex_distance(&relative, other),
         }
     }
 
-    fn min_vertex_distance(&self, rel: &Isometry2<f64>, other: &ShapeQuery) -> f64 {
+    fn min_vertex_distance(&self, relative: &Isometry2<f64>, other: &ShapeQuery) -> f64 {
         let mut best = f64::INFINITY;
         for v in &other.polygon.vertices {
-            let sd = self.signed_distance(&(rel * v));
-            if sd <= 0.0 {
+            let signed_distance = self.signed_distance(&(relative * v));
+            if signed_distance <= 0.0 {
                 return 0.0;
             }
-            best = best.min(sd);
+            best = best.min(signed_distance);
         }
         best
     }
@@ -364,10 +368,10 @@ impl ShapeQuery {
         other_pose: &Isometry2<f64>,
         exclude: Option<(f64, f64)>,
     ) -> f64 {
-        let rel = pose.inv_mul(other_pose);
-        let lo = other.perimeter;
+        let relative = pose.inv_mul(other_pose);
+        let other_perimeter = other.perimeter;
         let excluded = |t: f64| match exclude {
-            Some((c, w)) => periodic_distance(t, c, lo) < w,
+            Some((c, w)) => periodic_distance(t, c, other_perimeter) < w,
             None => false,
         };
         let mut best = f64::NEG_INFINITY;
@@ -382,7 +386,7 @@ impl ShapeQuery {
             if excluded(t) {
                 continue;
             }
-            let h = -self.signed_distance(&(rel * v));
+            let h = -self.signed_distance(&(relative * v));
             if h.is_nan() {
                 return f64::NAN;
             }
@@ -398,30 +402,30 @@ impl ShapeQuery {
         let n = other.polygon.positions.len();
         let t_mid = other.polygon.positions[best_i];
         let t_lo = if best_i == 0 {
-            other.polygon.positions[n - 1] - lo
+            other.polygon.positions[n - 1] - other_perimeter
         } else {
             other.polygon.positions[best_i - 1]
         };
         let t_hi = if best_i + 1 == n {
-            lo + other.polygon.positions[0]
+            other_perimeter + other.polygon.positions[0]
         } else {
             other.polygon.positions[best_i + 1]
         };
-        let refined = self.deepest_between(&rel, other, t_lo, t_mid, t_hi, &excluded);
+        let refined = self.deepest_between(&relative, other, t_lo, t_mid, t_hi, &excluded);
         best.max(refined)
     }
 
-    /// `h(t) = -signed_distance(q(t))` for the point at position `t` of `other` (posed by `rel`
+    /// `h(t) = -signed_distance(q(t))` for the point at position `t` of `other` (posed by `relative`
     /// in this frame), and its derivative `h'(t) = N(s*) . T_other(t)` (envelope theorem: the
     /// gradient of the signed distance is minus the normal at the foot point `s*`).
     #[inline]
-    fn depth_and_slope(&self, rel: &Isometry2<f64>, other: &ShapeQuery, t: f64) -> (f64, f64) {
+    fn depth_and_slope(&self, relative: &Isometry2<f64>, other: &ShapeQuery, t: f64) -> (f64, f64) {
         let c = other.shape.eval(t);
-        let q = rel * c.point;
+        let q = relative * c.point;
         let (s0, h) = self.polygon_position(&q);
-        let (s, sd) = self.refine(&q, s0, h);
-        let tangent = rel.rotation * c.tangent;
-        (-sd, self.shape.normal(s).dot(&tangent))
+        let (s, signed_distance) = self.refine(&q, s0, h);
+        let tangent = relative.rotation * c.tangent;
+        (-signed_distance, self.shape.normal(s).dot(&tangent))
     }
 
     /// The largest `h(t)` on `[t_lo, t_hi]` near `t_mid` (see [`Self::depth_and_slope`]), by
@@ -430,17 +434,17 @@ impl ShapeQuery {
     /// `h(t_mid)`. Points for which `excluded` holds are not counted.
     fn deepest_between(
         &self,
-        rel: &Isometry2<f64>,
+        relative: &Isometry2<f64>,
         other: &ShapeQuery,
         t_lo: f64,
         t_mid: f64,
         t_hi: f64,
         excluded: &dyn Fn(f64) -> bool,
     ) -> f64 {
-        let lo = other.perimeter;
+        let other_perimeter = other.perimeter;
         let (mut a, mut b) = (t_lo, t_hi);
-        let (ha, mut ga) = self.depth_and_slope(rel, other, a);
-        let (hb, mut gb) = self.depth_and_slope(rel, other, b);
+        let (ha, mut ga) = self.depth_and_slope(relative, other, a);
+        let (hb, mut gb) = self.depth_and_slope(relative, other, b);
         let mut best = f64::NEG_INFINITY;
         for (t, h) in [(a, ha), (b, hb)] {
             if !excluded(t) && h > best {
@@ -454,7 +458,7 @@ impl ShapeQuery {
                 if !(t > a && t < b) {
                     t = 0.5 * (a + b);
                 }
-                let (h, g) = self.depth_and_slope(rel, other, t);
+                let (h, g) = self.depth_and_slope(relative, other, t);
                 if !excluded(t) && h > best {
                     best = h;
                 }
@@ -473,36 +477,37 @@ impl ShapeQuery {
                     }
                     side = -1;
                 }
-                if (b - a).abs() < 1e-12 * lo {
+                if (b - a).abs() < 1e-12 * other_perimeter {
                     break;
                 }
             }
         } else if !excluded(t_mid) {
-            best = best.max(self.depth_and_slope(rel, other, t_mid).0);
+            best = best.max(self.depth_and_slope(relative, other, t_mid).0);
         }
         best
     }
 }
 
-/// Distance between A and B (B posed by `rel` in A's frame) from parry's closest polygon
-/// points `pa`, `pb` at distance `d0`: the smallest signed distance from A of B's boundary near
-/// `pb`, found by maximizing `-signed_distance` along B on a bracket around the witness. Zero
+/// Distance between A and B (B posed by `relative` in A's frame) from B's point `witness` of
+/// parry's closest polygon points, `polygon_distance` apart: the smallest signed distance from A
+/// of B's boundary near `witness`, found by maximizing `-signed_distance` along B on a bracket
+/// around it. Zero
 /// when that point lies inside A (the curves overlap).
 fn refine_pair(
     a: &ShapeQuery,
     b: &ShapeQuery,
-    rel: &Isometry2<f64>,
-    pb: &Point2<f64>,
-    d0: f64,
+    relative: &Isometry2<f64>,
+    witness: &Point2<f64>,
+    polygon_distance: f64,
 ) -> f64 {
-    let (t0, h) = b.polygon_position(pb);
+    let (t0, h) = b.polygon_position(witness);
     let never = |_: f64| false;
     let mut width = 2.0 * h;
     for _ in 0..4 {
-        let (_, ga) = a.depth_and_slope(rel, b, t0 - width);
-        let (_, gb) = a.depth_and_slope(rel, b, t0 + width);
+        let (_, ga) = a.depth_and_slope(relative, b, t0 - width);
+        let (_, gb) = a.depth_and_slope(relative, b, t0 + width);
         if ga > 0.0 && gb < 0.0 {
-            let depth = a.deepest_between(rel, b, t0 - width, t0, t0 + width, &never);
+            let depth = a.deepest_between(relative, b, t0 - width, t0, t0 + width, &never);
             return (-depth).max(0.0);
         }
         width *= 2.0;
@@ -511,8 +516,8 @@ fn refine_pair(
         }
     }
     // No bracket (e.g. A's side of the gap is concave and B's flat): use the witness itself.
-    let depth = a.depth_and_slope(rel, b, t0).0;
-    (-depth).max(0.0).min(d0)
+    let depth = a.depth_and_slope(relative, b, t0).0;
+    (-depth).max(0.0).min(polygon_distance)
 }
 
 /// True when no two non-adjacent edges of the closed polygon cross.
@@ -541,9 +546,9 @@ fn polygon_is_simple(v: &[Point2<f64>]) -> bool {
                 continue;
             }
             let q = b0 - a0;
-            let tt = crate::curve::cross(q, s) / den;
+            let t = crate::curve::cross(q, s) / den;
             let u = crate::curve::cross(q, r) / den;
-            if (0.0..=1.0).contains(&tt) && (0.0..=1.0).contains(&u) {
+            if (0.0..=1.0).contains(&t) && (0.0..=1.0).contains(&u) {
                 return false;
             }
         }

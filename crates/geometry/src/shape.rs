@@ -7,7 +7,7 @@ use crate::error::GeometryError;
 use crate::spline::ClosedSpline;
 use serde::{Deserialize, Serialize};
 
-/// A shape as written in a scene file (CONTRACT section 1), e.g. `Disk(radius: 0.4)`,
+/// A shape as written in a scene file, e.g. `Disk(radius: 0.4)`,
 /// `Ellipse(a: 2.0, b: 1.0)` or `ClosedSpline(points: [(1.0, 0.0), ...])`.
 ///
 /// This is plain data; [`ShapeSpec::build`] validates it and makes a [`Shape`].

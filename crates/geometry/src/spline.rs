@@ -1,4 +1,4 @@
-//! The closed periodic cubic spline of the contract.
+//! The closed periodic cubic spline through a list of points.
 
 use crate::arclen::{ArcLengthMap, Parametric};
 use crate::curve::{Curve, CurvePoint, cross};
@@ -21,7 +21,7 @@ impl Parametric for SplineParam {
     fn derivs(&self, t: f64) -> (Point2<f64>, Vector2<f64>, Vector2<f64>) {
         let n = self.pieces.len();
         // Truncation is the floor for t >= 0, without the libm call that `f64::floor` becomes
-        // on baseline x86-64; the clamp sends negative t and NaN to piece 0 as before.
+        // on baseline x86-64; the clamp sends negative t and NaN to piece 0.
         let i = (t as i64).clamp(0, n as i64 - 1) as usize;
         let tau = t - i as f64;
         let [c0, c1, c2, c3] = self.pieces[i].c;
@@ -33,8 +33,8 @@ impl Parametric for SplineParam {
 }
 
 /// The periodic C2 cubic spline through `points` with uniform knots `t_i = i`, each coordinate
-/// interpolated separately (CONTRACT section 1; the same curve as SciPy's periodic
-/// `CubicSpline`). Its origin point is `points[0]`.
+/// interpolated separately (the same curve as SciPy's periodic `CubicSpline`). Its origin
+/// point is `points[0]`; the points must run counter-clockwise.
 #[derive(Debug, Clone)]
 pub struct ClosedSpline {
     points: Vec<Point2<f64>>,
@@ -65,37 +65,37 @@ impl ClosedSpline {
                 return Err(GeometryError::NonFinitePoint { index, x, y });
             }
         }
-        let mut pts: Vec<Point2<f64>> = points.iter().map(|&(x, y)| Point2::new(x, y)).collect();
-        let scale = pts
+        let mut knots: Vec<Point2<f64>> = points.iter().map(|&(x, y)| Point2::new(x, y)).collect();
+        let scale = knots
             .iter()
             .map(|p| p.coords.amax())
             .fold(0.0f64, f64::max)
             .max(f64::MIN_POSITIVE);
-        if pts.len() >= 2 {
-            let first = pts[0];
-            if let Some(last) = pts.last() {
+        if knots.len() >= 2 {
+            let first = knots[0];
+            if let Some(last) = knots.last() {
                 if (last - first).norm() <= 1e-12 * scale {
-                    pts.pop();
+                    knots.pop();
                 }
             }
         }
-        let n = pts.len();
+        let n = knots.len();
         if n < 3 {
             return Err(GeometryError::TooFewPoints { count: n });
         }
         for i in 0..n {
             let j = (i + 1) % n;
-            if (pts[j] - pts[i]).norm() <= 1e-12 * scale {
+            if (knots[j] - knots[i]).norm() <= 1e-12 * scale {
                 return Err(GeometryError::DuplicatePoint {
                     first: i,
                     second: j,
-                    x: pts[i].x,
-                    y: pts[i].y,
+                    x: knots[i].x,
+                    y: knots[i].y,
                 });
             }
         }
         let param = SplineParam {
-            pieces: periodic_cubics(&pts),
+            pieces: periodic_cubics(&knots),
         };
         check_regular(&param, scale)?;
         let area = signed_area(&param);
@@ -105,7 +105,7 @@ impl ClosedSpline {
         check_simple(&param)?;
         let breaks: Vec<f64> = (0..=n).map(|i| i as f64).collect();
         let map = ArcLengthMap::build(param, &breaks, 1e-13)?;
-        Ok(ClosedSpline { points: pts, map })
+        Ok(ClosedSpline { points: knots, map })
     }
 
     /// The interpolated points (without a repeated closing point).
@@ -148,21 +148,21 @@ impl Curve for ClosedSpline {
 
 /// Solves the cyclic tridiagonal system `M[i-1] + 4 M[i] + M[i+1] = 6 (y[i+1] - 2 y[i] + y[i-1])`
 /// for the second derivatives at the knots (unit knot spacing), by Sherman-Morrison.
-fn periodic_cubics(pts: &[Point2<f64>]) -> Vec<Cubic> {
-    let n = pts.len();
+fn periodic_cubics(knots: &[Point2<f64>]) -> Vec<Cubic> {
+    let n = knots.len();
     let rhs: Vec<Vector2<f64>> = (0..n)
         .map(|i| {
-            let prev = pts[(i + n - 1) % n].coords;
-            let next = pts[(i + 1) % n].coords;
-            (next - pts[i].coords * 2.0 + prev) * 6.0
+            let prev = knots[(i + n - 1) % n].coords;
+            let next = knots[(i + 1) % n].coords;
+            (next - knots[i].coords * 2.0 + prev) * 6.0
         })
         .collect();
     let m = solve_cyclic(n, &rhs);
     (0..n)
         .map(|i| {
             let j = (i + 1) % n;
-            let y0 = pts[i].coords;
-            let y1 = pts[j].coords;
+            let y0 = knots[i].coords;
+            let y1 = knots[j].coords;
             Cubic {
                 c: [
                     y0,
@@ -182,15 +182,16 @@ fn solve_cyclic(n: usize, rhs: &[Vector2<f64>]) -> Vec<Vector2<f64>> {
     let mut diag = vec![4.0; n];
     diag[0] -= gamma;
     diag[n - 1] -= 1.0 / gamma;
-    let thomas = |d: &[f64], r: &[Vector2<f64>]| -> Vec<Vector2<f64>> {
+    // Thomas's algorithm for the tridiagonal part (1 off the diagonal, `d` on it).
+    let solve_tridiagonal = |d: &[f64], r: &[Vector2<f64>]| -> Vec<Vector2<f64>> {
         let mut c = vec![0.0; n];
         let mut x = vec![Vector2::zeros(); n];
         c[0] = 1.0 / d[0];
         x[0] = r[0] / d[0];
         for i in 1..n {
-            let den = d[i] - c[i - 1];
-            c[i] = 1.0 / den;
-            x[i] = (r[i] - x[i - 1]) / den;
+            let pivot = d[i] - c[i - 1];
+            c[i] = 1.0 / pivot;
+            x[i] = (r[i] - x[i - 1]) / pivot;
         }
         for i in (0..n - 1).rev() {
             let next = x[i + 1];
@@ -198,40 +199,47 @@ fn solve_cyclic(n: usize, rhs: &[Vector2<f64>]) -> Vec<Vector2<f64>> {
         }
         x
     };
-    let y = thomas(&diag, rhs);
+    let y = solve_tridiagonal(&diag, rhs);
     let mut u = vec![Vector2::zeros(); n];
     u[0] = Vector2::new(gamma, gamma);
     u[n - 1] = Vector2::new(1.0, 1.0);
-    let z = thomas(&diag, &u);
-    let fact_num = y[0] + y[n - 1] / gamma;
-    let fact_den = z[0] + z[n - 1] / gamma;
+    let z = solve_tridiagonal(&diag, &u);
+    // Sherman-Morrison: x = y - (v . y) / (1 + v . z) z, per coordinate.
+    let v_dot_y = y[0] + y[n - 1] / gamma;
+    let v_dot_z = z[0] + z[n - 1] / gamma;
     (0..n)
         .map(|i| {
             Vector2::new(
-                y[i].x - fact_num.x / (1.0 + fact_den.x) * z[i].x,
-                y[i].y - fact_num.y / (1.0 + fact_den.y) * z[i].y,
+                y[i].x - v_dot_y.x / (1.0 + v_dot_z.x) * z[i].x,
+                y[i].y - v_dot_y.y / (1.0 + v_dot_z.y) * z[i].y,
             )
         })
         .collect()
 }
 
-const SCAN: usize = 64;
+/// Speed samples per spline piece in the regularity check.
+const REGULARITY_SAMPLES: usize = 64;
 
+/// Refuses a spline whose speed (nearly) vanishes: the smallest of a scan of samples, refined by
+/// golden-section search, must exceed `1e-6` times the points' scale.
 fn check_regular(param: &SplineParam, scale: f64) -> Result<(), GeometryError> {
     let n = param.pieces.len();
     let mut worst = (f64::INFINITY, 0.0);
     for i in 0..n {
-        for k in 0..=SCAN {
-            let t = i as f64 + k as f64 / SCAN as f64;
+        for k in 0..=REGULARITY_SAMPLES {
+            let t = i as f64 + k as f64 / REGULARITY_SAMPLES as f64;
             let t = t.min(n as f64 - 1e-15);
-            let sp = param.speed(t);
-            if sp < worst.0 {
-                worst = (sp, t);
+            let speed = param.speed(t);
+            if speed < worst.0 {
+                worst = (speed, t);
             }
         }
     }
     // Refine the minimum by golden-section search around the best sample.
-    let (mut lo, mut hi) = (worst.1 - 1.0 / SCAN as f64, worst.1 + 1.0 / SCAN as f64);
+    let (mut lo, mut hi) = (
+        worst.1 - 1.0 / REGULARITY_SAMPLES as f64,
+        worst.1 + 1.0 / REGULARITY_SAMPLES as f64,
+    );
     let speed = |t: f64| param.speed(t.rem_euclid(n as f64));
     for _ in 0..60 {
         let a = hi - 0.618_033_988_749_895 * (hi - lo);
@@ -243,15 +251,15 @@ fn check_regular(param: &SplineParam, scale: f64) -> Result<(), GeometryError> {
         }
     }
     let t = 0.5 * (lo + hi);
-    let sp = speed(t).min(worst.0);
-    if sp <= 1e-6 * scale {
+    let slowest = speed(t).min(worst.0);
+    if slowest <= 1e-6 * scale {
         let t = t.rem_euclid(n as f64);
         let from = (t.floor() as usize).min(n - 1);
         return Err(GeometryError::NotRegular {
             t,
             from,
             to: (from + 1) % n,
-            speed: sp,
+            speed: slowest,
         });
     }
     Ok(())
@@ -278,16 +286,16 @@ const SIMPLE_SAMPLES: usize = 24;
 fn check_simple(param: &SplineParam) -> Result<(), GeometryError> {
     let n = param.pieces.len();
     let m = n * SIMPLE_SAMPLES;
-    let pts: Vec<Point2<f64>> = (0..m)
+    let polyline: Vec<Point2<f64>> = (0..m)
         .map(|k| param.derivs(k as f64 / SIMPLE_SAMPLES as f64).0)
         .collect();
     // Bounding boxes of whole spline pieces first: most pairs of pieces are far apart.
     let boxes: Vec<(Point2<f64>, Point2<f64>)> = (0..n)
         .map(|p| {
-            let mut lo = pts[p * SIMPLE_SAMPLES];
+            let mut lo = polyline[p * SIMPLE_SAMPLES];
             let mut hi = lo;
             for k in 0..=SIMPLE_SAMPLES {
-                let q = pts[(p * SIMPLE_SAMPLES + k) % m];
+                let q = polyline[(p * SIMPLE_SAMPLES + k) % m];
                 lo = lo.inf(&q);
                 hi = hi.sup(&q);
             }
@@ -305,16 +313,16 @@ fn check_simple(param: &SplineParam) -> Result<(), GeometryError> {
                 continue;
             }
             for i in p * SIMPLE_SAMPLES..(p + 1) * SIMPLE_SAMPLES {
-                let a0 = pts[i];
-                let a1 = pts[(i + 1) % m];
+                let a0 = polyline[i];
+                let a1 = polyline[(i + 1) % m];
                 // Neighbouring chords share a point; they are not a crossing.
                 let j_start = (i + 2).max(q * SIMPLE_SAMPLES);
                 for j in j_start..(q + 1) * SIMPLE_SAMPLES {
                     if i == 0 && j == m - 1 {
                         continue;
                     }
-                    let b0 = pts[j];
-                    let b1 = pts[(j + 1) % m];
+                    let b0 = polyline[j];
+                    let b1 = polyline[(j + 1) % m];
                     if a0.x.max(a1.x) < b0.x.min(b1.x)
                         || b0.x.max(b1.x) < a0.x.min(a1.x)
                         || a0.y.max(a1.y) < b0.y.min(b1.y)

@@ -415,9 +415,9 @@ impl ShapeQuery {
         best.max(refined)
     }
 
-    /// `h(t) = -signed_distance(q(t))` for the point at position `t` of `other` (posed by `relative`
-    /// in this frame), and its derivative `h'(t) = N(s*) . T_other(t)` (envelope theorem: the
-    /// gradient of the signed distance is minus the normal at the foot point `s*`).
+    /// `h(t) = -signed_distance(q(t))` for the point at position `t` of `other` (posed by
+    /// `relative` in this frame), and its derivative `h'(t) = N(s*) . T_other(t)` (envelope
+    /// theorem: the gradient of the signed distance is minus the normal at the foot point `s*`).
     #[inline]
     fn depth_and_slope(&self, relative: &Isometry2<f64>, other: &ShapeQuery, t: f64) -> (f64, f64) {
         let c = other.shape.eval(t);

@@ -30,7 +30,8 @@ pub enum Rejection {
         finger: Finger,
         /// The smallest relative curvature along its path, 1/length.
         relative_curvature: f64,
-        /// The margin it had to stay above ([`PlanOptions::curvature_margin`](crate::PlanOptions::curvature_margin)).
+        /// The margin it had to stay above
+        /// ([`PlanOptions::curvature_margin`](crate::PlanOptions::curvature_margin)).
         margin: f64,
     },
     /// A finger's boundary reaches into the object away from its contact.

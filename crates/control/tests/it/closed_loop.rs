@@ -171,7 +171,8 @@ fn figure6_exact_localization_feedback_reaches_the_grasp() {
     let (feedback_error, open_loop_error, x) = errors_of_both_laws(&setup, &start, &plan);
     let l = setup.hand.object.perimeter();
     eprintln!(
-        "figure 6, exact localization: tau {:.3} s, feedback error {feedback_error:.3e} ({:.3e} L), \
+        "figure 6, exact localization: tau {:.3} s, feedback error {feedback_error:.3e} \
+         ({:.3e} L), \
          open-loop error {open_loop_error:.3e} ({:.3e} L)\n  plan: {}",
         plan.tau,
         feedback_error / l,
@@ -201,7 +202,8 @@ fn figure6_perturbed_localization_feedback_does_not_add_to_the_error() {
     let plan = plan_for(&setup.hand, &start);
     let (feedback_error, open_loop_error, _) = errors_of_both_laws(&setup, &start, &plan);
     eprintln!(
-        "figure 6, localization off by {delta}: feedback error {feedback_error:.3e}, open-loop error {open_loop_error:.3e}"
+        "figure 6, localization off by {delta}: feedback error {feedback_error:.3e}, \
+         open-loop error {open_loop_error:.3e}"
     );
     // The true contacts end where the hand believes the target is, shifted by its belief's
     // error; a few percent more come from the object-rate estimate seen through that error.

@@ -38,8 +38,9 @@ impl Reference for RefEllipse {
     }
 }
 
-/// The periodic cubic spline through the points with knots `t_i = i`, from the second-derivative form,
-/// solved by dense Gaussian elimination (independent of the crate's Sherman-Morrison solve).
+/// The periodic cubic spline through the points with knots `t_i = i`, from the
+/// second-derivative form, solved by dense Gaussian elimination (independent of the crate's
+/// Sherman-Morrison solve).
 struct RefSpline {
     y: Vec<Vector2<f64>>,
     m: Vec<Vector2<f64>>,

@@ -1,6 +1,6 @@
-//! Choosing the grasp: which antipodal pair, which finger goes to which end, and which way each
-//! contact travels ([`GraspPlanner`]), checked by the feasibility checks of `feasibility`, each
-//! rejection a [`Rejection`].
+//! Choosing the grasp ([`GraspPlanner`]): which antipodal pair, which finger goes to which
+//! end, and which way each contact travels. The feasibility checks are in `feasibility`; why a
+//! candidate fails them is a [`Rejection`].
 
 mod feasibility;
 mod options;

@@ -270,8 +270,10 @@ pub fn generate() -> Result<Vec<GeneratedFile>, FixtureError> {
             definition.scene.to_ron_string().map_err(sim_error)?
         );
         // Simulate what the file says, not the definition, so the three files always agree.
-        let scene = Scene::from_ron_str(&scene_text, &scene_path).map_err(sim_error)?;
-        let output = simulate(&scene).map_err(sim_error)?;
+        let experiment = Scene::parse(&scene_text, &scene_path)
+            .and_then(|scene| scene.build(&scene_path))
+            .map_err(sim_error)?;
+        let output = simulate(&experiment).map_err(sim_error)?;
         if !output.warnings.is_empty() {
             let warnings: Vec<String> = output.warnings.iter().map(ToString::to_string).collect();
             return Err(FixtureError::Warnings {

@@ -463,14 +463,15 @@ fn track_never_calls_an_ellipse_certain_without_offsets() {
 
 #[test]
 fn offsets_make_fused_the_default_and_leave_only_true_symmetries() {
-    let scene = rollgrasp_sim::Scene::load(root().join("fixtures/ellipse.ron")).expect("scene");
+    let experiment =
+        rollgrasp_sim::Experiment::load(root().join("fixtures/ellipse.ron")).expect("scene");
     // The whole sensing phase with exact offsets (a tolerance no estimate reaches).
     let options = rollgrasp_sim::StopOptions {
         tolerance: 1e-300,
         offsets: true,
         ..rollgrasp_sim::StopOptions::default()
     };
-    let run = rollgrasp_sim::sense_until_certain(&scene, "ellipse", &options).expect("runs");
+    let run = rollgrasp_sim::sense_until_certain(&experiment, &options).expect("runs");
     assert!(!run.certain);
     assert!(run.measurements.samples.iter().all(|s| s.offset.is_some()));
     let mut f = tempfile::NamedTempFile::new().expect("temp");

@@ -7,8 +7,8 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rollgrasp_estimation::{LocalizeOptions, NoiseModel, Strategy, localize};
-use rollgrasp_geometry::{Curve, periodic_distance};
-use rollgrasp_sim::{Scene, StopOptions, sense_until_certain, simulate};
+use rollgrasp_geometry::periodic_distance;
+use rollgrasp_sim::{Experiment, Scene, StopOptions, sense_until_certain, simulate};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -25,14 +25,18 @@ fn error_of(run: &rollgrasp_sim::OnlineRun) -> f64 {
 }
 
 /// Samples until certain, seconds, error, mean and max update time (microseconds).
-fn study(scene: &Scene, tol: f64, offsets: bool) -> Option<(usize, f64, bool, f64, f64, f64)> {
+fn study(
+    experiment: &Experiment,
+    tol: f64,
+    offsets: bool,
+) -> Option<(usize, f64, bool, f64, f64, f64)> {
     // The offsets' noise is the scene's `noise.offset` (exact scenes, exact offsets).
     let options = StopOptions {
         tolerance: tol,
         offsets,
         ..StopOptions::default()
     };
-    let run = sense_until_certain(scene, &scene.name, &options).ok()?;
+    let run = sense_until_certain(experiment, &options).ok()?;
     let n = run.samples();
     Some((
         n,
@@ -44,7 +48,7 @@ fn study(scene: &Scene, tol: f64, offsets: bool) -> Option<(usize, f64, bool, f6
     ))
 }
 
-fn random_scene(rng: &mut ChaCha8Rng, index: usize, noisy: bool) -> Option<Scene> {
+fn random_scene(rng: &mut ChaCha8Rng, index: usize, noisy: bool) -> Option<Experiment> {
     // Random phases; 6.28 rather than TAU keeps the published scenes (any spread would do).
     #[allow(clippy::approx_constant)]
     let (p1, p2): (f64, f64) = (rng.random::<f64>() * 6.28, rng.random::<f64>() * 6.28);
@@ -73,16 +77,17 @@ fn random_scene(rng: &mut ChaCha8Rng, index: usize, noisy: bool) -> Option<Scene
           sensing: (duration: 3.0, interval: 0.16666666666666666, noise: {noise}, seed: {index}))",
         points.join(", ")
     );
-    let mut scene = Scene::from_ron_str(&text, "random").ok()?;
-    let l = scene.hand("random").ok()?.object.perimeter();
+    let mut scene = Scene::parse(&text, "random").ok()?;
+    let l = scene.clone().build("random").ok()?.perimeter();
     scene.initial.s = rng.random::<f64>() * l;
     scene.initial.s_bar = scene.initial.s + l * (0.35 + 0.3 * rng.random::<f64>());
+    let experiment = scene.build("random").ok()?;
     // Only scenes whose whole 3 s can be simulated (contact kept, no collision).
-    simulate(&scene).ok()?;
-    Some(scene)
+    simulate(&experiment).ok()?;
+    Some(experiment)
 }
 
-fn row(name: &str, noise: &str, tol: f64, scene: &Scene) {
+fn row(name: &str, noise: &str, tol: f64, scene: &Experiment) {
     for (label, offsets) in [("eq. (12)", false), ("fused", true)] {
         match study(scene, tol, offsets) {
             Some((n, s, certain, err, mean, max)) => println!(
@@ -104,8 +109,8 @@ fn row(name: &str, noise: &str, tol: f64, scene: &Scene) {
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let figure6 = Scene::load(root().join("fixtures/figure6.ron"))?;
-    let noisy = Scene::load(root().join("fixtures/figure6_noisy.ron"))?;
+    let figure6 = Experiment::load(root().join("fixtures/figure6.ron"))?;
+    let noisy = Experiment::load(root().join("fixtures/figure6_noisy.ron"))?;
 
     println!("## Figure 6 scene\n");
     println!(
@@ -182,7 +187,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
 
     println!("## Uncertainty on the Figure 6 scene, all 19 samples\n");
-    let noise = &noisy.sensing.noise;
+    let noise = noisy.noise();
     let options = LocalizeOptions {
         noise: NoiseModel {
             u: noise.u,
@@ -192,7 +197,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ..LocalizeOptions::default()
     };
     let samples = simulate(&noisy)?.measurements.estimation_samples();
-    let hand = noisy.hand("figure6_noisy")?;
+    let hand = noisy.hand();
     let timed = |strategy: Strategy| {
         let t0 = Instant::now();
         let found = localize(
@@ -212,7 +217,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (fa, fb) = fused.std.unwrap_or((f64::NAN, f64::NAN));
     let l = plain.perimeter;
     let err = |s0: f64, sb: f64| {
-        periodic_distance(s0, noisy.initial.s, l).max(periodic_distance(sb, noisy.initial.s_bar, l))
+        let initial = noisy.initial();
+        periodic_distance(s0, initial.s, l).max(periodic_distance(sb, initial.s_bar, l))
     };
     println!("| localization | sigma s0 | sigma s0_bar | error | time (us) |");
     println!("|---|---|---|---|---|");

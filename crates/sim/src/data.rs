@@ -21,16 +21,15 @@ pub struct MeasurementSample {
     /// Rotation of finger 2 since the first sample, in radians (cumulative, not wrapped).
     pub theta_bar: f64,
     /// Finger 2's frame origin in finger 1's frame, measured by the hand's joint encoders
-    /// (`simulate` writes it; added after the contract, so optional: `None`, and not written,
-    /// when the hand does not measure it). With it in every sample, `localize` defaults to the
-    /// fused localization.
+    /// (`simulate` writes it). Optional: `None`, and not written, when the hand does not
+    /// measure it. With it in every sample, `localize` defaults to the fused localization.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub offset: Option<(f64, f64)>,
 }
 
 /// Everything the sensors reported during the sensing phase, one row per sample time.
 ///
-/// RON (CONTRACT section 4):
+/// The measurements file, RON:
 /// `Measurements(samples: [(t: 0.0, u: 0.0, u_bar: 0.0, theta: 0.0, theta_bar: 0.0), ...])`,
 /// each sample optionally with `offset: Some((x, y))`; the outer name `Measurements` may be
 /// left out when reading.
@@ -66,7 +65,7 @@ pub struct TruthSample {
 
 /// What really happened during the sensing phase, for checking a localization.
 ///
-/// RON (CONTRACT section 4): `Truth(perimeter: 9.9279, samples: [(t: 0.0, u: 0.0, ...), ...])`.
+/// The truth file, RON: `Truth(perimeter: 9.9279, samples: [(t: 0.0, u: 0.0, ...), ...])`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Truth {
@@ -77,7 +76,7 @@ pub struct Truth {
 }
 
 /// The same reading as the estimation layer takes it; the two types stay apart because the
-/// measurements file's format belongs to this crate (CONTRACT section 4), not to estimation.
+/// measurements file's format belongs to this crate, not to estimation.
 impl From<&MeasurementSample> for Sample {
     fn from(m: &MeasurementSample) -> Sample {
         Sample {
@@ -110,7 +109,8 @@ impl Measurements {
         Measurements::from_ron_str(&text, &path.display().to_string())
     }
 
-    /// The contract's RON, one sample per line, ending with a newline.
+    /// The file's RON (`Measurements(samples: [...])`), one sample per line, ending with a
+    /// newline.
     pub fn to_ron_string(&self) -> Result<String, SimError> {
         ronfmt::named_pretty("Measurements", self, 2, "measurements")
     }
@@ -129,7 +129,8 @@ impl Truth {
         Truth::from_ron_str(&text, &path.display().to_string())
     }
 
-    /// The contract's RON, one sample per line, ending with a newline.
+    /// The file's RON (`Truth(perimeter: .., samples: [...])`), one sample per line, ending
+    /// with a newline.
     pub fn to_ron_string(&self) -> Result<String, SimError> {
         ronfmt::named_pretty("Truth", self, 2, "truth")
     }
@@ -162,7 +163,7 @@ mod tests {
     }
 
     #[test]
-    fn contract_examples_parse_with_and_without_names() {
+    fn documented_examples_parse_with_and_without_names() {
         let named = "Measurements(\n    samples: [\n        (t: 0.0, u: 0.0, u_bar: 0.0, theta: 0.0, theta_bar: 0.0),\n        (t: 0.16666666666666666, u: 2.4601, u_bar: 1.9012, theta: 0.1309, theta_bar: 0.7854),\n    ],\n)";
         let m = Measurements::from_ron_str(named, "m").expect("named");
         assert_eq!(m.samples.len(), 2);

@@ -76,6 +76,28 @@ pub enum SimError {
 }
 
 impl SimError {
+    /// A stable machine-readable name of the kind of error, in snake case, for tables and
+    /// JSON outputs (the message is for people and may change):
+    ///
+    /// | code | variant |
+    /// |---|---|
+    /// | `read` | [`SimError::Read`] |
+    /// | `parse` | [`SimError::Parse`] |
+    /// | `invalid_scene` | [`SimError::InvalidScene`] |
+    /// | `invalid_shape` | [`SimError::Shape`] |
+    /// | `motion` | [`SimError::Motion`] |
+    /// | `format` | [`SimError::Format`] |
+    pub fn code(&self) -> &'static str {
+        match self {
+            SimError::Read { .. } => "read",
+            SimError::Parse { .. } => "parse",
+            SimError::InvalidScene { .. } => "invalid_scene",
+            SimError::Shape { .. } => "invalid_shape",
+            SimError::Motion { .. } => "motion",
+            SimError::Format { .. } => "format",
+        }
+    }
+
     /// Turns a RON parse error into [`SimError::Parse`], naming `origin`.
     pub(crate) fn from_ron(origin: &str, error: ron::error::SpannedError) -> SimError {
         SimError::Parse {

@@ -1,49 +1,16 @@
-//! Sensing that stops as soon as it knows (issue 6): the sensing phase of a scene fed sample by
-//! sample to the estimation layer's [`OnlineLocalizer`], ending at the first sample after
-//! which the answer is unique and certain to a tolerance; and the measured finger offsets
-//! (finger 2's frame origin in finger 1's frame) that the fused localization uses.
+//! Sensing that stops as soon as it knows: the sensing phase of a scene fed sample by sample
+//! to the estimation layer's [`OnlineLocalizer`], ending at the first sample after which the
+//! answer is unique and certain to a tolerance.
 
 use crate::data::{Measurements, Truth};
 use crate::error::SimError;
-use crate::scene::Scene;
-use crate::sensing::{sense, truth};
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
-use rand_distr::StandardNormal;
+use crate::scene::Experiment;
+use crate::sensing::{add_offsets, sense, truth};
+use crate::simulate::roll_at;
 use rollgrasp_estimation::{
-    Estimate, LocalizationError, LocalizeOptions, NoiseModel, OnlineLocalizer, OnlineOptions,
-    Sample, Update,
+    Estimate, LocalizationError, OnlineLocalizer, OnlineOptions, Sample, Update,
 };
-use rollgrasp_geometry::Curve;
-use rollgrasp_geometry::Shape;
-use rollgrasp_kinematics::{Rolling, RollingOptions, State};
 use std::time::Duration;
-
-/// The noise stream of the offsets, apart from the readings' so that adding offsets leaves the
-/// other readings of a scene unchanged.
-const OFFSET_STREAM: u64 = 0x6f66_6673_6574;
-
-/// Writes the measured offset into every sample of `measurements` (one per state): the exact
-/// [`Rolling::offset`] plus independent Gaussian noise of standard deviation `sigma` on each
-/// coordinate, drawn from `seed` on a stream of its own (two draws per sample, `x` then `y`),
-/// so that the other readings do not change. [`simulate`](crate::simulate) calls it with the
-/// scene's `noise.offset`.
-pub fn add_offsets(
-    measurements: &mut Measurements,
-    rolling: &Rolling,
-    states: &[State],
-    sigma: f64,
-    seed: u64,
-) {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    rng.set_stream(OFFSET_STREAM);
-    for (sample, state) in measurements.samples.iter_mut().zip(states) {
-        let o = rolling.offset(state);
-        let ex: f64 = rng.sample(StandardNormal);
-        let ey: f64 = rng.sample(StandardNormal);
-        sample.offset = Some((o.x + sigma * ex, o.y + sigma * ey));
-    }
-}
 
 /// Settings of [`sense_until_certain`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -55,7 +22,7 @@ pub struct StopOptions {
     pub max_duration: Option<f64>,
     /// Measure the finger offsets (with the scene's `noise.offset`, as
     /// [`simulate`](crate::simulate) does) and use them (fused localization); default `true`.
-    /// `false` gives the contract's samples alone (equation 12).
+    /// `false` gives the readings and rotations alone (equation 12).
     pub offsets: bool,
     /// After certification, repeat the global search every this many updates.
     pub recheck_every: usize,
@@ -76,7 +43,7 @@ impl Default for StopOptions {
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum OnlineError {
-    /// The scene is invalid or its motion cannot be carried out.
+    /// The motion cannot be carried out (the error names the time and the finger).
     #[error(transparent)]
     Sim(#[from] SimError),
     /// The localizer refused the object, the options or a sample.
@@ -87,6 +54,17 @@ pub enum OnlineError {
         /// What went wrong.
         error: LocalizationError,
     },
+}
+
+impl OnlineError {
+    /// A stable machine-readable name of the kind of error, in snake case: the
+    /// [`SimError::code`] of a simulation error, `localization` for a localizer's refusal.
+    pub fn code(&self) -> &'static str {
+        match self {
+            OnlineError::Sim(e) => e.code(),
+            OnlineError::Localization { .. } => "localization",
+        }
+    }
 }
 
 /// What [`sense_until_certain`] did.
@@ -130,59 +108,49 @@ impl OnlineRun {
     }
 }
 
-/// Simulates the sensing phase of `scene` sample by sample (the same readings as
+/// Simulates the sensing phase of `experiment` sample by sample (the same readings as
 /// [`simulate`](crate::simulate)), feeding each to an [`OnlineLocalizer`] whose noise model is
 /// the scene's, and stops at the first sample after which it is certain to
 /// `options.tolerance`, or at `options.max_duration`.
 ///
 /// # Errors
-/// [`OnlineError::Sim`] for an invalid scene or a motion that fails (naming the time and the
-/// finger); [`OnlineError::Localization`] for a disk-like object or invalid options.
+/// [`OnlineError::Sim`] for a motion that fails (naming the time and the finger);
+/// [`OnlineError::Localization`] for a disk-like object or invalid options.
 pub fn sense_until_certain(
-    scene: &Scene,
-    origin: &str,
+    experiment: &Experiment,
     options: &StopOptions,
 ) -> Result<OnlineRun, OnlineError> {
-    let hand = scene.hand(origin)?;
-    let motion_error = |error| SimError::Motion {
-        origin: origin.to_string(),
-        error,
-    };
-    let mut sensing = scene.sensing.clone();
+    let mut sensing = experiment.sensing().clone();
     if let Some(d) = options.max_duration {
         sensing.duration = d;
     }
-    let times = sensing.sample_times();
-    let rolling = Rolling::new(
-        hand.clone(),
-        scene.initial,
-        scene.motion.clone(),
-        RollingOptions::default(),
-    )
-    .map_err(motion_error)?;
-    let states = rolling.exact(&times).map_err(motion_error)?;
-    let perimeters = (hand.finger.perimeter(), hand.finger_bar.perimeter());
-    let noise = &scene.sensing.noise;
-    let (mut measurements, _) = sense(&states, perimeters, noise, scene.sensing.seed);
+    let rolled = roll_at(experiment, &sensing.sample_times())?;
+    let noise = experiment.noise();
+    let (mut measurements, _) = sense(
+        &rolled.states,
+        experiment.finger_perimeters(),
+        noise,
+        experiment.seed(),
+    );
     if options.offsets {
         add_offsets(
             &mut measurements,
-            &rolling,
-            &states,
+            &rolled.rolling,
+            &rolled.states,
             noise.offset,
-            scene.sensing.seed,
+            experiment.seed(),
         );
     }
     let fed =
-        feed(&hand, &measurements, scene, options).map_err(|error| OnlineError::Localization {
-            origin: origin.to_string(),
+        feed(experiment, &measurements, options).map_err(|error| OnlineError::Localization {
+            origin: experiment.origin().to_string(),
             error,
         })?;
     let taken = fed.updates.len();
     measurements.samples.truncate(taken);
     let seconds = measurements.samples.last().map_or(0.0, |s| s.t);
     Ok(OnlineRun {
-        truth: truth(&states[..taken], hand.object.perimeter()),
+        truth: truth(&rolled.states[..taken], experiment.perimeter()),
         measurements,
         estimate: fed.estimate,
         updates: fed.updates,
@@ -199,31 +167,24 @@ pub(crate) struct Fed {
     pub(crate) estimate: Option<Estimate>,
 }
 
-/// The online localizer of `options` with the scene's noise model (offsets used when the
-/// samples carry them), fed `measurements` sample by sample until it is certain.
+/// The online localizer of `options` with the experiment's noise model (offsets used when the
+/// samples carry them), fed `measurements` sample by sample until it is certain. The one place
+/// in this crate that drives the estimation layer's online localizer.
 pub(crate) fn feed(
-    hand: &rollgrasp_geometry::Hand,
+    experiment: &Experiment,
     measurements: &Measurements,
-    scene: &Scene,
     options: &StopOptions,
 ) -> Result<Fed, LocalizationError> {
-    let noise = &scene.sensing.noise;
     let online_options = OnlineOptions {
         tolerance: options.tolerance,
         recheck_every: options.recheck_every,
         use_offsets: options.offsets,
-        localize: LocalizeOptions {
-            noise: NoiseModel {
-                u: noise.u,
-                theta: noise.theta,
-            },
-            offset_noise: noise.offset,
-            ..LocalizeOptions::default()
-        },
+        localize: experiment.noise().localize_options(),
         ..OnlineOptions::default()
     };
-    let shapes: (&Shape, &Shape, &Shape) = (&hand.object, &hand.finger, &hand.finger_bar);
-    let mut online = OnlineLocalizer::new(shapes.0, shapes.1, shapes.2, online_options)?;
+    let hand = experiment.hand();
+    let mut online =
+        OnlineLocalizer::new(&hand.object, &hand.finger, &hand.finger_bar, online_options)?;
     let mut updates = Vec::new();
     let mut certain = false;
     for m in &measurements.samples {

@@ -1,6 +1,6 @@
-//! RON writing in the contract's layout.
+//! RON writing in the layout of the scene, measurements and truth files.
 //!
-//! The contract's files name only the outer struct (`Scene(...)`, `Truth(...)`), not the
+//! The files name only the outer struct (`Scene(...)`, `Truth(...)`), not the
 //! nested ones (`initial: (s: ..)`). ron's `struct_names` option names either all or none, so
 //! the outer name is written here and the body is serialized without names.
 

@@ -1,4 +1,5 @@
-//! The sensors: tactile readings and finger rotations, with seeded noise (CONTRACT section 3).
+//! The sensors: tactile readings wrapped into each finger's perimeter, finger rotations since
+//! the first sample and the measured finger offsets, each with seeded Gaussian noise.
 
 use crate::data::{MeasurementSample, Measurements, Truth, TruthSample};
 use crate::scene::Noise;
@@ -7,7 +8,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use rollgrasp_geometry::Finger;
 use rollgrasp_geometry::wrap;
-use rollgrasp_kinematics::State;
+use rollgrasp_kinematics::{Rolling, State};
 
 /// A sign that the measurements cannot be unwrapped: between two samples a finger's reading
 /// moved by more than half that finger's perimeter, so the shortest step between the wrapped
@@ -133,6 +134,32 @@ pub fn truth(states: &[State], object_perimeter: f64) -> Truth {
                 theta_object: s.theta_object,
             })
             .collect(),
+    }
+}
+
+/// The noise stream of the offsets, apart from the readings' so that adding offsets leaves the
+/// other readings of a scene unchanged.
+const OFFSET_STREAM: u64 = 0x6f66_6673_6574;
+
+/// Writes the measured offset into every sample of `measurements` (one per state): the exact
+/// [`Rolling::offset`] (finger 2's frame origin in finger 1's frame) plus independent Gaussian
+/// noise of standard deviation `sigma` on each coordinate, drawn from `seed` on a stream of its
+/// own (two draws per sample, `x` then `y`), so that the other readings do not change.
+/// [`simulate`](crate::simulate) calls it with the scene's `noise.offset`.
+pub fn add_offsets(
+    measurements: &mut Measurements,
+    rolling: &Rolling,
+    states: &[State],
+    sigma: f64,
+    seed: u64,
+) {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(OFFSET_STREAM);
+    for (sample, state) in measurements.samples.iter_mut().zip(states) {
+        let o = rolling.offset(state);
+        let ex: f64 = rng.sample(StandardNormal);
+        let ey: f64 = rng.sample(StandardNormal);
+        sample.offset = Some((o.x + sigma * ex, o.y + sigma * ey));
     }
 }
 

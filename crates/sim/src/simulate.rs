@@ -2,12 +2,8 @@
 
 use crate::data::{Measurements, Truth};
 use crate::error::SimError;
-use crate::online::add_offsets;
-use crate::scene::Scene;
-use crate::sensing::{SensorWarning, sense, truth};
-use rollgrasp_geometry::Curve;
-use rollgrasp_geometry::Hand;
-use rollgrasp_kinematics::KinematicsError;
+use crate::scene::Experiment;
+use crate::sensing::{SensorWarning, add_offsets, sense, truth};
 use rollgrasp_kinematics::{Rolling, RollingOptions, State};
 
 /// The result of [`simulate`]: what the sensors read, what really happened, and warnings for
@@ -22,68 +18,78 @@ pub struct SimulationOutput {
     pub warnings: Vec<SensorWarning>,
 }
 
-/// Simulates the sensing phase of `scene`: validates it, rolls the fingers along the exact
-/// configurations of equation (10) (with the contact and collision checks along the motion),
-/// and reads the sensors at every sample time: the tactile readings and finger rotations of
-/// the contract, and each sample's measured finger offset (finger 2's frame origin in finger
-/// 1's frame, [`Rolling::offset`], with the scene's `noise.offset` from a stream of its own,
-/// so that the other readings are those of a hand without the offset sensor).
-///
-/// Errors name the scene (`scene "<name>"`) and, for a motion that cannot be carried out, the
-/// time and the finger.
-pub fn simulate(scene: &Scene) -> Result<SimulationOutput, SimError> {
-    simulate_named(scene, &format!("scene {:?}", scene.name))
+/// The scene's motion and the true states it passes through at the sample times.
+#[derive(Debug, Clone)]
+pub struct Rolled {
+    /// The simulator of the scene's motion (shapes, motion model, poses of any state).
+    pub rolling: Rolling,
+    /// The true state at every sample time, in order.
+    pub states: Vec<State>,
 }
 
-/// [`simulate`], with errors naming `origin` (usually the scene file's path) instead of the
-/// scene's name.
-pub fn simulate_named(scene: &Scene, origin: &str) -> Result<SimulationOutput, SimError> {
-    let hand = scene.hand(origin)?;
-    let object_perimeter = hand.object.perimeter();
-    let motion_error = |error| SimError::Motion {
-        origin: origin.to_string(),
-        error,
-    };
-    let (rolling, states) = roll_scene(scene, hand).map_err(motion_error)?;
-    let (measurements, warnings) = read_sensors(scene, &rolling, &states);
+/// Simulates the sensing phase of `experiment`: rolls the fingers along the exact
+/// configurations of equation (10) (with the contact and collision checks along the motion),
+/// and reads the sensors at every sample time: the tactile readings and finger rotations, and
+/// each sample's measured finger offset (finger 2's frame origin in finger 1's frame,
+/// [`Rolling::offset`], with the scene's `noise.offset` from a stream of its own, so that the
+/// other readings are those of a hand without the offset sensor).
+///
+/// Errors name the experiment's origin and, for a motion that cannot be carried out, the time
+/// and the finger.
+pub fn simulate(experiment: &Experiment) -> Result<SimulationOutput, SimError> {
+    let rolled = roll(experiment)?;
+    let (measurements, warnings) = read_sensors(experiment, &rolled);
     Ok(SimulationOutput {
         measurements,
-        truth: truth(&states, object_perimeter),
+        truth: truth(&rolled.states, experiment.perimeter()),
         warnings,
     })
 }
 
-/// The scene's motion of `hand` (exact configurations of equation 10) and its states at the
-/// scene's sample times; shared by `simulate`, the whole procedure and the study.
-pub fn roll_scene(scene: &Scene, hand: Hand) -> Result<(Rolling, Vec<State>), KinematicsError> {
-    let rolling = Rolling::new(
-        hand,
-        scene.initial,
-        scene.motion.clone(),
-        RollingOptions::default(),
-    )?;
-    let states = rolling.exact(&scene.sensing.sample_times())?;
-    Ok((rolling, states))
+/// The experiment's motion (exact configurations of equation 10) and its states at the
+/// experiment's sample times; shared by [`simulate`], the whole procedure and the study.
+pub fn roll(experiment: &Experiment) -> Result<Rolled, SimError> {
+    roll_at(experiment, experiment.sample_times())
 }
 
-/// What the scene's sensors read at `states`, with its noise and seed: the tactile readings
-/// and rotations, then each sample's finger offset; and the readings that moved too far to be
-/// unwrapped. Shared by `simulate` and the whole procedure, so both read the same data.
+/// [`roll`] at the given times instead of the experiment's.
+pub(crate) fn roll_at(experiment: &Experiment, times: &[f64]) -> Result<Rolled, SimError> {
+    let motion_error = |error| SimError::Motion {
+        origin: experiment.origin().to_string(),
+        error,
+    };
+    let rolling = Rolling::new(
+        experiment.hand().clone(),
+        *experiment.initial(),
+        experiment.motion().clone(),
+        RollingOptions::default(),
+    )
+    .map_err(motion_error)?;
+    let states = rolling.exact(times).map_err(motion_error)?;
+    Ok(Rolled { rolling, states })
+}
+
+/// What the experiment's sensors read along `rolled`, with its noise and seed: the tactile
+/// readings and rotations, then each sample's finger offset; and the readings that moved too
+/// far to be unwrapped. Shared by [`simulate`] and the whole procedure, so both read the same
+/// data.
 pub(crate) fn read_sensors(
-    scene: &Scene,
-    rolling: &Rolling,
-    states: &[State],
+    experiment: &Experiment,
+    rolled: &Rolled,
 ) -> (Measurements, Vec<SensorWarning>) {
-    let hand = rolling.hand();
-    let perimeters = (hand.finger.perimeter(), hand.finger_bar.perimeter());
-    let (mut measurements, warnings) =
-        sense(states, perimeters, &scene.sensing.noise, scene.sensing.seed);
+    let noise = experiment.noise();
+    let (mut measurements, warnings) = sense(
+        &rolled.states,
+        experiment.finger_perimeters(),
+        noise,
+        experiment.seed(),
+    );
     add_offsets(
         &mut measurements,
-        rolling,
-        states,
-        scene.sensing.noise.offset,
-        scene.sensing.seed,
+        &rolled.rolling,
+        &rolled.states,
+        noise.offset,
+        experiment.seed(),
     );
     (measurements, warnings)
 }

@@ -62,8 +62,8 @@ use rollgrasp_geometry::{Curve, Shape, ShapeSpec, wrap};
 use rollgrasp_kinematics::{Initial, Rolling, State};
 use rollgrasp_kinematics::{KinematicsError, Motion, Profile};
 use rollgrasp_sim::{
-    Noise, ProcedureError, ProcedureOptions, Scene, Sensing, SimError, add_offsets, equivalents,
-    kind_name, roll_scene, run_procedure, sense, symmetry_order,
+    Experiment, Noise, ProcedureError, ProcedureOptions, Scene, Sensing, SimError, add_offsets,
+    equivalents, kind_name, roll, run_procedure, sense, symmetry_order,
 };
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -655,7 +655,10 @@ fn procedure_reason(e: &ProcedureError) -> String {
             format!("sensing-{}", variant_name(error))
         }
         ProcedureError::Motion { error, .. } => format!("rolling-{}", variant_name(error)),
-        ProcedureError::Control { error, .. } => format!("control-{}", variant_name(error)),
+        ProcedureError::RateEstimate { error, .. }
+        | ProcedureError::Planning { error, .. }
+        | ProcedureError::Law { error, .. }
+        | ProcedureError::Check { error, .. } => format!("control-{}", variant_name(error)),
         ProcedureError::Localization { error, .. } => {
             format!("localization-{}", variant_name(error))
         }
@@ -782,7 +785,7 @@ impl TrialRunner {
             }
         }
         if index < self.config.grasp_trials {
-            rows.extend(grasp_rows(&trial, l));
+            rows.extend(grasp_rows(&trial, &sim.experiment, l));
         }
         rows
     }
@@ -800,17 +803,26 @@ fn localize_options(sigma: f64) -> LocalizeOptions {
 }
 
 struct Simulated {
+    experiment: Experiment,
     rolling: Rolling,
     states: Vec<State>,
 }
 
-/// The sensing phase's true states, or why the simulator refuses the scene. `hand` holds the
-/// scene's shapes, built when it was drawn (`None`: one could not be built); the drawing makes
-/// every other setting valid, so the scene's own checks ([`Scene::hand`]) are not repeated.
+/// The scene built and its sensing phase's true states, or why the simulator refuses the
+/// scene. `hand` is `None` when one of the scene's shapes could not be built when it was drawn.
 fn simulate_states(scene: &Scene, hand: Option<Hand>) -> Result<Simulated, String> {
-    let hand = hand.ok_or_else(|| "InvalidShape".to_string())?;
-    let (rolling, states) = roll_scene(scene, hand).map_err(|e| kinematics_reason(&e))?;
-    Ok(Simulated { rolling, states })
+    hand.ok_or_else(|| "InvalidShape".to_string())?;
+    let reason = |e: SimError| match e {
+        SimError::Motion { error, .. } => kinematics_reason(&error),
+        other => variant_name(&other),
+    };
+    let experiment = scene.clone().build("study trial").map_err(reason)?;
+    let rolled = roll(&experiment).map_err(reason)?;
+    Ok(Simulated {
+        experiment,
+        rolling: rolled.rolling,
+        states: rolled.states,
+    })
 }
 
 /// Signed `a - b` the short way round, in `(-L/2, L/2]`.
@@ -888,7 +900,7 @@ fn nearest_truth(s0: f64, s0_bar: f64, truths: &[(f64, f64)], l: f64) -> (f64, f
 
 /// The whole procedure on the trial's noisy scene with the feedback law, the open-loop law
 /// compared from the same start: one row per law.
-fn grasp_rows(trial: &TrialScene, l: f64) -> Vec<Row> {
+fn grasp_rows(trial: &TrialScene, experiment: &Experiment, l: f64) -> Vec<Row> {
     let options = ProcedureOptions {
         // The library's default: fused, since the study's scenes measure the offsets.
         strategy: None,
@@ -896,7 +908,6 @@ fn grasp_rows(trial: &TrialScene, l: f64) -> Vec<Row> {
         compare_control: true,
         ..ProcedureOptions::default()
     };
-    let origin = format!("study trial {}", trial.index);
     let laws = [ControlKind::Feedback, ControlKind::OpenLoop];
     let base = |kind: ControlKind| {
         let mut row = Row::new(trial, Record::Grasp, l);
@@ -904,7 +915,7 @@ fn grasp_rows(trial: &TrialScene, l: f64) -> Vec<Row> {
         row.label = kind_name(kind).to_string();
         row
     };
-    match run_procedure(&trial.scene, &origin, &options, &mut |_| {}) {
+    match run_procedure(experiment, &options, &mut |_| {}) {
         Err(e) => {
             let reason = procedure_reason(&e);
             laws.iter()

@@ -16,8 +16,8 @@ pub struct Args {
 
 /// Runs `antipodal`.
 pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
-    // Only the object matters, so the rest of the scene is parsed but not validated.
-    let scene = Scene::load_unvalidated(&args.scene)?;
+    // Only the object matters, so the rest of the scene is parsed but not checked.
+    let scene = Scene::load(&args.scene)?;
     let origin = args.scene.display();
     let object = scene
         .object

@@ -91,7 +91,7 @@ pub struct Shapes {
 
 /// Parses `path` as a scene without validating anything but its shapes, and builds them.
 pub fn load_shapes(path: &Path) -> anyhow::Result<Shapes> {
-    let scene = Scene::load_unvalidated(path)?;
+    let scene = Scene::load(path)?;
     let origin = path.display();
     let build = |field: &str, spec: &rollgrasp_geometry::ShapeSpec| {
         spec.build()

@@ -10,7 +10,7 @@ use anyhow::Context as _;
 use indicatif::{ProgressBar, ProgressStyle};
 use rollgrasp_control::ControlKind;
 use rollgrasp_estimation::Strategy;
-use rollgrasp_sim::{ProcedureOptions, Scene, run_procedure};
+use rollgrasp_sim::{Experiment, ProcedureOptions, Scene, run_procedure};
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -91,31 +91,19 @@ pub enum Search {
 /// `rollgrasp run`.
 pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
     let started = Instant::now();
-    let scene = Scene::load(&args.scene)?;
-    procedure(
-        &scene,
-        &args.scene.display().to_string(),
-        &args.common,
-        ctx,
-        started,
-    )
+    let experiment = Experiment::load(&args.scene)?;
+    procedure(&experiment, &args.common, ctx, started)
 }
 
 /// `rollgrasp demo`.
 pub fn demo(args: &DemoArgs, ctx: &Context) -> anyhow::Result<Status> {
     let started = Instant::now();
-    procedure(
-        &Scene::figure6(),
-        "the built-in Figure 6 scene",
-        &args.common,
-        ctx,
-        started,
-    )
+    let experiment = Scene::figure6().build("the built-in Figure 6 scene")?;
+    procedure(&experiment, &args.common, ctx, started)
 }
 
 fn procedure(
-    scene: &Scene,
-    origin: &str,
+    experiment: &Experiment,
     common: &Common,
     ctx: &Context,
     started: Instant,
@@ -126,11 +114,11 @@ fn procedure(
             Search::Fused => Strategy::Fused,
             Search::MultiStart => Strategy::MultiStart {
                 starts: common.starts,
-                seed: scene.sensing.seed,
+                seed: experiment.seed(),
             },
             Search::SingleStart => Strategy::SingleStart {
                 guess: None,
-                seed: scene.sensing.seed,
+                seed: experiment.seed(),
             },
         }),
         controller: common.controller.map(|c| match c {
@@ -144,7 +132,7 @@ fn procedure(
     // spends any time.
     create_output_dir(&common.out)?;
     let progress = Progress::new();
-    let outcome = run_procedure(scene, origin, &options, &mut |stage| {
+    let outcome = run_procedure(experiment, &options, &mut |stage| {
         progress.stage(&stage.to_string())
     });
     let outcome = match outcome {

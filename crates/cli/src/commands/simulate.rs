@@ -2,7 +2,7 @@
 //! `DIR/measurements.ron` and `DIR/truth.ron`.
 
 use super::{Context, Status};
-use rollgrasp_sim::{Scene, simulate_named};
+use rollgrasp_sim::{Experiment, simulate};
 use std::path::PathBuf;
 
 /// Arguments of `simulate`.
@@ -15,11 +15,12 @@ pub struct Args {
     pub out: PathBuf,
 }
 
-/// Loads and validates the scene, simulates it, then writes both files atomically: on any
+/// Loads and builds the scene, simulates it, then writes both files atomically: on any
 /// error nothing is written.
 pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
-    let scene = Scene::load(&args.scene)?;
-    let output = simulate_named(&scene, &args.scene.display().to_string())?;
+    let experiment = Experiment::load(&args.scene)?;
+    let scene = experiment.scene();
+    let output = simulate(&experiment)?;
     for warning in &output.warnings {
         ctx.warn(warning);
     }

@@ -57,7 +57,7 @@ struct Line {
 
 /// Runs `track`.
 pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
-    let scene = Scene::load_unvalidated(&args.scene)?;
+    let scene = Scene::load(&args.scene)?;
     let shapes = super::localize::load_shapes(&args.scene)?;
     let noise = &scene.sensing.noise;
     let options = OnlineOptions {

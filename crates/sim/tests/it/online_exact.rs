@@ -1,11 +1,11 @@
 //! The online localizer on noise-free data must leave a wrong basin as soon as the data do.
 //!
-//! Regression: without a noise model the residual variance is estimated from the cost itself,
-//! and the test for a jump of the warm-started cost added that variance to its threshold, so
-//! on exact data no jump could ever be seen. On this scene (a nearly half-turn-symmetric
-//! spline from the online study) the global search at the fourth sample settles in a wrong
-//! basin; its cost then grows by four orders of magnitude at the fifth sample, unseen, and the
-//! localizer stayed there for all 19 samples, never certain.
+//! Without a noise model the residual variance is estimated from the cost itself, so a test
+//! for a jump of the warm-started cost must not add that variance to its threshold, or on
+//! exact data no jump can ever be seen. On this scene (a nearly half-turn-symmetric spline
+//! from the online study) the global search at the fourth sample settles in a wrong basin; its
+//! cost grows by four orders of magnitude at the fifth sample, and the localizer must see the
+//! jump, leave the basin and become certain of the truth.
 
 use rollgrasp_geometry::periodic_distance;
 use rollgrasp_sim::{Scene, StopOptions, sense_until_certain};
@@ -27,13 +27,13 @@ const SCENE: &str = r#"Scene(
 
 #[test]
 fn exact_data_leave_a_wrong_basin_and_become_certain() -> Result<(), Box<dyn std::error::Error>> {
-    let scene = Scene::from_ron_str(SCENE, "online_exact.rs")?;
+    let experiment = Scene::parse(SCENE, "online_exact.rs")?.build("online_exact.rs")?;
     let options = StopOptions {
         tolerance: 1e-3,
         offsets: false,
         ..StopOptions::default()
     };
-    let run = sense_until_certain(&scene, "online_exact.rs", &options)?;
+    let run = sense_until_certain(&experiment, &options)?;
     assert!(
         run.certain,
         "never certain after {} samples: {:?}",
@@ -53,8 +53,8 @@ fn exact_data_leave_a_wrong_basin_and_become_certain() -> Result<(), Box<dyn std
         error < 1e-6 * l,
         "certain at an answer {error} from the truth"
     );
-    // The jump at the fifth sample sends the localizer to the global search at once; before
-    // the fix the truth was never the estimate at all.
+    // The jump at the fifth sample sends the localizer to the global search at once; a
+    // localizer that missed the jump never has the truth as its estimate at all.
     let first_right = run
         .updates
         .iter()

@@ -1,13 +1,14 @@
 //! Fuzzing the scene and data-file parsers: arbitrary text, and mutations of the checked-in
 //! fixtures (byte flips, truncations, a number replaced by NaN, an infinity, a huge, tiny,
-//! zero or negative value). Whatever the input, parsing, validation and, for the few mutants
+//! zero or negative value). Whatever the input, parsing, building and, for the few mutants
 //! that stay valid and small, the simulation itself must return (`Ok` or a `SimError` whose
 //! message names the origin), never panic, and finish within a time bound.
 //!
 //! The number of cases per property comes from `PROPTEST_CASES` (default 64 here, so that CI
-//! stays fast); run e.g. `PROPTEST_CASES=20000 cargo test -p rollgrasp-sim --test fuzz_parsers
-//! --release` for a longer session.
+//! stays fast); run e.g. `PROPTEST_CASES=20000 cargo test -p rollgrasp-sim --test it
+//! --release fuzz_parsers` for a longer session.
 
+use crate::build;
 use proptest::prelude::*;
 use rollgrasp_sim::{Measurements, Scene, Truth, simulate};
 use std::sync::mpsc;
@@ -16,23 +17,23 @@ use std::time::Duration;
 /// Generous on a loaded 2-core machine; a hang is orders of magnitude longer.
 const TIMEOUT: Duration = Duration::from_secs(60);
 
-/// Mutants that still validate are simulated only when they are this small, to keep the
-/// session's time bounded (the sample count's own cap is checked by validation).
+/// Mutants that still build are simulated only when they are this small, to keep the
+/// session's time bounded (the sample count's own cap is checked by the build).
 const MAX_SIMULATED_SAMPLES: usize = 200;
 
 const SCENES: [&str; 4] = [
-    include_str!("../../../fixtures/figure6.ron"),
-    include_str!("../../../fixtures/ellipse.ron"),
-    include_str!("../../../fixtures/gripper.ron"),
-    include_str!("../../../fixtures/sine_steps.ron"),
+    include_str!("../../../../fixtures/figure6.ron"),
+    include_str!("../../../../fixtures/ellipse.ron"),
+    include_str!("../../../../fixtures/gripper.ron"),
+    include_str!("../../../../fixtures/sine_steps.ron"),
 ];
 
 const MEASUREMENTS: [&str; 2] = [
-    include_str!("../../../fixtures/figure6_noisy.measurements.ron"),
-    include_str!("../../../fixtures/ellipse.measurements.ron"),
+    include_str!("../../../../fixtures/figure6_noisy.measurements.ron"),
+    include_str!("../../../../fixtures/ellipse.measurements.ron"),
 ];
 
-const TRUTH: &str = include_str!("../../../fixtures/ellipse.truth.ron");
+const TRUTH: &str = include_str!("../../../../fixtures/ellipse.truth.ron");
 
 /// Values that break naive code: non-finite, huge, tiny, zero, negative, and an integer too
 /// long for any integer type.
@@ -161,7 +162,7 @@ fn mutate(text: &str, mutations: &[Mutation]) -> String {
     String::from_utf8_lossy(&bytes).into_owned()
 }
 
-/// Parses, validates and (when small) simulates a scene text; an error must name its origin.
+/// Parses, builds and (when small) simulates a scene text; an error must name its origin.
 fn exercise_scene(text: String) -> Result<(), String> {
     let outcome = bounded(move || -> Result<(), String> {
         let origin = "fuzz.ron";
@@ -173,16 +174,17 @@ fn exercise_scene(text: String) -> Result<(), String> {
                 Err(format!("error does not name its origin: {message}"))
             }
         };
-        let scene = match Scene::parse_ron_str(&text, origin) {
+        let scene = match Scene::parse(&text, origin) {
             Ok(scene) => scene,
             Err(e) => return check(e),
         };
-        if let Err(e) = scene.validate(origin) {
-            return check(e);
-        }
-        if scene.sensing.sample_times().len() <= MAX_SIMULATED_SAMPLES {
-            // Errors here name the scene by its name (`scene "..."`); any error is fine.
-            let _ = simulate(&scene);
+        let experiment = match scene.build(origin) {
+            Ok(experiment) => experiment,
+            Err(e) => return check(e),
+        };
+        if experiment.sample_times().len() <= MAX_SIMULATED_SAMPLES {
+            // A motion that cannot be carried out is an error like any other here.
+            let _ = simulate(&experiment);
         }
         Ok(())
     });
@@ -249,7 +251,7 @@ fn the_mutator_finds_every_number_of_a_line() {
 #[test]
 fn every_fixture_is_valid_before_mutation() {
     for text in SCENES {
-        assert!(Scene::from_ron_str(text, "fixture").is_ok());
+        assert!(build(text, "fixture").is_ok());
     }
     for text in MEASUREMENTS {
         assert!(Measurements::from_ron_str(text, "fixture").is_ok());
@@ -259,7 +261,7 @@ fn every_fixture_is_valid_before_mutation() {
 
 #[test]
 fn a_huge_sample_count_is_rejected_before_anything_is_allocated() {
-    // duration / interval = 1e21 samples: validation must refuse it, not try.
+    // duration / interval = 1e21 samples: the build must refuse it, not try.
     let text = SCENES[1].replace(
         "duration: 2.0, interval: 0.125",
         "duration: 1e12, interval: 1e-9",
@@ -268,41 +270,42 @@ fn a_huge_sample_count_is_rejected_before_anything_is_allocated() {
         text, SCENES[1],
         "the fixture changed; update the replacement"
     );
-    let e = Scene::from_ron_str(&text, "huge.ron").expect_err("1e21 samples");
+    let e = build(&text, "huge.ron").expect_err("1e21 samples");
     assert!(e.to_string().contains("sensing"), "{e}");
-    let scene = Scene::parse_ron_str(&text, "huge.ron").expect("parses");
-    // Unvalidated, the sample times are empty rather than 1e21 long.
+    let scene = Scene::parse(&text, "huge.ron").expect("parses");
+    // Unchecked, the sample times are empty rather than 1e21 long; and the only way to
+    // simulate a scene, building it, refuses it.
     assert!(scene.sensing.sample_times().is_empty());
-    assert!(simulate(&scene).is_err());
+    assert!(scene.build("huge.ron").is_err());
 }
 
 #[test]
 fn the_sample_cap_is_a_million_intervals() {
-    // Just above the cap is refused by validation; at the cap the times are listed lazily
+    // Just above the cap is refused by the build; at the cap the times are listed lazily
     // only by `sample_times`, which the refusal keeps from running.
     let over = SCENES[1].replace(
         "duration: 2.0, interval: 0.125",
         "duration: 1000.001, interval: 0.001",
     );
-    let e = Scene::from_ron_str(&over, "over.ron").expect_err("1,000,001 intervals");
+    let e = build(&over, "over.ron").expect_err("1,000,001 intervals");
     assert!(e.to_string().contains("at most 1e6"), "{e}");
     let at = SCENES[1].replace(
         "duration: 2.0, interval: 0.125",
         "duration: 1000.0, interval: 0.001",
     );
-    assert!(Scene::from_ron_str(&at, "at.ron").is_ok());
+    assert!(build(&at, "at.ron").is_ok());
 }
 
 #[test]
 fn a_huge_spline_is_refused_before_it_is_built() {
-    // Validation of a spline is quadratic in its points: a million would take hours, so the
+    // Checking a spline is quadratic in its points: a million would take hours, so the
     // count alone must refuse it, at once (the points are not even a valid curve).
     let points = vec!["(0,0)"; 1_000_000].join(",");
     let text = SCENES[1].replace(
         "Ellipse(a: 2.0, b: 1.2)",
         &format!("ClosedSpline(points: [{points}])"),
     );
-    let outcome = bounded(move || Scene::from_ron_str(&text, "huge_spline.ron").map(drop));
+    let outcome = bounded(move || build(&text, "huge_spline.ron").map(drop));
     let e = outcome
         .expect("returns in time")
         .expect_err("a million points");

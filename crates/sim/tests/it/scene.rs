@@ -1,8 +1,10 @@
-//! Scene files: the contract's example, strict parsing with positions, semantic validation.
+//! Scene files: the documented example, strict parsing with positions, and the checks of the
+//! build that name the field.
 
+use crate::{GOOD, build, replace};
 use rollgrasp_sim::{Scene, SimError};
 
-const CONTRACT_EXAMPLE: &str = r#"Scene(
+const DOCUMENTED_EXAMPLE: &str = r#"Scene(
     name: "figure6",
     object: ClosedSpline(points: [(2.01, 0.0), (1.642, 0.948), (0.713, 1.234)]),
     fingers: (Disk(radius: 0.4), Disk(radius: 0.4)),
@@ -16,26 +18,10 @@ const CONTRACT_EXAMPLE: &str = r#"Scene(
 )
 "#;
 
-/// A valid scene to break one value at a time (an ellipse, so every shape builds).
-const GOOD: &str = r#"Scene(
-    name: "ellipse",
-    object: Ellipse(a: 2.0, b: 1.2),
-    fingers: (Disk(radius: 0.4), Ellipse(a: 0.5, b: 0.3)),
-    initial: (s: 1.0, s_bar: 5.5, u: 0.1, u_bar: 0.2),
-    motion: Gripper(omega: Sine(mean: 0.5, amplitude: 0.2, frequency: 1.0, phase: 0.0), omega_bar: Steps([(1.0, 0.5), (2.0, -0.3)])),
-    sensing: (duration: 2.0, interval: 0.25, noise: (u: 0.001, theta: 0.002), seed: 7),
-)
-"#;
-
-fn replace(text: &str, from: &str, to: &str) -> String {
-    assert!(text.contains(from), "test bug: {from:?} not in the scene");
-    text.replacen(from, to, 1)
-}
-
 /// The (line, column) of a parse error, checking that the message names the file and starts
 /// with `file:line:column:`.
 fn parse_error(text: &str) -> (usize, usize, String) {
-    match Scene::parse_ron_str(text, "scenes/s.ron") {
+    match Scene::parse(text, "scenes/s.ron") {
         Err(e @ SimError::Parse { line, column, .. }) => {
             let msg = e.to_string();
             assert!(
@@ -58,38 +44,38 @@ fn position_of(text: &str, needle: &str) -> (usize, usize) {
 }
 
 #[test]
-fn the_contract_example_parses_with_its_values() {
-    let scene = Scene::from_ron_str(CONTRACT_EXAMPLE, "contract").expect("valid");
+fn the_documented_example_parses_with_its_values() {
+    let scene = build(DOCUMENTED_EXAMPLE, "example")
+        .expect("valid")
+        .scene()
+        .clone();
     assert_eq!(scene.name, "figure6");
     assert_eq!(scene.initial.s_bar, 6.41);
     assert_eq!(scene.sensing.interval, 1.0 / 6.0);
     assert_eq!(scene.sensing.seed, 1);
     assert_eq!(scene.sensing.sample_times().len(), 19);
     // The outer name is optional when reading.
-    let bare = CONTRACT_EXAMPLE.trim_start_matches("Scene");
-    assert_eq!(Scene::parse_ron_str(bare, "bare").expect("bare"), scene);
+    let bare = DOCUMENTED_EXAMPLE.trim_start_matches("Scene");
+    assert_eq!(Scene::parse(bare, "bare").expect("bare"), scene);
 }
 
 #[test]
 fn theta_object_defaults_to_zero() {
-    let scene = Scene::from_ron_str(GOOD, "good").expect("valid");
+    let scene = build(GOOD, "good").expect("valid").scene().clone();
     assert_eq!(scene.initial.theta_object, 0.0);
     assert_eq!(scene.initial.u_bar, 0.2);
 }
 
 #[test]
 fn writing_and_reading_back_gives_the_same_scene() {
-    for text in [CONTRACT_EXAMPLE, GOOD] {
-        let scene = Scene::from_ron_str(text, "s").expect("valid");
+    for text in [DOCUMENTED_EXAMPLE, GOOD] {
+        let scene = build(text, "s").expect("valid").scene().clone();
         let written = scene.to_ron_string().expect("formats");
         assert!(written.starts_with("Scene(\n    name: "), "{written}");
-        assert_eq!(
-            Scene::from_ron_str(&written, "again").expect("reads"),
-            scene
-        );
+        assert_eq!(build(&written, "again").expect("reads").scene(), &scene);
     }
-    // The contract's own layout is what we write, line for line.
-    let scene = Scene::from_ron_str(CONTRACT_EXAMPLE, "s").expect("valid");
+    // The documented layout is what we write, line for line.
+    let scene = Scene::parse(DOCUMENTED_EXAMPLE, "s").expect("valid");
     let written = scene.to_ron_string().expect("formats");
     for line in [
         "    initial: (s: 2.44, s_bar: 6.41, u: 0.0, u_bar: 0.0, theta_object: 0.0),",
@@ -166,8 +152,8 @@ fn malformed_and_truncated_text_are_errors_with_positions() {
 }
 
 fn semantic_error(text: &str) -> String {
-    Scene::parse_ron_str(text, "scenes/s.ron").expect("parses");
-    let e = Scene::from_ron_str(text, "scenes/s.ron").expect_err("invalid");
+    Scene::parse(text, "scenes/s.ron").expect("parses");
+    let e = build(text, "scenes/s.ron").expect_err("invalid");
     assert!(
         !matches!(e, SimError::Parse { .. }),
         "a semantic error, not a parse error: {e}"
@@ -228,14 +214,12 @@ fn the_number_of_intervals_rounds_half_away_from_zero() {
     let scene = |duration: &str| {
         let text = replace(GOOD, "duration: 2.0", &format!("duration: {duration}"));
         let text = replace(&text, "interval: 0.25", "interval: 0.5");
-        Scene::from_ron_str(&text, "s")
+        build(&text, "s")
     };
-    let times = scene("1.25").expect("valid").sensing.sample_times();
-    assert_eq!(times, vec![0.0, 0.5, 1.0, 1.5]);
-    assert_eq!(
-        scene("0.75").expect("valid").sensing.sample_times().len(),
-        3
-    );
+    let built = scene("1.25").expect("valid");
+    assert_eq!(built.sample_times(), [0.0, 0.5, 1.0, 1.5]);
+    assert_eq!(built.scene().sensing.sample_times(), built.sample_times());
+    assert_eq!(scene("0.75").expect("valid").sample_times().len(), 3);
     let msg = scene("0.7").expect_err("one interval").to_string();
     assert!(
         msg.contains("sensing") && msg.contains("at least 2"),

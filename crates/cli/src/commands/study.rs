@@ -3,19 +3,18 @@
 //! (`DIR/study_*.png` and `.svg`) computed from the rows alone; `rollgrasp study merge`
 //! combines shards (`--shard I/N`) into the same tables as one unsharded run.
 //!
-//! The trials themselves, the rows and the tables are the library's
-//! ([`rollgrasp_study`]); this module schedules trials on a rayon pool in batches (so
-//! memory holds one batch of rows, whatever the number of trials), writes rows in trial order,
-//! shows a progress bar on a terminal, and draws the figures.
+//! The trials themselves, their scheduling on a pool of threads ([`run_trials`], in batches,
+//! so memory holds one batch of rows whatever the number of trials), the rows and the tables
+//! are the library's ([`rollgrasp_study`]); this module writes the rows in trial order as they
+//! come, shows a progress bar on a terminal, writes the tables and draws the figures.
 
 use super::{Context, Status};
 use crate::figures::{BarChart, Line, LinePlot};
 use anyhow::{Context as _, bail};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use rayon::prelude::*;
 use rollgrasp_study::{
-    LogHistogram, Manifest, ROW_HEADER, Row, RowReader, Shard, StudyConfig, Summary, TrialRunner,
-    merge_rows,
+    LogHistogram, Manifest, ROW_HEADER, Row, RowReader, Shard, StudyConfig, Summary, merge_rows,
+    run_trials,
 };
 use std::fs::File;
 use std::io::{BufReader, IsTerminal};
@@ -70,10 +69,6 @@ pub struct MergeArgs {
     pub shards: Vec<PathBuf>,
 }
 
-/// Trials scheduled at once: enough to keep every core busy, few enough that a batch's rows are
-/// a few megabytes.
-const BATCH: usize = 1024;
-
 /// Runs the study (or the merge).
 pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
     if let Some(Action::Merge(m)) = &args.action {
@@ -94,44 +89,30 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
     if args.threads == Some(0) {
         bail!("--threads: must be at least 1");
     }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(args.threads.unwrap_or(0))
-        .build()
-        .context("starting the worker threads")?;
-    let threads = pool.current_num_threads();
     crate::output::create_output_dir(&args.out)?;
     let manifest = Manifest {
         config: config.clone(),
         shard,
     };
 
-    let indices: Vec<u64> = shard.trials(config.trials).collect();
-    let progress = progress_bar(indices.len() as u64);
+    let progress = progress_bar(shard.trial_count(config.trials));
     let rows_path = args.out.join("rows.csv");
     let mut rows = crate::output::StreamingFile::create(&rows_path, ROW_HEADER)?;
     let mut summary = Summary::default();
     let clock = Instant::now();
     let cpu_start = process_cpu_seconds();
-    for batch in indices.chunks(BATCH) {
-        let results: Vec<Vec<Row>> = pool.install(|| {
-            batch
-                .par_iter()
-                .map_init(
-                    // The config was validated above, so a runner always builds.
-                    || TrialRunner::new(&config).ok(),
-                    |runner, &i| {
-                        let out = runner.as_mut().map(|r| r.run(i)).unwrap_or_default();
-                        progress.inc(1);
-                        out
-                    },
-                )
-                .collect()
-        });
-        for row in results.iter().flatten() {
-            rows.line(&row.to_csv())?;
+    let ran = run_trials(
+        &config,
+        shard,
+        args.threads,
+        |row: &Row| -> anyhow::Result<()> {
+            rows.line(&row.to_csv()?)?;
             summary.add(row);
-        }
-    }
+            Ok(())
+        },
+        || progress.inc(1),
+    )?;
+    let threads = ran.threads;
     let elapsed = clock.elapsed().as_secs_f64();
     let cpu = cpu_start.and_then(|a| process_cpu_seconds().map(|b| b - a));
     progress.finish_and_clear();
@@ -139,12 +120,12 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
     let manifest_path = args.out.join("study.ron");
     crate::output::write_atomic(&manifest_path, manifest.to_ron_string()?.as_bytes())?;
     let written = write_outputs(&summary, &args.out)?;
-    let per_minute = indices.len() as f64 / elapsed * 60.0;
+    let per_minute = ran.trials as f64 / elapsed * 60.0;
     // On a shared machine the wall clock also counts other programs' turns: the CPU time the
     // trials took says what the same threads would do with the cores to themselves.
     let per_minute_cpu = cpu
         .filter(|&c| c > 0.0)
-        .map(|c| indices.len() as f64 / (c / threads as f64) * 60.0);
+        .map(|c| ran.trials as f64 / (c / threads as f64) * 60.0);
     ctx.result(
         || {
             let cpu_text = match (cpu, per_minute_cpu) {
@@ -277,7 +258,7 @@ fn merge(args: &MergeArgs, ctx: &Context) -> anyhow::Result<Status> {
     let mut io_error = None;
     merge_rows(readers, &mut |row| {
         summary.add(row);
-        if let Err(e) = rows.line(&row.to_csv()) {
+        if let Err(e) = rows.line(&row.to_csv()?) {
             io_error.get_or_insert(e);
         }
         Ok(())

@@ -1,0 +1,199 @@
+//! The draw of one trial's random scene: a seeded object, two fingers, starting contacts,
+//! rates and a noise level.
+
+use crate::config::StudyConfig;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rollgrasp_geometry::{Curve, Shape, ShapeSpec, wrap};
+use rollgrasp_kinematics::{Initial, Motion, Profile};
+use rollgrasp_sim::{Noise, Scene, Sensing};
+use serde::{Deserialize, Serialize};
+use std::f64::consts::TAU;
+
+/// The seed of trial `index` of a study seeded `seed`: a SplitMix64 mix of both, so that
+/// neighbouring trials and neighbouring studies get unrelated streams.
+pub fn trial_seed(seed: u64, index: u64) -> u64 {
+    fn mix(mut z: u64) -> u64 {
+        z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+    mix(mix(seed) ^ index)
+}
+
+/// The kind of object a trial drew; in rows, `ellipse` or `spline`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ObjectKind {
+    /// An ellipse (2-fold symmetric: four equally good answers).
+    Ellipse,
+    /// A star-shaped closed spline.
+    Spline,
+}
+
+impl ObjectKind {
+    /// The name in rows and tables.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ObjectKind::Ellipse => "ellipse",
+            ObjectKind::Spline => "spline",
+        }
+    }
+}
+
+/// One trial's scene, as drawn.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrialScene {
+    /// The trial's index.
+    pub index: u64,
+    /// Its seed ([`trial_seed`]); also the scene's sensing seed.
+    pub seed: u64,
+    /// What kind of object it drew.
+    pub object: ObjectKind,
+    /// The noise level `sigma` it drew.
+    pub noise: f64,
+    /// The scene, with the noise level in `sensing.noise`.
+    pub scene: Scene,
+}
+
+/// The least and most a contact travels along the object over the sensing phase, as fractions
+/// of the perimeter. Both contacts travel the same way round, so the gap between them changes
+/// by at most the width of `TRAVEL`: with starting contacts at least `MIN_APART` apart the
+/// fingers stay 0.15 L apart, more than two fingers of at most `FINGER.end` times the object's
+/// mean radius need (contacts travelling either way, with fingers as large as the object, make
+/// about a third of the scenes collide). The least travel gives the readings enough rolling to
+/// tell the contacts apart.
+const TRAVEL: std::ops::Range<f64> = 0.1..0.35;
+/// Starting contacts are `MIN_APART..1 - MIN_APART` of the perimeter apart (roughly opposite).
+const MIN_APART: f64 = 0.4;
+/// A finger's mean radius as a fraction of the object's mean radius `L / 2 pi`.
+const FINGER: std::ops::Range<f64> = 0.15..0.45;
+
+/// Draws trial `index` of the study (see the [crate documentation](crate)), from its own
+/// generator seeded by [`trial_seed`]. The shapes are built here to know their perimeters
+/// (sizes and rates are relative to them); a shape that cannot be built gives a scene that
+/// [`Scene::build`] refuses, and the study counts it as rejected.
+pub fn trial_scene(config: &StudyConfig, index: u64) -> TrialScene {
+    let seed = trial_seed(config.seed, index);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let rng = &mut rng;
+    let kind = if rng.random_bool(0.4) {
+        ObjectKind::Ellipse
+    } else {
+        ObjectKind::Spline
+    };
+    let object = match kind {
+        ObjectKind::Ellipse => {
+            let a = rng.random_range(1.0..2.5);
+            let b = a * rng.random_range(0.35..0.8);
+            ShapeSpec::Ellipse { a, b }
+        }
+        ObjectKind::Spline => random_star(rng),
+    };
+    let object_shape = object.build().ok();
+    // Sizes relative to the object: fingers of an absolute size can be as large as a small
+    // object, and then collide with each other.
+    let radius = object_shape.as_ref().map_or(1.0, |o| o.perimeter() / TAU);
+    let fingers = [(); 2].map(|()| random_finger(rng, radius));
+    let finger_shapes = fingers.clone().map(|f| f.build().ok());
+    let l = object_shape.as_ref().map_or(1.0, Shape::perimeter);
+    let omega_object: f64 = rng.random_range(-1.0..1.0);
+    // Each finger's rate relative to the object sets how far its contact travels: a contact
+    // rolls at `s' = (omega_object - omega) / (k_object + k_finger)`, which with mean
+    // curvatures `2 pi / L` and `2 pi / L_finger` moves it `travel L` in the sensing phase.
+    let duration = 3.0;
+    let direction = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+    let relative = finger_shapes.clone().map(|f| {
+        let lf = f.as_ref().map_or(1.0, Shape::perimeter);
+        let travel = rng.random_range(TRAVEL);
+        direction * travel * TAU * (1.0 + l / lf) / duration
+    });
+    let s_frac: f64 = rng.random();
+    let apart: f64 = rng.random_range(MIN_APART..1.0 - MIN_APART);
+    let (u_frac, u_bar_frac): (f64, f64) = (rng.random(), rng.random());
+    let intervals = rng.random_range(9..=24u32);
+    let noise = config.noise_levels[rng.random_range(0..config.noise_levels.len())];
+    let finger_perimeter = |i: usize| finger_shapes[i].as_ref().map_or(1.0, Shape::perimeter);
+    let [finger, finger_bar] = fingers;
+    let scene = Scene::new(
+        format!("study trial {index}"),
+        object,
+        (finger, finger_bar),
+        Initial {
+            s: s_frac * l,
+            s_bar: wrap((s_frac + apart) * l, l),
+            u: u_frac * finger_perimeter(0),
+            u_bar: u_bar_frac * finger_perimeter(1),
+            theta_object: 0.0,
+        },
+        Motion::Prescribed {
+            omega: Profile::Constant(omega_object - relative[0]),
+            omega_bar: Profile::Constant(omega_object - relative[1]),
+            omega_object: Profile::Constant(omega_object),
+        },
+        Sensing {
+            duration,
+            interval: duration / f64::from(intervals),
+            // One sigma for everything the hand measures: readings, rotations, offsets.
+            noise: Noise {
+                offset: noise,
+                ..Noise::new(noise, noise)
+            },
+            seed,
+        },
+    );
+    TrialScene {
+        index,
+        seed,
+        object: kind,
+        noise,
+        scene,
+    }
+}
+
+/// A star-shaped spline: 7 to 14 points at equal angles, radius `r (1 + a few random
+/// harmonics)` with a little jitter, so that no spline is symmetric by accident. The harmonics
+/// make it mildly concave in places.
+fn random_star(rng: &mut ChaCha8Rng) -> ShapeSpec {
+    let n = rng.random_range(7..=14);
+    let r = rng.random_range(0.8..2.0);
+    let harmonics: Vec<(f64, f64, f64)> = (0..3)
+        .map(|_| {
+            (
+                rng.random_range(2.0..5.0f64).floor(),
+                rng.random_range(0.0..0.12),
+                rng.random_range(0.0..TAU),
+            )
+        })
+        .collect();
+    let theta0: f64 = rng.random_range(0.0..TAU);
+    let points = (0..n)
+        .map(|i| {
+            let th = theta0 + TAU * f64::from(i) / f64::from(n);
+            let mut rad = 1.0;
+            for &(f, a, p) in &harmonics {
+                rad += a * (f * th + p).sin();
+            }
+            rad *= 1.0 + rng.random_range(-0.06..0.06);
+            (r * rad * th.cos(), r * rad * th.sin())
+        })
+        .collect();
+    ShapeSpec::ClosedSpline { points }
+}
+
+/// A finger whose mean radius is `FINGER` times `object_radius`: a disk, or
+/// (one in five) an ellipse.
+fn random_finger(rng: &mut ChaCha8Rng, object_radius: f64) -> ShapeSpec {
+    let r = object_radius * rng.random_range(FINGER);
+    if rng.random_bool(0.2) {
+        // Semi-axes around r (their geometric mean is r).
+        let ratio: f64 = rng.random_range(0.6..0.95);
+        ShapeSpec::Ellipse {
+            a: r / ratio.sqrt(),
+            b: r * ratio.sqrt(),
+        }
+    } else {
+        ShapeSpec::Disk { radius: r }
+    }
+}

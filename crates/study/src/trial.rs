@@ -1,0 +1,401 @@
+//! One trial: its scene simulated once, the sensors read exactly and with noise, every
+//! strategy localizing from both, and for the first trials the whole procedure with both laws.
+
+use crate::config::{FUSED, MULTI, SINGLE, StudyConfig};
+use crate::draw::{TrialScene, trial_scene};
+use crate::error::StudyError;
+use crate::reason;
+use crate::rows::{Record, Row};
+use rollgrasp_control::ControlKind;
+use rollgrasp_estimation::{
+    Localization, LocalizationError, LocalizeOptions, Localizer, NoiseModel, Sample, Strategy,
+};
+use rollgrasp_geometry::{Hand, wrap};
+use rollgrasp_sim::{
+    Experiment, Noise, ProcedureOptions, add_offsets, equivalents, kind_name, roll, run_procedure,
+    sense, symmetry_order,
+};
+use std::time::Instant;
+
+/// A localization succeeds when its error is within this many of its own reported 1-sigma
+/// uncertainties (plus `SUCCESS_FLOOR` of the perimeter).
+pub const SIGMA_FACTOR: f64 = 5.0;
+/// The error, as a fraction of the perimeter, below which a localization always succeeds: far
+/// above the solver's precision on exact data, far below the width of any basin.
+pub const SUCCESS_FLOOR: f64 = 1e-6;
+
+/// `detail` of a failed localization whose reported equally good answers include the truth.
+pub(crate) const AMBIGUOUS: &str = "ambiguous";
+
+/// Runs trials, keeping the localizers' buffers between them (one runner per thread).
+#[derive(Debug)]
+pub struct TrialRunner {
+    config: StudyConfig,
+    /// One localizer per noise level (index 0: exact data, then `config.noise_levels`).
+    localizers: Vec<Localizer>,
+}
+
+impl TrialRunner {
+    /// A runner for `config` (checked first).
+    pub fn new(config: &StudyConfig) -> Result<TrialRunner, StudyError> {
+        config.validate()?;
+        let localizers = std::iter::once(0.0)
+            .chain(config.noise_levels.iter().copied())
+            .map(|sigma| {
+                localizer(sigma).map_err(|e| StudyError::InvalidConfig {
+                    field: "noise_levels".into(),
+                    reason: e.to_string(),
+                })
+            })
+            .collect::<Result<_, _>>()?;
+        Ok(TrialRunner {
+            config: config.clone(),
+            localizers,
+        })
+    }
+
+    /// The study's configuration.
+    pub fn config(&self) -> &StudyConfig {
+        &self.config
+    }
+
+    /// Runs trial `index`: draws its scene, simulates the sensing, localizes from exact and
+    /// noisy data with every strategy, and (for the first `grasp_trials`) runs the whole
+    /// procedure with both laws. A scene the simulator refuses gives one rejected scene row.
+    pub fn run(&mut self, index: u64) -> Vec<Row> {
+        let trial = trial_scene(&self.config, index);
+        let mut rows = Vec::new();
+        let mut scene_row = Row::new(&trial, Record::Scene, f64::NAN);
+        scene_row.noise = trial.noise;
+        let built = trial
+            .scene
+            .clone()
+            .build(&format!("study trial {index}"))
+            .and_then(|experiment| roll(&experiment).map(|rolled| (experiment, rolled)));
+        let (experiment, rolled) = match built {
+            Ok(built) => built,
+            Err(e) => {
+                scene_row.detail = reason::rejected(&e);
+                rows.push(scene_row);
+                return rows;
+            }
+        };
+        let hand = experiment.hand();
+        let l = experiment.perimeter();
+        scene_row.perimeter = l;
+        let perimeters = experiment.finger_perimeters();
+        let (mut clean, warnings) = sense(
+            &rolled.states,
+            perimeters,
+            &Noise::new(0.0, 0.0),
+            trial.seed,
+        );
+        if !warnings.is_empty() {
+            // Readings that jump by half a finger between samples cannot be unwrapped: no
+            // hand could localize from them, so the scene is not a fair trial.
+            scene_row.detail = reason::UNWRAPPABLE.into();
+            rows.push(scene_row);
+            return rows;
+        }
+        scene_row.ok = true;
+        rows.push(scene_row);
+        let (mut noisy, _) = sense(&rolled.states, perimeters, experiment.noise(), trial.seed);
+        let symmetry = symmetry_order(&hand.object);
+        let initial = experiment.initial();
+        let truths = equivalents(initial.s, initial.s_bar, symmetry, l);
+        let level = self
+            .config
+            .noise_levels
+            .iter()
+            .position(|&s| s == trial.noise)
+            .map_or(0, |p| p + 1);
+        let strategies = self.config.strategies();
+        for (data, sigma, slot) in [(&mut clean, 0.0, 0), (&mut noisy, trial.noise, level)] {
+            if self.config.fused {
+                // The scene's offset noise for the noisy data, none for the exact.
+                add_offsets(data, &rolled.rolling, &rolled.states, sigma, trial.seed);
+            }
+            let samples = data.estimation_samples();
+            for &name in &strategies {
+                let mut row = Row::new(&trial, Record::Localization, l);
+                row.noise = sigma;
+                row.label = name.to_string();
+                let strategy = self.strategy(name, trial.seed);
+                let clock = Instant::now();
+                let result = localize(&mut self.localizers[slot], hand, &samples, &strategy);
+                row.time_us = clock.elapsed().as_secs_f64() * 1e6;
+                fill_localization(&mut row, result, &truths, symmetry, l);
+                rows.push(row);
+            }
+        }
+        if index < self.config.grasp_trials {
+            rows.extend(grasp_rows(&trial, &experiment));
+        }
+        rows
+    }
+
+    /// The strategy of table name `name`, seeded by the trial.
+    fn strategy(&self, name: &str, seed: u64) -> Strategy {
+        match name {
+            SINGLE => Strategy::SingleStart { guess: None, seed },
+            MULTI => Strategy::MultiStart {
+                starts: self.config.multistart,
+                seed,
+            },
+            FUSED => Strategy::Fused,
+            _ => Strategy::Global,
+        }
+    }
+}
+
+/// The localizer for data of noise level `sigma` (readings, rotations and offsets alike).
+fn localizer(sigma: f64) -> Result<Localizer, LocalizationError> {
+    Localizer::new(LocalizeOptions {
+        noise: NoiseModel {
+            u: sigma,
+            theta: sigma,
+        },
+        offset_noise: sigma,
+        ..LocalizeOptions::default()
+    })
+}
+
+/// The one call of the estimation layer's localization in this crate.
+fn localize(
+    localizer: &mut Localizer,
+    hand: &Hand,
+    samples: &[Sample],
+    strategy: &Strategy,
+) -> Result<Localization, LocalizationError> {
+    localizer.localize(
+        &hand.object,
+        &hand.finger,
+        &hand.finger_bar,
+        samples,
+        strategy,
+    )
+}
+
+/// Signed `a - b` the short way round, in `(-L/2, L/2]`.
+fn signed_difference(a: f64, b: f64, l: f64) -> f64 {
+    let d = wrap(a - b, l);
+    if d > 0.5 * l { d - l } else { d }
+}
+
+/// Fills `row` with a localization's result: its signed errors to the nearest of `truths`,
+/// its reported variances, and whether it succeeded.
+pub(crate) fn fill_localization(
+    row: &mut Row,
+    result: Result<rollgrasp_estimation::Localization, LocalizationError>,
+    truths: &[(f64, f64)],
+    symmetry: usize,
+    l: f64,
+) {
+    let found = match result {
+        Ok(found) => found,
+        Err(e) => {
+            row.detail = reason::localization(&e).to_string();
+            return;
+        }
+    };
+    let (e0, e1) = nearest_truth(found.s0, found.s0_bar, truths, l);
+    row.e0 = e0;
+    row.e1 = e1;
+    row.error = e0.abs().max(e1.abs());
+    if let Some(c) = found.covariance {
+        row.var0 = c[0][0];
+        row.var1 = c[1][1];
+    }
+    let sigma = if row.noise > 0.0 {
+        row.var0.max(row.var1).sqrt()
+    } else {
+        0.0
+    };
+    let sigma = if sigma.is_finite() { sigma } else { 0.0 };
+    let tolerance = SUCCESS_FLOOR * l + SIGMA_FACTOR * sigma;
+    row.ok = row.error <= tolerance;
+    // Beyond the object's own symmetry (k-fold: k^2 answers of equation 12, each contact moved
+    // by its own multiple of L/k) the estimator may say that other answers fit as well. When
+    // the truth is among them the data could not tell, which is not the same failure as
+    // missing the truth: such rows are marked, still counted as failures.
+    if !row.ok && found.equivalent > symmetry * symmetry {
+        let among = found.equivalents().iter().any(|p| {
+            let (a, b) = nearest_truth(p.s0, p.s0_bar, truths, l);
+            a.abs().max(b.abs()) <= tolerance
+        });
+        if among {
+            row.detail = AMBIGUOUS.into();
+        }
+    }
+}
+
+/// The signed errors `(s0, s0_bar)` of an answer to the nearest of `truths` (short way round).
+fn nearest_truth(s0: f64, s0_bar: f64, truths: &[(f64, f64)], l: f64) -> (f64, f64) {
+    truths
+        .iter()
+        .map(|t| {
+            (
+                signed_difference(s0, t.0, l),
+                signed_difference(s0_bar, t.1, l),
+            )
+        })
+        .fold((f64::INFINITY, f64::INFINITY), |best, e| {
+            if e.0.abs().max(e.1.abs()) < best.0.abs().max(best.1.abs()) {
+                e
+            } else {
+                best
+            }
+        })
+}
+
+/// The whole procedure on the trial's noisy scene with the feedback law, the open-loop law
+/// compared from the same start: one row per law, each checked at its own final contacts.
+fn grasp_rows(trial: &TrialScene, experiment: &Experiment) -> Vec<Row> {
+    let options = ProcedureOptions {
+        // The library's default: fused, since the study's scenes measure the offsets.
+        strategy: None,
+        controller: Some(ControlKind::Feedback),
+        compare_control: true,
+        ..ProcedureOptions::default()
+    };
+    let laws = [ControlKind::Feedback, ControlKind::OpenLoop];
+    let base = |kind: ControlKind| {
+        let mut row = Row::new(trial, Record::Grasp, experiment.perimeter());
+        row.noise = trial.noise;
+        row.label = kind_name(kind).to_string();
+        row
+    };
+    match run_procedure(experiment, &options, &mut |_| {}) {
+        Err(e) => {
+            let reason = reason::procedure(&e);
+            laws.iter()
+                .map(|&k| {
+                    let mut row = base(k);
+                    row.detail = reason.clone();
+                    row
+                })
+                .collect()
+        }
+        Ok(out) => {
+            let mut rows = Vec::new();
+            let runs = std::iter::once((&out.control, out.timings.control))
+                .chain(out.comparison.as_ref().map(|c| (c, out.timings.comparison)));
+            for (run, time) in runs {
+                let mut row = base(run.kind);
+                row.error = run.error;
+                row.e0 = out.localization_error;
+                row.time_us = time * 1e6;
+                match rollgrasp_sim::procedure::check(experiment, run) {
+                    Ok(c) => row.ok = c.holds,
+                    Err(e) => row.detail = reason::procedure(&e),
+                }
+                rows.push(row);
+            }
+            rows
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::draw::ObjectKind;
+    use crate::summary::Summary;
+
+    fn row(trial: u64, record: Record, label: &str, noise: f64, ok: bool, error: f64) -> Row {
+        Row {
+            trial,
+            record,
+            object: ObjectKind::Spline,
+            perimeter: 10.0,
+            noise,
+            label: label.into(),
+            ok,
+            error,
+            e0: error,
+            e1: -0.5 * error,
+            var0: 0.01,
+            var1: 0.04,
+            time_us: 12.5,
+            detail: if ok {
+                String::new()
+            } else {
+                "contact_lost".into()
+            },
+        }
+    }
+
+    fn placement(s0: f64, s0_bar: f64) -> rollgrasp_estimation::Placement {
+        rollgrasp_estimation::Placement {
+            s0,
+            s0_bar,
+            cost: 1e-6,
+        }
+    }
+
+    fn found(
+        solutions: Vec<rollgrasp_estimation::Placement>,
+        equivalent: usize,
+    ) -> rollgrasp_estimation::Localization {
+        rollgrasp_estimation::Localization {
+            s0: solutions[0].s0,
+            s0_bar: solutions[0].s0_bar,
+            cost: solutions[0].cost,
+            perimeter: 10.0,
+            solutions,
+            equivalent,
+            std: Some((1e-3, 1e-3)),
+            covariance: Some([[1e-6, 0.0], [0.0, 1e-6]]),
+            residual_variance: 1e-6,
+            warnings: Vec::new(),
+            grid_size: None,
+            reports: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn a_missed_truth_among_the_reported_equals_is_marked_ambiguous() {
+        let truths = [(2.0, 7.0)];
+        let best_wrong = placement(4.0, 7.0);
+        let truth_like = placement(2.0 + 1e-4, 7.0 - 1e-4);
+        let mut marked = row(0, Record::Localization, "Global", 0.01, false, f64::NAN);
+        marked.detail.clear();
+        let mut unmarked = marked.clone();
+        let mut only_best = marked.clone();
+        // Truth reported as equally good: a failure, but marked.
+        fill_localization(
+            &mut marked,
+            Ok(found(vec![best_wrong, truth_like], 2)),
+            &truths,
+            1,
+            10.0,
+        );
+        assert!(!marked.ok);
+        assert_eq!(marked.detail, AMBIGUOUS);
+        assert!((marked.error - 2.0).abs() < 1e-12, "{}", marked.error);
+        // The truth is a solution but not among the equals: a plain miss.
+        fill_localization(
+            &mut unmarked,
+            Ok(found(vec![best_wrong, truth_like], 1)),
+            &truths,
+            1,
+            10.0,
+        );
+        assert!(!unmarked.ok);
+        assert!(unmarked.detail.is_empty());
+        // Two equals, but a 2-fold symmetric object has four by itself (k^2): not marked.
+        fill_localization(
+            &mut only_best,
+            Ok(found(vec![best_wrong, truth_like], 2)),
+            &truths,
+            2,
+            10.0,
+        );
+        assert!(only_best.detail.is_empty());
+        let mut s = Summary::default();
+        s.add(&marked);
+        s.add(&unmarked);
+        let g = &s.localization[0].1;
+        assert_eq!((g.trials, g.successes, g.ambiguous), (2, 0, 1));
+    }
+}

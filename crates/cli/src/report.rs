@@ -657,8 +657,8 @@ mod tests {
             stop_when_certain: Some(0.01),
             ..ProcedureOptions::default()
         };
-        let outcome =
-            run_procedure(&Scene::figure6(), "figure6", &options, &mut |_| {}).expect("runs");
+        let experiment = Scene::figure6().build("figure6").expect("builds");
+        let outcome = run_procedure(&experiment, &options, &mut |_| {}).expect("runs");
         let report = ReportJson::new(&outcome, &[], Path::new("out"), ExtraTimings::default());
         assert!(
             report

@@ -84,7 +84,7 @@ fn parse_pair(text: &str) -> Result<(f64, f64), String> {
 
 /// Parses `path` as a scene without validating anything but its shapes, and builds them.
 pub fn load_shapes(path: &Path) -> anyhow::Result<Hand> {
-    let scene = Scene::load_unvalidated(path)?;
+    let scene = Scene::load(path)?;
     let origin = path.display();
     let build = |field: &str, spec: &rollgrasp_geometry::ShapeSpec| {
         spec.build()

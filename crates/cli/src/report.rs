@@ -43,18 +43,21 @@ pub struct ExtraTimings {
 /// stay put when the library's type changes.
 pub fn strategy_label(strategy: &Strategy) -> String {
     match strategy {
-        Strategy::SingleStart { guess, seed } => {
-            let guess = match guess {
-                Some((a, b)) => format!("Some(({}, {}))", float(*a), float(*b)),
+        Strategy::SingleStart(options) => {
+            let guess = match options.guess {
+                Some((a, b)) => format!("Some(({}, {}))", float(a), float(b)),
                 None => "None".to_string(),
             };
-            format!("SingleStart {{ guess: {guess}, seed: {seed} }}")
+            format!("SingleStart {{ guess: {guess}, seed: {} }}", options.seed)
         }
-        Strategy::MultiStart { starts, seed } => {
-            format!("MultiStart {{ starts: {starts}, seed: {seed} }}")
+        Strategy::MultiStart(options) => {
+            format!(
+                "MultiStart {{ starts: {}, seed: {} }}",
+                options.starts, options.seed
+            )
         }
-        Strategy::Global => "Global".to_string(),
-        Strategy::Fused => "Fused".to_string(),
+        Strategy::Global(_) => "Global".to_string(),
+        Strategy::Fused(_) => "Fused".to_string(),
         // The library's enum is non-exhaustive: a strategy it adds is named here when the
         // tool learns of it.
         _ => "Other".to_string(),
@@ -610,34 +613,26 @@ pub fn report_text(outcome: &Outcome, report_path: &Path, extra: ExtraTimings) -
 mod tests {
     use super::*;
     use crate::json::tests::assert_keys_sorted;
+    use rollgrasp_estimation::{FusedOptions, GridOptions, MultiStartOptions, SingleStartOptions};
     use rollgrasp_sim::{ProcedureOptions, Scene, run_procedure};
 
     #[test]
     fn strategies_are_named_with_their_parameters() {
         let cases = [
             (
-                Strategy::SingleStart {
-                    guess: None,
-                    seed: 7,
-                },
+                Strategy::SingleStart(SingleStartOptions::new(None, 7)),
                 "SingleStart { guess: None, seed: 7 }",
             ),
             (
-                Strategy::SingleStart {
-                    guess: Some((2.0, 6.4e-7)),
-                    seed: 3,
-                },
+                Strategy::SingleStart(SingleStartOptions::new(Some((2.0, 6.4e-7)), 3)),
                 "SingleStart { guess: Some((2.0, 6.4e-7)), seed: 3 }",
             ),
             (
-                Strategy::MultiStart {
-                    starts: 20,
-                    seed: 1,
-                },
+                Strategy::MultiStart(MultiStartOptions::new(20, 1)),
                 "MultiStart { starts: 20, seed: 1 }",
             ),
-            (Strategy::Global, "Global"),
-            (Strategy::Fused, "Fused"),
+            (Strategy::Global(GridOptions::default()), "Global"),
+            (Strategy::Fused(FusedOptions::default()), "Fused"),
         ];
         for (strategy, label) in cases {
             assert_eq!(strategy_label(&strategy), label);
@@ -662,8 +657,8 @@ mod tests {
             stop_when_certain: Some(0.01),
             ..ProcedureOptions::default()
         };
-        let outcome =
-            run_procedure(&Scene::figure6(), "figure6", &options, &mut |_| {}).expect("runs");
+        let experiment = Scene::figure6().build("figure6").expect("builds");
+        let outcome = run_procedure(&experiment, &options, &mut |_| {}).expect("runs");
         let report = ReportJson::new(&outcome, &[], Path::new("out"), ExtraTimings::default());
         assert!(
             report

@@ -2,10 +2,10 @@
 //! port) on the reference problems, plus the two normal-equation paths of this solver.
 //!
 //! Run with `cargo bench -p rollgrasp-estimation --bench lm`. To add a problem, implement
-//! `LeastSquaresProblem` for it and call [`compare`] from `benches` below; `tests/lm_reference.rs`
-//! asserts that both solvers agree on the problems benchmarked here.
+//! `LeastSquaresProblem` for it and call [`compare`] from `benches` below;
+//! `tests/it/lm_reference.rs` asserts that both solvers agree on the problems benchmarked here.
 
-#[path = "../tests/lm_common/mod.rs"]
+#[path = "../tests/it/common/lm.rs"]
 mod lm_common;
 
 use std::hint::black_box;

@@ -27,8 +27,10 @@
 //! cargo run -p rollgrasp-example-downstream
 //! ```
 
-use rollgrasp_estimation::{Localization, LocalizeOptions, Localizer, Sample, Strategy};
-use rollgrasp_geometry::{Curve, FIGURE6_POINTS, Shape, ShapeSpec, periodic_distance, wrap};
+use rollgrasp_estimation::{
+    GridOptions, Localization, LocalizeOptions, Localizer, Sample, Strategy,
+};
+use rollgrasp_geometry::{Curve, FIGURE6_POINTS, Hand, Shape, ShapeSpec, periodic_distance, wrap};
 use std::f64::consts::PI;
 use std::process::ExitCode;
 
@@ -46,13 +48,6 @@ const OMEGA_OBJECT: f64 = -0.4;
 const INTERVAL: f64 = 1.0 / 6.0;
 /// Samples in 3 s, both ends included.
 const SAMPLES: usize = 19;
-
-/// The object and the two fingers.
-struct Hand {
-    object: Shape,
-    finger: Shape,
-    finger_bar: Shape,
-}
 
 fn figure6_hand() -> Result<Hand, rollgrasp_geometry::GeometryError> {
     let disk = ShapeSpec::Disk { radius: 0.4 }.build()?;
@@ -186,13 +181,8 @@ fn localize(
     hand: &Hand,
     samples: &[Sample],
 ) -> Result<Localization, rollgrasp_estimation::LocalizationError> {
-    Localizer::new(LocalizeOptions::default())?.localize(
-        &hand.object,
-        &hand.finger,
-        &hand.finger_bar,
-        samples,
-        &Strategy::Global,
-    )
+    let options = LocalizeOptions::new(Strategy::Global(GridOptions::default()));
+    Localizer::new(options)?.localize(hand, samples)
 }
 
 /// The estimate's distance from the truth: the larger of the two contacts', the short way

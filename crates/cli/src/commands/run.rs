@@ -10,8 +10,10 @@ use crate::report::{ExtraTimings, ReportJson, report_text};
 use anyhow::Context as _;
 use indicatif::{ProgressBar, ProgressStyle};
 use rollgrasp_control::ControlKind;
-use rollgrasp_estimation::Strategy;
-use rollgrasp_sim::{ProcedureOptions, Scene, run_procedure};
+use rollgrasp_estimation::{
+    FusedOptions, GridOptions, MultiStartOptions, SingleStartOptions, Strategy,
+};
+use rollgrasp_sim::{Experiment, ProcedureOptions, Scene, run_procedure};
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -92,47 +94,33 @@ pub enum Search {
 /// `rollgrasp run`.
 pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
     let started = Instant::now();
-    let scene = Scene::load(&args.scene)?;
-    procedure(
-        &scene,
-        &args.scene.display().to_string(),
-        &args.common,
-        ctx,
-        started,
-    )
+    let experiment = Experiment::load(&args.scene)?;
+    procedure(&experiment, &args.common, ctx, started)
 }
 
 /// `rollgrasp demo`.
 pub fn demo(args: &DemoArgs, ctx: &Context) -> anyhow::Result<Status> {
     let started = Instant::now();
-    procedure(
-        &Scene::figure6(),
-        "the built-in Figure 6 scene",
-        &args.common,
-        ctx,
-        started,
-    )
+    let experiment = Scene::figure6().build("the built-in Figure 6 scene")?;
+    procedure(&experiment, &args.common, ctx, started)
 }
 
 fn procedure(
-    scene: &Scene,
-    origin: &str,
+    experiment: &Experiment,
     common: &Common,
     ctx: &Context,
     started: Instant,
 ) -> anyhow::Result<Status> {
     let options = ProcedureOptions {
         strategy: common.strategy.map(|s| match s {
-            Search::Global => Strategy::Global,
-            Search::Fused => Strategy::Fused,
-            Search::MultiStart => Strategy::MultiStart {
-                starts: common.starts,
-                seed: scene.sensing.seed,
-            },
-            Search::SingleStart => Strategy::SingleStart {
-                guess: None,
-                seed: scene.sensing.seed,
-            },
+            Search::Global => Strategy::Global(GridOptions::default()),
+            Search::Fused => Strategy::Fused(FusedOptions::default()),
+            Search::MultiStart => {
+                Strategy::MultiStart(MultiStartOptions::new(common.starts, experiment.seed()))
+            }
+            Search::SingleStart => {
+                Strategy::SingleStart(SingleStartOptions::new(None, experiment.seed()))
+            }
         }),
         controller: common.controller.map(|c| match c {
             Law::Feedback => ControlKind::Feedback,
@@ -145,7 +133,7 @@ fn procedure(
     // spends any time.
     create_output_dir(&common.out)?;
     let progress = Progress::new();
-    let outcome = run_procedure(scene, origin, &options, &mut |stage| {
+    let outcome = run_procedure(experiment, &options, &mut |stage| {
         progress.stage(&stage.to_string())
     });
     let outcome = match outcome {

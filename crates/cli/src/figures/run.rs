@@ -31,8 +31,7 @@ pub fn write_run_figures(outcome: &Outcome, dir: &Path) -> Result<Vec<Written>, 
     };
     let samples = outcome.sensing.measurements.estimation_samples();
     let hand = outcome.rolling.hand();
-    let problem = LocalizationProblem::new(&hand.object, &hand.finger, &hand.finger_bar, &samples)
-        .map_err(|e| data(e.to_string()))?;
+    let problem = LocalizationProblem::new(hand, &samples).map_err(|e| data(e.to_string()))?;
     let mut written = Vec::with_capacity(FIGURE_STEMS.len());
     written.push(figure6(outcome).write(dir, FIGURE_STEMS[0])?);
     written.push(grasp(outcome).write(dir, FIGURE_STEMS[1])?);

@@ -7,7 +7,7 @@
 //! criterion measures this thread's CPU time (from `/proc/thread-self/schedstat`, Linux only)
 //! instead of wall time, for a machine shared with other work. With
 //! `ROLLGRASP_BENCH_LOOP=N` it skips criterion and prints this thread's CPU time per solve
-//! over `N` solves of each case (the figures in `docs/online.md`; the solves run on this
+//! over `N` solves of each case (the figures in `docs/results.md`, "Speed of the fused global search"; the solves run on this
 //! thread alone); `ROLLGRASP_BENCH_CASE=NAME` keeps one case.
 
 mod common;

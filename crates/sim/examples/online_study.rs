@@ -2,7 +2,7 @@
 //! fixed 3 seconds; and how much the measured finger offsets (fused localization) help.
 //!
 //! Run with `cargo run --profile test -p rollgrasp-sim --example online_study` (the test
-//! profile is optimized, as timings need); it prints the tables of `docs/online.md`.
+//! profile is optimized, as timings need); it prints the tables of `docs/results.md` (section "Online localization").
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

@@ -155,11 +155,11 @@ pub fn definitions() -> Vec<Definition> {
     );
     let mut noisy = figure6.clone();
     noisy.name = "figure6_noisy".into();
-    noisy.sensing.noise = Noise {
-        offset: 0.002,
-        ..Noise::new(0.002, 0.001)
-    };
+    noisy.sensing.noise = Noise::new(0.002, 0.001);
     noisy.sensing.seed = 20240611;
+    let mut fused = noisy.clone();
+    fused.name = "figure6_fused".into();
+    fused.sensing.noise = noisy.sensing.noise.clone().with_offsets(0.002);
 
     vec![
         Definition {
@@ -168,8 +168,14 @@ pub fn definitions() -> Vec<Definition> {
             scene: figure6,
         },
         Definition {
-            about: "Figure 6 with sensor noise (u: 0.002, theta: 0.001, offset: 0.002), seeded.",
+            about: "Figure 6 with sensor noise (u: 0.002, theta: 0.001), seeded.",
             scene: noisy,
+        },
+        Definition {
+            about: "figure6_noisy with a hand that also measures the finger offsets (noise \
+                    0.002 per coordinate): the same readings, and the data of the fused \
+                    localization.",
+            scene: fused,
         },
         Definition {
             about: "An ellipse object (4-fold symmetric answers) with a disk and an \

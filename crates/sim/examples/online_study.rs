@@ -67,7 +67,7 @@ fn random_scene(rng: &mut ChaCha8Rng, index: usize, noisy: bool) -> Option<Exper
     let noise = if noisy {
         "(u: 0.002, theta: 0.001, offset: 0.002)"
     } else {
-        "(u: 0.0, theta: 0.0)"
+        "(u: 0.0, theta: 0.0, offset: 0.0)"
     };
     let text = format!(
         "Scene(name: \"random{index}\", object: ClosedSpline(points: [{}]),
@@ -109,8 +109,12 @@ fn row(name: &str, noise: &str, tol: f64, scene: &Experiment) {
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let figure6 = Experiment::load(root().join("fixtures/figure6.ron"))?;
-    let noisy = Experiment::load(root().join("fixtures/figure6_noisy.ron"))?;
+    // The paper's Figure 6 scene, with a hand that also measures exact finger offsets, so
+    // that both localizations can run on it.
+    let mut exact = Scene::load(root().join("fixtures/figure6.ron"))?;
+    exact.sensing.noise = exact.sensing.noise.clone().with_offsets(0.0);
+    let figure6 = exact.build("figure6 with exact offsets")?;
+    let noisy = Experiment::load(root().join("fixtures/figure6_fused.ron"))?;
 
     println!("## Figure 6 scene\n");
     println!(
@@ -119,13 +123,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!("|---|---|---|---|---|---|---|---|---|");
     row("figure6", "none (offsets exact)", 1e-3, &figure6);
     row(
-        "figure6_noisy",
+        "figure6_fused",
         "u 0.002, theta 0.001, offset 0.002",
         0.02,
         &noisy,
     );
     row(
-        "figure6_noisy",
+        "figure6_fused",
         "u 0.002, theta 0.001, offset 0.002",
         0.01,
         &noisy,
@@ -193,7 +197,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let hand = noisy.hand();
     let timed = |mut strategy: Strategy| {
         if let Strategy::Fused(fused) = &mut strategy {
-            fused.offset_noise = noise.offset;
+            fused.offset_noise = noise.offset.unwrap_or(0.0);
         }
         let t0 = Instant::now();
         let found = Localizer::new(options.with_strategy(strategy))

@@ -99,7 +99,7 @@ impl Measurements {
 
     /// Parses measurements from RON text; `origin` names the text in messages.
     pub fn from_ron_str(text: &str, origin: &str) -> Result<Measurements, SimError> {
-        ron::from_str(text).map_err(|e| SimError::from_ron(origin, e))
+        ronfmt::from_str(text).map_err(|e| SimError::from_ron(origin, e))
     }
 
     /// Reads and parses a measurements file.
@@ -119,7 +119,7 @@ impl Measurements {
 impl Truth {
     /// Parses a truth file's RON text; `origin` names the text in messages.
     pub fn from_ron_str(text: &str, origin: &str) -> Result<Truth, SimError> {
-        ron::from_str(text).map_err(|e| SimError::from_ron(origin, e))
+        ronfmt::from_str(text).map_err(|e| SimError::from_ron(origin, e))
     }
 
     /// Reads and parses a truth file.
@@ -200,7 +200,7 @@ mod tests {
         let parsed: Vec<Sample> = text
             .lines()
             .filter(|line| line.trim_start().starts_with("(t:"))
-            .map(|line| ron::from_str(line.trim().trim_end_matches(',')).expect("a sample"))
+            .map(|line| ronfmt::from_str(line.trim().trim_end_matches(',')).expect("a sample"))
             .collect();
         assert_eq!(parsed.len(), m.samples.len());
         assert_eq!(m.estimation_samples(), parsed);

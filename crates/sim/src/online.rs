@@ -21,9 +21,10 @@ pub struct StopOptions {
     pub tolerance: f64,
     /// Roll at most this long, in seconds (default: the scene's `sensing.duration`).
     pub max_duration: Option<f64>,
-    /// Measure the finger offsets (with the scene's `noise.offset`, as
-    /// [`simulate`](crate::simulate) does) and use them (fused localization); default `true`.
-    /// `false` gives the readings and rotations alone (equation 12).
+    /// Use the finger offsets when the scene's hand measures them (`noise.offset` present, as
+    /// [`simulate`](crate::simulate) reads them): fused localization; default `true`. `false`,
+    /// or a scene without the offset sensor, gives the readings and rotations alone
+    /// (equation 12).
     pub offsets: bool,
     /// After certification, repeat the global search every this many updates.
     pub recheck_every: usize,
@@ -133,12 +134,13 @@ pub fn sense_until_certain(
         noise,
         experiment.seed(),
     );
-    if options.offsets {
+    let offsets = noise.offset.filter(|_| options.offsets);
+    if let Some(sigma) = offsets {
         add_offsets(
             &mut measurements,
             &rolled.rolling,
             &rolled.states,
-            noise.offset,
+            sigma,
             experiment.seed(),
         );
     }
@@ -176,7 +178,7 @@ pub(crate) fn feed(
     measurements: &Measurements,
     options: &StopOptions,
 ) -> Result<Fed, LocalizationError> {
-    let strategy = if options.offsets {
+    let strategy = if options.offsets && measurements.samples.iter().all(|s| s.offset.is_some()) {
         Strategy::Fused(FusedOptions::default())
     } else {
         Strategy::Global(GridOptions::default())

@@ -29,10 +29,11 @@ pub struct Rolled {
 
 /// Simulates the sensing phase of `experiment`: rolls the fingers along the exact
 /// configurations of equation (10) (with the contact and collision checks along the motion),
-/// and reads the sensors at every sample time: the tactile readings and finger rotations, and
-/// each sample's measured finger offset (finger 2's frame origin in finger 1's frame,
-/// [`Rolling::offset`], with the scene's `noise.offset` from a stream of its own, so that the
-/// other readings are those of a hand without the offset sensor).
+/// and reads the sensors at every sample time: the tactile readings and finger rotations, and,
+/// when the scene's hand measures them (`noise.offset` present), each sample's finger offset
+/// (finger 2's frame origin in finger 1's frame, [`Rolling::offset`], with that noise from a
+/// stream of its own, so that the other readings are those of a hand without the offset
+/// sensor).
 ///
 /// Errors name the experiment's origin and, for a motion that cannot be carried out, the time
 /// and the finger.
@@ -84,12 +85,14 @@ pub(crate) fn read_sensors(
         noise,
         experiment.seed(),
     );
-    add_offsets(
-        &mut measurements,
-        &rolled.rolling,
-        &rolled.states,
-        noise.offset,
-        experiment.seed(),
-    );
+    if let Some(sigma) = noise.offset {
+        add_offsets(
+            &mut measurements,
+            &rolled.rolling,
+            &rolled.states,
+            sigma,
+            experiment.seed(),
+        );
+    }
     (measurements, warnings)
 }

@@ -136,10 +136,7 @@ pub fn trial_scene(config: &StudyConfig, index: u64) -> TrialScene {
             duration,
             interval: duration / f64::from(intervals),
             // One sigma for everything the hand measures: readings, rotations, offsets.
-            noise: Noise {
-                offset: noise,
-                ..Noise::new(noise, noise)
-            },
+            noise: Noise::new(noise, noise).with_offsets(noise),
             seed,
         },
     );

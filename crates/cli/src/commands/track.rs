@@ -111,7 +111,8 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
         Strategy::Global(GridOptions::default())
     } else {
         Strategy::Fused(
-            FusedOptions::default().with_offset_noise(args.noise_offset.unwrap_or(noise.offset)),
+            FusedOptions::default()
+                .with_offset_noise(args.noise_offset.or(noise.offset).unwrap_or(0.0)),
         )
     };
     let options = OnlineOptions::default()

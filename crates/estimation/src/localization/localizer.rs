@@ -6,12 +6,16 @@ use rand_chacha::ChaCha8Rng;
 use rollgrasp_geometry::{Hand, periodic_distance, wrap};
 
 use super::finish::SCREENED_SAME;
+
+/// A random start's answer whose cost exceeds this many times the cost the noise explains is
+/// reported as probably a local minimum.
+const LOCAL_MINIMUM_FACTOR: f64 = 10.0;
 use super::fused::{FusedGrid, FusedProblem};
 use super::grid::GridScratch;
 use super::options::finite;
 use super::{
-    Localization, LocalizationError, LocalizationProblem, LocalizeOptions, MultiStartOptions,
-    Placement, Sample, SingleStartOptions, Strategy,
+    Localization, LocalizationError, LocalizationProblem, LocalizationWarning, LocalizeOptions,
+    MultiStartOptions, Placement, Sample, SingleStartOptions, Strategy,
 };
 use crate::lm::{LeastSquaresProblem, LevenbergMarquardt, Report, Workspace};
 
@@ -173,7 +177,8 @@ impl Localizer {
             .unwrap_or_else(|| random_start(&mut ChaCha8Rng::seed_from_u64(single.seed), l));
         let solver = self.options.solver;
         let found = vec![self.refine(solver, problem, start)?];
-        self.finish(problem, found, Vec::new(), None)
+        let found = self.finish(problem, found, Vec::new(), None)?;
+        Ok(self.flag_local_minimum(problem, found))
     }
 
     /// [`Strategy::MultiStart`]: every seeded random guess screened, the best ones polished.
@@ -191,7 +196,39 @@ impl Localizer {
             found.push(self.refine(screening, problem, start)?);
         }
         self.polish(problem, None, &mut found)?;
-        self.finish(problem, found, Vec::new(), None)
+        let found = self.finish(problem, found, Vec::new(), None)?;
+        Ok(self.flag_local_minimum(problem, found))
+    }
+
+    /// With a known noise model, warns when the random starts' best answer costs more than
+    /// [`LOCAL_MINIMUM_FACTOR`] times what the noise explains (the number of equations times
+    /// their mean variance, the expected cost at the truth): the starts ended in a local
+    /// minimum, and the 1-sigma around it does not describe the error. Without a noise model
+    /// nothing says what cost the truth would have, so nothing is said.
+    fn flag_local_minimum(
+        &self,
+        problem: &LocalizationProblem<'_>,
+        mut found: Localization,
+    ) -> Localization {
+        if self.options.noise.is_zero() || !found.cost.is_finite() {
+            return found;
+        }
+        let best = Placement {
+            s0: found.s0,
+            s0_bar: found.s0_bar,
+            cost: found.cost,
+        };
+        let (_, variance) = self.equivalence_tolerance(problem, &best);
+        let expected = problem.num_equations() as f64 * variance;
+        if found.cost > LOCAL_MINIMUM_FACTOR * expected {
+            found
+                .warnings
+                .push(LocalizationWarning::ProbablyLocalMinimum {
+                    cost: found.cost,
+                    expected,
+                });
+        }
+        found
     }
 
     /// Refines again, with the full-precision solver, the screened candidates that may be as
@@ -235,7 +272,15 @@ impl Localizer {
         let mut polished = 0;
         for &(p, r) in found.iter() {
             if p.cost > limit {
-                kept.push((p, r));
+                // Not polished: a candidate within the screening's precision of one already
+                // kept is the same minimum reached again, and is reported once.
+                let again = kept.iter().any(|(q, _)| {
+                    periodic_distance(p.s0, q.s0, period) <= SCREENED_SAME * l
+                        && periodic_distance(p.s0_bar, q.s0_bar, period) <= SCREENED_SAME * l
+                });
+                if !again {
+                    kept.push((p, r));
+                }
                 continue;
             }
             let duplicate = kept[..polished].iter().any(|(q, _)| {

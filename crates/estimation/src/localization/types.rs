@@ -130,6 +130,15 @@ pub enum LocalizationWarning {
         /// The limit that was reached.
         limit: usize,
     },
+    /// A `SingleStart` or `MultiStart` answer costs far more than the noise model explains:
+    /// the random starts probably ended in a local minimum, and its 1-sigma uncertainty is not
+    /// meaningful (it describes the wrong basin). `Global` or more starts find the answer.
+    ProbablyLocalMinimum {
+        /// The answer's cost (12).
+        cost: f64,
+        /// The cost the noise model explains at the truth.
+        expected: f64,
+    },
 }
 
 impl fmt::Display for LocalizationWarning {
@@ -176,6 +185,13 @@ impl fmt::Display for LocalizationWarning {
                 f,
                 "more than {limit} grid minima could hold an answer as good as the best; only \
                  {limit} were refined (lower grid_resolution or raise max_refine)"
+            ),
+            Self::ProbablyLocalMinimum { cost, expected } => write!(
+                f,
+                "the answer's cost {cost:.3e} is {:.0} times what the noise explains \
+                 ({expected:.3e}): probably a local minimum, and its 1-sigma is not meaningful \
+                 (use the global search, or more starts)",
+                cost / expected
             ),
         }
     }
@@ -232,5 +248,16 @@ impl Localization {
     #[must_use]
     pub fn equivalents(&self) -> &[Placement] {
         &self.solutions[..self.equivalent.min(self.solutions.len())]
+    }
+
+    /// Whether [`std`](Self::std) describes the error of this answer: false when the answer is
+    /// probably a local minimum ([`LocalizationWarning::ProbablyLocalMinimum`]), whose 1-sigma
+    /// describes the wrong basin.
+    #[must_use]
+    pub fn std_is_meaningful(&self) -> bool {
+        !self
+            .warnings
+            .iter()
+            .any(|w| matches!(w, LocalizationWarning::ProbablyLocalMinimum { .. }))
     }
 }

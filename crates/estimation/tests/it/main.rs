@@ -15,3 +15,4 @@ mod localization_inputs;
 mod localization_narrow_basins;
 mod localization_noise;
 mod localization_noise_free;
+mod random_starts;

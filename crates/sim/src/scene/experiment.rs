@@ -103,7 +103,7 @@ impl Experiment {
         for (field, value) in [
             ("sensing.noise.u", sensing.noise.u),
             ("sensing.noise.theta", sensing.noise.theta),
-            ("sensing.noise.offset", sensing.noise.offset),
+            ("sensing.noise.offset", sensing.noise.offset.unwrap_or(0.0)),
         ] {
             if !(value.is_finite() && value >= 0.0) {
                 return Err(invalid(

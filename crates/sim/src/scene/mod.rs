@@ -38,7 +38,7 @@ use std::path::Path;
 /// ```
 ///
 /// Unknown and missing fields are errors. A few fields are optional: `initial.theta_object`
-/// (default 0), `sensing.noise.offset` ([`Noise::offset`], default 0) and the `grasp` block
+/// (default 0), `sensing.noise.offset` ([`Noise::offset`], absent: no offsets measured) and the `grasp` block
 /// ([`GraspSettings`]); written scenes leave them out when they hold their defaults, so a
 /// scene reads back and writes out byte for byte.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -79,8 +79,10 @@ pub struct Sensing {
 
 /// Standard deviations of the Gaussian sensor noise (zero for exact readings).
 ///
-/// `offset` is optional (`noise: (u: 0.001, theta: 0.002)` means exact offsets) and left out
-/// of written scenes when zero.
+/// `offset` is optional and says whether the hand measures the finger offsets at all: absent
+/// (`noise: (u: 0.001, theta: 0.002)`), the samples carry no offsets, as in the paper; present
+/// (`offset: 0.002`, or `offset: 0.0` for exact ones), every sample carries one with that
+/// noise.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Noise {
@@ -88,22 +90,35 @@ pub struct Noise {
     pub u: f64,
     /// On every finger rotation `theta_k`, `theta_bar_k` with `k >= 1`, in radians.
     pub theta: f64,
-    /// On each coordinate of every measured finger offset (finger 2's frame origin in finger
-    /// 1's frame, from the hand's joint encoders), in length; optional, default 0.
-    #[serde(default, skip_serializing_if = "is_zero")]
-    pub offset: f64,
+    /// When present, the hand measures the finger offset (finger 2's frame origin in finger
+    /// 1's frame, from its joint encoders) at every sample, with this standard deviation on
+    /// each coordinate, in length; absent, it measures none (the paper's setting).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub offset: Option<f64>,
 }
 
 impl Noise {
-    /// Noise of standard deviation `u` on the readings and `theta` on the rotations, exact
-    /// offsets; code that builds noise should use this rather than a struct literal, so that
-    /// an optional field added later does not break it.
+    /// Noise of standard deviation `u` on the readings and `theta` on the rotations, and no
+    /// offset sensor; code that builds noise should use this rather than a struct literal, so
+    /// that an optional field added later does not break it.
     pub const fn new(u: f64, theta: f64) -> Noise {
         Noise {
             u,
             theta,
-            offset: 0.0,
+            offset: None,
         }
+    }
+
+    /// This noise, with the finger offsets measured at standard deviation `sigma`.
+    #[must_use]
+    pub const fn with_offsets(mut self, sigma: f64) -> Noise {
+        self.offset = Some(sigma);
+        self
+    }
+
+    /// Whether the hand measures the finger offsets.
+    pub const fn measures_offsets(&self) -> bool {
+        self.offset.is_some()
     }
 
     /// The localization options for data read with this noise: `strategy` with the readings'
@@ -111,15 +126,13 @@ impl Noise {
     /// offsets' standard deviation as its offset noise.
     pub(crate) fn localize_options(&self, strategy: Strategy) -> LocalizeOptions {
         let strategy = match strategy {
-            Strategy::Fused(fused) => Strategy::Fused(fused.with_offset_noise(self.offset)),
+            Strategy::Fused(fused) => {
+                Strategy::Fused(fused.with_offset_noise(self.offset.unwrap_or(0.0)))
+            }
             other => other,
         };
         LocalizeOptions::new(strategy).with_noise(NoiseModel::new(self.u, self.theta))
     }
-}
-
-fn is_zero(v: &f64) -> bool {
-    *v == 0.0
 }
 
 /// More samples than this is surely a typo, not a sensing plan: a million samples already make
@@ -210,7 +223,7 @@ impl Scene {
     /// path). Only the syntax and the types are checked here ([`Scene::build`] checks the
     /// values), so a command that needs only the shapes can read any scene.
     pub fn parse(text: &str, origin: &str) -> Result<Scene, SimError> {
-        ron::from_str(text).map_err(|e| SimError::from_ron(origin, e))
+        ronfmt::from_str(text).map_err(|e| SimError::from_ron(origin, e))
     }
 
     /// Reads and parses a scene file (as [`Scene::parse`], naming the file in messages).

@@ -9,9 +9,32 @@
 //!
 //! The documents' keys are in alphabetical order, and each type declares its fields in that
 //! order (serde writes them as declared); a key renamed with `#[serde(rename)]` is placed by
-//! its written name. `docs/formats.md` describes every document.
+//! its written name. Every document the tool prints or writes also carries `schema` (the
+//! version of the documents' shapes, [`SCHEMA`]) and `tool_version` (the version of the tool
+//! that wrote it), added by [`document`]. `docs/formats.md` describes every document.
 
 use serde::Serialize;
+use serde_json::Value;
+
+/// The version of the JSON documents' shapes: raised whenever a key changes its meaning or
+/// shape, or disappears.
+pub const SCHEMA: u32 = 2;
+
+/// `doc` as the JSON value the tool writes: its keys, with `schema` and `tool_version` added
+/// (a map's keys stay in alphabetical order: `serde_json` sorts them).
+pub fn document(doc: &impl Serialize) -> serde_json::Result<Value> {
+    let mut value = serde_json::to_value(doc)?;
+    if let Value::Object(map) = &mut value {
+        map.insert("schema".into(), SCHEMA.into());
+        map.insert("tool_version".into(), env!("CARGO_PKG_VERSION").into());
+    }
+    Ok(value)
+}
+
+/// A document as one compact line (the `track` stream), with `schema` and `tool_version`.
+pub fn line(doc: &impl Serialize) -> serde_json::Result<String> {
+    serde_json::to_string(&document(doc)?)
+}
 
 /// Positions on the object `{"s": .., "s_bar": ..}`: finger 1's and finger 2's.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -69,10 +92,10 @@ pub fn messages<W: std::fmt::Display>(warnings: &[W]) -> Vec<String> {
     warnings.iter().map(ToString::to_string).collect()
 }
 
-/// A document as the tool prints and writes it: pretty-printed (two-space indentation) and
-/// ending in a newline.
-pub fn pretty(document: &impl Serialize) -> serde_json::Result<String> {
-    let mut text = serde_json::to_string_pretty(document)?;
+/// A document as the tool prints and writes it: pretty-printed (two-space indentation), with
+/// `schema` and `tool_version`, and ending in a newline.
+pub fn pretty(doc: &impl Serialize) -> serde_json::Result<String> {
+    let mut text = serde_json::to_string_pretty(&document(doc)?)?;
     text.push('\n');
     Ok(text)
 }
@@ -103,8 +126,19 @@ pub(crate) mod tests {
     }
 
     #[test]
-    fn a_document_is_pretty_printed_with_a_final_newline() {
+    fn a_document_is_pretty_printed_with_its_schema_and_a_final_newline() {
         let text = pretty(&Contacts::from((1.0, f64::NAN))).expect("serializes");
-        assert_eq!(text, "{\n  \"s\": 1.0,\n  \"s_bar\": null\n}\n");
+        assert_eq!(
+            text,
+            format!(
+                "{{\n  \"s\": 1.0,\n  \"s_bar\": null,\n  \"schema\": {SCHEMA},\n  \"tool_version\": \"{}\"\n}}\n",
+                env!("CARGO_PKG_VERSION")
+            )
+        );
+        let compact = line(&Contacts::from((1.0, 2.0))).expect("serializes");
+        assert!(
+            compact.starts_with("{\"s\":1.0,\"s_bar\":2.0,\"schema\":"),
+            "{compact}"
+        );
     }
 }

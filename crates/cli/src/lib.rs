@@ -10,6 +10,7 @@
 //! * [`json`]: what the JSON documents share, and how the tool writes one.
 //! * [`figures`]: plotters with a bundled font (no system font needed).
 //! * [`output`]: atomic file output, through which every file the tool writes goes.
+//! * [`strategy`]: the localization strategy and noise model as every command names them.
 //!
 //! Exit codes: 0 success, 1 error (bad input, failed procedure), 2 bad usage, 3 grasp check
 //! failed.
@@ -31,5 +32,6 @@ pub mod figures;
 pub mod json;
 pub mod output;
 pub mod report;
+pub mod strategy;
 
 pub use commands::{Context, Format, Status, main, run};

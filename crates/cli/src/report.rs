@@ -21,6 +21,7 @@
 
 use crate::figures::Written;
 use crate::json::{Contacts, InitialContacts, Solution, messages};
+use crate::strategy::{NoiseChoice, NoiseJson, StrategyJson, describe};
 use rollgrasp_estimation::{Report, Strategy, Termination};
 use rollgrasp_sim::{ControlRun, Outcome, SensingStop, kind_name};
 use serde::Serialize;
@@ -34,40 +35,6 @@ pub struct ExtraTimings {
     pub figures: f64,
     /// The whole command, start to report.
     pub total: f64,
-}
-
-/// How the report and the figure captions name a localization strategy: the variant's name
-/// and its parameters, `SingleStart { guess: None, seed: 7 }`, `MultiStart { starts: 20, seed:
-/// 7 }`, `Global`, `Fused`. Numbers are written as Rust writes an `f64` (`1.0`, `0.25`,
-/// `1e-7`). The text is this table's, not the library's `Debug`, so that the report's words
-/// stay put when the library's type changes.
-pub fn strategy_label(strategy: &Strategy) -> String {
-    match strategy {
-        Strategy::SingleStart(options) => {
-            let guess = match options.guess {
-                Some((a, b)) => format!("Some(({}, {}))", float(a), float(b)),
-                None => "None".to_string(),
-            };
-            format!("SingleStart {{ guess: {guess}, seed: {} }}", options.seed)
-        }
-        Strategy::MultiStart(options) => {
-            format!(
-                "MultiStart {{ starts: {}, seed: {} }}",
-                options.starts, options.seed
-            )
-        }
-        Strategy::Global(_) => "Global".to_string(),
-        Strategy::Fused(_) => "Fused".to_string(),
-        // The library's enum is non-exhaustive: a strategy it adds is named here when the
-        // tool learns of it.
-        _ => "Other".to_string(),
-    }
-}
-
-/// `x` in Rust's own notation for an `f64` (the shortest text that reads back as `x`, with a
-/// `.0` on whole numbers), as a scene file would write it.
-fn float(x: f64) -> String {
-    format!("{x:?}")
 }
 
 /// Why a Levenberg-Marquardt run stopped, as the report names it.
@@ -121,6 +88,9 @@ pub struct ReportJson {
     pub plan: PlanJson,
     /// The scene's name.
     pub scene: String,
+    /// The scene that ran, as a scene file (RON): `rollgrasp run` on it gives this report
+    /// again (timings aside).
+    pub scene_ron: Option<String>,
     /// The sensing phase.
     pub sensing: SensingJson,
     /// Seconds each phase took.
@@ -139,6 +109,8 @@ pub struct LocalizationJson {
     pub error: f64,
     /// The global search's grid size, when a grid ran.
     pub grid_size: Option<usize>,
+    /// The noise model used: the scene's sensor noise.
+    pub noise: NoiseJson,
     /// One seeded random guess and where a single start from it ends (the paper's Figure 6 c).
     pub random_guess: RandomGuessJson,
     /// `error / L`.
@@ -153,8 +125,11 @@ pub struct LocalizationJson {
     pub solver: SolverJson,
     /// 1-sigma of the estimate, when known.
     pub std: Option<InitialContacts>,
-    /// The strategy that ran ([`strategy_label`]).
-    pub strategy: String,
+    /// Whether `std` describes the estimate's error (false when the answer is probably a local
+    /// minimum).
+    pub std_meaningful: bool,
+    /// The strategy that ran.
+    pub strategy: StrategyJson,
     /// The object's rotational symmetry order (1 when it has none).
     pub symmetry_order: usize,
     /// The true contacts at `t_0`.
@@ -468,6 +443,7 @@ impl ReportJson {
                 equivalent: loc.equivalent,
                 error: outcome.localization_error,
                 grid_size: loc.grid_size,
+                noise: NoiseJson::from(&NoiseChoice::of_scene(&outcome.scene.sensing.noise)),
                 random_guess: RandomGuessJson {
                     guess: outcome.random_guess.guess.into(),
                     single_start_result: outcome.random_guess.result.as_ref().map(Solution::from),
@@ -481,7 +457,8 @@ impl ReportJson {
                     runs: loc.reports.len(),
                 },
                 std: loc.std.map(InitialContacts::from),
-                strategy: strategy_label(&outcome.strategy),
+                std_meaningful: loc.std_is_meaningful(),
+                strategy: StrategyJson::from(&outcome.strategy),
                 symmetry_order: outcome.symmetry,
                 truth: (outcome.scene.initial.s, outcome.scene.initial.s_bar).into(),
                 truth_equivalents: outcome
@@ -511,6 +488,7 @@ impl ReportJson {
                 tau: plan.tau,
             },
             scene: outcome.scene.name.clone(),
+            scene_ron: outcome.scene.to_ron_string().ok(),
             sensing: SensingJson {
                 duration: outcome.scene.sensing.duration,
                 interval: outcome.scene.sensing.interval,
@@ -557,6 +535,12 @@ pub fn report_text(outcome: &Outcome, report_path: &Path, extra: ExtraTimings) -
         loc.cost,
         loc.solutions.len(),
         loc.equivalent
+    ));
+    let noise = NoiseChoice::of_scene(&outcome.scene.sensing.noise);
+    line(format!(
+        "localization strategy: {}; noise model: {}",
+        describe(&outcome.strategy),
+        noise.describe(matches!(outcome.strategy, Strategy::Fused(_)))
     ));
     if let Some(stop) = outcome.sensing.stop {
         line(if stop.certain {
@@ -613,31 +597,7 @@ pub fn report_text(outcome: &Outcome, report_path: &Path, extra: ExtraTimings) -
 mod tests {
     use super::*;
     use crate::json::tests::assert_keys_sorted;
-    use rollgrasp_estimation::{FusedOptions, GridOptions, MultiStartOptions, SingleStartOptions};
     use rollgrasp_sim::{ProcedureOptions, Scene, run_procedure};
-
-    #[test]
-    fn strategies_are_named_with_their_parameters() {
-        let cases = [
-            (
-                Strategy::SingleStart(SingleStartOptions::new(None, 7)),
-                "SingleStart { guess: None, seed: 7 }",
-            ),
-            (
-                Strategy::SingleStart(SingleStartOptions::new(Some((2.0, 6.4e-7)), 3)),
-                "SingleStart { guess: Some((2.0, 6.4e-7)), seed: 3 }",
-            ),
-            (
-                Strategy::MultiStart(MultiStartOptions::new(20, 1)),
-                "MultiStart { starts: 20, seed: 1 }",
-            ),
-            (Strategy::Global(GridOptions::default()), "Global"),
-            (Strategy::Fused(FusedOptions::default()), "Fused"),
-        ];
-        for (strategy, label) in cases {
-            assert_eq!(strategy_label(&strategy), label);
-        }
-    }
 
     #[test]
     fn terminations_are_written_as_their_names() {

@@ -7,84 +7,36 @@
 //! simulated motion).
 
 use super::{Context, Status};
-use crate::json::{Solution, messages};
+use crate::json::{InitialContacts, Solution, messages};
+use crate::strategy::{NoiseArgs, NoiseChoice, NoiseJson, StrategyArgs, StrategyJson, describe};
 use anyhow::Context as _;
-use rollgrasp_estimation::{
-    FusedOptions, GridOptions, Localization, LocalizeOptions, Localizer, MultiStartOptions,
-    NoiseModel, Sample, SingleStartOptions, Strategy,
-};
+use rollgrasp_estimation::{Localization, LocalizeOptions, Localizer, Sample, Strategy};
 use rollgrasp_geometry::Hand;
 use rollgrasp_sim::{Measurements, Scene};
 use std::path::{Path, PathBuf};
-
-/// How the minimum is searched for.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum StrategyName {
-    /// Levenberg-Marquardt from one guess (`--guess`, or a seeded random one), as in the paper.
-    Single,
-    /// The best of `--starts` seeded random guesses.
-    Multi,
-    /// A grid search that cannot miss the answer's basin, then Levenberg-Marquardt.
-    Global,
-    /// As `global`, with the measured finger offsets as two more equations per sample (needs
-    /// an `offset` in every sample).
-    Fused,
-}
-
-/// Search settings shared by `localize` and `track`.
-#[derive(Debug, Clone, clap::Args)]
-pub struct SearchArgs {
-    /// Search strategy; default `fused` when every sample has an offset, else `global`.
-    #[arg(long, value_enum)]
-    pub strategy: Option<StrategyName>,
-    /// `multi`: number of random starts.
-    #[arg(long, default_value_t = 20, value_name = "N")]
-    pub starts: usize,
-    /// `single` / `multi`: seed of the random starts.
-    #[arg(long, default_value_t = 0, value_name = "S")]
-    pub seed: u64,
-    /// `single`: the initial guess `S0,S0_BAR` (random when absent).
-    #[arg(long, value_name = "S0,S0_BAR", value_parser = parse_pair)]
-    pub guess: Option<(f64, f64)>,
-    /// Standard deviation of the tactile readings (arc length), for the uncertainty; 0 =
-    /// estimate it from the residuals.
-    #[arg(long, default_value_t = 0.0, value_name = "SIGMA")]
-    pub noise_u: f64,
-    /// Standard deviation of the finger rotations (radians).
-    #[arg(long, default_value_t = 0.0, value_name = "SIGMA")]
-    pub noise_theta: f64,
-    /// Standard deviation of each offset coordinate (length), for `fused`; 0 = estimate it
-    /// from the residuals.
-    #[arg(long, default_value_t = 0.0, value_name = "SIGMA")]
-    pub noise_offset: f64,
-}
+use std::time::Instant;
 
 /// Arguments of `localize`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// The scene file (RON): only its shapes are used.
+    /// The scene file (RON): its shapes, its `sensing.seed` (the default `--seed`) and its
+    /// `sensing.noise` (the default noise model).
     pub scene: PathBuf,
     /// The measurements file (RON, as `simulate` writes it).
     pub measurements: PathBuf,
     #[command(flatten)]
-    pub search: SearchArgs,
-}
-
-fn parse_pair(text: &str) -> Result<(f64, f64), String> {
-    let (a, b) = text
-        .split_once(',')
-        .ok_or_else(|| format!("expected two numbers `S0,S0_BAR`, got `{text}`"))?;
-    let num = |s: &str| {
-        s.trim()
-            .parse::<f64>()
-            .map_err(|e| format!("`{s}` is not a number: {e}"))
-    };
-    Ok((num(a)?, num(b)?))
+    pub strategy: StrategyArgs,
+    #[command(flatten)]
+    pub noise: NoiseArgs,
 }
 
 /// Parses `path` as a scene without validating anything but its shapes, and builds them.
 pub fn load_shapes(path: &Path) -> anyhow::Result<Hand> {
-    let scene = Scene::load(path)?;
+    build_shapes(&Scene::load(path)?, path)
+}
+
+/// Builds the three shapes of `scene`, read from `path` (named in the errors).
+pub fn build_shapes(scene: &Scene, path: &Path) -> anyhow::Result<Hand> {
     let origin = path.display();
     let build = |field: &str, spec: &rollgrasp_geometry::ShapeSpec| {
         spec.build()
@@ -97,51 +49,10 @@ pub fn load_shapes(path: &Path) -> anyhow::Result<Hand> {
     })
 }
 
-/// The strategy named on the command line; by default [`Strategy::for_samples`]: `fused`
-/// when every sample has an offset, else `global`.
-pub fn strategy(search: &SearchArgs, samples: &[Sample]) -> Strategy {
-    match search.strategy {
-        None => Strategy::for_samples(samples),
-        Some(StrategyName::Single) => {
-            Strategy::SingleStart(SingleStartOptions::new(search.guess, search.seed))
-        }
-        Some(StrategyName::Multi) => {
-            Strategy::MultiStart(MultiStartOptions::new(search.starts, search.seed))
-        }
-        Some(StrategyName::Global) => Strategy::Global(GridOptions::default()),
-        Some(StrategyName::Fused) => Strategy::Fused(FusedOptions::default()),
-    }
-}
-
-/// The strategy's name as the flag spells it.
-pub fn strategy_name(strategy: &Strategy) -> &'static str {
-    match strategy {
-        Strategy::SingleStart { .. } => "single",
-        Strategy::MultiStart { .. } => "multi",
-        Strategy::Fused(_) => "fused",
-        _ => "global",
-    }
-}
-
-/// The localization options of the command-line flags, with `strategy` (whose offset noise,
-/// when it is fused, is the flag's).
-pub fn options(search: &SearchArgs, mut strategy: Strategy) -> LocalizeOptions {
-    if let Strategy::Fused(fused) = &mut strategy {
-        fused.offset_noise = search.noise_offset;
-    }
-    LocalizeOptions::new(strategy).with_noise(NoiseModel::new(search.noise_u, search.noise_theta))
-}
-
-/// Localizes `samples` as the flags say; a sample without an offset under `--strategy fused`
-/// is an error that names it.
-pub fn localize_samples(
-    shapes: &Hand,
-    samples: &[Sample],
-    search: &SearchArgs,
-) -> anyhow::Result<(Localization, &'static str)> {
-    let strategy = strategy(search, samples);
-    let found = Localizer::new(options(search, strategy))?.localize(shapes, samples)?;
-    Ok((found, strategy_name(&strategy)))
+/// The localization options of `strategy` with `noise` (whose offset noise a fused strategy
+/// takes).
+pub fn options(strategy: Strategy, noise: &NoiseChoice) -> LocalizeOptions {
+    LocalizeOptions::new(noise.apply(strategy)).with_noise(noise.model)
 }
 
 /// The measurements file's samples as the estimation layer's (offsets included).
@@ -149,54 +60,107 @@ pub fn samples_of(m: &Measurements) -> Vec<Sample> {
     m.estimation_samples()
 }
 
-/// What `localize --format json` prints: the estimate, its cost, every local minimum found,
-/// the 1-sigma and the strategy (keys in alphabetical order, as [`crate::json`] says).
+/// What `localize --format json` prints: the estimate, its cost, every distinct local minimum
+/// found, the 1-sigma, the strategy, the noise model and the time the solve took (keys in
+/// alphabetical order, as [`crate::json`] says).
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct LocalizeJson {
     /// The cost (12) at the estimate.
     pub cost: f64,
     /// How many of the solutions are as good as the best.
     pub equivalent: usize,
+    /// The measurements file.
+    pub measurements: String,
+    /// The noise model used.
+    pub noise: NoiseJson,
     /// The object's perimeter `L`.
     pub perimeter: f64,
     /// Finger 1's contact at `t_0`, in `[0, L)`.
     pub s0: f64,
     /// Finger 2's contact at `t_0`, in `[0, L)`.
     pub s0_bar: f64,
-    /// Every local minimum found, best first.
+    /// How many samples were used.
+    pub samples: usize,
+    /// The scene file.
+    pub scene: String,
+    /// Every distinct local minimum found, best first.
     pub solutions: Vec<Solution>,
-    /// 1-sigma of `[s0, s0_bar]`, when known.
-    pub std: Option<[f64; 2]>,
-    /// The strategy as the flag names it ([`strategy_name`]).
-    pub strategy: &'static str,
+    /// 1-sigma of the estimate, when known.
+    pub std: Option<InitialContacts>,
+    /// Whether `std` describes the estimate's error (false when the answer is probably a local
+    /// minimum).
+    pub std_meaningful: bool,
+    /// The strategy that ran.
+    pub strategy: StrategyJson,
+    /// Microseconds the solve took (the localization alone, not the reading of the files).
+    pub timing_us: f64,
     /// The localization's warnings.
     pub warnings: Vec<String>,
 }
 
+/// One localization, with what ran on which data.
+pub struct Localized<'a> {
+    /// The result.
+    pub found: Localization,
+    /// The strategy that ran.
+    pub strategy: Strategy,
+    /// The noise model used.
+    pub noise: NoiseChoice,
+    /// Microseconds of the solve.
+    pub timing_us: f64,
+    /// The files.
+    pub scene: &'a Path,
+    /// The measurements file.
+    pub measurements: &'a Path,
+    /// How many samples.
+    pub samples: usize,
+}
+
 impl LocalizeJson {
-    /// The document of `found`, searched with `strategy`.
-    pub fn new(found: &Localization, strategy: &'static str) -> LocalizeJson {
+    /// The document of a localization.
+    pub fn new(l: &Localized<'_>) -> LocalizeJson {
+        let found = &l.found;
         LocalizeJson {
             cost: found.cost,
             equivalent: found.equivalent,
+            measurements: l.measurements.display().to_string(),
+            noise: NoiseJson::from(&l.noise),
             perimeter: found.perimeter,
             s0: found.s0,
             s0_bar: found.s0_bar,
+            samples: l.samples,
+            scene: l.scene.display().to_string(),
             solutions: found.solutions.iter().map(Solution::from).collect(),
-            std: found.std.map(|(a, b)| [a, b]),
-            strategy,
+            std: found.std.map(InitialContacts::from),
+            std_meaningful: found.std_is_meaningful(),
+            strategy: StrategyJson::from(&l.strategy),
+            timing_us: l.timing_us,
             warnings: messages(&found.warnings),
         }
     }
 }
 
-fn to_text(found: &Localization, strategy: &str) -> String {
+fn to_text(l: &Localized<'_>) -> String {
+    let found = &l.found;
+    let fused = matches!(l.strategy, Strategy::Fused(_));
     let mut out = format!(
-        "s0 = {:.9}, s0_bar = {:.9} (perimeter {:.9}, cost {:.3e}, strategy {strategy})\n",
+        "s0 = {:.9}, s0_bar = {:.9} (perimeter {:.9}, cost {:.3e})\n",
         found.s0, found.s0_bar, found.perimeter, found.cost
     );
+    out += &format!(
+        "strategy: {} ({} samples, {:.0} us)\nnoise model: {}\n",
+        describe(&l.strategy),
+        l.samples,
+        l.timing_us,
+        l.noise.describe(fused)
+    );
     if let Some((a, b)) = found.std {
-        out += &format!("1-sigma: {a:.3e}, {b:.3e}\n");
+        if found.std_is_meaningful() {
+            out += &format!("1-sigma: {a:.3e}, {b:.3e}\n");
+        } else {
+            out +=
+                &format!("1-sigma: {a:.3e}, {b:.3e} (not meaningful: probably a local minimum)\n");
+        }
     }
     out += &format!(
         "{} solution(s), the first {} equally good:\n",
@@ -217,17 +181,28 @@ fn to_text(found: &Localization, strategy: &str) -> String {
 
 /// Runs `localize`.
 pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
-    let shapes = load_shapes(&args.scene)?;
+    let scene = Scene::load(&args.scene)?;
+    let shapes = build_shapes(&scene, &args.scene)?;
     let measurements = Measurements::load(&args.measurements)?;
     let samples = samples_of(&measurements);
-    let (found, strategy) = localize_samples(&shapes, &samples, &args.search)
+    let strategy = args.strategy.for_samples(scene.sensing.seed, &samples)?;
+    let noise = args.noise.resolve(&scene.sensing.noise);
+    let clock = Instant::now();
+    let found = Localizer::new(options(strategy, &noise))
+        .and_then(|mut localizer| localizer.localize(&shapes, &samples))
         .with_context(|| format!("localizing {}", args.measurements.display()))?;
-    for w in &found.warnings {
+    let localized = Localized {
+        found,
+        strategy,
+        noise,
+        timing_us: clock.elapsed().as_secs_f64() * 1e6,
+        scene: &args.scene,
+        measurements: &args.measurements,
+        samples: samples.len(),
+    };
+    for w in &localized.found.warnings {
         ctx.warn(w);
     }
-    ctx.result(
-        || to_text(&found, strategy),
-        &LocalizeJson::new(&found, strategy),
-    )?;
+    ctx.result(|| to_text(&localized), &LocalizeJson::new(&localized))?;
     Ok(Status::Success)
 }

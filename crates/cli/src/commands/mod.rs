@@ -175,7 +175,12 @@ where
         Ok(status) => status.exit_code(),
         Err(e) => {
             eprintln_safe(format_args!("error: {e:#}"));
-            ExitCode::from(1)
+            if e.downcast_ref::<crate::strategy::UsageError>().is_some() {
+                // A flag combination that means nothing: a usage error, like clap's.
+                ExitCode::from(2)
+            } else {
+                ExitCode::from(1)
+            }
         }
     }
 }

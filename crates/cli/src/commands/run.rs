@@ -7,12 +7,10 @@ use super::{Context, Format, Status};
 use crate::figures::write_run_figures;
 use crate::output::{create_output_dir, write_atomic};
 use crate::report::{ExtraTimings, ReportJson, report_text};
+use crate::strategy::StrategyArgs;
 use anyhow::Context as _;
 use indicatif::{ProgressBar, ProgressStyle};
 use rollgrasp_control::ControlKind;
-use rollgrasp_estimation::{
-    FusedOptions, GridOptions, MultiStartOptions, SingleStartOptions, Strategy,
-};
 use rollgrasp_sim::{Experiment, ProcedureOptions, Scene, run_procedure};
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -47,13 +45,8 @@ pub struct Common {
     /// The control law, instead of the scene's (default: feedback).
     #[arg(long, value_enum)]
     pub controller: Option<Law>,
-    /// The localization search, instead of the scene's (default: fused, since the simulated
-    /// samples carry the finger offsets).
-    #[arg(long, value_enum)]
-    pub strategy: Option<Search>,
-    /// Random starts of `--strategy multi-start`.
-    #[arg(long, default_value_t = 20)]
-    pub starts: usize,
+    #[command(flatten)]
+    pub strategy: StrategyArgs,
     /// End the sensing phase as soon as the online localizer is certain: the answer unique
     /// and both 1-sigma uncertainties below TOL (arc length). If that does not happen within
     /// the scene's duration, sensing takes the whole duration and a warning says so.
@@ -78,19 +71,6 @@ pub enum Law {
     OpenLoop,
 }
 
-/// The localization searches.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum Search {
-    /// A grid over all placements, then Levenberg-Marquardt: cannot miss the answer.
-    Global,
-    /// As `global`, with the measured finger offsets (two more equations per sample).
-    Fused,
-    /// The best of several seeded random starts (the paper's remedy).
-    MultiStart,
-    /// One seeded random start (the paper's first attempt).
-    SingleStart,
-}
-
 /// `rollgrasp run`.
 pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
     let started = Instant::now();
@@ -112,16 +92,7 @@ fn procedure(
     started: Instant,
 ) -> anyhow::Result<Status> {
     let options = ProcedureOptions {
-        strategy: common.strategy.map(|s| match s {
-            Search::Global => Strategy::Global(GridOptions::default()),
-            Search::Fused => Strategy::Fused(FusedOptions::default()),
-            Search::MultiStart => {
-                Strategy::MultiStart(MultiStartOptions::new(common.starts, experiment.seed()))
-            }
-            Search::SingleStart => {
-                Strategy::SingleStart(SingleStartOptions::new(None, experiment.seed()))
-            }
-        }),
+        strategy: common.strategy.chosen(experiment.seed())?,
         controller: common.controller.map(|c| match c {
             Law::Feedback => ControlKind::Feedback,
             Law::OpenLoop => ControlKind::OpenLoop,

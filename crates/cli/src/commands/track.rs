@@ -9,11 +9,11 @@
 //! reported on stderr with its line number and skipped. The output is JSON lines whatever
 //! `--format` says.
 
-use super::{Context, Status};
+use super::{Context, Format, Status};
+use crate::strategy::NoiseArgs;
 use anyhow::Context as _;
 use rollgrasp_estimation::{
-    FusedOptions, GridOptions, LocalizeOptions, NoiseModel, OnlineLocalizer, OnlineOptions, Sample,
-    Strategy, Update,
+    FusedOptions, GridOptions, OnlineLocalizer, OnlineOptions, Sample, Strategy, Update,
 };
 use rollgrasp_sim::Scene;
 use serde::{Deserialize, Serialize};
@@ -31,16 +31,8 @@ pub struct Args {
     /// After certification, repeat the global search every N updates.
     #[arg(long, default_value_t = rollgrasp_estimation::DEFAULT_RECHECK_EVERY, value_name = "N")]
     pub recheck: usize,
-    /// Standard deviation of the tactile readings (default: the scene's `sensing.noise.u`).
-    #[arg(long, value_name = "SIGMA")]
-    pub noise_u: Option<f64>,
-    /// Standard deviation of the finger rotations (default: the scene's `sensing.noise.theta`).
-    #[arg(long, value_name = "SIGMA")]
-    pub noise_theta: Option<f64>,
-    /// Standard deviation of each offset coordinate (default: the scene's
-    /// `sensing.noise.offset`; 0 = unknown).
-    #[arg(long, value_name = "SIGMA")]
-    pub noise_offset: Option<f64>,
+    #[command(flatten)]
+    pub noise: NoiseArgs,
     /// Ignore the offsets even when every sample has one.
     #[arg(long)]
     pub no_offsets: bool,
@@ -84,6 +76,35 @@ pub struct TrackLine {
 }
 
 impl TrackLine {
+    /// The line in words, for `--format text`: time, estimate, 1-sigma, whether it is certain.
+    pub fn to_text(&self) -> String {
+        let mut text = format!("t = {:.4} s, {} sample(s): ", self.t, self.samples);
+        match (self.s0, self.s0_bar) {
+            (Some(a), Some(b)) => text += &format!("s0 = {a:.6}, s0_bar = {b:.6}"),
+            _ => text += "no estimate yet",
+        }
+        if let Some([a, b]) = self.std {
+            text += &format!(", 1-sigma {a:.2e}, {b:.2e}");
+        }
+        if let Some(n) = self.alternatives.filter(|&n| n > 1) {
+            text += &format!(", {n} equally good answers");
+        }
+        if self.fused == Some(true) {
+            text += ", with the finger offsets";
+        }
+        text += if self.certain {
+            ", certain"
+        } else {
+            ", not yet certain"
+        };
+        text += &format!(
+            " ({:.0} us{})",
+            self.update_us,
+            if self.global { ", global search" } else { "" }
+        );
+        text
+    }
+
     /// The line for `update`, the localizer's answer after the sample at time `t`.
     pub fn new(update: &Update, t: f64) -> TrackLine {
         let e = update.estimate;
@@ -106,24 +127,23 @@ impl TrackLine {
 pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
     let scene = Scene::load(&args.scene)?;
     let shapes = super::localize::load_shapes(&args.scene)?;
-    let noise = &scene.sensing.noise;
+    let noise = args.noise.resolve(&scene.sensing.noise);
     let strategy = if args.no_offsets {
         Strategy::Global(GridOptions::default())
     } else {
-        Strategy::Fused(
-            FusedOptions::default()
-                .with_offset_noise(args.noise_offset.or(noise.offset).unwrap_or(0.0)),
-        )
+        Strategy::Fused(FusedOptions::default())
     };
     let options = OnlineOptions::default()
         .with_tolerance(args.tol)
         .with_recheck_every(args.recheck)
-        .with_localize(LocalizeOptions::new(strategy).with_noise(NoiseModel::new(
-            args.noise_u.unwrap_or(noise.u),
-            args.noise_theta.unwrap_or(noise.theta),
-        )));
+        .with_localize(super::localize::options(strategy, &noise));
     let mut online = OnlineLocalizer::new(&shapes, options)
         .with_context(|| format!("{}: cannot track this object", args.scene.display()))?;
+    ctx.note(format_args!(
+        "tracking {}: noise model {}",
+        args.scene.display(),
+        noise.describe(!args.no_offsets)
+    ));
     let stdin = std::io::stdin();
     let mut stdout = std::io::stdout().lock();
     for (index, line) in stdin.lock().lines().enumerate() {
@@ -155,7 +175,10 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
             }
         };
         let json = TrackLine::new(&update, sample.t);
-        let mut text = serde_json::to_string(&json).context("formatting JSON")?;
+        let mut text = match ctx.format {
+            Format::Json => crate::json::line(&json).context("formatting JSON")?,
+            Format::Text => json.to_text(),
+        };
         text.push('\n');
         match stdout
             .write_all(text.as_bytes())

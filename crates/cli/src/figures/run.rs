@@ -5,7 +5,7 @@ use super::{
     Cone, Configuration, ContactHistory, CostMap, Figure6, FigureError, FingerHistory,
     GraspPicture, P2, Phase, ResidualPlot, ScenePanel, Series, Written,
 };
-use crate::report::strategy_label;
+use crate::strategy::describe;
 use nalgebra::{Isometry2, Point2};
 use rollgrasp_estimation::{LeastSquaresProblem, LocalizationProblem};
 use rollgrasp_geometry::{Curve, Shape, periodic_distance, wrap};
@@ -209,7 +209,7 @@ fn figure6(outcome: &Outcome) -> Figure6 {
                 motion_words(outcome),
                 format!(
                     "Localization ({}) from the readings and the shapes alone: {} local minima found, {} as good as the best (object symmetry order {}).",
-                    strategy_label(&outcome.strategy),
+                    describe(&outcome.strategy),
                     loc.solutions.len(),
                     loc.equivalent,
                     outcome.symmetry
@@ -456,7 +456,7 @@ fn cost_map(outcome: &Outcome, problem: &LocalizationProblem<'_>) -> CostMap {
                 format!(
                     "Best cost {:.2e}; the search: {}.",
                     loc.cost,
-                    strategy_label(&outcome.strategy)
+                    describe(&outcome.strategy)
                 ),
             ],
             125,

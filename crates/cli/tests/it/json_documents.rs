@@ -66,9 +66,9 @@ fn stdout(out: &std::process::Output) -> String {
 
 #[test]
 fn localize_antipodal_and_simulate_print_documents_in_the_documented_form() {
-    let scene = fixture("figure6_noisy.ron");
+    let scene = fixture("figure6_fused.ron");
     let scene = scene.to_str().expect("utf-8 path");
-    let data = fixture("figure6_noisy.measurements.ron");
+    let data = fixture("figure6_fused.measurements.ron");
     let data = data.to_str().expect("utf-8 path");
     for strategy in ["single", "multi", "global", "fused"] {
         let out = rollgrasp(&[
@@ -82,7 +82,16 @@ fn localize_antipodal_and_simulate_print_documents_in_the_documented_form() {
         ]);
         let text = stdout(&out);
         assert_documented_form(&text);
-        assert_eq!(json(&out)["strategy"], strategy);
+        let v = json(&out);
+        assert_eq!(v["strategy"]["name"], strategy);
+        assert_eq!(v["schema"], rollgrasp_cli::json::SCHEMA);
+        assert_eq!(v["tool_version"], env!("CARGO_PKG_VERSION"));
+        assert!(v["timing_us"].as_f64().is_some_and(|t| t > 0.0), "{v}");
+        // The 1-sigma has one shape everywhere: `{"s0", "s0_bar"}`.
+        assert!(
+            v["std"]["s0"].is_number() && v["std"]["s0_bar"].is_number(),
+            "{v}"
+        );
     }
     assert_documented_form(&stdout(&rollgrasp(&[
         "--format",
@@ -135,7 +144,22 @@ fn the_report_is_in_the_documented_form_with_every_optional_part_present() {
         report["sensing"]["stop_when_certain"].is_object(),
         "{report}"
     );
-    assert_eq!(report["localization"]["strategy"], "Fused");
+    // The paper's setting: no offsets, the global search on equation (12).
+    assert_eq!(report["localization"]["strategy"]["name"], "global");
+    assert_eq!(
+        report["localization"]["strategy"]["data"],
+        "equation (12): readings and rotations"
+    );
+    assert_eq!(report["localization"]["noise"]["source"], "scene");
+    assert_eq!(report["schema"], rollgrasp_cli::json::SCHEMA);
+    assert_eq!(report["tool_version"], env!("CARGO_PKG_VERSION"));
+    // The report holds the scene that ran: it reads back as the fixture's scene.
+    let ran = rollgrasp_sim::Scene::parse(
+        report["scene_ron"].as_str().expect("the scene as RON"),
+        "report.json",
+    )
+    .expect("parses");
+    assert_eq!(ran, rollgrasp_sim::Scene::load(&scene).expect("fixture"));
     assert!(
         report["localization"]["solver"]["reports"][0]["termination"].is_string(),
         "{report}"
@@ -154,17 +178,35 @@ fn a_strategy_with_parameters_is_named_with_them_in_the_report() {
         "--out",
         dir.path().to_str().expect("utf-8 path"),
         "--strategy",
-        "multi-start",
+        "multi",
         "--starts",
         "4",
     ]);
     assert_exit(&out, &[0, 3]);
     let report: Value = serde_json::from_slice(&out.stdout).expect("JSON");
-    // The scene's sensing seed seeds the starts.
+    // The scene's sensing seed seeds the starts: a name plus parameters, never a Debug string.
     assert_eq!(
         report["localization"]["strategy"],
-        "MultiStart { starts: 4, seed: 1 }"
+        serde_json::json!({"data": "equation (12): readings and rotations", "name": "multi", "seed": 1, "starts": 4})
     );
+    // `--seed` wins over the scene's.
+    let out = rollgrasp(&[
+        "--format",
+        "json",
+        "run",
+        scene.to_str().expect("utf-8 path"),
+        "--out",
+        dir.path().to_str().expect("utf-8 path"),
+        "--strategy",
+        "multi",
+        "--starts",
+        "4",
+        "--seed",
+        "5",
+    ]);
+    assert_exit(&out, &[0, 3]);
+    let report: Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    assert_eq!(report["localization"]["strategy"]["seed"], 5);
 }
 
 #[test]
@@ -181,13 +223,92 @@ fn track_prints_one_compact_document_per_line_with_sorted_keys() {
         })
         .collect();
     let scene = fixture("figure6.ron");
-    let out = rollgrasp_with_stdin(&["track", scene.to_str().expect("utf-8 path")], &input);
+    let out = rollgrasp_with_stdin(
+        &[
+            "--format",
+            "json",
+            "track",
+            scene.to_str().expect("utf-8 path"),
+        ],
+        &input,
+    );
     let text = stdout(&out);
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(lines.len(), m.samples.len());
     for line in lines {
         let value: Value = serde_json::from_str(line).expect("one JSON document per line");
+        assert_eq!(value["schema"], rollgrasp_cli::json::SCHEMA);
         let canonical = serde_json::to_string(&value).expect("serializes");
         assert_eq!(numbers_masked(line), numbers_masked(&canonical), "{line}");
+    }
+}
+
+#[test]
+fn track_prints_text_lines_in_text_mode() {
+    let m = rollgrasp_sim::Measurements::load(fixture("figure6.measurements.ron")).expect("data");
+    let input: String = m
+        .samples
+        .iter()
+        .map(|s| {
+            format!(
+                "{{\"t\": {}, \"u\": {}, \"u_bar\": {}, \"theta\": {}, \"theta_bar\": {}}}\n",
+                s.t, s.u, s.u_bar, s.theta, s.theta_bar
+            )
+        })
+        .collect();
+    let scene = fixture("figure6.ron");
+    let out = rollgrasp_with_stdin(&["track", scene.to_str().expect("utf-8 path")], &input);
+    let text = stdout(&out);
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), m.samples.len());
+    assert!(lines[0].contains("no estimate yet"), "{}", lines[0]);
+    let last = lines.last().expect("lines");
+    assert!(
+        last.contains("s0 = 2.44") && last.contains(", certain"),
+        "{last}"
+    );
+    for line in lines {
+        assert!(
+            serde_json::from_str::<Value>(line).is_err(),
+            "JSON in text mode: {line}"
+        );
+    }
+}
+
+#[test]
+fn a_guess_without_the_single_strategy_is_a_usage_error() {
+    let scene = fixture("figure6.ron");
+    let scene = scene.to_str().expect("utf-8 path");
+    let data = fixture("figure6.measurements.ron");
+    let dir = tempfile::tempdir().expect("tempdir");
+    for args in [
+        vec![
+            "localize",
+            scene,
+            data.to_str().expect("utf-8"),
+            "--guess",
+            "1,2",
+        ],
+        vec![
+            "localize",
+            scene,
+            data.to_str().expect("utf-8"),
+            "--strategy",
+            "multi",
+            "--guess",
+            "1,2",
+        ],
+        vec![
+            "run",
+            scene,
+            "--out",
+            dir.path().to_str().expect("utf-8"),
+            "--guess",
+            "1,2",
+        ],
+    ] {
+        let out = rollgrasp(&args);
+        assert_eq!(code(&out), 2, "{args:?}: {}", stderr(&out));
+        assert!(stderr(&out).contains("--guess"), "{}", stderr(&out));
     }
 }

@@ -71,16 +71,27 @@ fn localize_finds_the_truth_on_the_fixtures() {
             "{name}: {v}"
         );
         assert_eq!(v["equivalent"], 1, "{name}");
-        // `simulate` writes the finger offsets, so fused is the default.
-        assert_eq!(v["strategy"], "fused", "{name}");
+        // The paper's setting: the samples carry no finger offsets, so the default is the
+        // global search on equation (12), and the document says so.
+        assert_eq!(v["strategy"]["name"], "global", "{name}");
+        assert_eq!(
+            v["strategy"]["data"], "equation (12): readings and rotations",
+            "{name}"
+        );
+        assert_eq!(v["noise"]["source"], "scene", "{name}");
     }
+    // A hand that measures the offsets: fused is the default.
+    let v = localize_json("figure6_fused", &[]);
+    assert_eq!(v["strategy"]["name"], "fused", "{v}");
+    assert_eq!(v["strategy"]["data"], "equation (12) + finger offsets");
+    assert_eq!(v["noise"]["offset"], 0.002);
 }
 
 #[test]
 fn the_ellipse_gives_its_four_equivalent_answers() {
-    // Equation (12) alone (the offsets in the file ignored); fused keeps the two true
-    // symmetries only (`offsets_make_fused_the_default_and_leave_only_true_symmetries`).
-    assert_eq!(localize_json("ellipse", &[])["equivalent"], 2);
+    // Equation (12) alone, the default without offsets; fused keeps the two true symmetries
+    // only (`offsets_make_fused_the_default_and_leave_only_true_symmetries`).
+    assert_eq!(localize_json("ellipse", &[])["equivalent"], 4);
     let v = localize_json("ellipse", &["--strategy", "global"]);
     let l = check_document(&v);
     let ((s, sb), _) = truth("ellipse");
@@ -119,8 +130,9 @@ fn every_strategy_can_be_chosen() {
     let v = localize_json("figure6", &["--strategy", "single", "--guess", "2.5,6.3"]);
     assert_eq!(v["solutions"].as_array().expect("solutions").len(), 1);
     // Fused needs an offset in every sample: without one in sample 3, it names it.
-    let mut m = rollgrasp_sim::Measurements::load(root().join("fixtures/figure6.measurements.ron"))
-        .expect("measurements");
+    let mut m =
+        rollgrasp_sim::Measurements::load(root().join("fixtures/figure6_fused.measurements.ron"))
+            .expect("measurements");
     m.samples[3].offset = None;
     let mut f = tempfile::NamedTempFile::new().expect("temp");
     f.write_all(m.to_ron_string().expect("ron").as_bytes())
@@ -128,7 +140,7 @@ fn every_strategy_can_be_chosen() {
     let path = f.path().to_str().expect("utf-8");
     let out = rollgrasp(&[
         "localize",
-        "fixtures/figure6.ron",
+        "fixtures/figure6_fused.ron",
         path,
         "--strategy",
         "fused",
@@ -140,10 +152,10 @@ fn every_strategy_can_be_chosen() {
         "--format",
         "json",
         "localize",
-        "fixtures/figure6.ron",
+        "fixtures/figure6_fused.ron",
         path,
     ]));
-    assert_eq!(v["strategy"], "global");
+    assert_eq!(v["strategy"]["name"], "global");
 }
 
 #[test]
@@ -162,12 +174,13 @@ fn text_output_is_the_default() {
 #[test]
 fn only_the_shapes_of_the_scene_are_used() {
     // Fingers on the same spot, an empty Steps profile and a zero sampling interval: all
-    // invalid for a simulation, irrelevant for localization.
+    // invalid for a simulation, irrelevant for localization (the noise, the noise model of
+    // the localization, is valid).
     let text = std::fs::read_to_string(root().join("fixtures/figure6.ron")).expect("fixture");
     let motion_start = text.find("motion:").expect("motion");
     let sensing_start = text.find("sensing:").expect("sensing");
     let weird = format!(
-        "{}motion: Prescribed(omega: Steps([]), omega_bar: Constant(1.0), omega_object: Constant(0.0)),\n    sensing: (duration: -1.0, interval: 0.0, noise: (u: -1.0, theta: 0.0), seed: 1),\n)\n",
+        "{}motion: Prescribed(omega: Steps([]), omega_bar: Constant(1.0), omega_object: Constant(0.0)),\n    sensing: (duration: -1.0, interval: 0.0, noise: (u: 0.0, theta: 0.0), seed: 1),\n)\n",
         &text[..motion_start],
     );
     assert!(sensing_start > motion_start);
@@ -372,7 +385,11 @@ fn track_follows_a_sample_stream_and_skips_bad_lines() {
             input += "{\"t\": 9.0, \"u\": oops}\n";
         }
     }
-    let out = track("fixtures/figure6.ron", &input, &["--tol", "0.001"]);
+    let out = track(
+        "fixtures/figure6.ron",
+        &input,
+        &["--tol", "0.001", "--format", "json"],
+    );
     assert_eq!(code(&out), 0, "{}", stderr(&out));
     assert!(stderr(&out).contains("stdin line 6"), "{}", stderr(&out));
     let outputs: Vec<Value> = String::from_utf8_lossy(&out.stdout)
@@ -415,7 +432,7 @@ fn track_never_calls_an_ellipse_certain_without_offsets() {
         .iter()
         .map(|l| format!("{l}\n"))
         .collect();
-    let out = track("fixtures/ellipse.ron", &input, &[]);
+    let out = track("fixtures/ellipse.ron", &input, &["--format", "json"]);
     assert_eq!(code(&out), 0, "{}", stderr(&out));
     for line in String::from_utf8_lossy(&out.stdout).lines() {
         let v: Value = serde_json::from_str(line).expect("json");
@@ -425,9 +442,11 @@ fn track_never_calls_an_ellipse_certain_without_offsets() {
 
 #[test]
 fn offsets_make_fused_the_default_and_leave_only_true_symmetries() {
-    let experiment =
-        rollgrasp_sim::Experiment::load(root().join("fixtures/ellipse.ron")).expect("scene");
-    // The whole sensing phase with exact offsets (a tolerance no estimate reaches).
+    // The whole sensing phase with exact offsets (a tolerance no estimate reaches), on a hand
+    // that measures them.
+    let mut scene = rollgrasp_sim::Scene::load(root().join("fixtures/ellipse.ron")).expect("scene");
+    scene.sensing.noise = scene.sensing.noise.clone().with_offsets(0.0);
+    let experiment = scene.build("ellipse with offsets").expect("builds");
     let options = rollgrasp_sim::StopOptions {
         tolerance: 1e-300,
         offsets: true,
@@ -448,7 +467,7 @@ fn offsets_make_fused_the_default_and_leave_only_true_symmetries() {
         path,
     ]));
     let l = check_document(&v);
-    assert_eq!(v["strategy"], "fused");
+    assert_eq!(v["strategy"]["name"], "fused");
     assert_eq!(v["equivalent"], 2, "{v}");
     let ((s, sb), _) = truth("ellipse");
     for image in [(s, sb), (s + 0.5 * l, sb + 0.5 * l)] {
@@ -483,7 +502,11 @@ fn offsets_make_fused_the_default_and_leave_only_true_symmetries() {
             format!("{line}\n")
         })
         .collect();
-    let out = track("fixtures/ellipse.ron", &input, &["--tol", "0.001"]);
+    let out = track(
+        "fixtures/ellipse.ron",
+        &input,
+        &["--tol", "0.001", "--format", "json"],
+    );
     assert_eq!(code(&out), 0, "{}", stderr(&out));
     let text = String::from_utf8_lossy(&out.stdout);
     let last: Value = serde_json::from_str(text.lines().last().expect("lines")).expect("json");

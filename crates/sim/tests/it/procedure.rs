@@ -85,22 +85,33 @@ fn the_sensing_stage_stops_when_certain() {
 
 #[test]
 fn the_localization_stage_finds_the_truth_and_scores_it() {
-    let experiment = figure6();
+    let paper = figure6();
+    let measurements = simulate(&paper)
+        .unwrap_or_else(|e| panic!("{e}"))
+        .measurements;
+    // The paper's hand measures no offsets: the default is the global search on (12).
+    assert!(measurements.samples.iter().all(|s| s.offset.is_none()));
+    let global = localize(&paper, &measurements, None).unwrap_or_else(|e| panic!("{e}"));
+    assert!(matches!(global.strategy, Strategy::Global(_)));
+    // A hand that measures them: every sample carries one, and the default is fused.
+    let mut scene = Scene::figure6();
+    scene.sensing.noise = scene.sensing.noise.clone().with_offsets(0.0);
+    let experiment = scene.build("figure6").unwrap_or_else(|e| panic!("{e}"));
     let measurements = simulate(&experiment)
         .unwrap_or_else(|e| panic!("{e}"))
         .measurements;
+    assert!(measurements.samples.iter().all(|s| s.offset.is_some()));
     let l = experiment.perimeter();
-    // Every sample carries an offset: the default is the fused localization.
     let fused = localize(&experiment, &measurements, None).unwrap_or_else(|e| panic!("{e}"));
     assert!(matches!(fused.strategy, Strategy::Fused(_)));
-    let global = localize(
+    let forced = localize(
         &experiment,
         &measurements,
         Some(Strategy::Global(GridOptions::default())),
     )
     .unwrap_or_else(|e| panic!("{e}"));
-    assert!(matches!(global.strategy, Strategy::Global(_)));
-    for found in [&fused, &global] {
+    assert!(matches!(forced.strategy, Strategy::Global(_)));
+    for found in [&fused, &global, &forced] {
         let scored = score(&experiment, &found.localization);
         assert!(
             scored.error < tolerance::LOCALIZED_RELATIVE * l,

@@ -77,7 +77,7 @@ pub struct TrackLine {
 
 impl TrackLine {
     /// The line in words, for `--format text`: time, estimate, 1-sigma, whether it is certain.
-    pub fn to_text(&self) -> String {
+    pub fn to_text(self) -> String {
         let mut text = format!("t = {:.4} s, {} sample(s): ", self.t, self.samples);
         match (self.s0, self.s0_bar) {
             (Some(a), Some(b)) => text += &format!("s0 = {a:.6}, s0_bar = {b:.6}"),

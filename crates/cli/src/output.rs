@@ -124,6 +124,19 @@ impl StreamingFile {
     }
 }
 
+/// The builder of every temporary output file: created with mode `0o666` less the user's
+/// umask, as any file the user creates, so that the renamed result has the permissions a
+/// plain write would give it (tempfile's own default is `0o600`).
+fn temp_builder<'a, 'b>() -> tempfile::Builder<'a, 'b> {
+    let mut builder = tempfile::Builder::new();
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        builder.permissions(std::fs::Permissions::from_mode(0o666));
+    }
+    builder
+}
+
 fn parent_dir(path: &Path) -> Option<PathBuf> {
     match path.parent() {
         Some(p) if p.as_os_str().is_empty() => Some(PathBuf::from(".")),
@@ -142,7 +155,7 @@ fn stage(path: &Path, contents: &[u8]) -> Result<tempfile::NamedTempFile, Output
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let mut temp = tempfile::Builder::new()
+    let mut temp = temp_builder()
         .prefix(&format!(".{name}."))
         .suffix(".tmp")
         .tempfile_in(&dir)
@@ -199,6 +212,31 @@ mod tests {
         assert_eq!(std::fs::read(&good).expect("good"), b"old");
         let count = std::fs::read_dir(dir.path()).expect("list").count();
         assert_eq!(count, 1, "a temporary file was left behind");
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn files_get_the_permissions_of_a_plain_write() {
+        use std::os::unix::fs::PermissionsExt;
+        let dir = tempfile::tempdir().expect("tempdir");
+        // What the process's umask gives a file created the ordinary way.
+        let plain = dir.path().join("plain");
+        std::fs::write(&plain, b"x").expect("write");
+        let expected = std::fs::metadata(&plain)
+            .expect("meta")
+            .permissions()
+            .mode()
+            & 0o777;
+        let atomic = dir.path().join("atomic");
+        write_atomic(&atomic, b"x").expect("writes");
+        let streamed = dir.path().join("streamed");
+        let mut file = StreamingFile::create(&streamed, "h").expect("creates");
+        file.line("1").expect("line");
+        file.commit().expect("commits");
+        for path in [atomic, streamed] {
+            let mode = std::fs::metadata(&path).expect("meta").permissions().mode() & 0o777;
+            assert_eq!(mode, expected, "{}", path.display());
+        }
     }
 
     #[test]

@@ -556,6 +556,16 @@ pub fn report_text(outcome: &Outcome, report_path: &Path, extra: ExtraTimings) -
         });
     }
     line(format!("plan: {}", outcome.plan.reason));
+    line(match outcome.scene.grasp.tau {
+        Some(tau) => format!(
+            "tau in use: {:.3} s (the scene's grasp.tau = {tau}, instead of the plan's)",
+            run.tau
+        ),
+        None => format!(
+            "tau in use: {:.3} s (the plan's, rounded up to whole control periods)",
+            run.tau
+        ),
+    });
     line(format!(
         "grasp ({} law, tau {:.3} s): target s = {:.6}, s_bar = {:.6}; final s = {:.6}, s_bar = {:.6}; error {:.3e} ({:.1e} L)",
         kind_name(run.kind),

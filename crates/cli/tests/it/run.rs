@@ -1,8 +1,9 @@
 //! End-to-end tests of `rollgrasp run` and `rollgrasp demo` on the built binary: the report's
 //! keys and numbers, the figures, the exit codes.
 
-use crate::common::{assert_exit, fixture, rollgrasp, stdout_json as json};
+use crate::common::{assert_exit, code, fixture, rollgrasp, root, stderr, stdout_json as json};
 use serde_json::Value;
+use std::io::Write;
 use std::path::Path;
 use std::process::Output;
 
@@ -296,4 +297,43 @@ fn bad_scenes_exit_1_naming_the_file() {
 fn unknown_flags_are_usage_errors() {
     let out = rollgrasp(&["demo", "--out", "x", "--no-such-flag"]);
     assert_eq!(out.status.code(), Some(2));
+}
+
+#[test]
+fn a_plain_tau_in_the_scene_is_read_and_the_text_says_it_is_in_use() {
+    let text = std::fs::read_to_string(root().join("fixtures/figure6.ron")).expect("fixture");
+    for written in ["tau: 4.0", "tau: Some(4.0)"] {
+        let scene = text.replace(
+            "    sensing:",
+            &format!("    grasp: ({written}),\n    sensing:"),
+        );
+        let mut f = tempfile::NamedTempFile::new().expect("temp");
+        f.write_all(scene.as_bytes()).expect("write");
+        let dir = tempfile::tempdir().expect("tempdir");
+        let out = rollgrasp(&[
+            "run",
+            f.path().to_str().expect("utf-8"),
+            "--out",
+            dir.path().to_str().expect("utf-8"),
+        ]);
+        assert_eq!(code(&out), 0, "{written}: {}", stderr(&out));
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            stdout.contains("tau in use: 4.000 s (the scene's grasp.tau = 4"),
+            "{written}: {stdout}"
+        );
+        let report: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.path().join("report.json")).expect("report"),
+        )
+        .expect("json");
+        assert_eq!(report["grasp"]["tau"], 4.0);
+        // The embedded scene writes the optional number plainly.
+        assert!(
+            report["scene_ron"]
+                .as_str()
+                .expect("scene")
+                .contains("tau: 4.0"),
+            "{report}"
+        );
+    }
 }

@@ -10,6 +10,7 @@
 //! `--format` says.
 
 use super::{Context, Format, Status};
+use crate::json::InitialContacts;
 use crate::strategy::NoiseArgs;
 use anyhow::Context as _;
 use rollgrasp_estimation::{
@@ -67,8 +68,8 @@ pub struct TrackLine {
     pub s0_bar: Option<f64>,
     /// Samples accepted so far.
     pub samples: usize,
-    /// 1-sigma of `[s0, s0_bar]`, when known.
-    pub std: Option<[f64; 2]>,
+    /// 1-sigma of the estimate, `{"s0", "s0_bar"}`, when known.
+    pub std: Option<InitialContacts>,
     /// The sample's time.
     pub t: f64,
     /// How long the update took, microseconds.
@@ -83,8 +84,8 @@ impl TrackLine {
             (Some(a), Some(b)) => text += &format!("s0 = {a:.6}, s0_bar = {b:.6}"),
             _ => text += "no estimate yet",
         }
-        if let Some([a, b]) = self.std {
-            text += &format!(", 1-sigma {a:.2e}, {b:.2e}");
+        if let Some(std) = self.std {
+            text += &format!(", 1-sigma {:.2e}, {:.2e}", std.s0, std.s0_bar);
         }
         if let Some(n) = self.alternatives.filter(|&n| n > 1) {
             text += &format!(", {n} equally good answers");
@@ -116,7 +117,7 @@ impl TrackLine {
             s0: e.map(|e| e.s0),
             s0_bar: e.map(|e| e.s0_bar),
             samples: update.samples,
-            std: e.and_then(|e| e.std).map(|(a, b)| [a, b]),
+            std: e.and_then(|e| e.std).map(InitialContacts::from),
             t,
             update_us: update.elapsed.as_secs_f64() * 1e6,
         }

@@ -3,6 +3,7 @@
 //! with the shared set-up in [`common`].
 
 mod common;
+mod docs_commands;
 mod errors_table;
 mod json_documents;
 mod localize;

@@ -23,10 +23,21 @@ use crate::figures::Written;
 use crate::json::{Contacts, InitialContacts, Solution, messages};
 use crate::strategy::{NoiseChoice, NoiseJson, StrategyJson, describe};
 use rollgrasp_estimation::{Report, Strategy, Termination};
+use rollgrasp_geometry::{periodic_distance, wrap};
 use rollgrasp_sim::{ControlRun, Outcome, SensingStop, kind_name};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::Path;
+
+/// The ends `(a, b)` of an antipodal pair in the fingers' assignment: finger 1's first, the end
+/// nearer to finger 1's target `target` (mod `l`).
+fn assigned(a: f64, b: f64, target: f64, l: f64) -> (f64, f64) {
+    if periodic_distance(a, target, l) <= periodic_distance(b, target, l) {
+        (a, b)
+    } else {
+        (b, a)
+    }
+}
 
 /// Seconds taken outside the procedure proper, for the report's `timings`.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -210,22 +221,26 @@ pub struct PlanJson {
     pub pair: PairJson,
     /// Why this plan, in words.
     pub reason: String,
-    /// The contacts at the end of sensing as the hand knows them (unwrapped).
+    /// The contacts at the end of sensing as the hand knows them, in `[0, L)`.
     pub start: Contacts,
+    /// The same, unwrapped: continuous from the estimate at `t_0` (`start` wrapped is
+    /// `start_unwrapped` mod `L`).
+    pub start_unwrapped: Contacts,
     /// The plan's targets, in `[0, L)`.
     pub target: Contacts,
     /// The arrival time, seconds after the control starts.
     pub tau: f64,
 }
 
-/// The report's `plan.pair`.
+/// The report's `plan.pair`, its ends in the fingers' assignment (`s` finger 1's, as in
+/// `plan.target`).
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct PairJson {
     /// Its index among the object's antipodal pairs.
     pub index: usize,
-    /// Its first position.
+    /// The end finger 1 goes to.
     pub s: Option<f64>,
-    /// Its second position.
+    /// The end finger 2 goes to.
     pub s_bar: Option<f64>,
     /// The chord's length.
     pub width: f64,
@@ -478,12 +493,13 @@ impl ReportJson {
                 omega_object_estimate: outcome.omega_object_estimate,
                 pair: PairJson {
                     index: plan.pair_index,
-                    s: chosen.map(|p| p.s),
-                    s_bar: chosen.map(|p| p.s_bar),
+                    s: chosen.map(|p| assigned(p.s, p.s_bar, plan.target.0, l).0),
+                    s_bar: chosen.map(|p| assigned(p.s, p.s_bar, plan.target.0, l).1),
                     width: plan.width,
                 },
                 reason: plan.reason.clone(),
-                start: plan.start.into(),
+                start: (wrap(plan.start.0, l), wrap(plan.start.1, l)).into(),
+                start_unwrapped: plan.start.into(),
                 target: plan.target.into(),
                 tau: plan.tau,
             },

@@ -312,3 +312,39 @@ fn a_guess_without_the_single_strategy_is_a_usage_error() {
         assert!(stderr(&out).contains("--guess"), "{}", stderr(&out));
     }
 }
+
+#[test]
+fn wrapped_and_unwrapped_positions_have_their_own_names() {
+    for name in ["figure6.ron", "sine_steps.ron", "gripper.ron"] {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let scene = fixture(name);
+        let out = rollgrasp(&[
+            "--format",
+            "json",
+            "run",
+            scene.to_str().expect("utf-8 path"),
+            "--out",
+            dir.path().to_str().expect("utf-8 path"),
+        ]);
+        assert_exit(&out, &[0]);
+        let report = json(&out);
+        let l = report["perimeter"].as_f64().expect("L");
+        let plan = &report["plan"];
+        let num = |v: &Value| v.as_f64().expect("number");
+        for key in ["s", "s_bar"] {
+            // The pair's ends are named in the fingers' assignment, as the targets are.
+            assert!(
+                (num(&plan["pair"][key]) - num(&plan["target"][key])).abs() < 1e-9 * l,
+                "{name}: {plan}"
+            );
+            // `start` is wrapped into [0, L); `start_unwrapped` is the same modulo L.
+            let start = num(&plan["start"][key]);
+            assert!((0.0..l).contains(&start), "{name}: {plan}");
+            let unwrapped = num(&plan["start_unwrapped"][key]);
+            assert!(
+                (unwrapped - start - l * ((unwrapped - start) / l).round()).abs() < 1e-9 * l,
+                "{name}: {plan}"
+            );
+        }
+    }
+}

@@ -56,6 +56,22 @@ impl CostMap {
     }
 }
 
+/// The whole decades within `[lo, hi]` (log10 of the cost) to label on the colour bar: at most
+/// 10 of them, evenly spaced, each once; the nearest decade when the range holds none.
+fn decade_labels(lo: f64, hi: f64) -> Vec<i32> {
+    let (first, last) = (lo.ceil(), hi.floor());
+    if !(first.is_finite() && last.is_finite()) {
+        return Vec::new();
+    }
+    if first > last {
+        return vec![((lo + hi) / 2.0).round() as i32];
+    }
+    let (first, last) = (first as i32, last as i32);
+    let count = last - first + 1;
+    let step = ((count + 9) / 10).max(1);
+    (first..=last).step_by(step as usize).collect()
+}
+
 /// Colour levels: fine enough to look continuous, coarse enough that runs of equal colour can
 /// be merged into one rectangle, which keeps the SVG small.
 const LEVELS: f64 = 96.0;
@@ -147,6 +163,16 @@ impl Plot for CostMap {
             )?
             .label("local minima found")
             .legend(move |(x, y)| Circle::new((x + 10, y), 6, white));
+        let e = self.estimate;
+        chart
+            .draw_series(std::iter::once(TriangleMarker::new(
+                (e[0], e[1]),
+                12,
+                WHITE.filled(),
+            )))?
+            .label("chosen estimate")
+            .legend(move |(x, y)| TriangleMarker::new((x + 10, y), 7, BLACK.filled()));
+        // The truth on top, so that an estimate on it leaves it visible.
         let red = RGBColor(230, 30, 30);
         chart
             .draw_series(
@@ -156,15 +182,6 @@ impl Plot for CostMap {
             )?
             .label("truth (and equally good equivalents)")
             .legend(move |(x, y)| Cross::new((x + 10, y), 6, red.stroke_width(3)));
-        let e = self.estimate;
-        chart
-            .draw_series(std::iter::once(TriangleMarker::new(
-                (e[0], e[1]),
-                9,
-                WHITE.filled(),
-            )))?
-            .label("chosen estimate")
-            .legend(move |(x, y)| TriangleMarker::new((x + 10, y), 7, BLACK.filled()));
         chart
             .configure_series_labels()
             .position(SeriesLabelPosition::UpperRight)
@@ -173,13 +190,14 @@ impl Plot for CostMap {
             .label_font(font(14.0))
             .draw()?;
 
-        // Colour bar: log10 of the cost.
+        // Colour bar: log10 of the cost, labelled at whole decades (drawn here: the mesh's own
+        // labels fall between decades and print the same rounded decade twice).
         let mut bar = ChartBuilder::on(&bar_area)
             .margin_top(12)
             .margin_bottom(56)
-            .margin_right(40)
-            .y_label_area_size(70)
-            .build_cartesian_2d(0.0..1.0, lo..hi)?;
+            .margin_right(4)
+            .y_label_area_size(30)
+            .build_cartesian_2d(0.0..2.4, lo..hi)?;
         let steps = 128;
         bar.draw_series((0..steps).map(|k| {
             let a = lo + (hi - lo) * k as f64 / steps as f64;
@@ -195,8 +213,23 @@ impl Plot for CostMap {
             .y_desc("cost (log scale)")
             .label_style(font(13.0))
             .axis_desc_style(font(14.0))
-            .y_label_formatter(&|v| format!("1e{v:.0}"))
+            .y_label_formatter(&|_| String::new())
             .draw()?;
+        for d in decade_labels(lo, hi) {
+            let y = f64::from(d);
+            bar.draw_series(std::iter::once(PathElement::new(
+                vec![(1.0, y), (1.25, y)],
+                BLACK.stroke_width(1),
+            )))?;
+            bar.draw_series(std::iter::once(Text::new(
+                format!("1e{d}"),
+                (1.35, y),
+                font(13.0).pos(plotters::style::text_anchor::Pos::new(
+                    plotters::style::text_anchor::HPos::Left,
+                    plotters::style::text_anchor::VPos::Center,
+                )),
+            )))?;
+        }
         draw_caption(&foot, &self.caption, 4)?;
         Ok(())
     }
@@ -205,6 +238,34 @@ impl Plot for CostMap {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_colour_bar_labels_distinct_whole_decades_inside_its_range() {
+        for (lo, hi) in [
+            (-4.3, 0.4),
+            (-16.0, 2.7),
+            (-0.6, -0.1),
+            (-28.9, -27.2),
+            (3.2, 3.9),
+        ] {
+            let labels = decade_labels(lo, hi);
+            assert!(
+                !labels.is_empty() && labels.len() <= 10,
+                "{lo}..{hi}: {labels:?}"
+            );
+            assert!(labels.windows(2).all(|w| w[0] < w[1]), "{labels:?}");
+            if hi - lo >= 1.0 {
+                assert!(
+                    labels
+                        .iter()
+                        .all(|&d| lo <= f64::from(d) && f64::from(d) <= hi),
+                    "{lo}..{hi}: {labels:?}"
+                );
+            }
+        }
+        assert_eq!(decade_labels(-4.3, 0.4), [-4, -3, -2, -1, 0]);
+        assert_eq!(decade_labels(-16.0, 2.7).len(), 10);
+    }
 
     #[test]
     fn log_range_survives_an_exact_zero() {

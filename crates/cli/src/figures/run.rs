@@ -7,7 +7,7 @@ use super::{
 };
 use crate::strategy::describe;
 use nalgebra::{Isometry2, Point2};
-use rollgrasp_estimation::{LeastSquaresProblem, LocalizationProblem};
+use rollgrasp_estimation::{LeastSquaresProblem, LocalizationProblem, Strategy};
 use rollgrasp_geometry::{Curve, Shape, periodic_distance, wrap};
 use rollgrasp_kinematics::{Motion, Profile, State, finger_pose_in_object};
 use rollgrasp_sim::{Outcome, kind_name};
@@ -20,7 +20,7 @@ const FINGER_POINTS: usize = 96;
 const COST_GRID: usize = 120;
 
 /// The file stems of the figures, in the order [`write_run_figures`] writes them.
-pub const FIGURE_STEMS: [&str; 5] = ["figure6", "grasp", "contacts", "cost", "residuals"];
+pub const FIGURE_STEMS: [&str; 5] = ["overview", "grasp", "contacts", "cost", "residuals"];
 
 /// Writes every figure of the run into `dir` (SVG and PNG each); returns the files in the
 /// order of [`FIGURE_STEMS`].
@@ -33,7 +33,7 @@ pub fn write_run_figures(outcome: &Outcome, dir: &Path) -> Result<Vec<Written>, 
     let hand = outcome.rolling.hand();
     let problem = LocalizationProblem::new(hand, &samples).map_err(|e| data(e.to_string()))?;
     let mut written = Vec::with_capacity(FIGURE_STEMS.len());
-    written.push(figure6(outcome).write(dir, FIGURE_STEMS[0])?);
+    written.push(overview(outcome).write(dir, FIGURE_STEMS[0])?);
     written.push(grasp(outcome).write(dir, FIGURE_STEMS[1])?);
     written.push(history(outcome).write(dir, FIGURE_STEMS[2])?);
     written.push(cost_map(outcome, &problem).write(dir, FIGURE_STEMS[3])?);
@@ -123,7 +123,7 @@ fn motion_words(outcome: &Outcome) -> String {
     }
 }
 
-fn figure6(outcome: &Outcome) -> Figure6 {
+fn overview(outcome: &Outcome) -> Figure6 {
     let l = outcome.perimeter;
     let states = &outcome.sensing.states;
     let (first, last) = (states[0], states[states.len() - 1]);
@@ -373,7 +373,7 @@ fn history(outcome: &Outcome) -> ContactHistory {
                 dashed: true,
             },
         ],
-        target: Some((format!("antipodal target {:.4}", wrap(goal[i], l)), goal[i])),
+        target: Some((target_label(goal[i], l), goal[i])),
     };
     let mut caption = vec![format!(
         "The {} law rolls both contacts to the targets in tau = {:.3} s at {:.0} Hz; final error {:.2e} ({:.1e} L).",
@@ -411,6 +411,22 @@ fn history(outcome: &Outcome) -> ContactHistory {
             },
         ],
         caption: wrapped(caption, 140),
+    }
+}
+
+/// The legend of a target line drawn at the unwrapped position `goal`: its position on the
+/// object, and where the line is when that differs (`0.1013, drawn at 10.0290 = 0.1013 + 1 L`).
+fn target_label(goal: f64, l: f64) -> String {
+    let wrapped = wrap(goal, l);
+    let turns = ((goal - wrapped) / l).round();
+    if turns == 0.0 {
+        format!("antipodal target {wrapped:.4}")
+    } else {
+        format!(
+            "antipodal target {wrapped:.4}, drawn at {goal:.4} = {wrapped:.4} {} {} L (unwrapped)",
+            if turns > 0.0 { "+" } else { "-" },
+            turns.abs()
+        )
     }
 }
 
@@ -454,9 +470,14 @@ fn cost_map(outcome: &Outcome, problem: &LocalizationProblem<'_>) -> CostMap {
                     nearest_truth
                 ),
                 format!(
-                    "Best cost {:.2e}; the search: {}.",
+                    "Best cost {:.2e}; the search: {}.{}",
                     loc.cost,
-                    describe(&outcome.strategy)
+                    describe(&outcome.strategy),
+                    if matches!(outcome.strategy, Strategy::Fused(_)) {
+                        " The map shows equation (12)'s cost alone; the fused search also weighed the finger offsets."
+                    } else {
+                        ""
+                    }
                 ),
             ],
             125,
@@ -493,5 +514,23 @@ fn residuals(outcome: &Outcome, mut problem: LocalizationProblem<'_>) -> Residua
             ),
             125,
         ),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::target_label;
+
+    #[test]
+    fn a_target_line_says_where_it_is_drawn() {
+        let l = 9.927934;
+        assert_eq!(target_label(4.9763, l), "antipodal target 4.9763");
+        let label = target_label(0.1013 + l, l);
+        assert!(
+            label.starts_with("antipodal target 0.1013, drawn at 10.0292"),
+            "{label}"
+        );
+        assert!(label.ends_with("+ 1 L (unwrapped)"), "{label}");
+        assert!(target_label(0.5 - 2.0 * l, l).contains("- 2 L"));
     }
 }

@@ -320,6 +320,35 @@ fn draw_panel<DB: DrawingBackend>(
             FINGER[i].mix(0.12).filled(),
         )))?;
     }
+    chart.draw_series(std::iter::once(PathElement::new(
+        closed(&c.object),
+        OBJECT.stroke_width(2),
+    )))?;
+    if let Some([a, b]) = c.object_mark {
+        chart.draw_series(std::iter::once(PathElement::new(
+            vec![(a[0], a[1]), (b[0], b[1])],
+            SPOKE.stroke_width(1),
+        )))?;
+        chart.draw_series(std::iter::once(Circle::new(
+            (b[0], b[1]),
+            3,
+            OBJECT.filled(),
+        )))?;
+    }
+    for (i, f) in c.fingers.iter().enumerate() {
+        chart.draw_series(std::iter::once(PathElement::new(
+            closed(f),
+            FINGER[i].stroke_width(2),
+        )))?;
+        if let Some([a, b]) = c.finger_marks[i] {
+            chart.draw_series(std::iter::once(PathElement::new(
+                vec![(a[0], a[1]), (b[0], b[1])],
+                FINGER[i].stroke_width(1),
+            )))?;
+        }
+    }
+    // The reference (the truth) dashed on top of the configuration, so that it stays visible
+    // where the estimate covers it; its contacts ring the estimate's.
     if let Some(r) = &panel.reference {
         chart.draw_series(DashedLineSeries::new(
             closed(&r.object),
@@ -348,35 +377,8 @@ fn draw_panel<DB: DrawingBackend>(
         for p in &r.contacts {
             chart.draw_series(std::iter::once(Circle::new(
                 (p[0], p[1]),
-                6,
+                9,
                 REFERENCE.stroke_width(2),
-            )))?;
-        }
-    }
-    chart.draw_series(std::iter::once(PathElement::new(
-        closed(&c.object),
-        OBJECT.stroke_width(2),
-    )))?;
-    if let Some([a, b]) = c.object_mark {
-        chart.draw_series(std::iter::once(PathElement::new(
-            vec![(a[0], a[1]), (b[0], b[1])],
-            SPOKE.stroke_width(1),
-        )))?;
-        chart.draw_series(std::iter::once(Circle::new(
-            (b[0], b[1]),
-            3,
-            OBJECT.filled(),
-        )))?;
-    }
-    for (i, f) in c.fingers.iter().enumerate() {
-        chart.draw_series(std::iter::once(PathElement::new(
-            closed(f),
-            FINGER[i].stroke_width(2),
-        )))?;
-        if let Some([a, b]) = c.finger_marks[i] {
-            chart.draw_series(std::iter::once(PathElement::new(
-                vec![(a[0], a[1]), (b[0], b[1])],
-                FINGER[i].stroke_width(1),
             )))?;
         }
     }

@@ -73,14 +73,15 @@ impl StudyConfig {
     }
 }
 
-/// The table name of the `SingleStart` strategy (one seeded random start).
-pub(crate) const SINGLE: &str = "SingleStart";
+/// The table name of the `SingleStart` strategy (one seeded random start): the name the
+/// command line gives it (`--strategy single`).
+pub(crate) const SINGLE: &str = "single";
 /// The table name of the `MultiStart` strategy.
-pub(crate) const MULTI: &str = "MultiStart";
+pub(crate) const MULTI: &str = "multi";
 /// The table name of the `Global` strategy.
-pub(crate) const GLOBAL: &str = "Global";
+pub(crate) const GLOBAL: &str = "global";
 /// The table name of the `Fused` strategy.
-pub(crate) const FUSED: &str = "Fused";
+pub(crate) const FUSED: &str = "fused";
 
 /// One shard of a study: the trials whose index is `index` modulo `count`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

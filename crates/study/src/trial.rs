@@ -346,7 +346,7 @@ mod tests {
         let truths = [(2.0, 7.0)];
         let best_wrong = placement(4.0, 7.0);
         let truth_like = placement(2.0 + 1e-4, 7.0 - 1e-4);
-        let mut marked = row(0, Record::Localization, "Global", 0.01, false, f64::NAN);
+        let mut marked = row(0, Record::Localization, "global", 0.01, false, f64::NAN);
         marked.detail.clear();
         let mut unmarked = marked.clone();
         let mut only_best = marked.clone();

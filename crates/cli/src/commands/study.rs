@@ -151,7 +151,8 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
             accepted: summary.accepted(),
             cpu_s: cpu,
             elapsed_s: elapsed,
-            files: displayed(&written),
+            files: every_file(&rows_path, &manifest_path, &written),
+            localization: results(&summary),
             out: args.out.display().to_string(),
             rejected: summary.trials - summary.accepted(),
             seed: config.seed,
@@ -295,7 +296,8 @@ fn merge(args: &MergeArgs, ctx: &Context) -> anyhow::Result<Status> {
             )
         },
         &MergeJson {
-            files: displayed(&written),
+            files: every_file(&rows_path, &args.out.join("study.ron"), &written),
+            localization: results(&summary),
             out: args.out.display().to_string(),
             shards: manifests.len(),
             trials: summary.trials,
@@ -313,8 +315,10 @@ pub struct StudyJson {
     pub cpu_s: Option<f64>,
     /// Wall-clock time of the trials, seconds.
     pub elapsed_s: f64,
-    /// Every file written besides the rows.
+    /// Every file written: the rows, the manifest, the tables and the figures.
     pub files: Vec<String>,
+    /// The localization results, per strategy and data.
+    pub localization: Vec<StudyResultJson>,
     /// The output folder.
     pub out: String,
     /// Trials whose random scene was rejected.
@@ -336,8 +340,10 @@ pub struct StudyJson {
 /// What `study merge --format json` prints.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct MergeJson {
-    /// Every file written besides the rows.
+    /// Every file written: the rows, the manifest, the tables and the figures.
     pub files: Vec<String>,
+    /// The localization results of the merged study, per strategy and data.
+    pub localization: Vec<StudyResultJson>,
     /// The output folder.
     pub out: String,
     /// How many shards were merged.
@@ -346,9 +352,47 @@ pub struct MergeJson {
     pub trials: u64,
 }
 
-/// The paths as the JSON documents list them.
-fn displayed(paths: &[PathBuf]) -> Vec<String> {
-    paths.iter().map(|p| p.display().to_string()).collect()
+/// One strategy on one kind of data, in `study --format json`.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct StudyResultJson {
+    /// `exact` or `noisy` readings.
+    pub data: &'static str,
+    /// Localizations that returned an error (counted as failures).
+    pub errors: u64,
+    /// The strategy, as the study's tables name it.
+    pub strategy: String,
+    /// `successes / trials`.
+    pub success_rate: f64,
+    /// Localizations that found the truth (see the study's definitions).
+    pub successes: u64,
+    /// Localizations attempted.
+    pub trials: u64,
+}
+
+/// The summary's localization table as JSON.
+fn results(summary: &Summary) -> Vec<StudyResultJson> {
+    summary
+        .localization
+        .iter()
+        .map(|((strategy, noisy), g)| StudyResultJson {
+            data: if *noisy { "noisy" } else { "exact" },
+            errors: g.errors,
+            strategy: strategy.clone(),
+            success_rate: g.successes as f64 / g.trials.max(1) as f64,
+            successes: g.successes,
+            trials: g.trials,
+        })
+        .collect()
+}
+
+/// Every file a study wrote, as the JSON documents list them: the rows, the manifest, then
+/// `written` (the tables and the figures).
+fn every_file(rows: &Path, manifest: &Path, written: &[PathBuf]) -> Vec<String> {
+    [rows, manifest]
+        .into_iter()
+        .chain(written.iter().map(PathBuf::as_path))
+        .map(|p| p.display().to_string())
+        .collect()
 }
 
 /// Writes the tables (Markdown and CSV) and the figures; returns every path written.

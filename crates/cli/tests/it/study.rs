@@ -60,6 +60,32 @@ fn a_tiny_study_writes_rows_tables_and_figures() {
     let accepted = json["accepted"].as_u64().expect("accepted");
     assert!(accepted > 0, "{json}");
     assert!(json["trials_per_minute"].as_f64().expect("rate") > 0.0);
+    // Every file it wrote is listed, and each exists.
+    let files: Vec<&str> = json["files"]
+        .as_array()
+        .expect("files")
+        .iter()
+        .map(|f| f.as_str().expect("path"))
+        .collect();
+    for name in ["rows.csv", "study.ron", "study.md"] {
+        assert!(
+            files.iter().any(|f| f.ends_with(name)),
+            "{name} not in {files:?}"
+        );
+    }
+    assert!(files.iter().all(|f| Path::new(f).is_file()), "{files:?}");
+    // Its results: each strategy on exact and noisy data, the rates consistent with counts.
+    let results = json["localization"].as_array().expect("results");
+    assert_eq!(results.len(), 8, "{json}");
+    for r in results {
+        let (n, k) = (
+            r["trials"].as_u64().expect("trials"),
+            r["successes"].as_u64().expect("successes"),
+        );
+        assert_eq!(n, accepted, "{r}");
+        assert!((r["success_rate"].as_f64().expect("rate") - k as f64 / n as f64).abs() < 1e-12);
+        assert!(r["data"] == "exact" || r["data"] == "noisy", "{r}");
+    }
 
     // One scene row per trial, every trial present, in order.
     let rows = read(&out.join("rows.csv"));
@@ -84,7 +110,7 @@ fn a_tiny_study_writes_rows_tables_and_figures() {
     ] {
         assert!(md.contains(heading), "{heading} missing from\n{md}");
     }
-    for strategy in ["SingleStart", "MultiStart", "Global", "Fused"] {
+    for strategy in ["single", "multi", "global", "fused"] {
         assert!(
             md.contains(&format!("| {strategy} | exact |")),
             "{strategy}\n{md}"

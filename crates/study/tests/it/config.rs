@@ -77,18 +77,12 @@ fn invalid_settings_are_refused_by_name() {
         let e = bad.validate().expect_err(field);
         assert!(e.to_string().starts_with(field), "{e}");
     }
-    assert_eq!(
-        good.strategies(),
-        ["SingleStart", "MultiStart", "Global", "Fused"]
-    );
+    assert_eq!(good.strategies(), ["single", "multi", "global", "fused"]);
     let unfused = StudyConfig {
         fused: false,
         ..good
     };
-    assert_eq!(
-        unfused.strategies(),
-        ["SingleStart", "MultiStart", "Global"]
-    );
+    assert_eq!(unfused.strategies(), ["single", "multi", "global"]);
 }
 
 #[test]

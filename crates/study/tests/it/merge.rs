@@ -15,7 +15,7 @@ fn merge_restores_trial_order_and_refuses_duplicates() {
             );
             s.push('\n');
             s.push_str(
-                &row(t, Record::Localization, "Global", 0.0, true, 1e-9)
+                &row(t, Record::Localization, "global", 0.0, true, 1e-9)
                     .to_csv()
                     .expect("formats"),
             );

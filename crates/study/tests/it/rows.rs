@@ -64,7 +64,7 @@ fn random_rows(n: usize) -> Vec<Row> {
                 },
                 perimeter: number(&mut rng),
                 noise: number(&mut rng),
-                label: ["", "Global", "open-loop"][i % 3].into(),
+                label: ["", "global", "open-loop"][i % 3].into(),
                 ok: rng.random_bool(0.5),
                 error: number(&mut rng),
                 e0: number(&mut rng),
@@ -96,7 +96,7 @@ fn rows_round_trip_through_csv() {
     let r = row(
         7,
         Record::Localization,
-        "Global",
+        "global",
         0.003,
         true,
         1.234_567_890_123e-13,
@@ -118,7 +118,7 @@ fn rows_round_trip_through_csv() {
             .expect_err("record")
             .contains("nope")
     );
-    let e = Row::parse_csv(&line(&f).replace(",Global,1,", ",Global,yes,")).expect_err("ok");
+    let e = Row::parse_csv(&line(&f).replace(",global,1,", ",global,yes,")).expect_err("ok");
     assert!(e.contains("column ok") && e.contains("not 0 or 1"), "{e}");
     let e = Row::parse_csv(&line(&f).replace(",3e-3,", ",x,")).expect_err("noise");
     assert!(e.contains("column noise"), "{e}");

@@ -39,13 +39,13 @@ fn summary_counts_successes_rejections_and_the_bound() {
     let mut s = Summary::default();
     s.add(&row(0, Record::Scene, "", 0.01, true, f64::NAN));
     s.add(&row(1, Record::Scene, "", 0.01, false, f64::NAN));
-    s.add(&row(0, Record::Localization, "Global", 0.0, true, 1e-12));
-    s.add(&row(0, Record::Localization, "Global", 0.01, true, 0.2));
-    s.add(&row(2, Record::Localization, "Global", 0.01, false, 3.0));
+    s.add(&row(0, Record::Localization, "global", 0.0, true, 1e-12));
+    s.add(&row(0, Record::Localization, "global", 0.01, true, 0.2));
+    s.add(&row(2, Record::Localization, "global", 0.01, false, 3.0));
     s.add(&row(
         3,
         Record::Localization,
-        "Global",
+        "global",
         0.01,
         false,
         f64::NAN,
@@ -55,7 +55,7 @@ fn summary_counts_successes_rejections_and_the_bound() {
     let noisy = &s
         .localization
         .iter()
-        .find(|e| e.0 == ("Global".to_string(), true))
+        .find(|e| e.0 == ("global".to_string(), true))
         .expect("noisy group")
         .1;
     assert_eq!((noisy.trials, noisy.successes, noisy.errors), (3, 1, 1));
@@ -70,12 +70,12 @@ fn summary_counts_successes_rejections_and_the_bound() {
     assert!((c.normalized() - (0.5f64 * (4.0 + 0.25)).sqrt()).abs() < 1e-12);
     let md = s.markdown();
     assert!(
-        md.contains("| Global | noisy | 3 | 1 | 33.3 % | 1 |"),
+        md.contains("| global | noisy | 3 | 1 | 33.3 % | 1 |"),
         "{md}"
     );
     let csv = s.csv_tables();
     assert!(
         csv.iter()
-            .any(|(n, t)| *n == "crb" && t.contains("Global,0.01,3,1,"))
+            .any(|(n, t)| *n == "crb" && t.contains("global,0.01,3,1,"))
     );
 }

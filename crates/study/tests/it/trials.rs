@@ -36,7 +36,7 @@ fn a_few_trials_run_and_give_rows_for_every_strategy() {
     let exact_global = &summary
         .localization
         .iter()
-        .find(|e| e.0 == ("Global".to_string(), false))
+        .find(|e| e.0 == ("global".to_string(), false))
         .expect("exact Global")
         .1;
     assert_eq!(exact_global.successes, summary.accepted());

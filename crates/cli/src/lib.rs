@@ -8,6 +8,7 @@
 //!   `antipodal`, `track`, `study`), with the output conventions and exit codes of [`run`].
 //! * [`report`]: `report.json` and the text report of a whole procedure.
 //! * [`json`]: what the JSON documents share, and how the tool writes one.
+//! * [`log`]: reading a hand's recorded samples (RON, CSV, JSON lines).
 //! * [`figures`]: plotters with a bundled font (no system font needed).
 //! * [`output`]: atomic file output, through which every file the tool writes goes.
 //! * [`strategy`]: the localization strategy and noise model as every command names them.
@@ -30,6 +31,7 @@
 mod commands;
 pub mod figures;
 pub mod json;
+pub mod log;
 pub mod output;
 pub mod report;
 pub mod strategy;

@@ -22,8 +22,12 @@ pub struct Args {
     /// The scene file (RON): its shapes, its `sensing.seed` (the default `--seed`) and its
     /// `sensing.noise` (the default noise model).
     pub scene: PathBuf,
-    /// The measurements file (RON, as `simulate` writes it).
+    /// The recorded samples: a measurements file (RON, as `simulate` writes it), a CSV log
+    /// with a header row, or JSON lines (see docs/formats.md); the extension says which.
     pub measurements: PathBuf,
+    /// The samples file's format, when its extension does not say it.
+    #[arg(long, value_enum, value_name = "FORMAT")]
+    pub input_format: Option<crate::log::InputFormat>,
     #[command(flatten)]
     pub strategy: StrategyArgs,
     #[command(flatten)]
@@ -183,7 +187,10 @@ fn to_text(l: &Localized<'_>) -> String {
 pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
     let scene = Scene::load(&args.scene)?;
     let shapes = build_shapes(&scene, &args.scene)?;
-    let measurements = Measurements::load(&args.measurements)?;
+    let (measurements, notes) = crate::log::read_samples(&args.measurements, args.input_format)?;
+    for note in notes {
+        ctx.warn(note);
+    }
     let samples = samples_of(&measurements);
     let strategy = args.strategy.for_samples(scene.sensing.seed, &samples)?;
     let noise = args.noise.resolve(&scene.sensing.noise);

@@ -513,3 +513,77 @@ fn offsets_make_fused_the_default_and_leave_only_true_symmetries() {
     assert_eq!(last["certain"], true, "{last}");
     assert_eq!(last["fused"], true);
 }
+
+#[test]
+fn a_csv_or_json_lines_log_localizes_as_the_measurements_file_does() {
+    let m =
+        rollgrasp_sim::Measurements::load(root().join("fixtures/figure6_fused.measurements.ron"))
+            .expect("measurements");
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut csv = String::from("t,u,u_bar,theta,theta_bar,offset_x,offset_y,temperature\n");
+    let mut jsonl = String::new();
+    for s in &m.samples {
+        let (x, y) = s.offset.expect("offsets");
+        csv += &format!(
+            "{:?},{:?},{:?},{:?},{:?},{:?},{:?},21.5\n",
+            s.t, s.u, s.u_bar, s.theta, s.theta_bar, x, y
+        );
+        jsonl += &format!(
+            "{}\n",
+            serde_json::json!({"t": s.t, "u": s.u, "u_bar": s.u_bar, "theta": s.theta,
+                "theta_bar": s.theta_bar, "offset": [x, y]})
+        );
+    }
+    let csv_path = dir.path().join("log.csv");
+    let jsonl_path = dir.path().join("log.jsonl");
+    let txt_path = dir.path().join("log.txt");
+    std::fs::write(&csv_path, &csv).expect("write");
+    std::fs::write(&jsonl_path, &jsonl).expect("write");
+    std::fs::write(&txt_path, &csv).expect("write");
+    let reference = localize_json("figure6_fused", &[]);
+    for (path, extra) in [
+        (&csv_path, &[][..]),
+        (&jsonl_path, &[][..]),
+        (&txt_path, &["--input-format", "csv"][..]),
+    ] {
+        let mut args = vec![
+            "--format",
+            "json",
+            "localize",
+            "fixtures/figure6_fused.ron",
+            path.to_str().expect("utf-8"),
+        ];
+        args.extend_from_slice(extra);
+        let out = rollgrasp(&args);
+        assert_eq!(code(&out), 0, "{}", stderr(&out));
+        let v = json(&out);
+        for key in ["s0", "s0_bar", "cost"] {
+            assert_eq!(v[key], reference[key], "{}: {key}", path.display());
+        }
+        assert_eq!(v["strategy"]["name"], "fused");
+        // The extra column is named once, on stderr.
+        let said = stderr(&out).matches("temperature").count();
+        assert_eq!(said, usize::from(path != &jsonl_path), "{}", stderr(&out));
+    }
+    // Without a known extension or the flag it is read as RON: exit 1, with a hint.
+    let out = rollgrasp(&[
+        "localize",
+        "fixtures/figure6.ron",
+        txt_path.to_str().expect("utf-8"),
+    ]);
+    assert_eq!(code(&out), 1);
+    assert!(stderr(&out).contains("--input-format"), "{}", stderr(&out));
+    // A bad number names the line and the column.
+    std::fs::write(&csv_path, csv.replacen("21.5\n0.16", "21.5\n0.1x6", 1)).expect("write");
+    let out = rollgrasp(&[
+        "localize",
+        "fixtures/figure6.ron",
+        csv_path.to_str().expect("utf-8"),
+    ]);
+    assert_eq!(code(&out), 1);
+    assert!(
+        stderr(&out).contains("log.csv:3:1: `t` is not a number"),
+        "{}",
+        stderr(&out)
+    );
+}

@@ -2,6 +2,7 @@
 //! the localizer says where the fingers started and whether it is already sure. The
 //! [`OnlineLocalizer`] documents what "certain" means and what an update costs.
 
+use std::borrow::Cow;
 use std::time::{Duration, Instant};
 
 use rollgrasp_geometry::{Curve, Hand, Shape, periodic_distance};
@@ -170,7 +171,8 @@ pub struct Update {
 
 #[derive(Debug)]
 pub struct OnlineLocalizer<'a> {
-    hand: &'a Hand,
+    /// Borrowed ([`new`](Self::new)) or owned ([`new_owned`](Self::new_owned)).
+    hand: Cow<'a, Hand>,
     options: OnlineOptions,
     /// Equation (12) alone: the global search while the samples lack offsets (always with
     /// [`Strategy::Global`]), and its warm starts.
@@ -197,6 +199,46 @@ impl<'a> OnlineLocalizer<'a> {
     /// [`LocalizationError::OnlineStrategy`] for a strategy other than [`Strategy::Global`]
     /// and [`Strategy::Fused`].
     pub fn new(hand: &'a Hand, options: OnlineOptions) -> Result<Self, LocalizationError> {
+        Self::with_hand(Cow::Borrowed(hand), options)
+    }
+
+    /// [`new`](Self::new) on a hand it keeps: a localizer that borrows nothing, for a caller
+    /// that cannot hold the hand beside it (a handle in another language's runtime). It
+    /// answers as one that borrows the same hand:
+    ///
+    /// ```
+    /// use rollgrasp_estimation::{OnlineLocalizer, OnlineOptions, Sample};
+    /// use rollgrasp_geometry::{Curve, Hand, ShapeSpec};
+    ///
+    /// let finger = ShapeSpec::Disk { radius: 0.5 }.build()?;
+    /// let object = ShapeSpec::Ellipse { a: 2.0, b: 1.0 }.build()?;
+    /// let hand = Hand { object: object.clone(), finger: finger.clone(), finger_bar: finger.clone() };
+    /// let mut borrowed = OnlineLocalizer::new(&hand, OnlineOptions::default())?;
+    /// let mut owned = OnlineLocalizer::new_owned(hand.clone(), OnlineOptions::default())?;
+    /// for k in 0..6 {
+    ///     // Data that fit s0 = 1, s0_bar = 4 exactly (see the crate's example).
+    ///     let (u, u_bar) = (0.15 * k as f64, 0.1 * k as f64);
+    ///     let turn = finger.total_curvature(0.0, u_bar) - object.total_curvature(4.0, 4.0 - u_bar);
+    ///     let theta = turn - finger.total_curvature(0.0, u) + object.total_curvature(1.0, 1.0 - u);
+    ///     let sample = Sample { t: k as f64, u, u_bar, theta, theta_bar: 0.0, offset: None };
+    ///     let (a, b) = (borrowed.push(sample)?, owned.push(sample)?);
+    ///     assert_eq!(a.estimate, b.estimate);
+    ///     assert_eq!((a.certain, a.global), (b.certain, b.global));
+    /// }
+    /// assert!(owned.estimate().is_some());
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    ///
+    /// # Errors
+    /// As [`new`](Self::new).
+    pub fn new_owned(
+        hand: Hand,
+        options: OnlineOptions,
+    ) -> Result<OnlineLocalizer<'static>, LocalizationError> {
+        OnlineLocalizer::with_hand(Cow::Owned(hand), options)
+    }
+
+    fn with_hand(hand: Cow<'a, Hand>, options: OnlineOptions) -> Result<Self, LocalizationError> {
         let object = &hand.object;
         if object.is_constant_curvature() {
             return Err(LocalizationError::ConstantCurvature {
@@ -236,13 +278,14 @@ impl<'a> OnlineLocalizer<'a> {
                 });
             }
         };
+        let symmetry = symmetry_order(&hand.object);
         Ok(Self {
             hand,
             plain,
             fused,
             options,
             samples: Vec::new(),
-            symmetry: symmetry_order(object),
+            symmetry,
             last: None,
             unique: false,
             certified: false,
@@ -325,8 +368,8 @@ impl<'a> OnlineLocalizer<'a> {
             _ => &mut self.plain,
         };
         let found = match warm {
-            Some(near) => localizer.localize_near(self.hand, &self.samples, near)?,
-            None => localizer.localize(self.hand, &self.samples)?,
+            Some(near) => localizer.localize_near(&self.hand, &self.samples, near)?,
+            None => localizer.localize(&self.hand, &self.samples)?,
         };
         Ok((found, fused))
     }

@@ -11,6 +11,8 @@
 //! * a crate depends on a crate of its own layer or of a layer above it;
 //! * a library crate (every crate of the diagram but [`EDGE`]), or a crate beside the layers
 //!   ([`BESIDE`]), depends directly or transitively on one of [`EDGE_ONLY`];
+//! * a crate other than [`BINDINGS`] (and `xtask`) depends directly or transitively on one of
+//!   [`BINDINGS_ONLY`];
 //! * [`DOWNSTREAM_EXAMPLE`] depends on other workspace crates than [`DOWNSTREAM_LAYERS`];
 //! * a workspace crate is neither in the diagram nor beside it, or the diagram names a crate
 //!   twice or a crate the workspace does not have.
@@ -38,6 +40,13 @@ pub const EDGE_ONLY: [&str; 6] = [
     "indicatif",
     "rollgrasp-cli",
 ];
+
+/// The crate of the Python bindings, beside the command line at the top: the only crate that
+/// may use [`BINDINGS_ONLY`].
+pub const BINDINGS: &str = "rollgrasp-python";
+
+/// What only the Python bindings may depend on: the Python interface and numpy's.
+pub const BINDINGS_ONLY: [&str; 3] = ["pyo3", "numpy", "rollgrasp-python"];
 
 /// Workspace crates outside the diagram, each with the workspace crates it may depend on
 /// (normal dependencies; `None`: any). They must not pull in [`EDGE_ONLY`] either, except
@@ -290,6 +299,16 @@ pub fn violations(graph: &Graph, layers: &[Vec<String>]) -> Vec<String> {
                 }
             }
         }
+        if member != BINDINGS && member != "xtask" {
+            let reach = graph.reach(member);
+            for banned in BINDINGS_ONLY {
+                if let Some(path) = Graph::path(&reach, member, banned) {
+                    found.push(format!(
+                        "{member} pulls in {banned}, which only {BINDINGS} may use: {path}"
+                    ));
+                }
+            }
+        }
         let library = member != EDGE && rank.contains_key(member.as_str());
         let guarded = matches!(beside.get(member.as_str()), Some(Some(_)));
         if library || guarded {
@@ -492,6 +511,61 @@ mod tests {
         assert!(found.iter().any(|f| f.starts_with(DOWNSTREAM_EXAMPLE)));
         assert!(!found.iter().any(|f| f.starts_with("rollgrasp-cli ")));
         assert!(!found.iter().any(|f| f.starts_with("xtask ")));
+    }
+
+    #[test]
+    fn the_python_interface_is_refused_outside_the_bindings_with_the_path() {
+        let doc = DOC.replace(
+            "   rollgrasp-cli\n",
+            "   rollgrasp-cli   rollgrasp-python\n",
+        );
+        let mut g = graph(&sound());
+        g.members.insert(BINDINGS.to_string());
+        for (from, to) in [
+            (BINDINGS, "rollgrasp-sim"),
+            (BINDINGS, "pyo3"),
+            (BINDINGS, "numpy"),
+            ("numpy", "pyo3"),
+        ] {
+            g.edges
+                .entry(from.to_string())
+                .or_default()
+                .insert(to.to_string());
+        }
+        let layers = layers_of_members(&doc, &g);
+        assert_eq!(layers[0], ["rollgrasp-cli", BINDINGS]);
+        assert_eq!(violations(&g, &layers), Vec::<String>::new());
+        // numpy reached from a library crate, and the command line on the bindings.
+        g.edges
+            .entry("rollgrasp-estimation".to_string())
+            .or_default()
+            .insert("numpy".to_string());
+        g.edges
+            .entry("rollgrasp-cli".to_string())
+            .or_default()
+            .insert(BINDINGS.to_string());
+        let found = violations(&g, &layers);
+        let want = "rollgrasp-estimation pulls in pyo3, which only rollgrasp-python may use: \
+                    rollgrasp-estimation -> numpy -> pyo3";
+        assert!(found.contains(&want.to_string()), "{found:?}");
+        assert!(
+            found.contains(
+                &"rollgrasp-cli depends on rollgrasp-python, beside it in the same layer"
+                    .to_string()
+            ),
+            "{found:?}"
+        );
+        assert!(
+            found
+                .iter()
+                .any(|f| f.starts_with("rollgrasp-cli pulls in rollgrasp-python")),
+            "{found:?}"
+        );
+        assert!(!found.iter().any(|f| f.starts_with("rollgrasp-python ")));
+    }
+
+    fn layers_of_members(doc: &str, g: &Graph) -> Vec<Vec<String>> {
+        diagram_layers(doc, &g.members).expect("a diagram")
     }
 
     #[test]

@@ -154,7 +154,11 @@ pub fn samples(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<Sample>> {
             u_bar: v[2],
             theta: v[3],
             theta_bar: v[4],
-            offset: (width == 7 && !offset_missing).then_some((v[5], v[6])),
+            offset: if width == 7 && !offset_missing {
+                Some((v[5], v[6]))
+            } else {
+                None
+            },
         });
     }
     Ok(out)

@@ -99,9 +99,9 @@ def test_samples_of_the_wrong_shape_are_refused(figure6):
 
 def test_samples_of_the_wrong_dtype_are_refused(figure6):
     _, samples = figure6
-    with pytest.raises(rollgrasp.InputError, match=r"samples must be a float64 array, got dtype <f4"):
+    with pytest.raises(rollgrasp.InputError, match=r"samples must be a float64 array, got dtype float32"):
         localize(figure6, samples.astype(np.float32))
-    with pytest.raises(rollgrasp.InputError, match="float64.*<i8"):
+    with pytest.raises(rollgrasp.InputError, match="float64.*int64"):
         localize(figure6, np.zeros((5, 5), dtype=np.int64))
     with pytest.raises(rollgrasp.InputError, match="sequence of numbers, got str"):
         localize(figure6, "samples.ron")

@@ -106,7 +106,11 @@ def test_simulate_gives_the_measurements_and_the_truth_as_arrays(figure6_scene_p
         out["samples"],
         np.column_stack([m["t"], m["u"], m["u_bar"], m["theta"], m["theta_bar"], m["offset"]]),
     )
-    np.testing.assert_array_equal(out["samples"], rollgrasp.load_measurements(figure6_measurements_path))
+    # The checked-in fixture, to rounding (the command line's own output is compared exactly
+    # in the round-trip tests).
+    np.testing.assert_allclose(
+        out["samples"], rollgrasp.load_measurements(figure6_measurements_path), rtol=0, atol=1e-12
+    )
     assert truth["perimeter"] == pytest.approx(scene.object.perimeter, rel=1e-15)
     assert (truth["s"][0], truth["s_bar"][0]) == (2.44, 6.41)
     # Exact sensors: the readings are the truth's, wrapped into the finger's perimeter.

@@ -13,16 +13,16 @@ in both offset columns.
 """
 
 from os import PathLike
-from typing import Any, Dict, List, Optional, Sequence, Tuple, Union, overload
+from typing import Any, Dict, List, Optional, Sequence, Tuple, Union, final, overload
 
 import numpy as np
 import numpy.typing as npt
 
 __version__: str
 
-FloatArray = npt.NDArray[np.float64]
-Positions = Union[float, FloatArray, Sequence[float]]
-StrPath = Union[str, "PathLike[str]"]
+_FloatArray = npt.NDArray[np.float64]
+_Positions = Union[float, _FloatArray, Sequence[float]]
+_StrPath = Union[str, "PathLike[str]"]
 
 class RollgraspError(Exception):
     """The base of every error rollgrasp raises; ``str(e)`` is the library's message."""
@@ -53,7 +53,7 @@ class Shape:
 
     The queries take one position (and return a float, or a ``(2,)`` array for ``point``) or
     an array of positions (and return an array of the same shape, with a last axis of 2 for
-    ``point``). Positions must be finite; a numpy array must have dtype float64.
+    ``point``). _Positions must be finite; a numpy array must have dtype float64.
     """
 
     @property
@@ -65,49 +65,51 @@ class Shape:
     @property
     def curvature_range(self) -> Tuple[float, float]:
         """The smallest and largest curvature along the curve."""
-    def point(self, s: Positions) -> FloatArray:
+    def point(self, s: _Positions) -> _FloatArray:
         """The point at each position: shape ``s.shape + (2,)``."""
     @overload
-    def tangent_angle(self, s: float) -> float: ...
-    @overload
-    def tangent_angle(self, s: Union[FloatArray, Sequence[float]]) -> FloatArray: ...
-    def tangent_angle(self, s: Positions) -> Union[float, FloatArray]:
+    def tangent_angle(self, s: float) -> float:
         """The lifted tangent angle ``phi(s)``, with ``phi(s + L) = phi(s) + 2 pi``."""
     @overload
-    def curvature(self, s: float) -> float: ...
+    def tangent_angle(self, s: Union[_FloatArray, Sequence[float]]) -> _FloatArray: ...
     @overload
-    def curvature(self, s: Union[FloatArray, Sequence[float]]) -> FloatArray: ...
-    def curvature(self, s: Positions) -> Union[float, FloatArray]:
+    def curvature(self, s: float) -> float:
         """The signed curvature (positive where convex)."""
-    def total_curvature(self, s0: Positions, s1: Positions) -> Union[float, FloatArray]:
+    @overload
+    def curvature(self, s: Union[_FloatArray, Sequence[float]]) -> _FloatArray: ...
+    def total_curvature(self, s0: _Positions, s1: _Positions) -> Union[float, _FloatArray]:
         """``Phi(s0, s1) = phi(s1) - phi(s0)``, laps counted; ``s0`` and ``s1`` have one shape
         or one of them is a number."""
-    def antipodal_pairs(self) -> FloatArray:
+    def antipodal_pairs(self) -> _FloatArray:
         """Every antipodal pair as a ``(k, 3)`` array of rows ``s, s_bar, width``. Raises
         ``GeometryError`` for a disk (a continuum of pairs)."""
 
+@final
 class Disk(Shape):
     """A disk of radius ``radius`` (finite, positive); raises ``GeometryError`` otherwise."""
 
-    def __init__(self, radius: float) -> None: ...
+    def __new__(cls, radius: float) -> "Disk": ...
     @property
     def radius(self) -> float: ...
 
+@final
 class Ellipse(Shape):
     """An ellipse with semi-axes ``a`` (along x) and ``b`` (along y)."""
 
-    def __init__(self, a: float, b: float) -> None: ...
+    def __new__(cls, a: float, b: float) -> "Ellipse": ...
     @property
     def axes(self) -> Tuple[float, float]: ...
 
+@final
 class ClosedSpline(Shape):
     """A periodic cubic spline through ``points``, an ``(n, 2)`` float64 array of at least
     three distinct points in counter-clockwise order."""
 
-    def __init__(self, points: Union[FloatArray, Sequence[Sequence[float]]]) -> None: ...
+    def __new__(cls, points: Union[_FloatArray, Sequence[Sequence[float]]]) -> "ClosedSpline": ...
     @property
-    def points(self) -> FloatArray: ...
+    def points(self) -> _FloatArray: ...
 
+@final
 class Localization:
     """The result of ``localize``."""
 
@@ -157,7 +159,7 @@ def localize(
     object: Shape,
     finger: Shape,
     finger_bar: Shape,
-    samples: Union[FloatArray, Sequence[Sequence[float]]],
+    samples: Union[_FloatArray, Sequence[Sequence[float]]],
     *,
     strategy: Optional[str] = None,
     noise_u: Optional[float] = None,
@@ -183,6 +185,7 @@ def localize(
     refuses the samples (too few, time not increasing, a disk object, ...).
     """
 
+@final
 class OnlineUpdate:
     """What one ``OnlineLocalizer.update`` found."""
 
@@ -198,6 +201,7 @@ class OnlineUpdate:
     """Unique, and both 1-sigma below the tolerance."""
     global_search: bool
 
+@final
 class OnlineLocalizer:
     """Samples one at a time while the fingers roll; after each, where the fingers started
     and whether the answer is certain (unique and precise to ``tolerance``).
@@ -206,8 +210,8 @@ class OnlineLocalizer:
     one).
     """
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         object: Shape,
         finger: Shape,
         finger_bar: Shape,
@@ -219,15 +223,16 @@ class OnlineLocalizer:
         noise_offset: Optional[float] = None,
         recheck_every: int = 10,
         min_samples: int = 5,
-    ) -> None: ...
-    def update(self, sample: Union[FloatArray, Sequence[float]]) -> OnlineUpdate:
+    ) -> "OnlineLocalizer": ...
+    def update(self, sample: Union[_FloatArray, Sequence[float]]) -> OnlineUpdate:
         """Adds one sample (5 or 7 numbers, a row of a samples array). A refused sample
         (``InputError``, ``LocalizationError``) is not kept."""
     @property
-    def samples(self) -> FloatArray: ...
+    def samples(self) -> _FloatArray: ...
     @property
     def symmetry(self) -> int: ...
 
+@final
 class Scene:
     """A scene file's content: shapes, contacts at ``t = 0``, motion, sensing, grasp."""
 
@@ -253,17 +258,17 @@ class Scene:
     def initial(self) -> Tuple[float, float]:
         """The true contacts ``(s, s_bar)`` at ``t = 0``."""
 
-def load_scene(path: StrPath) -> Scene:
+def load_scene(path: _StrPath) -> Scene:
     """Reads and parses a scene file; raises ``SimError`` naming the file, line and column."""
 
-def save_scene(scene: Scene, path: StrPath) -> None:
+def save_scene(scene: Scene, path: _StrPath) -> None:
     """Writes a scene file (the command line reads it)."""
 
-def load_measurements(path: StrPath) -> FloatArray:
+def load_measurements(path: _StrPath) -> _FloatArray:
     """Reads a measurements file (as the command line's ``simulate`` writes it) as a samples
     array."""
 
-def save_measurements(path: StrPath, samples: Union[FloatArray, Sequence[Sequence[float]]]) -> None:
+def save_measurements(path: _StrPath, samples: Union[_FloatArray, Sequence[Sequence[float]]]) -> None:
     """Writes a samples array as a measurements file (the command line reads it)."""
 
 def simulate(scene: Scene) -> Dict[str, Any]:
@@ -283,3 +288,16 @@ def run(
     and returns the ``localization``, ``plan`` and ``grasp`` parts of the command line's
     ``report.json`` with its keys, and its ``perimeter`` and ``scene``. Raises
     ``ProcedureError`` (``code`` names the stage) or ``SimError``."""
+
+def _rust_localize_seconds(
+    object: Shape,
+    finger: Shape,
+    finger_bar: Shape,
+    samples: _FloatArray,
+    repeats: int,
+    *,
+    strategy: Optional[str] = None,
+) -> float:
+    """For ``bench/overhead.py``: the mean seconds of ``repeats`` calls of the localization
+    that ``localize(..., strategy=strategy)`` makes, timed in Rust with the inputs converted
+    once."""

@@ -136,7 +136,8 @@ pub fn samples(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<Sample>> {
         let v: Vec<f64> = row.iter().copied().collect();
         let offset_missing = width == 7 && v[5].is_nan() && v[6].is_nan();
         for (j, x) in v.iter().enumerate() {
-            if !x.is_finite() && !(j >= 5 && offset_missing) {
+            let allowed = x.is_finite() || (j >= 5 && offset_missing);
+            if !allowed {
                 return Err(errors::input(format!(
                     "{name}[{i}, {j}] ({}) is not finite: {x}{}",
                     SAMPLE_COLUMNS[j],

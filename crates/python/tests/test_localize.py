@@ -176,3 +176,27 @@ def test_the_online_localizer_becomes_certain_on_figure6(figure6):
     assert online.samples.shape == (19, 7)
     with pytest.raises(rollgrasp.LocalizationError):
         rollgrasp.OnlineLocalizer(scene.object, scene.finger, scene.finger_bar, strategy="multi")
+
+
+def test_a_long_localization_lets_other_threads_run(figure6):
+    """The search runs without the GIL: while it runs, a Python thread keeps running. Were the
+    GIL held, the loop below would stall for the whole call."""
+    import threading
+    import time
+
+    result = {}
+
+    def work():
+        start = time.perf_counter()
+        result["found"] = localize(figure6, strategy="multi", starts=600)
+        result["seconds"] = time.perf_counter() - start
+
+    worker = threading.Thread(target=work)
+    ticks = [time.perf_counter()]
+    worker.start()
+    while worker.is_alive():
+        ticks.append(time.perf_counter())
+    worker.join()
+    longest_stall = max(b - a for a, b in zip(ticks, ticks[1:]))
+    assert result["found"].s0 == pytest.approx(2.44, abs=1e-9)
+    assert longest_stall < 0.5 * result["seconds"], (longest_stall, result["seconds"])

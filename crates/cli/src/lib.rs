@@ -12,6 +12,7 @@
 //! * [`figures`]: plotters with a bundled font (no system font needed).
 //! * [`output`]: atomic file output, through which every file the tool writes goes.
 //! * [`strategy`]: the localization strategy and noise model as every command names them.
+//! * [`trajectory`]: `trajectory.csv`, the whole motion of a run.
 //!
 //! Exit codes: 0 success, 1 error (bad input, failed procedure), 2 bad usage, 3 grasp check
 //! failed.
@@ -35,5 +36,6 @@ pub mod log;
 pub mod output;
 pub mod report;
 pub mod strategy;
+pub mod trajectory;
 
 pub use commands::{Context, Format, Status, main, run};

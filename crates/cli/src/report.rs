@@ -39,6 +39,9 @@ fn assigned(a: f64, b: f64, target: f64, l: f64) -> (f64, f64) {
     }
 }
 
+/// The name of `run`'s trajectory file in its output folder.
+pub const TRAJECTORY: &str = "trajectory.csv";
+
 /// Seconds taken outside the procedure proper, for the report's `timings`.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct ExtraTimings {
@@ -106,6 +109,8 @@ pub struct ReportJson {
     pub sensing: SensingJson,
     /// Seconds each phase took.
     pub timings: TimingsJson,
+    /// The motion's file, relative to the output folder ([`TRAJECTORY`]).
+    pub trajectory: &'static str,
 }
 
 /// The report's `localization`.
@@ -524,6 +529,7 @@ impl ReportJson {
                 sensing: t.sensing,
                 total: extra.total,
             },
+            trajectory: TRAJECTORY,
         }
     }
 }

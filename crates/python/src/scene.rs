@@ -7,7 +7,7 @@ use crate::shapes::Shape;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rollgrasp_estimation::{Sample, Strategy};
-use rollgrasp_geometry::ShapeSpec;
+use rollgrasp_geometry::{ShapeSpec, periodic_distance, wrap};
 use rollgrasp_sim::{
     MeasurementSample, Measurements, Outcome, ProcedureOptions, SimError, kind_name, run_procedure,
     simulate as sim_simulate,
@@ -240,22 +240,23 @@ pub fn simulate<'py>(py: Python<'py>, scene: &PyScene) -> PyResult<Bound<'py, Py
     Ok(result)
 }
 
-/// How the report names a strategy (the command line's `report.json` words).
-fn strategy_label(strategy: &Strategy) -> String {
+/// A strategy as the command line's JSON documents give it: its name, the data it uses and
+/// its parameters.
+fn strategy_json(strategy: &Strategy) -> Value {
+    let data = match strategy {
+        Strategy::Fused(_) => "equation (12) + finger offsets",
+        _ => "equation (12): readings and rotations",
+    };
     match strategy {
-        Strategy::SingleStart(o) => {
-            let guess = match o.guess {
-                Some((a, b)) => format!("Some(({a:?}, {b:?}))"),
-                None => "None".to_string(),
-            };
-            format!("SingleStart {{ guess: {guess}, seed: {} }}", o.seed)
-        }
+        Strategy::SingleStart(o) => match o.guess {
+            Some(g) => json!({ "data": data, "guess": initial(g), "name": "single" }),
+            None => json!({ "data": data, "name": "single", "seed": o.seed }),
+        },
         Strategy::MultiStart(o) => {
-            format!("MultiStart {{ starts: {}, seed: {} }}", o.starts, o.seed)
+            json!({ "data": data, "name": "multi", "seed": o.seed, "starts": o.starts })
         }
-        Strategy::Global(_) => "Global".to_string(),
-        Strategy::Fused(_) => "Fused".to_string(),
-        _ => "Other".to_string(),
+        Strategy::Fused(_) => json!({ "data": data, "name": "fused" }),
+        _ => json!({ "data": data, "name": "global" }),
     }
 }
 
@@ -277,6 +278,16 @@ fn report(outcome: &Outcome) -> Value {
     let check = &outcome.check;
     let solution = |p: &rollgrasp_estimation::Placement| json!({ "cost": p.cost, "s0": p.s0, "s0_bar": p.s0_bar });
     let chosen = plan.pairs.get(plan.pair_index);
+    let noise = &outcome.scene.sensing.noise;
+    // The pair's ends in the fingers' assignment: finger 1's is the one at its target.
+    let assigned = chosen.map(|p| {
+        if periodic_distance(p.s, plan.target.0, l) <= periodic_distance(p.s_bar, plan.target.0, l)
+        {
+            (p.s, p.s_bar)
+        } else {
+            (p.s_bar, p.s)
+        }
+    });
     json!({
         "grasp": {
             "check": {
@@ -306,8 +317,15 @@ fn report(outcome: &Outcome) -> Value {
             "s0": loc.s0,
             "s0_bar": loc.s0_bar,
             "solutions": loc.solutions.iter().map(solution).collect::<Vec<_>>(),
+            "noise": {
+                "offset": noise.offset.unwrap_or(0.0),
+                "source": "scene",
+                "theta": noise.theta,
+                "u": noise.u,
+            },
             "std": loc.std.map(initial),
-            "strategy": strategy_label(&outcome.strategy),
+            "std_meaningful": loc.std_is_meaningful(),
+            "strategy": strategy_json(&outcome.strategy),
             "symmetry_order": outcome.symmetry,
             "truth": initial((outcome.scene.initial.s, outcome.scene.initial.s_bar)),
             "truth_equivalents": outcome.truth_equivalents.iter().map(|&e| initial(e)).collect::<Vec<_>>(),
@@ -323,12 +341,13 @@ fn report(outcome: &Outcome) -> Value {
             "omega_object_estimate": outcome.omega_object_estimate,
             "pair": {
                 "index": plan.pair_index,
-                "s": chosen.map(|p| p.s),
-                "s_bar": chosen.map(|p| p.s_bar),
+                "s": assigned.map(|p| p.0),
+                "s_bar": assigned.map(|p| p.1),
                 "width": plan.width,
             },
             "reason": plan.reason,
-            "start": contacts(plan.start),
+            "start": contacts((wrap(plan.start.0, l), wrap(plan.start.1, l))),
+            "start_unwrapped": contacts(plan.start),
             "target": contacts(plan.target),
             "tau": plan.tau,
         },
@@ -353,7 +372,7 @@ pub fn run<'py>(
             let search = Search {
                 strategy: Some(name),
                 starts: 20,
-                seed: 0,
+                seed: experiment.seed(),
                 guess: None,
                 noise_u: 0.0,
                 noise_theta: 0.0,

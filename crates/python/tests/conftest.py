@@ -52,10 +52,24 @@ def cli() -> Cli:
 
 
 @pytest.fixture(scope="session")
-def figure6_scene_path() -> Path:
-    return FIXTURES / "figure6.ron"
+def figure6_dir(tmp_path_factory, cli) -> Path:
+    """The paper's Figure 6 scene on a hand that also measures exact finger offsets (the
+    fixture is the paper's hand, which measures none), and its measurements as the command
+    line simulates them: data on which both the plain and the fused strategies run."""
+    d = tmp_path_factory.mktemp("figure6")
+    text = (FIXTURES / "figure6.ron").read_text()
+    exact = "noise: (u: 0.0, theta: 0.0)"
+    assert exact in text
+    (d / "figure6.ron").write_text(text.replace(exact, "noise: (u: 0.0, theta: 0.0, offset: 0.0)"))
+    cli.run("simulate", d / "figure6.ron", "--out", d / "sim")
+    return d
 
 
 @pytest.fixture(scope="session")
-def figure6_measurements_path() -> Path:
-    return FIXTURES / "figure6.measurements.ron"
+def figure6_scene_path(figure6_dir) -> Path:
+    return figure6_dir / "figure6.ron"
+
+
+@pytest.fixture(scope="session")
+def figure6_measurements_path(figure6_dir) -> Path:
+    return figure6_dir / "sim" / "measurements.ron"

@@ -58,14 +58,15 @@ def test_figure6_gives_the_command_lines_digits(
 ):
     want = cli.json("localize", figure6_scene_path, figure6_measurements_path, *flags)
     got = localize(figure6, **kwargs)
-    assert got.strategy == want["strategy"]
+    assert got.strategy == want["strategy"]["name"]
     # The same digits: JSON writes the shortest text that reads back as the same float.
     assert repr(got.s0) == repr(want["s0"])
     assert repr(got.s0_bar) == repr(want["s0_bar"])
     assert got.cost == want["cost"]
     assert got.perimeter == want["perimeter"]
     assert got.equivalent == want["equivalent"]
-    assert got.std == (None if want["std"] is None else tuple(want["std"]))
+    std = want["std"]
+    assert got.std == (None if std is None else (std["s0"], std["s0_bar"]))
     assert got.solutions == [(p["s0"], p["s0_bar"], p["cost"]) for p in want["solutions"]]
     assert got.warnings == want["warnings"]
 

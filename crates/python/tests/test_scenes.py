@@ -84,7 +84,7 @@ def test_measurements_round_trip_through_the_command_line(cli, tmp_path, figure6
         want = cli.json("localize", figure6_scene_path, path)
         got = rollgrasp.localize(scene.object, scene.finger, scene.finger_bar, data)
         assert (got.s0, got.s0_bar, got.cost, got.strategy) == (
-            want["s0"], want["s0_bar"], want["cost"], want["strategy"])
+            want["s0"], want["s0_bar"], want["cost"], want["strategy"]["name"])
     # What the command line's simulate writes is, sample for sample, the text Python writes.
     cli.run("simulate", figure6_scene_path, "--out", tmp_path / "sim")
     written = (tmp_path / "sim" / "measurements.ron").read_text()

@@ -5,7 +5,8 @@
 
 use super::{Context, Format, Status};
 use crate::figures::write_run_figures;
-use crate::output::{create_output_dir, write_atomic};
+use crate::output::{create_output_dir, write_all_atomic};
+use crate::report::TRAJECTORY;
 use crate::report::{ExtraTimings, ReportJson, report_text};
 use crate::strategy::StrategyArgs;
 use anyhow::Context as _;
@@ -141,7 +142,13 @@ fn procedure(
     let report = ReportJson::new(&outcome, &figures, &common.out, extra);
     let path = common.out.join("report.json");
     let text = crate::json::pretty(&report).context("formatting the report")?;
-    write_atomic(&path, text.as_bytes())?;
+    write_all_atomic(&[
+        (
+            common.out.join(TRAJECTORY),
+            crate::trajectory::trajectory_csv(&outcome).into_bytes(),
+        ),
+        (path.clone(), text.into_bytes()),
+    ])?;
     ctx.result(|| report_text(&outcome, &path, extra), &report)?;
     if outcome.check.holds {
         Ok(Status::Success)

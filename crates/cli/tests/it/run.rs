@@ -337,3 +337,44 @@ fn a_plain_tau_in_the_scene_is_read_and_the_text_says_it_is_in_use() {
         );
     }
 }
+
+#[test]
+fn run_writes_the_whole_motion_to_trajectory_csv() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = run_scene(&fixture("figure6.ron"), dir.path(), &[]);
+    assert_exit(&out, &[0]);
+    let report = json(&out);
+    assert_eq!(report["trajectory"], "trajectory.csv");
+    let text = std::fs::read_to_string(dir.path().join("trajectory.csv")).expect("written");
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next(),
+        Some("t,phase,s,s_bar,u,u_bar,theta,theta_bar,theta_object")
+    );
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert!(rows.iter().all(|r| r.len() == 9), "a short row");
+    let num = |r: &[&str], i: usize| r[i].parse::<f64>().expect("a number");
+    let sensing = rows.iter().filter(|r| r[1] == "sensing").count();
+    let control = rows.iter().filter(|r| r[1] == "control").count();
+    assert_eq!(
+        sensing,
+        report["sensing"]["samples"].as_u64().expect("samples") as usize
+    );
+    assert!(control > 0);
+    // Sensing first, then control; time never goes back.
+    assert!(rows[..sensing].iter().all(|r| r[1] == "sensing"));
+    assert!(rows.windows(2).all(|w| num(&w[0], 0) <= num(&w[1], 0)));
+    // It starts at the scene's contacts and ends at the report's final contacts.
+    let first = &rows[0];
+    assert_eq!(
+        (num(first, 0), num(first, 2), num(first, 3)),
+        (0.0, 2.44, 6.41)
+    );
+    let last = rows.last().expect("rows");
+    let l = report["perimeter"].as_f64().expect("L");
+    for (i, key) in [(2, "s"), (3, "s_bar")] {
+        let fin = report["grasp"]["final"][key].as_f64().expect("final");
+        assert!((num(last, i) - fin).abs() < 1e-9 * l, "{key}: {last:?}");
+        assert!((0.0..l).contains(&num(last, i)));
+    }
+}

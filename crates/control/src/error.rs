@@ -48,6 +48,22 @@ pub enum ControlError {
         /// The control time at which it was given (0 outside the control loop).
         t: f64,
     },
+    /// The arrival time at the control rate needs more control periods than
+    /// [`MAX_CONTROL_STEPS`](crate::MAX_CONTROL_STEPS): a longer run than any hand makes, and
+    /// one whose steps would take hours and gigabytes.
+    #[error(
+        "tau = {tau:.3e} s at {rate_hz:.3e} Hz is {steps:.3e} control steps; at most {max:.0e} are supported (a shorter tau, a lower control rate or a larger omega_max)"
+    )]
+    TooManySteps {
+        /// The arrival time asked for (the option's or the plan's), seconds.
+        tau: f64,
+        /// The control rate, Hz.
+        rate_hz: f64,
+        /// `tau * rate_hz`.
+        steps: f64,
+        /// The cap, as a number.
+        max: f64,
+    },
     /// Observations must come in increasing time order.
     #[error("observation time {t} s does not come after the previous one ({previous} s)")]
     TimeNotIncreasing {
@@ -69,6 +85,7 @@ impl ControlError {
     /// | `InvalidOption` | `invalid_option` |
     /// | `NonFinite` | `non_finite` |
     /// | `TimeNotIncreasing` | `time_not_increasing` |
+    /// | `TooManySteps` | `too_many_steps` |
     ///
     /// A code never changes once given; a new variant gets a new code.
     pub fn code(&self) -> &'static str {
@@ -79,6 +96,7 @@ impl ControlError {
             ControlError::InvalidOption { .. } => "invalid_option",
             ControlError::NonFinite { .. } => "non_finite",
             ControlError::TimeNotIncreasing { .. } => "time_not_increasing",
+            ControlError::TooManySteps { .. } => "too_many_steps",
         }
     }
 }
@@ -134,6 +152,12 @@ mod tests {
                 previous: 1.0,
                 t: 1.0,
             },
+            ControlError::TooManySteps {
+                tau: 1e9,
+                rate_hz: 200.0,
+                steps: 2e11,
+                max: 1e6,
+            },
         ];
         for e in &all {
             match e {
@@ -142,7 +166,8 @@ mod tests {
                 | ControlError::NoFeasibleGrasp { .. }
                 | ControlError::InvalidOption { .. }
                 | ControlError::NonFinite { .. }
-                | ControlError::TimeNotIncreasing { .. } => {}
+                | ControlError::TimeNotIncreasing { .. }
+                | ControlError::TooManySteps { .. } => {}
             }
         }
         all

@@ -105,3 +105,9 @@ pub use plan::{
     RejectionKind, plan_grasp,
 };
 pub use rate::{ObjectMotion, ObjectRateEstimator, gripper_coefficients, object_orientation};
+
+/// The most control periods a law runs to reach its targets (`tau * rate_hz`, rounded up):
+/// `10^6`, 83 minutes at the default 200 Hz. A law refuses a longer run with
+/// [`ControlError::TooManySteps`] before it starts, so no option or plan can make a caller
+/// loop or allocate without bound.
+pub const MAX_CONTROL_STEPS: usize = 1_000_000;

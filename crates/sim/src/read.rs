@@ -7,7 +7,8 @@ use std::path::Path;
 /// and a bound on memory for anything else (`/dev/zero` included).
 const MAX_INPUT_BYTES: u64 = 256 << 20;
 
-/// Reads a whole text file of at most 256 MiB, naming it in the error.
+/// Reads a whole text file of at most 256 MiB, naming it in the error. A UTF-8 byte-order
+/// mark at the start (some editors write one) is dropped, so the parsers never see it.
 pub fn read_text(path: &Path) -> Result<String, SimError> {
     use std::io::Read as _;
     let read = || -> std::io::Result<String> {
@@ -21,6 +22,9 @@ pub fn read_text(path: &Path) -> Result<String, SimError> {
                 "larger than {} MiB, too large for a scene or measurements file",
                 MAX_INPUT_BYTES >> 20
             )));
+        }
+        if text.starts_with('\u{feff}') {
+            text.drain(..'\u{feff}'.len_utf8());
         }
         Ok(text)
     };

@@ -37,6 +37,14 @@ impl Default for StudyConfig {
 }
 
 impl StudyConfig {
+    /// The most trials a study may have: `10^7`. The trials stream (memory holds one batch of
+    /// rows), so the cap bounds the run's time and the size of its rows file (a few
+    /// gigabytes), not its memory.
+    pub const MAX_TRIALS: u64 = 10_000_000;
+
+    /// The most worker threads a study may be given (`--threads`).
+    pub const MAX_THREADS: usize = 256;
+
     /// Checks every setting; errors name it.
     pub fn validate(&self) -> Result<(), StudyError> {
         let invalid = |field: &str, reason: String| StudyError::InvalidConfig {
@@ -45,6 +53,26 @@ impl StudyConfig {
         };
         if self.trials == 0 {
             return Err(invalid("trials", "must be at least 1".into()));
+        }
+        if self.trials > StudyConfig::MAX_TRIALS {
+            return Err(invalid(
+                "trials",
+                format!(
+                    "must be at most {} (10^7), got {}",
+                    StudyConfig::MAX_TRIALS,
+                    self.trials
+                ),
+            ));
+        }
+        if self.grasp_trials > StudyConfig::MAX_TRIALS {
+            return Err(invalid(
+                "grasp_trials",
+                format!(
+                    "must be at most {} (10^7), got {}",
+                    StudyConfig::MAX_TRIALS,
+                    self.grasp_trials
+                ),
+            ));
         }
         if self.noise_levels.is_empty() {
             return Err(invalid("noise_levels", "at least one is needed".into()));
@@ -59,6 +87,13 @@ impl StudyConfig {
         }
         if self.multistart == 0 {
             return Err(invalid("multistart", "must be at least 1".into()));
+        }
+        let max_starts = rollgrasp_estimation::MultiStartOptions::MAX_STARTS;
+        if self.multistart > max_starts {
+            return Err(invalid(
+                "multistart",
+                format!("must be at most {max_starts}, got {}", self.multistart),
+            ));
         }
         Ok(())
     }

@@ -43,6 +43,13 @@ pub fn run_trials<E: From<StudyError>>(
         }
         .into());
     }
+    if let Some(k) = threads.filter(|&k| k > StudyConfig::MAX_THREADS) {
+        return Err(StudyError::InvalidConfig {
+            field: "threads".into(),
+            reason: format!("must be at most {}, got {k}", StudyConfig::MAX_THREADS),
+        }
+        .into());
+    }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads.unwrap_or(0))
         .build()

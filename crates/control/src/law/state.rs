@@ -46,6 +46,15 @@ impl LawState {
         let requested = options.tau.unwrap_or(plan.tau);
         // A hair below a whole number of periods counts as that number.
         let steps = ((requested / dt) - 1e-9).ceil().max(1.0);
+        // Checked before anything is sized by it: the caller runs (and may store) every step.
+        if !(steps <= crate::MAX_CONTROL_STEPS as f64) {
+            return Err(ControlError::TooManySteps {
+                tau: requested,
+                rate_hz: options.rate_hz,
+                steps: requested * options.rate_hz,
+                max: crate::MAX_CONTROL_STEPS as f64,
+            });
+        }
         let tau = steps * dt;
         let (goal, goal_bar) = (
             start.contacts.s + plan.delta.0,

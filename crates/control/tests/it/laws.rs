@@ -231,3 +231,46 @@ fn tau_is_rounded_up_to_whole_periods() {
     assert_eq!(law.kind(), ControlKind::OpenLoop);
     assert_eq!(ControlKind::default(), ControlKind::Feedback);
 }
+
+#[test]
+fn a_run_longer_than_the_step_cap_is_refused_up_to_the_cap_accepted() {
+    let (hand, plan, start, _) = setup(0.0);
+    let rate_hz = 200.0;
+    let at_cap = rollgrasp_control::MAX_CONTROL_STEPS as f64 / rate_hz;
+    for (tau, accepted) in [(at_cap, true), (at_cap * 1.001, false), (1e9, false), (1e300, false)] {
+        let options = ControlOptions {
+            tau: Some(tau),
+            rate_hz,
+            ..ControlOptions::default()
+        };
+        for kind in [ControlKind::Feedback, ControlKind::OpenLoop] {
+            let law = control_law(kind, &hand, &plan, &start, ObjectMotion::Prescribed, &options)
+                .map(|law| law.tau());
+            match (accepted, law) {
+                (true, Ok(law_tau)) => assert!(law_tau <= at_cap * (1.0 + 1e-12), "{law_tau}"),
+                (false, Err(e @ ControlError::TooManySteps { .. })) => {
+                    assert_eq!(e.code(), "too_many_steps");
+                    let text = e.to_string();
+                    assert!(text.contains("at most 1e6 are supported"), "{text}");
+                    assert!(text.contains(&format!("tau = {tau:.3e} s")), "{text}");
+                }
+                (accepted, other) => panic!("tau {tau}: accepted {accepted}, got {other:?}"),
+            }
+        }
+    }
+    // A tiny speed limit makes the plan's own tau astronomical: refused the same way.
+    let slow = GraspPlan {
+        tau: 1e300,
+        ..plan.clone()
+    };
+    let law = control_law(
+        ControlKind::Feedback,
+        &hand,
+        &slow,
+        &start,
+        ObjectMotion::Prescribed,
+        &ControlOptions::default(),
+    )
+    .map(|law| law.tau());
+    assert!(matches!(law, Err(ControlError::TooManySteps { .. })), "{law:?}");
+}

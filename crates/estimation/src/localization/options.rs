@@ -109,6 +109,13 @@ impl Strategy {
                         reason: "must be at least 1",
                     });
                 }
+                if multi.starts > MultiStartOptions::MAX_STARTS {
+                    return Err(LocalizationError::InvalidOption {
+                        option: "starts",
+                        value: multi.starts as f64,
+                        reason: "must be at most 10000",
+                    });
+                }
                 Ok(())
             }
             Strategy::Global(grid) => grid.validate(),
@@ -197,6 +204,10 @@ pub struct MultiStartOptions {
 }
 
 impl MultiStartOptions {
+    /// The most random guesses allowed: `10^4`, 500 times the paper's 20; each start is a
+    /// whole Levenberg-Marquardt run, so the cap bounds the time of a localization.
+    pub const MAX_STARTS: usize = 10_000;
+
     /// `starts` random guesses drawn with `seed`.
     #[must_use]
     pub fn new(starts: usize, seed: u64) -> Self {

@@ -109,6 +109,11 @@ pub(super) const BUDGET_FLOOR: f64 = 1e-9;
 /// The most step attempts one march may make; a legitimate motion takes a few hundred per
 /// second of rolling.
 const MAX_STEP_ATTEMPTS: usize = 250_000;
+/// The attempts added to a march's budget for every time it must stop at (a sample, or a
+/// breakpoint of a `Steps` profile): each one ends a step, so a motion that only stops at a
+/// million samples needs a million steps whatever its rates, and the budget grows in
+/// proportion to the input rather than capping the sample count below the documented one.
+const ATTEMPTS_PER_STOP: usize = 8;
 
 /// What the steps of one march share: the simulator, the drive, the reference state of
 /// equation (10), the path, and the segment being stepped through.
@@ -126,6 +131,9 @@ pub(super) struct Stepper<'a> {
     /// Step attempts so far. Bounds the work of one march: absurd rates (say 1e12 rad/s)
     /// would otherwise shrink the steps to rounding level and march for hours.
     attempts: usize,
+    /// The budget of attempts: [`MAX_STEP_ATTEMPTS`] plus [`ATTEMPTS_PER_STOP`] for every
+    /// stop met so far.
+    max_attempts: usize,
 }
 
 impl Rolling {
@@ -148,6 +156,7 @@ impl Rolling {
             mid: from.t,
             reach: PerFinger::from_fn(|f| self.collider.reach(f)),
             attempts: 0,
+            max_attempts: MAX_STEP_ATTEMPTS,
         };
         stepper.march(from, times, clearances)
     }
@@ -216,6 +225,7 @@ impl Stepper<'_> {
             let mut ends = self.drive.breakpoints(cur.state.t, target);
             ends.push(target);
             for end in ends {
+                self.max_attempts = self.max_attempts.saturating_add(ATTEMPTS_PER_STOP);
                 self.mid = 0.5 * (cur.state.t + end);
                 while cur.state.t != end {
                     cur = self.step(&cur, end, &mut budget)?;
@@ -243,10 +253,10 @@ impl Stepper<'_> {
         }
         loop {
             self.attempts += 1;
-            if self.attempts > MAX_STEP_ATTEMPTS {
+            if self.attempts > self.max_attempts {
                 return Err(KinematicsError::TooManySteps {
                     t: cur.state.t,
-                    steps: MAX_STEP_ATTEMPTS,
+                    steps: self.max_attempts,
                 });
             }
             let t_next = if dt >= span.abs() * (1.0 - 1e-12) {

@@ -3,7 +3,7 @@
 
 use crate::error::SimError;
 use rollgrasp_control::{ControlKind, ControlOptions, GraspCheckOptions, PlanOptions};
-use rollgrasp_estimation::Strategy;
+use rollgrasp_estimation::{MultiStartOptions, Strategy};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
@@ -115,6 +115,36 @@ impl GraspSettings {
         // Far beyond any real hand, and a run of billions of steps would look like a hang.
         if self.rate_hz > 1e6 {
             return Err(invalid("rate_hz", self.rate_hz, "at most 1e6 Hz"));
+        }
+        if let Some(tau) = self.tau {
+            let steps = tau * self.rate_hz;
+            let max = rollgrasp_control::MAX_CONTROL_STEPS as f64;
+            if steps > max {
+                return Err(SimError::InvalidScene {
+                    origin: origin.to_string(),
+                    field: "grasp.tau".into(),
+                    reason: format!(
+                        "tau * rate_hz = {tau:.3e} s * {:.3e} Hz = {steps:.3e} control steps; at most {max:.0e} are supported",
+                        self.rate_hz
+                    ),
+                });
+            }
+        }
+        if let Some(Strategy::MultiStart(multi)) = &self.strategy {
+            if multi.starts > MultiStartOptions::MAX_STARTS {
+                return Err(SimError::InvalidScene {
+                    origin: origin.to_string(),
+                    field: "grasp.strategy.starts".into(),
+                    reason: format!(
+                        "must be at most {}, got {}",
+                        MultiStartOptions::MAX_STARTS,
+                        multi.starts
+                    ),
+                });
+            }
+            if multi.starts == 0 {
+                return Err(invalid("strategy.starts", 0.0, "at least 1"));
+            }
         }
         Ok(())
     }

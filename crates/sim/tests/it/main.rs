@@ -2,6 +2,7 @@
 //! their fuzzing, sensing until certain, the whole procedure and its stages, error codes, and
 //! the order of the crate's modules.
 
+mod bounds;
 mod errors;
 mod fuzz_parsers;
 mod layers;

@@ -105,3 +105,53 @@ fn the_manifest_round_trips() {
     let e = Manifest::from_ron_str("(config: 1)", "study.ron").expect_err("not a manifest");
     assert!(e.to_string().starts_with("study.ron:1: "), "{e}");
 }
+
+#[test]
+fn the_counts_of_a_study_are_capped_and_accepted_at_the_cap() {
+    let good = StudyConfig::default();
+    let at_cap = StudyConfig {
+        trials: StudyConfig::MAX_TRIALS,
+        grasp_trials: StudyConfig::MAX_TRIALS,
+        multistart: 10_000,
+        ..good.clone()
+    };
+    assert!(at_cap.validate().is_ok());
+    for (bad, field, says) in [
+        (
+            StudyConfig {
+                trials: u64::MAX,
+                ..good.clone()
+            },
+            "trials",
+            "at most 10000000 (10^7), got 18446744073709551615",
+        ),
+        (
+            StudyConfig {
+                trials: StudyConfig::MAX_TRIALS + 1,
+                ..good.clone()
+            },
+            "trials",
+            "at most 10000000",
+        ),
+        (
+            StudyConfig {
+                grasp_trials: 1_000_000_000_000,
+                ..good.clone()
+            },
+            "grasp_trials",
+            "at most 10000000",
+        ),
+        (
+            StudyConfig {
+                multistart: 100_000_000,
+                ..good.clone()
+            },
+            "multistart",
+            "at most 10000, got 100000000",
+        ),
+    ] {
+        let e = bad.validate().expect_err(field);
+        let text = e.to_string();
+        assert!(text.starts_with(field) && text.contains(says), "{text}");
+    }
+}

@@ -176,3 +176,21 @@ fn a_failing_sink_stops_the_study_and_bad_settings_are_refused() {
     .expect_err("no noise levels");
     assert!(e.to_string().starts_with("noise_levels: "), "{e}");
 }
+
+#[test]
+fn more_threads_than_the_cap_are_refused_before_any_trial_runs() {
+    let mut rows = 0;
+    let result = run_trials(
+        &small_study(),
+        Shard::WHOLE,
+        Some(StudyConfig::MAX_THREADS + 1),
+        |_| {
+            rows += 1;
+            Ok::<(), StudyError>(())
+        },
+        || {},
+    );
+    let e = result.expect_err("257 threads");
+    assert!(e.to_string().contains("threads: must be at most 256, got 257"), "{e}");
+    assert_eq!(rows, 0);
+}

@@ -35,6 +35,10 @@ use std::f64::consts::TAU;
 
 /// A regular parametric curve `c(t)`, `t` in `[0, period)`.
 pub(crate) trait Parametric {
+    /// Whether the curve is made of segments meeting at the caller's breakpoints, whose
+    /// formulas agree there only to rounding (see [`derivs_beside`](Self::derivs_beside)).
+    const PIECEWISE: bool = false;
+
     /// Point, first and second derivative.
     fn derivs(&self, t: f64) -> (Point2<f64>, Vector2<f64>, Vector2<f64>);
 
@@ -47,6 +51,28 @@ pub(crate) trait Parametric {
         let speed = d1.norm();
         cross(d1, d2) / (speed * speed * speed)
     }
+
+    /// [`derivs`](Self::derivs) with `t` taken on the side of the caller's breakpoints where
+    /// `inside` lies: a piecewise curve (a spline) evaluates a knot with the formula of the
+    /// segment holding `inside`. Its segments meet only to rounding, a jump of the size of an
+    /// ulp of the coordinates, which is above the table's tolerances once the segments are
+    /// short against the coordinates (splines of thousands of points).
+    fn derivs_beside(&self, t: f64, inside: f64) -> (Point2<f64>, Vector2<f64>, Vector2<f64>) {
+        let _ = inside;
+        self.derivs(t)
+    }
+}
+
+/// A curve evaluated on one segment between breakpoints, the one holding `inside`.
+struct Beside<'a, P> {
+    param: &'a P,
+    inside: f64,
+}
+
+impl<P: Parametric> Parametric for Beside<'_, P> {
+    fn derivs(&self, t: f64) -> (Point2<f64>, Vector2<f64>, Vector2<f64>) {
+        self.param.derivs_beside(t, self.inside)
+    }
 }
 
 const FORWARD_TERMS: usize = 32;
@@ -55,8 +81,12 @@ const ANGLE_TERMS: usize = INVERSE_TERMS;
 /// Largest error allowed in the tangent-angle series of a piece (radians).
 const ANGLE_TOL: f64 = 2e-14;
 const MAX_DEPTH: usize = 40;
-/// Bounds the build time of a pathological curve.
+/// Bounds the build time of a pathological curve: this many pieces, plus
+/// [`PIECES_PER_BREAK`] for each of the caller's pieces (a spline of `n` points starts with
+/// `n` pieces, so the bound grows with the curve instead of refusing long splines).
 const MAX_PIECES: usize = 4096;
+/// See [`MAX_PIECES`].
+const PIECES_PER_BREAK: usize = 16;
 const MAX_TURN: f64 = 1.5;
 
 #[derive(Debug, Clone)]
@@ -167,17 +197,30 @@ impl<P: Parametric> ArcLengthMap<P> {
             rough_len += gauss_legendre(w[0], w[1], |t| param.speed(t));
         }
         let tol = rel_tol * rough_len;
+        let max_pieces = MAX_PIECES.saturating_add(PIECES_PER_BREAK.saturating_mul(breaks.len()));
         for w in breaks.windows(2) {
             let mut stack = vec![(w[0], w[1], 0usize)];
             while let Some((t0, t1, depth)) = stack.pop() {
-                match try_piece(&param, t0, t1, tol) {
+                // A piece that fails is tried once more evaluated on its own segment (see
+                // `derivs_beside`), which only a knot's rounding jump can make a difference to.
+                let attempt = try_piece(&param, t0, t1, tol).or_else(|| {
+                    if !P::PIECEWISE {
+                        return None;
+                    }
+                    let beside = Beside {
+                        param: &param,
+                        inside: 0.5 * (t0 + t1),
+                    };
+                    try_piece(&beside, t0, t1, tol)
+                });
+                match attempt {
                     Some((piece, k0, k1)) => {
                         kmin = kmin.min(k0);
                         kmax = kmax.max(k1);
                         raw.push(piece);
                     }
                     None => {
-                        if depth >= MAX_DEPTH || raw.len() + stack.len() > MAX_PIECES {
+                        if depth >= MAX_DEPTH || raw.len() + stack.len() > max_pieces {
                             return Err(GeometryError::ArcLength {
                                 tolerance: tol,
                                 t: t0,

@@ -2,7 +2,7 @@
 
 use crate::cheb::sin_cos;
 use crate::curve::{Curve, CurvePoint};
-use crate::error::GeometryError;
+use crate::error::{GeometryError, check_size};
 use nalgebra::{Point2, Vector2};
 use std::f64::consts::FRAC_PI_2;
 
@@ -23,6 +23,7 @@ impl Disk {
                 value: radius,
             });
         }
+        check_size("Disk radius", radius)?;
         Ok(Disk { radius })
     }
 

@@ -3,7 +3,7 @@
 use crate::arclen::{ArcLengthMap, Parametric};
 use crate::cheb::sin_cos;
 use crate::curve::{Curve, CurvePoint};
-use crate::error::GeometryError;
+use crate::error::{GeometryError, check_size};
 use nalgebra::{Point2, Vector2};
 use std::f64::consts::PI;
 
@@ -36,6 +36,10 @@ pub struct Ellipse {
     pub(crate) map: ArcLengthMap<EllipseParam>,
 }
 
+/// The most elongated ellipse supported: beyond it the tip's curvature, `a / b^2`, outgrows
+/// what the arc-length table can resolve to its tolerance.
+const MAX_AXIS_RATIO: f64 = 1000.0;
+
 impl Ellipse {
     /// An ellipse with the given semi-axes, both finite and positive.
     pub fn new(a: f64, b: f64) -> Result<Ellipse, GeometryError> {
@@ -43,6 +47,17 @@ impl Ellipse {
             if !(value.is_finite() && value > 0.0) {
                 return Err(GeometryError::NonPositive { what, value });
             }
+        }
+        for (what, value) in [("Ellipse semi-axis a", a), ("Ellipse semi-axis b", b)] {
+            check_size(what, value)?;
+        }
+        let ratio = a.max(b) / a.min(b);
+        if ratio > MAX_AXIS_RATIO {
+            return Err(GeometryError::OutOfRange {
+                what: "Ellipse axis ratio max(a, b) / min(a, b)",
+                value: ratio,
+                allowed: "at most 1000 is supported",
+            });
         }
         let breaks: Vec<f64> = (0..=8).map(|i| i as f64 * PI / 4.0).collect();
         let map = ArcLengthMap::build(EllipseParam { a, b }, &breaks, 1e-13)?;

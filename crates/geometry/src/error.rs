@@ -2,6 +2,35 @@
 
 use thiserror::Error;
 
+/// A number as messages print it: plainly (`0.4`, `-2`, `NaN`, `inf`) in the range people
+/// write by hand, `1e-4 <= |x| < 1e6` or zero, and otherwise in short scientific notation
+/// (`1.000e-300`), never as a 300-digit decimal. A precision (`{:.4}`) applies to the plain
+/// form.
+///
+/// ```
+/// use rollgrasp_geometry::Short;
+/// assert_eq!(Short(-0.4).to_string(), "-0.4");
+/// assert_eq!(Short(1e-300).to_string(), "1.000e-300");
+/// assert_eq!(Short(2.5e8).to_string(), "2.500e8");
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Short(pub f64);
+
+impl std::fmt::Display for Short {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let x = self.0;
+        let magnitude = x.abs();
+        if !x.is_finite() || x == 0.0 || (1e-4..1e6).contains(&magnitude) {
+            match f.precision() {
+                Some(digits) => write!(f, "{x:.digits$}"),
+                None => write!(f, "{x}"),
+            }
+        } else {
+            write!(f, "{x:.3e}")
+        }
+    }
+}
+
 /// Everything that can go wrong when a curve is built or queried.
 ///
 /// Each variant names the value or point at fault so that a scene author can find it, and has a
@@ -10,7 +39,7 @@ use thiserror::Error;
 #[non_exhaustive]
 pub enum GeometryError {
     /// A size (radius, semi-axis, tolerance) is zero, negative or not finite.
-    #[error("{what} must be a finite positive number, got {value}")]
+    #[error("{what} must be a finite positive number, got {}", Short(*.value))]
     NonPositive {
         /// Which size, e.g. "Disk radius".
         what: &'static str,
@@ -18,7 +47,7 @@ pub enum GeometryError {
         value: f64,
     },
     /// A spline control point has a coordinate that is NaN or infinite.
-    #[error("ClosedSpline point {index} is not finite: ({x}, {y})")]
+    #[error("ClosedSpline point {index} is not finite: ({}, {})", Short(*.x), Short(*.y))]
     NonFinitePoint {
         /// Zero-based index of the point in the list.
         index: usize,
@@ -43,7 +72,7 @@ pub enum GeometryError {
         max: usize,
     },
     /// Two consecutive spline points coincide, which makes the curve stop or loop.
-    #[error("ClosedSpline points {first} and {second} coincide at ({x}, {y})")]
+    #[error("ClosedSpline points {first} and {second} coincide at ({}, {})", Short(*.x), Short(*.y))]
     DuplicatePoint {
         /// Index of the first of the two points.
         first: usize,
@@ -57,7 +86,7 @@ pub enum GeometryError {
     /// The points run clockwise; every curve runs counter-clockwise (its inward normal is the
     /// tangent turned left, its curvature positive where it is convex).
     #[error(
-        "ClosedSpline points are listed clockwise (signed area {area}); list them counter-clockwise"
+        "ClosedSpline points are listed clockwise (signed area {}); list them counter-clockwise", Short(*.area)
     )]
     Clockwise {
         /// Signed area enclosed by the curve (negative for clockwise).
@@ -79,7 +108,7 @@ pub enum GeometryError {
     },
     /// The curve crosses itself.
     #[error(
-        "ClosedSpline intersects itself: the piece between points {piece_a} and {next_a} crosses the piece between points {piece_b} and {next_b} near ({x:.4}, {y:.4})"
+        "ClosedSpline intersects itself: the piece between points {piece_a} and {next_a} crosses the piece between points {piece_b} and {next_b} near ({:.4}, {:.4})", Short(*.x), Short(*.y)
     )]
     SelfIntersecting {
         /// First crossing piece (start point index).
@@ -96,7 +125,9 @@ pub enum GeometryError {
         y: f64,
     },
     /// The arc-length table could not reach its accuracy (pathological curve).
-    #[error("arc-length reparameterization did not reach {tolerance:e} near parameter t = {t}")]
+    #[error(
+        "the curve bends too sharply for its size near parameter t = {t:.4} to be measured along its length to {tolerance:.3e}; smooth it there (a ClosedSpline: move its points apart)"
+    )]
     ArcLength {
         /// The target accuracy.
         tolerance: f64,
@@ -111,13 +142,25 @@ pub enum GeometryError {
     /// A polygon tolerance so fine that the polygon would need too many vertices, or that could
     /// not be made fine enough to separate two close parts of the curve.
     #[error(
-        "polygon tolerance {tolerance:e} is unusable for this curve (about {vertices:.0} vertices)"
+        "the shapes' sizes are too far apart to check for collisions: outlining the object to {tolerance:.3e} takes about {vertices:.3e} vertices (at most about 1e6); make the finger and the object closer in size or the object's curvature less extreme"
     )]
     ToleranceTooSmall {
         /// The requested tolerance.
         tolerance: f64,
         /// The number of vertices it would need (or had when it gave up).
         vertices: f64,
+    },
+    /// A size or a proportion outside the range the arc-length table and the polygons are
+    /// accurate in: an axis, a radius or a spline's extent beyond `1e-100 ..= 1e100`, or an
+    /// ellipse more elongated than 1000 to 1.
+    #[error("{what} is {}; {allowed}", Short(*.value))]
+    OutOfRange {
+        /// Which size or proportion, e.g. "Ellipse semi-axis a" or "Ellipse axis ratio".
+        what: &'static str,
+        /// Its value.
+        value: f64,
+        /// The supported range, in words.
+        allowed: &'static str,
     },
     /// A query received a non-finite argument.
     #[error("{what} must be finite, got {value}")]
@@ -146,6 +189,7 @@ impl GeometryError {
     /// | `ContinuumOfAntipodalPairs` | `continuum_of_antipodal_pairs` |
     /// | `ToleranceTooSmall` | `tolerance_too_small` |
     /// | `NonFinite` | `non_finite` |
+    /// | `OutOfRange` | `out_of_range` |
     ///
     /// A code never changes once given; a new variant gets a new code.
     pub fn code(&self) -> &'static str {
@@ -162,7 +206,23 @@ impl GeometryError {
             GeometryError::ContinuumOfAntipodalPairs => "continuum_of_antipodal_pairs",
             GeometryError::ToleranceTooSmall { .. } => "tolerance_too_small",
             GeometryError::NonFinite { .. } => "non_finite",
+            GeometryError::OutOfRange { .. } => "out_of_range",
         }
+    }
+}
+
+/// Rejects a positive size outside `1e-100 ..= 1e100`: squares and curvatures of such sizes
+/// stay far from overflow and underflow, and the tables' tolerances (relative to the size)
+/// stay representable.
+pub(crate) fn check_size(what: &'static str, value: f64) -> Result<(), GeometryError> {
+    if (1e-100..=1e100).contains(&value) {
+        Ok(())
+    } else {
+        Err(GeometryError::OutOfRange {
+            what,
+            value,
+            allowed: "sizes from 1e-100 to 1e100 are supported",
+        })
     }
 }
 
@@ -223,6 +283,11 @@ mod tests {
                 what: "position",
                 value: f64::NAN,
             },
+            GeometryError::OutOfRange {
+                what: "Ellipse axis ratio",
+                value: 1e12,
+                allowed: "at most 1000 is supported",
+            },
         ];
         for e in &all {
             match e {
@@ -237,7 +302,8 @@ mod tests {
                 | GeometryError::ArcLength { .. }
                 | GeometryError::ContinuumOfAntipodalPairs
                 | GeometryError::ToleranceTooSmall { .. }
-                | GeometryError::NonFinite { .. } => {}
+                | GeometryError::NonFinite { .. }
+                | GeometryError::OutOfRange { .. } => {}
             }
         }
         all

@@ -85,7 +85,7 @@ pub use antipodal::{AntipodalPair, antipodal_pairs};
 pub use curve::{Curve, CurvePoint, cross, periodic_distance, rot90, shortest_step, wrap};
 pub use disk::Disk;
 pub use ellipse::Ellipse;
-pub use error::GeometryError;
+pub use error::{GeometryError, Short};
 pub use hand::{Finger, Hand};
 pub use query::{Polygon, ShapeQuery, polygonize};
 pub use shape::{Shape, ShapeSpec};

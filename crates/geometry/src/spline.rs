@@ -17,12 +17,26 @@ pub(crate) struct SplineParam {
 }
 
 impl Parametric for SplineParam {
+    const PIECEWISE: bool = true;
+
     #[inline]
     fn derivs(&self, t: f64) -> (Point2<f64>, Vector2<f64>, Vector2<f64>) {
         let n = self.pieces.len();
         // Truncation is the floor for t >= 0, without the libm call that `f64::floor` becomes
         // on baseline x86-64; the clamp sends negative t and NaN to piece 0.
         let i = (t as i64).clamp(0, n as i64 - 1) as usize;
+        let tau = t - i as f64;
+        let [c0, c1, c2, c3] = self.pieces[i].c;
+        let p = c0 + (c1 + (c2 + c3 * tau) * tau) * tau;
+        let d1 = c1 + (c2 * 2.0 + c3 * (3.0 * tau)) * tau;
+        let d2 = c2 * 2.0 + c3 * (6.0 * tau);
+        (Point2::from(p), d1, d2)
+    }
+
+    #[inline]
+    fn derivs_beside(&self, t: f64, inside: f64) -> (Point2<f64>, Vector2<f64>, Vector2<f64>) {
+        let n = self.pieces.len();
+        let i = (inside as i64).clamp(0, n as i64 - 1) as usize;
         let tau = t - i as f64;
         let [c0, c1, c2, c3] = self.pieces[i].c;
         let p = c0 + (c1 + (c2 + c3 * tau) * tau) * tau;
@@ -71,6 +85,7 @@ impl ClosedSpline {
             .map(|p| p.coords.amax())
             .fold(0.0f64, f64::max)
             .max(f64::MIN_POSITIVE);
+        crate::error::check_size("ClosedSpline's largest coordinate", scale)?;
         if knots.len() >= 2 {
             let first = knots[0];
             if let Some(last) = knots.last() {
@@ -98,11 +113,13 @@ impl ClosedSpline {
             pieces: periodic_cubics(&knots),
         };
         check_regular(&param, scale)?;
+        // Crossings first: a figure-eight's signed area says nothing about its orientation
+        // (its loops cancel), so only a simple curve is called clockwise.
+        check_simple(&param)?;
         let area = signed_area(&param);
         if area <= 0.0 {
             return Err(GeometryError::Clockwise { area });
         }
-        check_simple(&param)?;
         let breaks: Vec<f64> = (0..=n).map(|i| i as f64).collect();
         let map = ArcLengthMap::build(param, &breaks, 1e-13)?;
         Ok(ClosedSpline { points: knots, map })

@@ -62,6 +62,18 @@ pub enum LocalizationError {
         "neither finger rolled (every reading equals the first one), so the data say nothing about where the fingers are"
     )]
     NoRolling,
+    /// The answer holds a number that is not finite (the cost, an estimate or a 1-sigma):
+    /// readings or noise levels too large to compute with. Never returned as an answer.
+    #[error("the {what} of the estimate is not finite ({value}): {cause}")]
+    NonFiniteResult {
+        /// Which number: `cost`, `s0`, `s0_bar` or `1-sigma`.
+        what: &'static str,
+        /// Its value.
+        value: f64,
+        /// The likely cause in the user's terms: the largest reading (naming its sample and
+        /// field) or the noise setting.
+        cause: String,
+    },
     /// An option is out of its valid range.
     #[error("invalid localization option {option} = {value}: {reason}")]
     InvalidOption {
@@ -103,6 +115,7 @@ impl LocalizationError {
     /// | [`InvalidOption`](Self::InvalidOption) | `invalid_option` |
     /// | [`OnlineStrategy`](Self::OnlineStrategy) | `online_strategy` |
     /// | [`Solver`](Self::Solver) | `solver` |
+    /// | [`NonFiniteResult`](Self::NonFiniteResult) | `non_finite_result` |
     ///
     /// ```
     /// use rollgrasp_estimation::LocalizationError;
@@ -120,6 +133,7 @@ impl LocalizationError {
             Self::InvalidOption { .. } => "invalid_option",
             Self::OnlineStrategy { .. } => "online_strategy",
             Self::Solver(_) => "solver",
+            Self::NonFiniteResult { .. } => "non_finite_result",
         }
     }
 }
@@ -154,6 +168,11 @@ mod tests {
                 strategy: "SingleStart",
             },
             LocalizationError::Solver(LmError::DecompositionFailed),
+            LocalizationError::NonFiniteResult {
+                what: "cost",
+                value: f64::INFINITY,
+                cause: "sample 2's theta = 1e300 is too large".into(),
+            },
         ]
     }
 

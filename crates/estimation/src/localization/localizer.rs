@@ -105,7 +105,7 @@ impl Localizer {
         samples: &[Sample],
     ) -> Result<Localization, LocalizationError> {
         self.log.clear();
-        match self.options.strategy {
+        let found = match self.options.strategy {
             Strategy::Fused(fused) => {
                 let mut problem =
                     FusedProblem::new(hand, samples, self.options.noise, fused.offset_noise, None)?;
@@ -123,7 +123,46 @@ impl Localizer {
                 let mut problem = LocalizationProblem::new(hand, samples)?;
                 self.multi_start(&mut problem, &multi)
             }
+        }?;
+        self.checked(found, samples)
+    }
+
+    /// `found` if every number of it is finite, else [`LocalizationError::NonFiniteResult`]
+    /// naming the number and its likely cause: an answer with an infinite cost or 1-sigma is
+    /// not an answer.
+    fn checked(
+        &self,
+        found: Localization,
+        samples: &[Sample],
+    ) -> Result<Localization, LocalizationError> {
+        let mut numbers = vec![("cost", found.cost), ("s0", found.s0), ("s0_bar", found.s0_bar)];
+        if let Some((a, b)) = found.std {
+            numbers.extend([("1-sigma", a), ("1-sigma", b)]);
         }
+        let Some((what, value)) = numbers.into_iter().find(|(_, v)| !v.is_finite()) else {
+            return Ok(found);
+        };
+        let noise = self.options.noise;
+        let offset_noise = match self.options.strategy {
+            Strategy::Fused(fused) => fused.offset_noise,
+            _ => 0.0,
+        };
+        let cause = if noise.u.max(noise.theta).max(offset_noise) > 1e100 {
+            format!(
+                "the noise levels (u = {:.3e}, theta = {:.3e}, offset = {:.3e}) are too large to compute with",
+                noise.u, noise.theta, offset_noise
+            )
+        } else {
+            largest_reading(samples).map_or_else(
+                || "the readings are too large to compute with".to_string(),
+                |(index, field, v)| {
+                    format!(
+                        "the readings are too large to compute with; the largest is sample {index}'s {field} = {v:.3e}"
+                    )
+                },
+            )
+        };
+        Err(LocalizationError::NonFiniteResult { what, value, cause })
     }
 
     /// Levenberg-Marquardt from `near` alone, without a global search: the cheap update of an
@@ -153,11 +192,13 @@ impl Localizer {
                 Some(near),
             )?;
             let found = vec![self.refine_fused(solver, &mut problem, near)?];
-            return Ok(self.finish_fused(&mut problem, found, Vec::new(), None));
+            let found = self.finish_fused(&mut problem, found, Vec::new(), None);
+            return self.checked(found, samples);
         }
         let mut problem = LocalizationProblem::new(hand, samples)?;
         let found = vec![self.refine(solver, &mut problem, near)?];
-        self.finish(&mut problem, found, Vec::new(), None)
+        let found = self.finish(&mut problem, found, Vec::new(), None)?;
+        self.checked(found, samples)
     }
 
     /// [`Strategy::SingleStart`]: Levenberg-Marquardt from the guess, or from a seeded random
@@ -292,4 +333,27 @@ impl Localizer {
 
 fn random_start(rng: &mut ChaCha8Rng, l: f64) -> (f64, f64) {
     (rng.random::<f64>() * l, rng.random::<f64>() * l)
+}
+
+/// The reading of largest magnitude among `samples` (the rotations counted from the first
+/// sample's), as `(sample index, field, value)`: the likely culprit of a non-finite answer.
+fn largest_reading(samples: &[Sample]) -> Option<(usize, &'static str, f64)> {
+    let first = samples.first()?;
+    let mut best: Option<(usize, &'static str, f64, f64)> = None;
+    for (index, s) in samples.iter().enumerate() {
+        let (x, y) = s.offset.unwrap_or((0.0, 0.0));
+        for (field, v, size) in [
+            ("u", s.u, s.u.abs()),
+            ("u_bar", s.u_bar, s.u_bar.abs()),
+            ("theta", s.theta, (s.theta - first.theta).abs()),
+            ("theta_bar", s.theta_bar, (s.theta_bar - first.theta_bar).abs()),
+            ("offset.x", x, x.abs()),
+            ("offset.y", y, y.abs()),
+        ] {
+            if best.is_none_or(|(_, _, _, b)| size > b) {
+                best = Some((index, field, v, size));
+            }
+        }
+    }
+    best.map(|(index, field, v, _)| (index, field, v))
 }

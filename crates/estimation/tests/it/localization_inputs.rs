@@ -339,3 +339,59 @@ fn same_answer_as_the_minpack_port() {
         assert!((x[0] - scene.s0).abs() < 1e-9 && (x[1] - scene.s0_bar).abs() < 1e-9);
     }
 }
+
+#[test]
+fn a_finite_but_absurd_reading_is_an_error_naming_it_never_an_infinite_answer() {
+    let scene = common::figure6();
+    let mut samples = common::samples(&scene).expect("valid");
+    samples[4].theta = 1e300;
+    for strategy in [
+        global(),
+        Strategy::SingleStart(SingleStartOptions::new(Some((1.0, 4.0)), 1)),
+        Strategy::MultiStart(MultiStartOptions::new(3, 1)),
+    ] {
+        match run(&scene, &samples, strategy) {
+            Err(e @ LocalizationError::NonFiniteResult { .. }) => {
+                assert_eq!(e.code(), "non_finite_result");
+                let text = e.to_string();
+                assert!(
+                    text.contains("the largest is sample 4's theta = 1.000e300"),
+                    "{text}"
+                );
+            }
+            other => panic!("{strategy:?}: {other:?}"),
+        }
+    }
+}
+
+#[test]
+fn absurd_noise_levels_are_an_error_naming_the_setting() {
+    let scene = common::figure6();
+    let samples = common::samples(&scene).expect("valid");
+    let options = LocalizeOptions::new(global()).with_noise(NoiseModel::new(1e300, 1e300));
+    match Localizer::new(options).and_then(|mut l| l.localize(&scene.hand, &samples)) {
+        // Either refused up front or caught at the answer; never an infinite 1-sigma.
+        Ok(found) => {
+            assert!(found.cost.is_finite());
+            if let Some((a, b)) = found.std {
+                assert!(a.is_finite() && b.is_finite(), "{a} {b}");
+            }
+        }
+        Err(e) => assert!(e.to_string().contains("noise"), "{e}"),
+    }
+}
+
+#[test]
+fn the_number_of_random_starts_is_capped() {
+    let max = MultiStartOptions::MAX_STARTS;
+    assert_eq!(max, 10_000);
+    assert!(Localizer::new(LocalizeOptions::new(Strategy::MultiStart(
+        MultiStartOptions::new(max, 1)
+    )))
+    .is_ok());
+    let err = Localizer::new(LocalizeOptions::new(Strategy::MultiStart(
+        MultiStartOptions::new(max + 1, 1),
+    )))
+    .expect_err("above the cap");
+    assert!(err.to_string().contains("starts") && err.to_string().contains("at most 10000"), "{err}");
+}

@@ -191,3 +191,105 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn a_figure_eight_is_called_self_intersecting_never_clockwise() {
+    // Both orientations of the figure eight: its loops' areas cancel, so the sign of the
+    // area says nothing; the crossing is what is wrong.
+    for reversed in [false, true] {
+        let mut pts: Vec<(f64, f64)> = (0..16)
+            .map(|i| {
+                let t = std::f64::consts::TAU * i as f64 / 16.0;
+                (t.sin(), (2.0 * t).sin() * 0.5 + 0.001 * t.cos())
+            })
+            .collect();
+        if reversed {
+            pts.reverse();
+        }
+        match ClosedSpline::new(&pts) {
+            Err(e @ GeometryError::SelfIntersecting { .. }) => {
+                assert!(e.to_string().contains("intersects itself"), "{e}");
+            }
+            other => panic!("reversed {reversed}: expected SelfIntersecting, got {other:?}"),
+        }
+    }
+}
+
+/// A smooth counter-clockwise closed curve through `n` points (a wavy ellipse), scaled by
+/// `scale`.
+fn wavy(n: usize, scale: f64) -> Vec<(f64, f64)> {
+    (0..n)
+        .map(|i| {
+            let t = std::f64::consts::TAU * i as f64 / n as f64;
+            let r = 1.0 + 0.1 * (5.0 * t).cos();
+            (scale * 2.0 * r * t.cos(), scale * 1.2 * r * t.sin())
+        })
+        .collect()
+}
+
+#[test]
+fn splines_build_up_to_the_documented_point_cap() {
+    for n in [1_000, 3_000, ClosedSpline::MAX_POINTS] {
+        let spline = ClosedSpline::new(&wavy(n, 1.0)).unwrap_or_else(|e| panic!("{n} points: {e}"));
+        assert_eq!(spline.points().len(), n);
+        // The perimeter of the interpolated curve is the polyline's to the interpolation error.
+        let pts = wavy(n, 1.0);
+        let polyline: f64 = (0..n)
+            .map(|i| {
+                let (a, b) = (pts[i], pts[(i + 1) % n]);
+                ((b.0 - a.0).powi(2) + (b.1 - a.1).powi(2)).sqrt()
+            })
+            .sum();
+        let l = spline.perimeter();
+        assert!(l >= polyline && l - polyline < 1e-4 * l, "{n}: {l} vs {polyline}");
+    }
+    match ClosedSpline::new(&wavy(ClosedSpline::MAX_POINTS + 1, 1.0)) {
+        Err(e @ GeometryError::TooManyPoints { .. }) => {
+            assert!(e.to_string().contains("at most 10000"), "{e}");
+        }
+        other => panic!("expected TooManyPoints, got {other:?}"),
+    }
+}
+
+#[test]
+fn extreme_numbers_in_messages_are_short() {
+    let e = Ellipse::new(-1e-300, 1.0).expect_err("negative").to_string();
+    assert!(e.ends_with("got -1.000e-300"), "{e}");
+    let e = Disk::new(-1e300).expect_err("negative").to_string();
+    assert!(e.ends_with("got -1.000e300"), "{e}");
+    // Values people write keep their plain form.
+    let e = Disk::new(-0.4).expect_err("negative").to_string();
+    assert!(e.ends_with("got -0.4"), "{e}");
+    let mut pts = wavy(8, 1e-300);
+    pts.reverse();
+    let e = ClosedSpline::new(&pts).err().map(|e| e.to_string()).unwrap_or_default();
+    assert!(e.len() < 200, "{e}");
+}
+
+#[test]
+fn extreme_sizes_and_proportions_are_refused_in_the_users_terms() {
+    for (a, b, says) in [
+        (1e6, 1e-6, "Ellipse axis ratio max(a, b) / min(a, b) is 1.000e12; at most 1000 is supported"),
+        (1e4, 1.0, "Ellipse axis ratio max(a, b) / min(a, b) is 10000; at most 1000 is supported"),
+        (1e-300, 1e-300, "Ellipse semi-axis a is 1.000e-300; sizes from 1e-100 to 1e100 are supported"),
+        (1e308, 1e308, "Ellipse semi-axis a is 1.000e308; sizes from 1e-100 to 1e100 are supported"),
+    ] {
+        match Ellipse::new(a, b) {
+            Err(e @ GeometryError::OutOfRange { .. }) => {
+                assert_eq!(e.to_string(), says);
+                assert_eq!(e.code(), "out_of_range");
+            }
+            other => panic!("{a} x {b}: {other:?}"),
+        }
+    }
+    // The limits themselves build.
+    for (a, b) in [(1000.0, 1.0), (1e-100, 1e-100), (1e100, 1e100)] {
+        Ellipse::new(a, b).unwrap_or_else(|e| panic!("{a} x {b}: {e}"));
+    }
+    assert!(matches!(
+        Disk::new(1e-101),
+        Err(GeometryError::OutOfRange { .. })
+    ));
+    let e = ClosedSpline::new(&wavy(8, 1e-300)).expect_err("tiny").to_string();
+    assert!(e.starts_with("ClosedSpline's largest coordinate is 2.200e-300"), "{e}");
+}

@@ -38,7 +38,8 @@ pub struct SearchArgs {
     #[arg(long, value_enum)]
     pub strategy: Option<StrategyName>,
     /// `multi`: number of random starts.
-    #[arg(long, default_value_t = 20, value_name = "N")]
+    #[arg(long, default_value_t = 20, value_parser = super::at_most(MultiStartOptions::MAX_STARTS),
+          value_name = "N")]
     pub starts: usize,
     /// `single` / `multi`: seed of the random starts.
     #[arg(long, default_value_t = 0, value_name = "S")]

@@ -115,13 +115,15 @@ impl Context {
             Format::Text => text(),
             Format::Json => crate::json::pretty(json).context("formatting JSON")?,
         };
-        let mut stdout = std::io::stdout().lock();
-        match stdout
-            .write_all(out.as_bytes())
-            .and_then(|()| stdout.flush())
-        {
-            // A closed pipe (`| head`) is the reader's choice, not a failure.
-            Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        if out.is_empty() {
+            return Ok(());
+        }
+        let mut stdout = stdout_file()?;
+        match stdout.write_all(out.as_bytes()) {
+            // The result is lost: a non-zero exit says so, as for a full disk.
+            Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Err(e).context(
+                "writing to stdout: the reader closed the pipe before the result was written",
+            ),
             other => other.context("writing to stdout"),
         }
     }
@@ -138,6 +140,35 @@ impl Context {
     /// A warning (stderr), in every format.
     pub fn warn(&self, message: impl std::fmt::Display) {
         eprintln_safe(format_args!("warning: {message}"));
+    }
+}
+
+/// Standard output as a file of its own (a duplicate of descriptor 1), unbuffered: writes to
+/// it report every failure, where `std::io::stdout` treats a closed descriptor as a sink that
+/// accepts everything. A result that cannot be written (stdout closed, a full disk as with
+/// `> /dev/full`) is then an error and a non-zero exit, never a silent loss.
+pub(crate) fn stdout_file() -> anyhow::Result<std::fs::File> {
+    use std::os::fd::AsFd as _;
+    let stdout = std::io::stdout();
+    let fd = stdout
+        .as_fd()
+        .try_clone_to_owned()
+        .context("writing to stdout: standard output is closed")?;
+    Ok(std::fs::File::from(fd))
+}
+
+/// A clap value parser for a whole number at most `max` (`flag` names the range in the
+/// message): a count that a flag gives is capped so that no flag can make the program loop or
+/// allocate without bound; smaller values (0 included) are left to the command's own checks.
+pub(crate) fn at_most<T>(max: T) -> impl Fn(&str) -> Result<T, String> + Clone + Send + Sync + 'static
+where
+    T: std::str::FromStr + PartialOrd + std::fmt::Display + Copy + Send + Sync + 'static,
+    T::Err: std::fmt::Display,
+{
+    move |text: &str| match text.parse::<T>() {
+        Ok(v) if v <= max => Ok(v),
+        Ok(v) => Err(format!("at most {max} is supported, got {v}")),
+        Err(e) => Err(format!("`{text}` is not a whole number in 0..={max}: {e}")),
     }
 }
 

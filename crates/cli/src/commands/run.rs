@@ -52,7 +52,7 @@ pub struct Common {
     #[arg(long, value_enum)]
     pub strategy: Option<Search>,
     /// Random starts of `--strategy multi-start`.
-    #[arg(long, default_value_t = 20)]
+    #[arg(long, default_value_t = 20, value_parser = super::at_most(MultiStartOptions::MAX_STARTS))]
     pub starts: usize,
     /// End the sensing phase as soon as the online localizer is certain: the answer unique
     /// and both 1-sigma uncertainties below TOL (arc length). If that does not happen within

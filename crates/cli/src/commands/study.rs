@@ -28,14 +28,16 @@ pub struct Args {
     /// Combine shard outputs instead of running trials.
     #[command(subcommand)]
     pub action: Option<Action>,
-    /// Number of trials (the whole study's, also when running one shard).
-    #[arg(long, default_value_t = StudyConfig::default().trials)]
+    /// Number of trials (the whole study's, also when running one shard), at most 10^7.
+    #[arg(long, default_value_t = StudyConfig::default().trials,
+          value_parser = super::at_most(StudyConfig::MAX_TRIALS))]
     pub trials: u64,
     /// The study's seed: trial i's scene comes from a seed derived from (seed, i).
     #[arg(long, default_value_t = StudyConfig::default().seed)]
     pub seed: u64,
     /// Trials with index below this also run the whole procedure (grasp) with both laws.
-    #[arg(long, default_value_t = StudyConfig::default().grasp_trials)]
+    #[arg(long, default_value_t = StudyConfig::default().grasp_trials,
+          value_parser = super::at_most(StudyConfig::MAX_TRIALS))]
     pub grasp_trials: u64,
     /// Leave out the fused strategy (readings plus measured finger offsets).
     #[arg(long)]
@@ -46,8 +48,8 @@ pub struct Args {
     /// Run only shard I of N: the trials whose index is I modulo N.
     #[arg(long, value_name = "I/N")]
     pub shard: Option<String>,
-    /// Worker threads (default: every core).
-    #[arg(long, value_name = "K")]
+    /// Worker threads (default: every core), at most 256.
+    #[arg(long, value_name = "K", value_parser = super::at_most(StudyConfig::MAX_THREADS))]
     pub threads: Option<usize>,
 }
 

@@ -46,8 +46,73 @@ pub struct Args {
     pub no_offsets: bool,
 }
 
-/// One input line.
+/// The longest input line read, in bytes (a sample's line is about 150): a longer one is
+/// skipped with a warning, read no further than its end, so memory stays bounded whatever
+/// the stream holds.
+pub const MAX_LINE_BYTES: usize = 64 * 1024;
+
+/// What [`read_bounded_line`] found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum LineRead {
+    /// A line (its bytes in the buffer, without the line end).
+    Line,
+    /// A line longer than the cap, this many bytes long: it was consumed up to its end and
+    /// dropped.
+    TooLong(usize),
+    /// The end of the input.
+    End,
+}
+
+/// Reads one line of `input` into `buffer` (without its `\n` or `\r\n`), keeping at most
+/// `max` bytes: a longer line is consumed to its end but not kept.
+fn read_bounded_line(
+    input: &mut impl BufRead,
+    buffer: &mut Vec<u8>,
+    max: usize,
+) -> std::io::Result<LineRead> {
+    buffer.clear();
+    let mut length = 0usize;
+    let mut any = false;
+    loop {
+        let available = match input.fill_buf() {
+            Ok(bytes) => bytes,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            Err(e) => return Err(e),
+        };
+        if available.is_empty() {
+            break;
+        }
+        any = true;
+        let (chunk, found_end) = match available.iter().position(|&b| b == b'\n') {
+            Some(i) => (&available[..i], true),
+            None => (available, false),
+        };
+        if length + chunk.len() <= max {
+            buffer.extend_from_slice(chunk);
+        }
+        length = length.saturating_add(chunk.len());
+        let used = chunk.len() + usize::from(found_end);
+        input.consume(used);
+        if found_end {
+            break;
+        }
+    }
+    if !any {
+        return Ok(LineRead::End);
+    }
+    if length > max {
+        buffer.clear();
+        return Ok(LineRead::TooLong(length));
+    }
+    if buffer.last() == Some(&b'\r') {
+        buffer.pop();
+    }
+    Ok(LineRead::Line)
+}
+
+/// One input line; an unknown field (a misspelt `offset`) is an error, never ignored.
 #[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
 struct Line {
     t: f64,
     u: f64,
@@ -124,14 +189,34 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
     let mut online = OnlineLocalizer::new(&shapes, options)
         .with_context(|| format!("{}: cannot track this object", args.scene.display()))?;
     let stdin = std::io::stdin();
-    let mut stdout = std::io::stdout().lock();
-    for (index, line) in stdin.lock().lines().enumerate() {
-        let number = index + 1;
-        let line = line.with_context(|| format!("reading stdin line {number}"))?;
+    let mut input = stdin.lock();
+    let mut stdout = super::stdout_file()?;
+    let mut buffer = Vec::new();
+    let mut number = 0usize;
+    loop {
+        let read = read_bounded_line(&mut input, &mut buffer, MAX_LINE_BYTES)
+            .with_context(|| format!("reading stdin line {}", number + 1))?;
+        number += 1;
+        let line = match read {
+            LineRead::End => break,
+            LineRead::TooLong(length) => {
+                ctx.warn(format_args!(
+                    "stdin line {number}: skipped: {length} bytes; a line is at most {MAX_LINE_BYTES} bytes"
+                ));
+                continue;
+            }
+            LineRead::Line => match std::str::from_utf8(&buffer) {
+                Ok(text) => text,
+                Err(e) => {
+                    ctx.warn(format_args!("stdin line {number}: skipped: not valid UTF-8 ({e})"));
+                    continue;
+                }
+            },
+        };
         if line.trim().is_empty() {
             continue;
         }
-        let parsed: Line = match serde_json::from_str(&line) {
+        let parsed: Line = match serde_json::from_str(line) {
             Ok(p) => p,
             Err(e) => {
                 ctx.warn(format_args!("stdin line {number}: skipped: {e}"));
@@ -156,10 +241,7 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
         let json = TrackLine::new(&update, sample.t);
         let mut text = serde_json::to_string(&json).context("formatting JSON")?;
         text.push('\n');
-        match stdout
-            .write_all(text.as_bytes())
-            .and_then(|()| stdout.flush())
-        {
+        match stdout.write_all(text.as_bytes()) {
             // The reader went away: nothing more to say.
             Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => return Ok(Status::Success),
             other => other.context("writing to stdout")?,

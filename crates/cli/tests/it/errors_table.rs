@@ -69,8 +69,9 @@ fn rows(doc: &str) -> Vec<Row> {
 }
 
 /// Runs `args` from the repository root with `stdin` (a file relative to the root) as its
-/// standard input, or none, giving up after [`TIMEOUT`].
-fn run(args: Vec<String>, stdin: Option<String>, case: &str) -> Output {
+/// standard input, or none, and `stdout` (a file) as its standard output when given, giving
+/// up after [`TIMEOUT`].
+fn run(args: Vec<String>, stdin: Option<String>, stdout: Option<String>, case: &str) -> Output {
     let (send, receive) = mpsc::channel();
     std::thread::spawn(move || {
         let input = match &stdin {
@@ -79,11 +80,16 @@ fn run(args: Vec<String>, stdin: Option<String>, case: &str) -> Output {
                 .unwrap_or_else(|e| panic!("stdin file {file}: {e}")),
             None => Stdio::null(),
         };
-        let out = Command::new(env!("CARGO_BIN_EXE_rollgrasp"))
-            .args(&args)
-            .stdin(input)
-            .current_dir(root())
-            .output();
+        let mut command = Command::new(env!("CARGO_BIN_EXE_rollgrasp"));
+        command.args(&args).stdin(input).current_dir(root());
+        if let Some(file) = &stdout {
+            let sink = std::fs::OpenOptions::new()
+                .write(true)
+                .open(file)
+                .unwrap_or_else(|e| panic!("stdout file {file}: {e}"));
+            command.stdout(sink);
+        }
+        let out = command.output();
         let _ = send.send(out);
     });
     receive
@@ -114,9 +120,14 @@ fn every_documented_bad_input_gives_the_documented_exit_status_and_message() {
         let out_dir = tempfile::tempdir().expect("tempdir");
         let out = out_dir.path().join("out");
         // `< FILE` at the end of a command feeds FILE to its stdin (for `track`).
-        let (command, stdin) = match row.command.split_once(" < ") {
+        // `> FILE` at the end sends stdout there (`/dev/full`: a result that cannot be written).
+        let (command, stdout) = match row.command.split_once(" > ") {
+            Some((command, file)) => (command.to_string(), Some(file.trim().to_string())),
+            None => (row.command.clone(), None),
+        };
+        let (command, stdin) = match command.split_once(" < ") {
             Some((command, file)) => (command, Some(file.trim().replace("B/", BAD_INPUTS))),
-            None => (row.command.as_str(), None),
+            None => (command.as_str(), None),
         };
         let args: Vec<String> = command
             .split_whitespace()
@@ -134,7 +145,7 @@ fn every_documented_bad_input_gives_the_documented_exit_status_and_message() {
             "{}: commands start with rollgrasp",
             row.case
         );
-        let output = run(args[1..].to_vec(), stdin, &row.case);
+        let output = run(args[1..].to_vec(), stdin, stdout, &row.case);
         let stderr = String::from_utf8_lossy(&output.stderr);
         let code = output.status.code();
         if code != Some(row.exit) {

@@ -8,4 +8,5 @@ mod json_documents;
 mod localize;
 mod run;
 mod simulate;
+mod streams;
 mod study;

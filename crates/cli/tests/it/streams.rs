@@ -1,0 +1,100 @@
+//! `track`'s stream in bounded memory: an overlong line, a line that is not UTF-8 and a line
+//! with a misspelt field are each skipped with a warning naming the line, and the stream goes
+//! on; a result that cannot be written is an error.
+
+use crate::common::{code, root, stderr};
+use std::io::Write;
+use std::process::{Command, Output, Stdio};
+
+/// `rollgrasp track fixtures/ellipse.ron` fed `input` (raw bytes).
+fn track(input: Vec<u8>) -> Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_rollgrasp"))
+        .args(["track", "fixtures/ellipse.ron"])
+        .current_dir(root())
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawns");
+    let mut stdin = child.stdin.take().expect("stdin");
+    let writer = std::thread::spawn(move || {
+        // The reader may stop early; a broken pipe here is not the test's concern.
+        let _ = stdin.write_all(&input);
+    });
+    let out = child.wait_with_output().expect("finishes");
+    writer.join().expect("writer");
+    out
+}
+
+const FIRST: &str = r#"{"t": 0.0, "u": 0.0, "u_bar": 0.3, "theta": 0.0, "theta_bar": 0.0}"#;
+const SECOND: &str = r#"{"t": 0.125, "u": 2.4765577408968698, "u_bar": 0.2407975746407846, "theta": 0.075, "theta_bar": 0.1375}"#;
+
+#[test]
+fn an_overlong_line_is_skipped_and_the_stream_goes_on() {
+    let mut input = format!("{FIRST}\n").into_bytes();
+    // 8 MiB without a newline until the end: read no further than the cap into memory.
+    input.extend(std::iter::repeat_n(b' ', 8 << 20));
+    input.extend(format!("{FIRST}\n{SECOND}\n").bytes());
+    let out = track(input);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let err = stderr(&out);
+    assert!(
+        err.contains(&format!(
+            "stdin line 2: skipped: {} bytes; a line is at most 65536 bytes",
+            (8 << 20) + FIRST.len()
+        )),
+        "{err}"
+    );
+    let lines: Vec<&str> = std::str::from_utf8(&out.stdout).expect("utf8").lines().collect();
+    assert_eq!(lines.len(), 2, "{lines:?}");
+    assert!(lines[1].contains("\"samples\":2"), "{}", lines[1]);
+}
+
+#[test]
+fn a_line_that_is_not_utf8_is_skipped_like_any_bad_line() {
+    let mut input = format!("{FIRST}\n").into_bytes();
+    input.extend(b"{\"t\": 0.1, \"u\": \xff\xfe}\n");
+    input.extend(format!("{SECOND}\n").bytes());
+    let out = track(input);
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("warning: stdin line 2: skipped: not valid UTF-8"),
+        "{}",
+        stderr(&out)
+    );
+    assert_eq!(std::str::from_utf8(&out.stdout).expect("utf8").lines().count(), 2);
+}
+
+#[test]
+fn a_misspelt_field_is_reported_not_dropped() {
+    let misspelt = SECOND.replace("\"theta_bar\": 0.1375", "\"theta_bar\": 0.1375, \"ofset\": [1.0, 2.0]");
+    let out = track(format!("{FIRST}\n{misspelt}\n").into_bytes());
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("stdin line 2: skipped: unknown field `ofset`"),
+        "{}",
+        stderr(&out)
+    );
+    assert_eq!(std::str::from_utf8(&out.stdout).expect("utf8").lines().count(), 1);
+}
+
+#[test]
+fn a_result_that_cannot_be_written_is_an_error() {
+    for args in [
+        vec!["antipodal", "fixtures/ellipse.ron"],
+        vec!["--format", "json", "antipodal", "fixtures/ellipse.ron"],
+    ] {
+        let full = std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .expect("/dev/full");
+        let out = Command::new(env!("CARGO_BIN_EXE_rollgrasp"))
+            .args(&args)
+            .current_dir(root())
+            .stdout(full)
+            .output()
+            .expect("runs");
+        assert_eq!(code(&out), 1, "{args:?}: {}", stderr(&out));
+        assert!(stderr(&out).starts_with("error: writing to stdout"), "{}", stderr(&out));
+    }
+}

@@ -85,7 +85,6 @@ impl ClosedSpline {
             .map(|p| p.coords.amax())
             .fold(0.0f64, f64::max)
             .max(f64::MIN_POSITIVE);
-        crate::error::check_size("ClosedSpline's largest coordinate", scale)?;
         if knots.len() >= 2 {
             let first = knots[0];
             if let Some(last) = knots.last() {
@@ -109,6 +108,7 @@ impl ClosedSpline {
                 });
             }
         }
+        crate::error::check_size("ClosedSpline's largest coordinate", scale)?;
         let param = SplineParam {
             pieces: periodic_cubics(&knots),
         };

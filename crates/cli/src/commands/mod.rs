@@ -160,7 +160,9 @@ pub(crate) fn stdout_file() -> anyhow::Result<std::fs::File> {
 /// A clap value parser for a whole number at most `max` (`flag` names the range in the
 /// message): a count that a flag gives is capped so that no flag can make the program loop or
 /// allocate without bound; smaller values (0 included) are left to the command's own checks.
-pub(crate) fn at_most<T>(max: T) -> impl Fn(&str) -> Result<T, String> + Clone + Send + Sync + 'static
+pub(crate) fn at_most<T>(
+    max: T,
+) -> impl Fn(&str) -> Result<T, String> + Clone + Send + Sync + 'static
 where
     T: std::str::FromStr + PartialOrd + std::fmt::Display + Copy + Send + Sync + 'static,
     T::Err: std::fmt::Display,

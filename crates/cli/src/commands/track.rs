@@ -208,7 +208,9 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
             LineRead::Line => match std::str::from_utf8(&buffer) {
                 Ok(text) => text,
                 Err(e) => {
-                    ctx.warn(format_args!("stdin line {number}: skipped: not valid UTF-8 ({e})"));
+                    ctx.warn(format_args!(
+                        "stdin line {number}: skipped: not valid UTF-8 ({e})"
+                    ));
                     continue;
                 }
             },

@@ -45,7 +45,10 @@ fn an_overlong_line_is_skipped_and_the_stream_goes_on() {
         )),
         "{err}"
     );
-    let lines: Vec<&str> = std::str::from_utf8(&out.stdout).expect("utf8").lines().collect();
+    let lines: Vec<&str> = std::str::from_utf8(&out.stdout)
+        .expect("utf8")
+        .lines()
+        .collect();
     assert_eq!(lines.len(), 2, "{lines:?}");
     assert!(lines[1].contains("\"samples\":2"), "{}", lines[1]);
 }
@@ -62,12 +65,21 @@ fn a_line_that_is_not_utf8_is_skipped_like_any_bad_line() {
         "{}",
         stderr(&out)
     );
-    assert_eq!(std::str::from_utf8(&out.stdout).expect("utf8").lines().count(), 2);
+    assert_eq!(
+        std::str::from_utf8(&out.stdout)
+            .expect("utf8")
+            .lines()
+            .count(),
+        2
+    );
 }
 
 #[test]
 fn a_misspelt_field_is_reported_not_dropped() {
-    let misspelt = SECOND.replace("\"theta_bar\": 0.1375", "\"theta_bar\": 0.1375, \"ofset\": [1.0, 2.0]");
+    let misspelt = SECOND.replace(
+        "\"theta_bar\": 0.1375",
+        "\"theta_bar\": 0.1375, \"ofset\": [1.0, 2.0]",
+    );
     let out = track(format!("{FIRST}\n{misspelt}\n").into_bytes());
     assert_eq!(code(&out), 0, "{}", stderr(&out));
     assert!(
@@ -75,7 +87,13 @@ fn a_misspelt_field_is_reported_not_dropped() {
         "{}",
         stderr(&out)
     );
-    assert_eq!(std::str::from_utf8(&out.stdout).expect("utf8").lines().count(), 1);
+    assert_eq!(
+        std::str::from_utf8(&out.stdout)
+            .expect("utf8")
+            .lines()
+            .count(),
+        1
+    );
 }
 
 #[test]
@@ -95,6 +113,10 @@ fn a_result_that_cannot_be_written_is_an_error() {
             .output()
             .expect("runs");
         assert_eq!(code(&out), 1, "{args:?}: {}", stderr(&out));
-        assert!(stderr(&out).starts_with("error: writing to stdout"), "{}", stderr(&out));
+        assert!(
+            stderr(&out).starts_with("error: writing to stdout"),
+            "{}",
+            stderr(&out)
+        );
     }
 }

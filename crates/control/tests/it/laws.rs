@@ -237,15 +237,27 @@ fn a_run_longer_than_the_step_cap_is_refused_up_to_the_cap_accepted() {
     let (hand, plan, start, _) = setup(0.0);
     let rate_hz = 200.0;
     let at_cap = rollgrasp_control::MAX_CONTROL_STEPS as f64 / rate_hz;
-    for (tau, accepted) in [(at_cap, true), (at_cap * 1.001, false), (1e9, false), (1e300, false)] {
+    for (tau, accepted) in [
+        (at_cap, true),
+        (at_cap * 1.001, false),
+        (1e9, false),
+        (1e300, false),
+    ] {
         let options = ControlOptions {
             tau: Some(tau),
             rate_hz,
             ..ControlOptions::default()
         };
         for kind in [ControlKind::Feedback, ControlKind::OpenLoop] {
-            let law = control_law(kind, &hand, &plan, &start, ObjectMotion::Prescribed, &options)
-                .map(|law| law.tau());
+            let law = control_law(
+                kind,
+                &hand,
+                &plan,
+                &start,
+                ObjectMotion::Prescribed,
+                &options,
+            )
+            .map(|law| law.tau());
             match (accepted, law) {
                 (true, Ok(law_tau)) => assert!(law_tau <= at_cap * (1.0 + 1e-12), "{law_tau}"),
                 (false, Err(e @ ControlError::TooManySteps { .. })) => {
@@ -272,5 +284,8 @@ fn a_run_longer_than_the_step_cap_is_refused_up_to_the_cap_accepted() {
         &ControlOptions::default(),
     )
     .map(|law| law.tau());
-    assert!(matches!(law, Err(ControlError::TooManySteps { .. })), "{law:?}");
+    assert!(
+        matches!(law, Err(ControlError::TooManySteps { .. })),
+        "{law:?}"
+    );
 }

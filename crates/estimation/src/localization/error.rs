@@ -204,6 +204,7 @@ mod tests {
                 "invalid_option",
                 "online_strategy",
                 "solver",
+                "non_finite_result",
             ]
         );
     }

@@ -135,7 +135,11 @@ impl Localizer {
         found: Localization,
         samples: &[Sample],
     ) -> Result<Localization, LocalizationError> {
-        let mut numbers = vec![("cost", found.cost), ("s0", found.s0), ("s0_bar", found.s0_bar)];
+        let mut numbers = vec![
+            ("cost", found.cost),
+            ("s0", found.s0),
+            ("s0_bar", found.s0_bar),
+        ];
         if let Some((a, b)) = found.std {
             numbers.extend([("1-sigma", a), ("1-sigma", b)]);
         }
@@ -346,7 +350,11 @@ fn largest_reading(samples: &[Sample]) -> Option<(usize, &'static str, f64)> {
             ("u", s.u, s.u.abs()),
             ("u_bar", s.u_bar, s.u_bar.abs()),
             ("theta", s.theta, (s.theta - first.theta).abs()),
-            ("theta_bar", s.theta_bar, (s.theta_bar - first.theta_bar).abs()),
+            (
+                "theta_bar",
+                s.theta_bar,
+                (s.theta_bar - first.theta_bar).abs(),
+            ),
             ("offset.x", x, x.abs()),
             ("offset.y", y, y.abs()),
         ] {

@@ -385,13 +385,18 @@ fn absurd_noise_levels_are_an_error_naming_the_setting() {
 fn the_number_of_random_starts_is_capped() {
     let max = MultiStartOptions::MAX_STARTS;
     assert_eq!(max, 10_000);
-    assert!(Localizer::new(LocalizeOptions::new(Strategy::MultiStart(
-        MultiStartOptions::new(max, 1)
-    )))
-    .is_ok());
+    assert!(
+        Localizer::new(LocalizeOptions::new(Strategy::MultiStart(
+            MultiStartOptions::new(max, 1)
+        )))
+        .is_ok()
+    );
     let err = Localizer::new(LocalizeOptions::new(Strategy::MultiStart(
         MultiStartOptions::new(max + 1, 1),
     )))
     .expect_err("above the cap");
-    assert!(err.to_string().contains("starts") && err.to_string().contains("at most 10000"), "{err}");
+    assert!(
+        err.to_string().contains("starts") && err.to_string().contains("at most 10000"),
+        "{err}"
+    );
 }

@@ -241,7 +241,10 @@ fn splines_build_up_to_the_documented_point_cap() {
             })
             .sum();
         let l = spline.perimeter();
-        assert!(l >= polyline && l - polyline < 1e-4 * l, "{n}: {l} vs {polyline}");
+        assert!(
+            l >= polyline && l - polyline < 1e-4 * l,
+            "{n}: {l} vs {polyline}"
+        );
     }
     match ClosedSpline::new(&wavy(ClosedSpline::MAX_POINTS + 1, 1.0)) {
         Err(e @ GeometryError::TooManyPoints { .. }) => {
@@ -253,7 +256,9 @@ fn splines_build_up_to_the_documented_point_cap() {
 
 #[test]
 fn extreme_numbers_in_messages_are_short() {
-    let e = Ellipse::new(-1e-300, 1.0).expect_err("negative").to_string();
+    let e = Ellipse::new(-1e-300, 1.0)
+        .expect_err("negative")
+        .to_string();
     assert!(e.ends_with("got -1.000e-300"), "{e}");
     let e = Disk::new(-1e300).expect_err("negative").to_string();
     assert!(e.ends_with("got -1.000e300"), "{e}");
@@ -262,17 +267,36 @@ fn extreme_numbers_in_messages_are_short() {
     assert!(e.ends_with("got -0.4"), "{e}");
     let mut pts = wavy(8, 1e-300);
     pts.reverse();
-    let e = ClosedSpline::new(&pts).err().map(|e| e.to_string()).unwrap_or_default();
+    let e = ClosedSpline::new(&pts)
+        .err()
+        .map(|e| e.to_string())
+        .unwrap_or_default();
     assert!(e.len() < 200, "{e}");
 }
 
 #[test]
 fn extreme_sizes_and_proportions_are_refused_in_the_users_terms() {
     for (a, b, says) in [
-        (1e6, 1e-6, "Ellipse axis ratio max(a, b) / min(a, b) is 1.000e12; at most 1000 is supported"),
-        (1e4, 1.0, "Ellipse axis ratio max(a, b) / min(a, b) is 10000; at most 1000 is supported"),
-        (1e-300, 1e-300, "Ellipse semi-axis a is 1.000e-300; sizes from 1e-100 to 1e100 are supported"),
-        (1e308, 1e308, "Ellipse semi-axis a is 1.000e308; sizes from 1e-100 to 1e100 are supported"),
+        (
+            1e6,
+            1e-6,
+            "Ellipse axis ratio max(a, b) / min(a, b) is 1.000e12; at most 1000 is supported",
+        ),
+        (
+            1e4,
+            1.0,
+            "Ellipse axis ratio max(a, b) / min(a, b) is 10000; at most 1000 is supported",
+        ),
+        (
+            1e-300,
+            1e-300,
+            "Ellipse semi-axis a is 1.000e-300; sizes from 1e-100 to 1e100 are supported",
+        ),
+        (
+            1e308,
+            1e308,
+            "Ellipse semi-axis a is 1.000e308; sizes from 1e-100 to 1e100 are supported",
+        ),
     ] {
         match Ellipse::new(a, b) {
             Err(e @ GeometryError::OutOfRange { .. }) => {
@@ -290,6 +314,11 @@ fn extreme_sizes_and_proportions_are_refused_in_the_users_terms() {
         Disk::new(1e-101),
         Err(GeometryError::OutOfRange { .. })
     ));
-    let e = ClosedSpline::new(&wavy(8, 1e-300)).expect_err("tiny").to_string();
-    assert!(e.starts_with("ClosedSpline's largest coordinate is 2.200e-300"), "{e}");
+    let e = ClosedSpline::new(&wavy(8, 1e-300))
+        .expect_err("tiny")
+        .to_string();
+    assert!(
+        e.starts_with("ClosedSpline's largest coordinate is 2.200e-300"),
+        "{e}"
+    );
 }

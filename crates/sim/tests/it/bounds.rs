@@ -7,15 +7,25 @@ use rollgrasp_sim::{Measurements, Scene};
 
 /// The test scene with a `grasp` block.
 fn with_grasp(grasp: &str) -> String {
-    replace(GOOD, "seed: 7),\n", &format!("seed: 7),\n    grasp: {grasp},\n"))
+    replace(
+        GOOD,
+        "seed: 7),\n",
+        &format!("seed: 7),\n    grasp: {grasp},\n"),
+    )
 }
 
 #[test]
 fn the_grasp_time_is_capped_in_control_steps() {
     // 10^6 steps at 200 Hz are 5000 s: accepted; one period more is not.
     assert!(build(&with_grasp("(tau: Some(5000.0))"), "s.ron").is_ok());
-    for grasp in ["(tau: Some(5000.01))", "(tau: Some(1e9))", "(tau: Some(1e308))"] {
-        let e = build(&with_grasp(grasp), "s.ron").expect_err(grasp).to_string();
+    for grasp in [
+        "(tau: Some(5000.01))",
+        "(tau: Some(1e9))",
+        "(tau: Some(1e308))",
+    ] {
+        let e = build(&with_grasp(grasp), "s.ron")
+            .expect_err(grasp)
+            .to_string();
         assert!(
             e.starts_with("s.ron: grasp.tau: tau * rate_hz = ")
                 && e.contains("control steps; at most 1e6 are supported"),
@@ -30,7 +40,13 @@ fn the_grasp_time_is_capped_in_control_steps() {
 
 #[test]
 fn the_random_starts_of_the_grasp_strategy_are_capped() {
-    assert!(build(&with_grasp("(strategy: MultiStart(starts: 10000, seed: 1))"), "s").is_ok());
+    assert!(
+        build(
+            &with_grasp("(strategy: MultiStart(starts: 10000, seed: 1))"),
+            "s"
+        )
+        .is_ok()
+    );
     let e = build(
         &with_grasp("(strategy: MultiStart(starts: 100000000, seed: 1))"),
         "s.ron",
@@ -41,9 +57,12 @@ fn the_random_starts_of_the_grasp_strategy_are_capped() {
         e,
         "s.ron: grasp.strategy.starts: must be at most 10000, got 100000000"
     );
-    let e = build(&with_grasp("(strategy: MultiStart(starts: 0, seed: 1))"), "s.ron")
-        .expect_err("no starts")
-        .to_string();
+    let e = build(
+        &with_grasp("(strategy: MultiStart(starts: 0, seed: 1))"),
+        "s.ron",
+    )
+    .expect_err("no starts")
+    .to_string();
     assert!(e.contains("grasp.strategy.starts"), "{e}");
 }
 
@@ -104,6 +123,8 @@ fn absurd_rates_still_exhaust_the_step_budget() {
     let sensing = "(duration: 1.0, interval: 0.5, noise: (u: 0.0, theta: 0.0), seed: 1)";
     let rates = "omega: Constant(1e12), omega_bar: Constant(1.1), omega_object: Constant(-0.3)";
     let experiment = build(&ellipse_scene(rates, sensing), "fast.ron").expect("valid");
-    let e = rollgrasp_sim::simulate(&experiment).expect_err("1e12 rad/s").to_string();
+    let e = rollgrasp_sim::simulate(&experiment)
+        .expect_err("1e12 rad/s")
+        .to_string();
     assert!(e.contains("fast.ron") && e.contains("t = "), "{e}");
 }

@@ -191,6 +191,10 @@ fn more_threads_than_the_cap_are_refused_before_any_trial_runs() {
         || {},
     );
     let e = result.expect_err("257 threads");
-    assert!(e.to_string().contains("threads: must be at most 256, got 257"), "{e}");
+    assert!(
+        e.to_string()
+            .contains("threads: must be at most 256, got 257"),
+        "{e}"
+    );
     assert_eq!(rows, 0);
 }

@@ -47,7 +47,8 @@ impl LawState {
         // A hair below a whole number of periods counts as that number.
         let steps = ((requested / dt) - 1e-9).ceil().max(1.0);
         // Checked before anything is sized by it: the caller runs (and may store) every step.
-        if !(steps <= crate::MAX_CONTROL_STEPS as f64) {
+        // `requested` and `dt` are finite and positive, so `steps` is not NaN (at worst inf).
+        if steps > crate::MAX_CONTROL_STEPS as f64 {
             return Err(ControlError::TooManySteps {
                 tau: requested,
                 rate_hz: options.rate_hz,

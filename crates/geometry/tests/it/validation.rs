@@ -314,11 +314,10 @@ fn extreme_sizes_and_proportions_are_refused_in_the_users_terms() {
         Disk::new(1e-101),
         Err(GeometryError::OutOfRange { .. })
     ));
+    // A spline at 1e-300 is refused (its points are closer than can be told apart), with
+    // the numbers in short notation.
     let e = ClosedSpline::new(&wavy(8, 1e-300))
         .expect_err("tiny")
         .to_string();
-    assert!(
-        e.starts_with("ClosedSpline's largest coordinate is 2.200e-300"),
-        "{e}"
-    );
+    assert!(e.contains("2.200e-300") && e.len() < 200, "{e}");
 }

@@ -16,8 +16,9 @@ use rollgrasp_estimation::{
 use rollgrasp_sim::Noise;
 use serde::Serialize;
 
-/// Most random starts `--starts` accepts: each start is one Levenberg-Marquardt solve.
-pub const MAX_STARTS: usize = 10_000;
+/// Most random starts `--starts` accepts: the estimation layer's cap, each start one
+/// Levenberg-Marquardt solve.
+pub const MAX_STARTS: usize = MultiStartOptions::MAX_STARTS;
 
 /// The strategies, as the flag names them.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]

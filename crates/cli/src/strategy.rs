@@ -43,8 +43,8 @@ pub struct StrategyArgs {
     pub strategy: Option<StrategyName>,
     /// `multi`: number of random starts (1 to 10000).
     #[arg(long, default_value_t = 20, value_name = "N",
-          value_parser = clap::value_parser!(u32).range(1..=MAX_STARTS as i64))]
-    pub starts: u32,
+          value_parser = crate::commands::at_most(MAX_STARTS))]
+    pub starts: usize,
     /// `single` / `multi`: seed of the random guesses [default: the scene's `sensing.seed`].
     #[arg(long, value_name = "S")]
     pub seed: Option<u64>,
@@ -73,9 +73,7 @@ impl StrategyArgs {
             StrategyName::Single => {
                 Strategy::SingleStart(SingleStartOptions::new(self.guess, seed))
             }
-            StrategyName::Multi => {
-                Strategy::MultiStart(MultiStartOptions::new(self.starts as usize, seed))
-            }
+            StrategyName::Multi => Strategy::MultiStart(MultiStartOptions::new(self.starts, seed)),
             StrategyName::Global => Strategy::Global(GridOptions::default()),
             StrategyName::Fused => Strategy::Fused(FusedOptions::default()),
         }))

@@ -1,8 +1,8 @@
 //! Every shell command of README.md and docs/guide.md runs as written and prints something:
 //! the documentation is what the tool does. Each file's `sh` blocks run in order in one fresh
 //! folder (where `fixtures` is the repository's), with the built `rollgrasp` first on `PATH`,
-//! under `bash -o pipefail` so that a pipeline fails when any part fails. `cargo` lines (the
-//! build and the test suite themselves) are left out.
+//! under `bash -o pipefail` so that a pipeline fails when any part fails. `cargo` and `pip`
+//! lines (the build, the test suite and the Python install, CI's own steps) are left out.
 
 use crate::common::root;
 use std::process::Command;
@@ -29,7 +29,13 @@ fn commands(text: &str) -> Vec<String> {
         pending += line;
         let command = std::mem::take(&mut pending);
         let command = command.trim();
-        if !command.is_empty() && !command.starts_with("cargo ") && !command.starts_with('#') {
+        // `cargo` builds and tests the workspace itself and `pip` installs the Python module:
+        // both are CI's own steps (the Python suite runs the README's Python example).
+        let skipped = ["cargo ", "pip ", "python"];
+        if !command.is_empty()
+            && !skipped.iter().any(|s| command.starts_with(s))
+            && !command.starts_with('#')
+        {
             out.push(command.to_string());
         }
     }
@@ -38,7 +44,7 @@ fn commands(text: &str) -> Vec<String> {
 
 #[test]
 fn the_block_parser_joins_continuations_and_skips_cargo() {
-    let text = "x\n```sh\ncargo test\na \\\n  | b\n```\n```ron\nnot sh\n```\n";
+    let text = "x\n```sh\ncargo test\npip install .\na \\\n  | b\n```\n```ron\nnot sh\n```\n";
     assert_eq!(commands(text), ["a    | b"]);
 }
 

@@ -343,7 +343,10 @@ fn run_writes_the_whole_motion_to_trajectory_csv() {
     let dir = tempfile::tempdir().expect("tempdir");
     let out = run_scene(&fixture("figure6.ron"), dir.path(), &[]);
     assert_exit(&out, &[0]);
-    let report = json(&out);
+    let report: Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("report.json")).expect("report"),
+    )
+    .expect("JSON");
     assert_eq!(report["trajectory"], "trajectory.csv");
     let text = std::fs::read_to_string(dir.path().join("trajectory.csv")).expect("written");
     let mut lines = text.lines();

@@ -9,7 +9,7 @@ use std::process::{Command, Output, Stdio};
 /// `rollgrasp track fixtures/ellipse.ron` fed `input` (raw bytes).
 fn track(input: Vec<u8>) -> Output {
     let mut child = Command::new(env!("CARGO_BIN_EXE_rollgrasp"))
-        .args(["track", "fixtures/ellipse.ron"])
+        .args(["--format", "json", "track", "fixtures/ellipse.ron"])
         .current_dir(root())
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())

@@ -34,11 +34,14 @@ def main():
     parser.add_argument("--repeats", type=int, default=50)
     parser.add_argument("--rounds", type=int, default=7)
     args = parser.parse_args()
+    # The paper's Figure 6 (readings and rotations) for the global search, and the same scene
+    # on a hand that also measures the finger offsets (figure6_fused, noisy) for the fused one.
     scene = rollgrasp.load_scene(ROOT / "fixtures" / "figure6.ron")
-    samples = rollgrasp.load_measurements(ROOT / "fixtures" / "figure6.measurements.ron")
-    print(f"Figure 6, {len(samples)} samples; best of {args.rounds} rounds of {args.repeats} calls")
+    plain = rollgrasp.load_measurements(ROOT / "fixtures" / "figure6.measurements.ron")
+    fused = rollgrasp.load_measurements(ROOT / "fixtures" / "figure6_fused.measurements.ron")
+    print(f"Figure 6, {len(plain)} samples; best of {args.rounds} rounds of {args.repeats} calls")
     print(f"{'strategy':<10}{'Rust (ms)':>12}{'Python (ms)':>14}{'overhead':>11}")
-    for strategy, data in (("fused", samples), ("global", samples[:, :5].copy())):
+    for strategy, data in (("fused", fused), ("global", plain)):
         # One call first, so that neither side pays for first-touch costs.
         rollgrasp.localize(scene.object, scene.finger, scene.finger_bar, data, strategy=strategy)
         rust, python = float("inf"), float("inf")

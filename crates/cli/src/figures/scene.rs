@@ -173,15 +173,16 @@ impl Plot for Figure6 {
         for (panel, cell) in self.panels.iter().zip(grid.split_evenly((2, 2))) {
             draw_panel(&cell, panel, bounds)?;
         }
-        draw_legend(&foot, &legend_for(self.panels.iter()))?;
-        draw_caption(&foot, &self.caption, 40)?;
+        let top = draw_legend(&foot, &legend_for(self.panels.iter()))?;
+        draw_caption(&foot, &self.caption, top)?;
         Ok(())
     }
 }
 
 impl Plot for GraspPicture {
     fn size(&self) -> (u32, u32) {
-        (1100, 900 + 22 * self.caption.len() as u32)
+        // Room for a second row of legend entries, which this width needs.
+        (1100, 926 + 22 * self.caption.len() as u32)
     }
 
     fn check(&self) -> Result<(), String> {
@@ -191,7 +192,7 @@ impl Plot for GraspPicture {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), DrawError> {
         let area = root.titled(&self.title, title_font(24.0))?;
         let h_px = area.dim_in_pixel().1;
-        let bottom = 44 + 22 * self.caption.len() as u32;
+        let bottom = 70 + 22 * self.caption.len() as u32;
         let (top, foot) = area.split_vertically(h_px.saturating_sub(bottom));
         let mut pts: Vec<P2> = self.panel.points().copied().collect();
         pts.extend(
@@ -202,8 +203,8 @@ impl Plot for GraspPicture {
                 .flat_map(|c| cone_triangle(c, cone_length(&self.panel))),
         );
         draw_panel(&top, &self.panel, bounds(pts.iter()))?;
-        draw_legend(&foot, &legend_for(std::iter::once(&self.panel)))?;
-        draw_caption(&foot, &self.caption, 40)?;
+        let top = draw_legend(&foot, &legend_for(std::iter::once(&self.panel)))?;
+        draw_caption(&foot, &self.caption, top)?;
         Ok(())
     }
 }
@@ -492,15 +493,23 @@ fn legend_for<'a>(panels: impl Iterator<Item = &'a ScenePanel> + Clone) -> Vec<(
     v
 }
 
-/// One row of legend entries across the top of `area`.
+/// The legend entries across the top of `area`, in as many rows as its width needs (an entry
+/// never runs past the right edge); returns the height it took, where the caption starts.
 fn draw_legend<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     entries: &[(Swatch, String)],
-) -> Result<(), DrawError> {
+) -> Result<i32, DrawError> {
     let style = font(14.0);
-    let mut x = 16i32;
-    let y = 18i32;
-    for (swatch, text) in entries {
+    let width = i32::try_from(area.dim_in_pixel().0).unwrap_or(i32::MAX);
+    let mut text_widths = Vec::with_capacity(entries.len());
+    for (_, text) in entries {
+        let (tw, _) = area.estimate_text_size(text, &style)?;
+        text_widths.push(i32::try_from(tw).unwrap_or(i32::MAX / 2));
+    }
+    let places = legend_places(&text_widths, width);
+    let mut bottom = 18 + 22;
+    for ((swatch, text), &(mut x, y)) in entries.iter().zip(&places) {
+        bottom = y + 22;
         match *swatch {
             Swatch::Fill(c) => {
                 area.draw(&Rectangle::new([(x, y - 7), (x + 22, y + 7)], c.filled()))?;
@@ -524,7 +533,6 @@ fn draw_legend<DB: DrawingBackend>(
             Swatch::Dot(c, r) => area.draw(&Circle::new((x + 11, y), r, c.filled()))?,
         }
         x += 28;
-        let (tw, _) = area.estimate_text_size(text, &style)?;
         area.draw_text(
             text,
             &style.pos(plotters::style::text_anchor::Pos::new(
@@ -533,10 +541,29 @@ fn draw_legend<DB: DrawingBackend>(
             )),
             (x, y),
         )?;
-        x += tw as i32 + 22;
     }
-    Ok(())
+    Ok(bottom)
 }
+
+/// Where each legend entry starts, `(x, y)`, for entries whose texts are `text_widths` wide in
+/// an area `width` wide: left to right, a new row when the next entry (its swatch, 28 pixels,
+/// and its text) would run past the right edge.
+fn legend_places(text_widths: &[i32], width: i32) -> Vec<(i32, i32)> {
+    let (mut x, mut y) = (16i32, 18i32);
+    let mut places = Vec::with_capacity(text_widths.len());
+    for &tw in text_widths {
+        if x > 16 && x.saturating_add(28).saturating_add(tw) > width - 8 {
+            x = 16;
+            y += LEGEND_ROW;
+        }
+        places.push((x, y));
+        x = x.saturating_add(28 + tw + 22);
+    }
+    places
+}
+
+/// The height of one more row of legend entries.
+const LEGEND_ROW: i32 = 26;
 
 /// Splits `text` into lines of at most `width` characters at spaces (a word longer than that
 /// keeps its own line), so that captions fit the figure.
@@ -574,6 +601,25 @@ pub(crate) fn draw_caption<DB: DrawingBackend>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn legend_entries_wrap_instead_of_running_past_the_edge() {
+        let widths = [60, 150, 170, 100, 220, 100, 40, 120];
+        let places = legend_places(&widths, 1100);
+        assert_eq!(places[0], (16, 18));
+        for (&(x, _), &w) in places.iter().zip(&widths) {
+            assert!(
+                x + 28 + w <= 1100 - 8,
+                "entry at {x} of width {w} runs past the edge"
+            );
+        }
+        assert!(
+            places.iter().any(|&(_, y)| y > 18),
+            "these entries need two rows"
+        );
+        // Wide enough: one row.
+        assert!(legend_places(&widths, 2000).iter().all(|&(_, y)| y == 18));
+    }
 
     #[test]
     fn words_wrap_at_spaces_within_the_width() {

@@ -6,9 +6,8 @@
 //! failed procedure by the stage's code, a dash and the cause's code
 //! (`planning-no_feasible_grasp`, `sensing-finger_object_collision`).
 //!
-//! The codes of the lower layers' errors (kinematics, estimation, control) are spelled here,
-//! in snake case after the variant, for the layers whose error types have no `code()` of
-//! their own; each layer's `code()`, where it has one, gives the same spelling.
+//! The codes of the lower layers' errors (kinematics, estimation, control) are each layer's
+//! own `code()`, so a row names a failure as the command line and the error table do.
 
 use rollgrasp_control::ControlError;
 use rollgrasp_estimation::LocalizationError;
@@ -20,47 +19,17 @@ pub(crate) const UNWRAPPABLE: &str = "unwrappable";
 
 /// The kinematics layer's code of `e`.
 pub(crate) fn kinematics(e: &KinematicsError) -> &'static str {
-    match e {
-        KinematicsError::InvalidProfile { .. } => "invalid_profile",
-        KinematicsError::NonFiniteInitial { .. } => "non_finite_initial",
-        KinematicsError::ContactLost { .. } => "contact_lost",
-        KinematicsError::FingerObjectCollision { .. } => "finger_object_collision",
-        KinematicsError::FingerFingerCollision { .. } => "finger_finger_collision",
-        KinematicsError::Singular { .. } => "singular",
-        KinematicsError::NoConvergence { .. } => "no_convergence",
-        KinematicsError::TooManySteps { .. } => "too_many_steps",
-        KinematicsError::Geometry(_) => "geometry",
-        KinematicsError::InvalidRequest(_) => "invalid_request",
-        _ => "kinematics",
-    }
+    e.code()
 }
 
 /// The estimation layer's code of `e`.
 pub(crate) fn localization(e: &LocalizationError) -> &'static str {
-    match e {
-        LocalizationError::TooFewSamples { .. } => "too_few_samples",
-        LocalizationError::NonFinite { .. } => "non_finite",
-        LocalizationError::MissingOffset { .. } => "missing_offset",
-        LocalizationError::TimeNotIncreasing { .. } => "time_not_increasing",
-        LocalizationError::ConstantCurvature { .. } => "constant_curvature",
-        LocalizationError::NoRolling => "no_rolling",
-        LocalizationError::InvalidOption { .. } => "invalid_option",
-        LocalizationError::Solver(_) => "solver",
-        _ => "localization",
-    }
+    e.code()
 }
 
 /// The control layer's code of `e`.
 pub(crate) fn control(e: &ControlError) -> &'static str {
-    match e {
-        ControlError::Geometry(_) => "geometry",
-        ControlError::NoAntipodalPairs => "no_antipodal_pairs",
-        ControlError::NoFeasibleGrasp { .. } => "no_feasible_grasp",
-        ControlError::InvalidOption { .. } => "invalid_option",
-        ControlError::NonFinite { .. } => "non_finite",
-        ControlError::TimeNotIncreasing { .. } => "time_not_increasing",
-        _ => "control",
-    }
+    e.code()
 }
 
 /// Why the simulator refuses a scene: the kinematics code of a motion that cannot be carried

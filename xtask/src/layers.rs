@@ -48,11 +48,17 @@ pub const BINDINGS: &str = "rollgrasp-python";
 /// What only the Python bindings may depend on: the Python interface and numpy's.
 pub const BINDINGS_ONLY: [&str; 3] = ["pyo3", "numpy", "rollgrasp-python"];
 
+/// The crate with no code that asks for the workspace's dependency features: beside the
+/// layers, and the one crate beside them that [`BINDINGS`] (and `xtask`) may depend on, since
+/// neither is published.
+pub const BUILD_FEATURES: &str = "rollgrasp-build-features";
+
 /// Workspace crates outside the diagram, each with the workspace crates it may depend on
 /// (normal dependencies; `None`: any). They must not pull in [`EDGE_ONLY`] either, except
 /// `xtask`, which is project tooling.
-pub const BESIDE: [(&str, Option<&[&str]>); 3] = [
+pub const BESIDE: [(&str, Option<&[&str]>); 4] = [
     ("rollgrasp-test-support", Some(&["rollgrasp-geometry"])),
+    (BUILD_FEATURES, Some(&[])),
     (DOWNSTREAM_EXAMPLE, Some(&DOWNSTREAM_LAYERS)),
     ("xtask", None),
 ];
@@ -271,6 +277,7 @@ pub fn violations(graph: &Graph, layers: &[Vec<String>]) -> Vec<String> {
         if let Some(&own) = rank.get(member.as_str()) {
             for dep in &workspace_deps {
                 match rank.get(dep.as_str()) {
+                    None if member == BINDINGS && dep.as_str() == BUILD_FEATURES => {}
                     Some(&r) if r < own => {}
                     Some(&r) if r == own => found.push(format!(
                         "{member} depends on {dep}, beside it in the same layer"
@@ -408,6 +415,7 @@ mod tests {
             "rollgrasp-estimation",
             "rollgrasp-geometry",
             "rollgrasp-test-support",
+            BUILD_FEATURES,
             DOWNSTREAM_EXAMPLE,
             "xtask",
         ];
@@ -463,6 +471,20 @@ mod tests {
         assert!(e.to_string().contains("twice"), "{e}");
         let e = diagram_layers("# Architecture\n", &graph(&[]).members).expect_err("none");
         assert!(e.to_string().contains("## Layers"), "{e}");
+    }
+
+    #[test]
+    fn only_unpublished_crates_may_depend_on_the_build_features() {
+        let mut edges = sound();
+        edges.push(("xtask", BUILD_FEATURES));
+        let found = violations(&graph(&edges), &layers_of(DOC));
+        assert_eq!(found, Vec::<String>::new());
+        edges.push(("rollgrasp-sim", BUILD_FEATURES));
+        let found = violations(&graph(&edges), &layers_of(DOC));
+        assert_eq!(
+            found,
+            ["rollgrasp-sim depends on rollgrasp-build-features, which is outside the layers"]
+        );
     }
 
     #[test]

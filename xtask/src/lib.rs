@@ -11,7 +11,8 @@
 //!   dependencies ([`layers`]); it prints how many crates each workspace crate pulls in.
 //! * `cargo xtask proptest [--cases N]` runs the property suite of equation (10), the `eq10`
 //!   module of the kinematics crate's integration tests
-//!   (`cargo test -p rollgrasp-kinematics --test it -- eq10::`, on the optimized dev profile),
+//!   (`cargo test --workspace --test it -- eq10::`, on the optimized dev profile and the
+//!   workspace's features, so it reuses the test build),
 //!   with `PROPTEST_CASES=N`.
 //!
 //! Tests of this crate run the fixture and layer checks, so `cargo test --workspace` catches a
@@ -27,6 +28,7 @@
 
 #![deny(missing_docs)]
 
+pub mod build_features;
 pub mod fixtures;
 pub mod layers;
 

@@ -71,11 +71,12 @@ fn proptest(cases: Option<u32>) -> ExitCode {
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
     let mut command = std::process::Command::new(cargo);
     command.current_dir(xtask::workspace_root()).args([
-        // The dev profile is optimized (root Cargo.toml), so the suite reuses the test build
-        // instead of compiling the tree a second time in release.
+        // The dev profile is optimized (root Cargo.toml), and `--workspace` resolves the same
+        // features as `cargo test --workspace`, so the suite reuses the test build instead of
+        // compiling the tree again. The filter selects the suite, which lives in the
+        // kinematics crate's `it` binary; the other crates' `it` binaries run nothing.
         "test",
-        "-p",
-        "rollgrasp-kinematics",
+        "--workspace",
         "--test",
         "it",
         "--",

@@ -31,6 +31,7 @@
 
 mod commands;
 pub mod figures;
+pub mod html;
 pub mod json;
 pub mod log;
 pub mod output;

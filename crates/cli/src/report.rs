@@ -42,6 +42,12 @@ fn assigned(a: f64, b: f64, target: f64, l: f64) -> (f64, f64) {
 /// The name of `run`'s trajectory file in its output folder.
 pub const TRAJECTORY: &str = "trajectory.csv";
 
+/// The name of `run`'s animation in its output folder.
+pub const ANIMATION: &str = "animation.svg";
+
+/// The name of `run`'s one-page report in its output folder.
+pub const HTML: &str = "report.html";
+
 /// Seconds taken outside the procedure proper, for the report's `timings`.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct ExtraTimings {
@@ -87,6 +93,8 @@ impl From<Termination> for TerminationJson {
 /// `report.json`: the whole report of one run of the procedure (see the module documentation).
 #[derive(Debug, Clone, Serialize)]
 pub struct ReportJson {
+    /// The animation of the whole run, relative to the output folder ([`ANIMATION`]).
+    pub animation: &'static str,
     /// Both control laws by name (`feedback`, `open-loop`), when `--compare-control` ran the
     /// other law too; else `null`.
     pub control_comparison: Option<BTreeMap<&'static str, ControlRunJson>>,
@@ -94,6 +102,9 @@ pub struct ReportJson {
     pub figures: Vec<String>,
     /// The controlled rolling and the grasp check.
     pub grasp: GraspJson,
+    /// The one-page report with the tables, figures and animation, relative to the output
+    /// folder ([`HTML`]).
+    pub html: &'static str,
     /// The localization.
     pub localization: LocalizationJson,
     /// The object's perimeter `L`.
@@ -530,6 +541,8 @@ impl ReportJson {
                 total: extra.total,
             },
             trajectory: TRAJECTORY,
+            animation: ANIMATION,
+            html: HTML,
         }
     }
 }

@@ -28,14 +28,15 @@ impl Summary {
         v
     }
 
-    /// Every table as CSV, `(file stem, text)`: `scenes`, `localization`, `crb`, `grasp` (which
-    /// depend only on the rows' results) and `timing` (which also depends on the machine).
+    /// Every table as CSV, one table per file, `(file stem, text)`: `scenes`, `rejected`,
+    /// `localization`, `crb`, `grasp` (which depend only on the rows' results) and `timing`
+    /// (which also depends on the machine). Numbers have full precision (the shortest text
+    /// that reads back as the same `f64`); an undefined value (no trial to take it from) is
+    /// an empty cell.
     pub fn csv_tables(&self) -> Vec<(&'static str, String)> {
-        let mut scenes = self.scenes_table().csv();
-        scenes.push('\n');
-        scenes.push_str(&self.rejected_table().csv());
         vec![
-            ("scenes", scenes),
+            ("scenes", self.scenes_table().csv()),
+            ("rejected", self.rejected_table().csv()),
             ("localization", self.localization_table(Format::Csv).csv()),
             ("timing", self.timing_table(Format::Csv).csv()),
             ("crb", self.crb_table(Format::Csv).csv()),
@@ -132,15 +133,15 @@ impl Summary {
                     g.trials.to_string(),
                     g.successes.to_string(),
                     match f {
-                        Format::Csv => sig(rate),
+                        Format::Csv => full(rate),
                         Format::Markdown => format!("{:.1} %", 100.0 * rate),
                     },
                     g.errors.to_string(),
                     g.ambiguous.to_string(),
-                    sig(g.error.quantile(0.5)),
-                    sig(g.error.quantile(0.9)),
-                    sig(g.error.quantile(0.99)),
-                    sig(g.error.max()),
+                    f.sci(g.error.quantile(0.5)),
+                    f.sci(g.error.quantile(0.9)),
+                    f.sci(g.error.quantile(0.99)),
+                    f.sci(g.error.max()),
                 ]
             })
             .collect();
@@ -183,8 +184,8 @@ impl Summary {
                     noise.to_string(),
                     c.trials.to_string(),
                     c.compared.to_string(),
-                    sig(c.rmse()),
-                    sig(c.bound()),
+                    f.sci(c.rmse()),
+                    f.sci(c.bound()),
                     f.number(c.rmse() / c.bound()),
                     f.number(c.normalized()),
                 ]
@@ -211,10 +212,10 @@ impl Summary {
                     g.trials.to_string(),
                     g.completed.to_string(),
                     g.holds.to_string(),
-                    sig(g.error.quantile(0.5)),
-                    sig(g.error.quantile(0.9)),
-                    sig(g.error.quantile(0.99)),
-                    sig(g.error.max()),
+                    f.sci(g.error.quantile(0.5)),
+                    f.sci(g.error.quantile(0.9)),
+                    f.sci(g.error.quantile(0.99)),
+                    f.sci(g.error.max()),
                     match f {
                         Format::Csv => failures,
                         Format::Markdown => failures.replace(';', ", "),
@@ -234,8 +235,8 @@ impl Summary {
     }
 }
 
-/// How a table's cells are written: CSV for programs (two significant digits throughout),
-/// Markdown for people (three significant digits, plain for moderate values).
+/// How a table's cells are written: CSV for programs (full precision), Markdown for people
+/// (three significant digits, plain for moderate values; errors in scientific notation).
 #[derive(Debug, Clone, Copy)]
 enum Format {
     Csv,
@@ -243,11 +244,30 @@ enum Format {
 }
 
 impl Format {
+    /// A moderate number: full precision, or three significant digits.
     fn number(self, v: f64) -> String {
         match self {
-            Format::Csv => sig(v),
+            Format::Csv => full(v),
             Format::Markdown => sig3(v),
         }
+    }
+
+    /// A number of any size (errors, bounds): full precision, or two significant digits in
+    /// scientific notation.
+    fn sci(self, v: f64) -> String {
+        match self {
+            Format::Csv => full(v),
+            Format::Markdown => sig(v),
+        }
+    }
+}
+
+/// Full precision: the shortest text that reads back as the same `f64`; empty for NaN.
+fn full(v: f64) -> String {
+    if v.is_nan() {
+        String::new()
+    } else {
+        format!("{v:?}")
     }
 }
 

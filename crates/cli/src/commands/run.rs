@@ -1,12 +1,13 @@
 //! `rollgrasp run SCENE --out DIR` and `rollgrasp demo --out DIR`: the whole procedure
 //! (sense, localize, plan, roll to the grasp, check it), then `DIR/report.json`
-//! ([`ReportJson`](crate::report::ReportJson)) and the figures. `demo` runs the built-in
+//! ([`ReportJson`](crate::report::ReportJson)), the figures, `DIR/animation.svg` (the motion)
+//! and `DIR/report.html` (all of it on one page). `demo` runs the built-in
 //! Figure 6 scene.
 
 use super::{Context, Format, Status};
-use crate::figures::write_run_figures;
+use crate::figures::{run_animation, write_run_figures};
 use crate::output::{create_output_dir, write_all_atomic};
-use crate::report::TRAJECTORY;
+use crate::report::{ANIMATION, HTML, TRAJECTORY};
 use crate::report::{ExtraTimings, ReportJson, report_text};
 use crate::strategy::StrategyArgs;
 use anyhow::Context as _;
@@ -131,9 +132,13 @@ fn procedure(
     progress.stage("drawing the figures");
     let clock = Instant::now();
     let figures = write_run_figures(&outcome, &common.out);
+    let animation = run_animation(&outcome).svg();
     progress.finish();
     let figures =
         figures.with_context(|| format!("writing the figures into {}", common.out.display()))?;
+    let animation = animation
+        .map_err(|e| anyhow::anyhow!("drawing the animation: {e}"))
+        .with_context(|| format!("writing {}", common.out.join(ANIMATION).display()))?;
     let mut extra = ExtraTimings {
         figures: clock.elapsed().as_secs_f64(),
         total: 0.0,
@@ -142,11 +147,27 @@ fn procedure(
     let report = ReportJson::new(&outcome, &figures, &common.out, extra);
     let path = common.out.join("report.json");
     let text = crate::json::pretty(&report).context("formatting the report")?;
+    let value: serde_json::Value =
+        serde_json::from_str(&text).context("reading back the report")?;
+    let mut embedded = Vec::with_capacity(figures.len());
+    for written in &figures {
+        let svg = std::fs::read_to_string(&written.svg)
+            .with_context(|| format!("reading back {}", written.svg.display()))?;
+        let name = written
+            .svg
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        embedded.push((name, svg));
+    }
+    let html = crate::html::report_html(&value, &animation, &embedded);
     write_all_atomic(&[
         (
             common.out.join(TRAJECTORY),
             crate::trajectory::trajectory_csv(&outcome).into_bytes(),
         ),
+        (common.out.join(ANIMATION), animation.into_bytes()),
+        (common.out.join(HTML), html.into_bytes()),
         (path.clone(), text.into_bytes()),
     ])?;
     ctx.result(|| report_text(&outcome, &path, extra), &report)?;

@@ -11,6 +11,7 @@
 //! | contact history | [`ContactHistory`] | each finger's contact position along the object boundary over both phases, with its target |
 //! | localization cost | [`CostMap`] | the cost (12) over `[0, L)^2`, log colour scale, every minimum found and the truth marked |
 //! | residuals | [`ResidualPlot`] | measured and predicted turning and the residuals `f_i - d_i` at the estimate |
+//! | the animation | [`animation::Animation`] | the whole run in the world frame, sensing then rolling to the grasp (SVG only, animated) |
 //!
 //! Every figure is written by its `write(dir, stem)` method as `dir/stem.svg` and
 //! `dir/stem.png`, each through a temporary file in `dir` renamed into place, so that a failed
@@ -19,6 +20,7 @@
 //! Text is rendered with the DejaVu Sans font bundled in the binary (plotters' `ab_glyph`
 //! feature), so drawing needs no system fonts.
 
+pub mod animation;
 mod backend;
 mod color;
 mod cost;
@@ -32,7 +34,7 @@ pub use backend::{FigureError, Written};
 pub use cost::CostMap;
 pub use history::{ContactHistory, FingerHistory, Phase, Series};
 pub use residuals::ResidualPlot;
-pub use run::{FIGURE_STEMS, write_run_figures};
+pub use run::{FIGURE_STEMS, run_animation, write_run_figures};
 pub use scene::{Cone, Configuration, Figure6, GraspPicture, ScenePanel};
 pub use study::{BarChart, Line, LinePlot};
 

@@ -41,6 +41,69 @@ pub fn write_run_figures(outcome: &Outcome, dir: &Path) -> Result<Vec<Written>, 
     Ok(written)
 }
 
+/// The animation of the whole run (`animation.svg`): every body in its own frame, moved
+/// through the true states of sensing and then of the controlled rolling.
+pub fn run_animation(outcome: &Outcome) -> super::animation::Animation {
+    use super::animation::{Animation, Frame, MAX_FRAMES, Pose, Stage, spread_indices};
+    let hand = outcome.rolling.hand();
+    let own = |shape: &Shape, n: usize| outline(shape, &Isometry2::identity(), n);
+    let states: Vec<(Stage, &State)> = outcome
+        .sensing
+        .states
+        .iter()
+        .map(|s| (Stage::Sensing, s))
+        .chain(
+            outcome
+                .control
+                .steps
+                .iter()
+                .map(|step| (Stage::Control, &step.state)),
+        )
+        .collect();
+    let boundary = outcome.sensing.states.len();
+    let chosen = spread_indices(
+        states.len(),
+        MAX_FRAMES,
+        &[boundary.saturating_sub(1), boundary],
+    );
+    let pose = |iso: &Isometry2<f64>| Pose {
+        origin: [iso.translation.vector.x, iso.translation.vector.y],
+        angle: iso.rotation.angle(),
+    };
+    let frames = chosen
+        .into_iter()
+        .map(|i| {
+            let (stage, state) = states[i];
+            let poses = outcome.rolling.poses(state);
+            Frame {
+                t: state.t,
+                stage,
+                poses: [
+                    pose(&poses.object),
+                    pose(&poses.finger),
+                    pose(&poses.finger_bar),
+                ],
+                contacts: [state.s, state.s_bar].map(|s| p2(poses.object * hand.object.point(s))),
+            }
+        })
+        .collect();
+    let (a, a_bar) = outcome.grasp_target;
+    Animation {
+        title: format!(
+            "Scene \"{}\": sensing, then the {} law rolls to the grasp",
+            outcome.scene.name,
+            kind_name(outcome.control.kind)
+        ),
+        outlines: [
+            own(&hand.object, OBJECT_POINTS),
+            own(&hand.finger, FINGER_POINTS),
+            own(&hand.finger_bar, FINGER_POINTS),
+        ],
+        targets: [a, a_bar].map(|s| p2(hand.object.point(s))),
+        frames,
+    }
+}
+
 fn wrapped(lines: Vec<String>, width: usize) -> Vec<String> {
     lines.iter().flat_map(|l| wrap_words(l, width)).collect()
 }

@@ -32,7 +32,13 @@ fn untimed_rows(dir: &Path) -> Vec<String> {
 }
 
 /// The tables that depend only on the trials' results.
-const RESULT_TABLES: [&str; 4] = ["scenes.csv", "localization.csv", "crb.csv", "grasp.csv"];
+const RESULT_TABLES: [&str; 5] = [
+    "scenes.csv",
+    "rejected.csv",
+    "localization.csv",
+    "crb.csv",
+    "grasp.csv",
+];
 
 #[test]
 fn a_tiny_study_writes_rows_tables_and_figures() {
@@ -119,9 +125,28 @@ fn a_tiny_study_writes_rows_tables_and_figures() {
     for law in ["feedback", "open-loop"] {
         assert!(md.contains(&format!("| {law} |")), "{law}\n{md}");
     }
+    // One table per file: one header, then rows of as many cells; numbers at full precision.
     for table in RESULT_TABLES.iter().chain(&["timing.csv"]) {
         let t = read(&out.join(table));
-        assert!(t.lines().count() >= 2, "{table} has no rows:\n{t}");
+        let mut lines = t.lines();
+        let columns = lines.next().expect("a header").split(',').count();
+        assert!(
+            *table == "rejected.csv" || t.lines().count() >= 2,
+            "{table} has no rows:\n{t}"
+        );
+        for line in lines {
+            assert_eq!(line.split(',').count(), columns, "{table}: {line}");
+        }
+    }
+    let localization = read(&out.join("localization.csv"));
+    for line in localization.lines().skip(1) {
+        let cells: Vec<&str> = line.split(',').collect();
+        let (n, k): (f64, f64) = (
+            cells[2].parse().expect("trials"),
+            cells[3].parse().expect("successes"),
+        );
+        let rate: f64 = cells[4].parse().expect("success_rate");
+        assert_eq!(rate, k / n, "the rate is written in full: {line}");
     }
     for fig in [
         "study_success",

@@ -381,3 +381,56 @@ fn run_writes_the_whole_motion_to_trajectory_csv() {
         assert!((0.0..l).contains(&num(last, i)));
     }
 }
+
+#[test]
+fn run_writes_the_animation_and_one_page_report() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = run_scene(&fixture("gripper.ron"), dir.path(), &[]);
+    assert_exit(&out, &[0, 3]);
+    let report: Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("report.json")).expect("report"),
+    )
+    .expect("JSON");
+    assert_eq!(report["animation"], "animation.svg");
+    assert_eq!(report["html"], "report.html");
+    let svg = std::fs::read_to_string(dir.path().join("animation.svg")).expect("animation");
+    // Three bodies, each moved by a translation and a rotation through the same frames.
+    assert_eq!(svg.matches("<polygon").count(), 3);
+    assert_eq!(svg.matches("<animateTransform").count(), 6);
+    let frames = |attr: &str| {
+        svg.split(attr)
+            .nth(1)
+            .and_then(|s| s.split('"').next())
+            .map(|v| v.split(';').count())
+            .expect("an animated attribute")
+    };
+    let n = frames("keyTimes=\"");
+    assert!(n > 10 && n <= 401, "{n} frames");
+    assert_eq!(frames("type=\"translate\" values=\""), n);
+    // Nothing external: no link to another file.
+    assert!(!svg.contains("href"), "self-contained");
+    let html = std::fs::read_to_string(dir.path().join("report.html")).expect("page");
+    assert!(html.contains(&svg), "the animation is inline");
+    let figures = report["figures"].as_array().expect("figures");
+    let svgs = figures
+        .iter()
+        .filter(|f| f.as_str().is_some_and(|f| f.ends_with(".svg")))
+        .count();
+    assert_eq!(
+        html.matches("src=\"data:image/svg+xml;base64,").count(),
+        svgs
+    );
+    let scene = report["scene"].as_str().expect("scene");
+    assert!(
+        html.contains(&format!("scene &ldquo;{scene}&rdquo;")),
+        "{scene}"
+    );
+    for caption in [
+        "Scene and sensing",
+        "Estimate of the contacts",
+        "Plan",
+        "Grasp",
+    ] {
+        assert!(html.contains(&format!("<caption>{caption}")), "{caption}");
+    }
+}

@@ -149,12 +149,46 @@ impl Context {
 /// `> /dev/full`) is then an error and a non-zero exit, never a silent loss.
 pub(crate) fn stdout_file() -> anyhow::Result<std::fs::File> {
     use std::os::fd::AsFd as _;
+    if stdout_was_closed() {
+        anyhow::bail!(
+            "writing to stdout: standard output is closed, so the result would be lost; \
+             redirect it to a file, or to `> /dev/null` to discard it"
+        );
+    }
     let stdout = std::io::stdout();
     let fd = stdout
         .as_fd()
         .try_clone_to_owned()
         .context("writing to stdout: standard output is closed")?;
     Ok(std::fs::File::from(fd))
+}
+
+/// Whether the process started with descriptor 1 closed. Rust's runtime then opens
+/// `/dev/null` in its place before `main`, for reading and writing; a shell's `> /dev/null`
+/// opens it for writing only. So descriptor 1 on `/dev/null` with read-write access means the
+/// caller closed standard output (`>&-`), and a result written there would be lost silently.
+/// Linux only (it reads `/proc/self`); elsewhere always `false`.
+pub(crate) fn stdout_was_closed() -> bool {
+    #[cfg(target_os = "linux")]
+    {
+        let on_null = std::fs::read_link("/proc/self/fd/1")
+            .is_ok_and(|target| target == std::path::Path::new("/dev/null"));
+        if !on_null {
+            return false;
+        }
+        let Ok(info) = std::fs::read_to_string("/proc/self/fdinfo/1") else {
+            return false;
+        };
+        info.lines()
+            .find_map(|l| l.strip_prefix("flags:"))
+            .and_then(|flags| u32::from_str_radix(flags.trim(), 8).ok())
+            // O_ACCMODE is 3 and O_RDWR 2 on Linux.
+            .is_some_and(|flags| flags & 3 == 2)
+    }
+    #[cfg(not(target_os = "linux"))]
+    {
+        false
+    }
 }
 
 /// A clap value parser for a whole number at most `max` (`flag` names the range in the

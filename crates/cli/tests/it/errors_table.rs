@@ -68,6 +68,9 @@ fn rows(doc: &str) -> Vec<Row> {
         .collect()
 }
 
+/// The stand-in for "stdout closed" in [`run`]'s `stdout`.
+const CLOSED: &str = ">&-";
+
 /// Runs `args` from the repository root with `stdin` (a file relative to the root) as its
 /// standard input, or none, and `stdout` (a file) as its standard output when given, giving
 /// up after [`TIMEOUT`].
@@ -83,7 +86,10 @@ fn run(args: Vec<String>, stdin: Option<String>, stdout: Option<String>, case: &
         let mut command = Command::new(env!("CARGO_BIN_EXE_rollgrasp"));
         command.args(&args).stdin(input).current_dir(root());
         if let Some(file) = &stdout {
+            let closed = file == CLOSED;
+            let file = if closed { "/dev/null" } else { file.as_str() };
             let sink = std::fs::OpenOptions::new()
+                .read(closed)
                 .write(true)
                 .open(file)
                 .unwrap_or_else(|e| panic!("stdout file {file}: {e}"));
@@ -121,7 +127,13 @@ fn every_documented_bad_input_gives_the_documented_exit_status_and_message() {
         let out = out_dir.path().join("out");
         // `< FILE` at the end of a command feeds FILE to its stdin (for `track`).
         // `> FILE` at the end sends stdout there (`/dev/full`: a result that cannot be written).
+        // `>&-` at the end closes stdout: the binary then finds `/dev/null` open for reading
+        // and writing on descriptor 1, as Rust's runtime leaves a closed descriptor.
         let (command, stdout) = match row.command.split_once(" > ") {
+            _ if row.command.ends_with(" >&-") => (
+                row.command.trim_end_matches(" >&-").to_string(),
+                Some(CLOSED.to_string()),
+            ),
             Some((command, file)) => (command.to_string(), Some(file.trim().to_string())),
             None => (row.command.clone(), None),
         };

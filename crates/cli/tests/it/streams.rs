@@ -120,3 +120,26 @@ fn a_result_that_cannot_be_written_is_an_error() {
         );
     }
 }
+
+#[test]
+fn a_closed_stdout_is_an_error_and_dev_null_is_not() {
+    let bin = env!("CARGO_BIN_EXE_rollgrasp");
+    let shell = |redirect: &str| {
+        Command::new("sh")
+            .arg("-c")
+            .arg(format!("\"$0\" antipodal fixtures/ellipse.ron {redirect}"))
+            .arg(bin)
+            .current_dir(root())
+            .output()
+            .expect("sh runs")
+    };
+    let closed = shell(">&-");
+    assert_eq!(code(&closed), 1, "{}", stderr(&closed));
+    assert!(
+        stderr(&closed).contains("standard output is closed"),
+        "{}",
+        stderr(&closed)
+    );
+    let discarded = shell("> /dev/null");
+    assert_eq!(code(&discarded), 0, "{}", stderr(&discarded));
+}

@@ -191,6 +191,24 @@ pub(crate) fn stdout_was_closed() -> bool {
     }
 }
 
+/// A clap value parser for a finite positive number.
+pub(crate) fn positive(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        Ok(v) => Err(format!("must be a finite positive number, got {v}")),
+        Err(e) => Err(format!("`{text}` is not a number: {e}")),
+    }
+}
+
+/// A clap value parser for a whole number of at least 1.
+pub(crate) fn at_least_one(text: &str) -> Result<usize, String> {
+    match text.parse::<usize>() {
+        Ok(v) if v >= 1 => Ok(v),
+        Ok(v) => Err(format!("must be at least 1, got {v}")),
+        Err(e) => Err(format!("`{text}` is not a whole number of at least 1: {e}")),
+    }
+}
+
 /// A clap value parser for a whole number at most `max` (`flag` names the range in the
 /// message): a count that a flag gives is capped so that no flag can make the program loop or
 /// allocate without bound; smaller values (0 included) are left to the command's own checks.

@@ -52,16 +52,8 @@ pub struct Common {
     /// End the sensing phase as soon as the online localizer is certain: the answer unique
     /// and both 1-sigma uncertainties below TOL (arc length). If that does not happen within
     /// the scene's duration, sensing takes the whole duration and a warning says so.
-    #[arg(long, value_name = "TOL", value_parser = positive)]
+    #[arg(long, value_name = "TOL", value_parser = super::positive)]
     pub stop_when_certain: Option<f64>,
-}
-
-fn positive(text: &str) -> Result<f64, String> {
-    match text.parse::<f64>() {
-        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
-        Ok(v) => Err(format!("must be a finite positive number, got {v}")),
-        Err(e) => Err(format!("`{text}` is not a number: {e}")),
-    }
 }
 
 /// The control laws.

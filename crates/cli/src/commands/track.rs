@@ -27,10 +27,11 @@ pub struct Args {
     /// The scene file (RON): its shapes, and its sensing noise as the default noise model.
     pub scene: PathBuf,
     /// The 1-sigma uncertainty (arc length) below which the answer counts as certain.
-    #[arg(long, default_value_t = 0.01, value_name = "TOL")]
+    #[arg(long, default_value_t = 0.01, value_name = "TOL", value_parser = super::positive)]
     pub tol: f64,
-    /// After certification, repeat the global search every N updates.
-    #[arg(long, default_value_t = rollgrasp_estimation::DEFAULT_RECHECK_EVERY, value_name = "N")]
+    /// After certification, repeat the global search every N updates (N at least 1).
+    #[arg(long, default_value_t = rollgrasp_estimation::DEFAULT_RECHECK_EVERY, value_name = "N",
+          value_parser = super::at_least_one)]
     pub recheck: usize,
     #[command(flatten)]
     pub noise: NoiseArgs,

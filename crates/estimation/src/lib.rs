@@ -106,7 +106,7 @@ pub use lm::{
 pub use localization::{
     FusedOptions, GridOptions, Localization, LocalizationError, LocalizationProblem,
     LocalizationWarning, LocalizeOptions, Localizer, MultiStartOptions, NoiseModel, Placement,
-    Sample, SingleStartOptions, Strategy,
+    Sample, SingleStartOptions, Strategy, physically_possible,
 };
 pub use online::{
     DEFAULT_MIN_SAMPLES, DEFAULT_RECHECK_EVERY, Estimate, OnlineLocalizer, OnlineOptions, Update,

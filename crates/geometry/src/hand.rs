@@ -72,6 +72,33 @@ impl Hand {
     }
 }
 
+/// The pose, in the object's frame, of a finger whose boundary point `alpha` (evaluated at its
+/// contact) touches the object's boundary point `beta`: orientation
+/// `psi = phi_beta - phi_alpha + pi`, origin `beta - R(psi) alpha`. The tangents are then
+/// opposite at the contact and the finger lies on the outer side of the object there; `psi`
+/// is the lifted angle (not wrapped). Every layer poses fingers with this one function.
+///
+/// ```
+/// use rollgrasp_geometry::{Curve, Disk, contact_pose};
+///
+/// let object = Disk::new(1.0)?;
+/// let finger = Disk::new(0.5)?;
+/// // Finger point (0.5, 0) on the object's point (1, 0): the finger sits at (1.5, 0).
+/// let pose = contact_pose(&finger.eval(0.0), &object.eval(0.0));
+/// assert!((pose.translation.vector - nalgebra::Vector2::new(1.5, 0.0)).norm() < 1e-15);
+/// # Ok::<(), rollgrasp_geometry::GeometryError>(())
+/// ```
+#[inline]
+pub fn contact_pose(
+    alpha: &crate::CurvePoint,
+    beta: &crate::CurvePoint,
+) -> nalgebra::Isometry2<f64> {
+    let psi = beta.angle - alpha.angle + std::f64::consts::PI;
+    let turn = nalgebra::Isometry2::rotation(psi);
+    let p = beta.point.coords - turn.rotation * alpha.point.coords;
+    nalgebra::Isometry2::new(p, psi)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -86,7 +86,7 @@ pub use curve::{Curve, CurvePoint, cross, periodic_distance, rot90, shortest_ste
 pub use disk::Disk;
 pub use ellipse::Ellipse;
 pub use error::{GeometryError, Short};
-pub use hand::{Finger, Hand};
+pub use hand::{Finger, Hand, contact_pose};
 pub use query::{Polygon, ShapeQuery, polygonize};
 pub use shape::{Shape, ShapeSpec};
 pub use spline::ClosedSpline;

@@ -43,10 +43,7 @@ pub fn finger_pose_in_object<A: Curve + ?Sized, B: Curve + ?Sized>(
 /// and the object's `beta(s)`.
 #[inline]
 pub(crate) fn pose_from_points(alpha: &CurvePoint, beta: &CurvePoint) -> Isometry2<f64> {
-    let psi = beta.angle - alpha.angle + PI;
-    let turn = Isometry2::rotation(psi);
-    let p = beta.point.coords - turn.rotation * alpha.point.coords;
-    Isometry2::new(p, psi)
+    rollgrasp_geometry::contact_pose(alpha, beta)
 }
 
 /// The relative curvature `k_alpha(u) + k_beta(s)` of the contact; the contact is valid only

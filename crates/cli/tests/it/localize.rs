@@ -88,26 +88,41 @@ fn localize_finds_the_truth_on_the_fixtures() {
 }
 
 #[test]
-fn the_ellipse_gives_its_four_equivalent_answers() {
-    // Equation (12) alone, the default without offsets; fused keeps the two true symmetries
-    // only (`offsets_make_fused_the_default_and_leave_only_true_symmetries`).
-    assert_eq!(localize_json("ellipse", &[])["equivalent"], 4);
+fn the_ellipse_gives_its_two_possible_answers_and_discards_the_impossible_two() {
+    // Equation (12) alone fits four placements equally well: each finger's contact is ambiguous
+    // by L/2 on its own. In two of them both fingers sit on the same side, through each other:
+    // those are discarded, and the warnings say so. The two left are the ellipse's symmetry.
     let v = localize_json("ellipse", &["--strategy", "global"]);
     let l = check_document(&v);
     let ((s, sb), _) = truth("ellipse");
-    assert_eq!(v["equivalent"], 4, "{v}");
+    assert_eq!(v["equivalent"], 2, "{v}");
     let sols = v["solutions"].as_array().expect("solutions");
-    for (i, j) in [(0.0, 0.0), (0.5, 0.0), (0.0, 0.5), (0.5, 0.5)] {
-        let image = (s + i * l, sb + j * l);
-        let found = sols[..4].iter().any(|p| {
+    let among_first_two = |image: (f64, f64)| {
+        sols[..2].iter().any(|p| {
             let (a, b) = pair(p);
             dist(a, image.0, l) < 1e-9 * l && dist(b, image.1, l) < 1e-9 * l
-        });
-        assert!(found, "{image:?} not among the first four of {v}");
+        })
+    };
+    for (i, j) in [(0.0, 0.0), (0.5, 0.5)] {
+        assert!(
+            among_first_two((s + i * l, sb + j * l)),
+            "({i}, {j}) L: {v}"
+        );
     }
-    // The fifth answer, if any, fits clearly worse.
-    if let Some(fifth) = sols.get(4) {
-        assert!(fifth["cost"].as_f64().expect("cost") > 1e6 * sols[3]["cost"].as_f64().expect("c"));
+    for (i, j) in [(0.5, 0.0), (0.0, 0.5)] {
+        assert!(
+            !among_first_two((s + i * l, sb + j * l)),
+            "({i}, {j}) L: {v}"
+        );
+    }
+    let warnings = v["warnings"].to_string();
+    assert!(
+        warnings.contains("2 more answer(s) fit the data as well but are physically impossible"),
+        "{warnings}"
+    );
+    // The third answer, if any, fits clearly worse.
+    if let Some(third) = sols.get(2) {
+        assert!(third["cost"].as_f64().expect("cost") > 1e6 * sols[1]["cost"].as_f64().expect("c"));
     }
 }
 
@@ -427,17 +442,26 @@ fn track_follows_a_sample_stream_and_skips_bad_lines() {
 }
 
 #[test]
-fn track_never_calls_an_ellipse_certain_without_offsets() {
+fn track_on_an_ellipse_is_certain_only_of_the_truth_up_to_its_symmetry() {
     let input: String = json_lines("ellipse")
         .iter()
         .map(|l| format!("{l}\n"))
         .collect();
     let out = track("fixtures/ellipse.ron", &input, &["--format", "json"]);
     assert_eq!(code(&out), 0, "{}", stderr(&out));
+    let ((s, sb), l) = truth("ellipse");
+    let mut certain = 0;
     for line in String::from_utf8_lossy(&out.stdout).lines() {
         let v: Value = serde_json::from_str(line).expect("json");
-        assert_eq!(v["certain"], false, "{v}");
+        if v["certain"] == true {
+            certain += 1;
+            let (a, b) = pair(&v);
+            let near =
+                |k: f64| dist(a, s + k * l, l) < 1e-6 * l && dist(b, sb + k * l, l) < 1e-6 * l;
+            assert!(near(0.0) || near(0.5), "certain of a wrong answer: {v}");
+        }
     }
+    assert!(certain > 0, "never certain on exact data");
 }
 
 #[test]
@@ -479,7 +503,7 @@ fn offsets_make_fused_the_default_and_leave_only_true_symmetries() {
             });
         assert!(found, "{image:?} not in {v}");
     }
-    // Forcing the plain search on the same file brings back all four.
+    // The plain search on the same file fits four, of which two are impossible.
     let v = json(&rollgrasp(&[
         "--format",
         "json",
@@ -489,7 +513,11 @@ fn offsets_make_fused_the_default_and_leave_only_true_symmetries() {
         "--strategy",
         "global",
     ]));
-    assert_eq!(v["equivalent"], 4, "{v}");
+    assert_eq!(v["equivalent"], 2, "{v}");
+    assert!(
+        v["warnings"].to_string().contains("physically impossible"),
+        "{v}"
+    );
     // And the stream with offsets becomes certain.
     let input: String = run
         .measurements

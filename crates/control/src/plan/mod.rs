@@ -110,9 +110,10 @@ impl GraspPlan {
 /// * the chord of the pair stays inside the object (on a non-convex object it may leave it, and
 ///   then squeezing the two contacts together does not hold the object; tested at 63 points);
 /// * the contact condition `k_alpha(u) + k_beta(s) > margin` holds at every sample along each
-///   path (`samples` per perimeter, at least 16 per path), finger 1's first;
+///   path (`samples` per perimeter, at least 16 per path), finger 1's first, where the margin
+///   is `curvature_margin` times the object's mean curvature `2 pi / L`;
 /// * at every one of `collision_samples` fractions `f` in `(0, 1]` the two fingers, posed
-///   relative to the object, are at least `min_gap` apart, and neither finger's boundary
+///   relative to the object, are at least `min_gap * L` apart, and neither finger's boundary
 ///   reaches into the object away from its contact (points within 5 % of the finger's perimeter
 ///   of the contact are left out: there the depth is zero by construction).
 ///
@@ -264,9 +265,10 @@ impl GraspPlanner {
         let tau = ((delta.0.abs() * path.max.max(0.0)).max(delta.1.abs() * path_bar.max.max(0.0))
             / options.omega_max)
             .max(options.min_tau);
+        let margin = options.curvature_margin_for(self.hand.object.perimeter());
         let rejection = self.chord_rejections[pair_index]
-            .or_else(|| contact_condition(Finger::First, path, options.curvature_margin))
-            .or_else(|| contact_condition(Finger::Second, path_bar, options.curvature_margin))
+            .or_else(|| contact_condition(Finger::First, path, margin))
+            .or_else(|| contact_condition(Finger::Second, path_bar, margin))
             .or_else(|| self.checks.collision(contacts, delta, options));
         Candidate {
             pair_index,

@@ -15,10 +15,14 @@ pub struct PlanOptions {
     pub samples: usize,
     /// Fractions of the way at which collisions are checked (default 32).
     pub collision_samples: usize,
-    /// Smallest allowed gap between the two fingers, in length units (default 0.02).
+    /// Smallest allowed gap between the two fingers, as a fraction of the object's perimeter
+    /// `L` (default 0.002: 0.02 on an object of perimeter 10), so that the same scene at any
+    /// scale gets the same plan.
     pub min_gap: f64,
-    /// The relative curvature must stay above this along each path, 1/length (default 0.1):
-    /// near zero the contact speeds up without bound and the contact is about to be lost.
+    /// The relative curvature must stay above this along each path, as a fraction of the
+    /// object's mean curvature `2 pi / L` (default 0.16: 0.1 on an object of perimeter 2 pi
+    /// / 0.625 = 10): near zero the contact speeds up without bound and the contact is about to
+    /// be lost. Relative, so that the same scene at any scale gets the same plan.
     pub curvature_margin: f64,
     /// Shortest allowed `tau`, seconds (default 0.1), for targets already (nearly) reached.
     pub min_tau: f64,
@@ -30,14 +34,25 @@ impl Default for PlanOptions {
             omega_max: 2.0,
             samples: 400,
             collision_samples: 32,
-            min_gap: 0.02,
-            curvature_margin: 0.1,
+            min_gap: 0.002,
+            curvature_margin: 0.16,
             min_tau: 0.1,
         }
     }
 }
 
 impl PlanOptions {
+    /// The smallest allowed gap between the fingers, in length units, for an object of
+    /// perimeter `l`.
+    pub fn min_gap_for(&self, l: f64) -> f64 {
+        self.min_gap * l
+    }
+
+    /// The smallest allowed relative curvature, 1/length, for an object of perimeter `l`.
+    pub fn curvature_margin_for(&self, l: f64) -> f64 {
+        self.curvature_margin * std::f64::consts::TAU / l
+    }
+
     /// Checks every option's range.
     pub fn validate(&self) -> Result<(), ControlError> {
         positive("plan.omega_max", self.omega_max)?;

@@ -30,8 +30,8 @@ pub enum Rejection {
         finger: Finger,
         /// The smallest relative curvature along its path, 1/length.
         relative_curvature: f64,
-        /// The margin it had to stay above
-        /// ([`PlanOptions::curvature_margin`](crate::PlanOptions::curvature_margin)).
+        /// The margin it had to stay above, 1/length
+        /// ([`PlanOptions::curvature_margin_for`](crate::PlanOptions::curvature_margin_for)).
         margin: f64,
     },
     /// A finger's boundary reaches into the object away from its contact.
@@ -47,7 +47,8 @@ pub enum Rejection {
     FingersTooClose {
         /// Their distance, in length units (NaN if it could not be computed).
         gap: f64,
-        /// The smallest allowed gap ([`PlanOptions::min_gap`](crate::PlanOptions::min_gap)).
+        /// The smallest allowed gap, in length units
+        /// ([`PlanOptions::min_gap_for`](crate::PlanOptions::min_gap_for)).
         min_gap: f64,
         /// Where, as a fraction of the way from the start to the targets.
         fraction: f64,
@@ -86,7 +87,7 @@ impl fmt::Display for Rejection {
             } => write!(
                 f,
                 "contact condition: {finger}'s relative curvature falls to \
-                 {relative_curvature:.3} (margin {margin}) along its path"
+                 {relative_curvature:.3e} (margin {margin:.3e}) along its path"
             ),
             Rejection::FingerPenetratesObject {
                 finger,
@@ -103,7 +104,7 @@ impl fmt::Display for Rejection {
                 fraction,
             } => write!(
                 f,
-                "the fingers come within {gap:.4} of each other (minimum {min_gap}) {:.0} % of \
+                "the fingers come within {gap:.3e} of each other (minimum {min_gap:.3e}) {:.0} % of \
                  the way",
                 100.0 * fraction
             ),
@@ -249,10 +250,11 @@ mod tests {
             texts,
             [
                 "the chord leaves the object (25 % along it, 1.500e-3 outside)",
-                "contact condition: finger 2's relative curvature falls to 0.042 (margin 0.1) \
-                 along its path",
+                "contact condition: finger 2's relative curvature falls to 4.210e-2 (margin \
+                 1.000e-1) along its path",
                 "finger 1 passes through the object (depth 2.500e-4) 50 % of the way",
-                "the fingers come within 0.0123 of each other (minimum 0.02) 100 % of the way",
+                "the fingers come within 1.234e-2 of each other (minimum 2.000e-2) 100 % of the \
+                 way",
             ]
         );
     }

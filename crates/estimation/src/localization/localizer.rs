@@ -13,6 +13,7 @@ const LOCAL_MINIMUM_FACTOR: f64 = 10.0;
 use super::fused::{FusedGrid, FusedProblem};
 use super::grid::GridScratch;
 use super::options::finite;
+use super::physical::Checker;
 use super::{
     Localization, LocalizationError, LocalizationProblem, LocalizationWarning, LocalizeOptions,
     MultiStartOptions, Placement, Sample, SingleStartOptions, Strategy,
@@ -45,6 +46,9 @@ pub struct Localizer {
     /// Whether the global search uses the rotational symmetry of the object (always, outside
     /// the tests that compare it with a search blind to the symmetry).
     pub(super) symmetry: bool,
+    /// Whether physically impossible answers are discarded (always, outside the tests of the
+    /// search itself).
+    pub(super) physical: bool,
 }
 
 impl Localizer {
@@ -63,6 +67,7 @@ impl Localizer {
             ws: Workspace::new(),
             log: Vec::new(),
             symmetry: true,
+            physical: true,
         })
     }
 
@@ -89,6 +94,14 @@ impl Localizer {
     #[cfg(test)]
     pub(crate) fn without_symmetry(mut self) -> Self {
         self.symmetry = false;
+        self
+    }
+
+    /// A localizer that keeps physically impossible answers, for the tests of the search
+    /// itself (which count every answer the data fit).
+    #[cfg(test)]
+    pub(crate) fn keeping_impossible(mut self) -> Self {
+        self.physical = false;
         self
     }
 
@@ -128,7 +141,75 @@ impl Localizer {
                 self.multi_start(&mut problem, &multi)
             }
         }?;
+        let found = self.discard_impossible(hand, samples, found)?;
         self.checked(found, samples)
+    }
+
+    /// `found` without the equally good answers that are physically impossible
+    /// ([`physical`](super::physical)), with a warning that says how many; when the best one
+    /// was impossible, the best possible one is refined again for its uncertainty. When every
+    /// equally good answer is impossible (or the shapes cannot be queried), `found` as it is.
+    fn discard_impossible(
+        &mut self,
+        hand: &Hand,
+        samples: &[Sample],
+        mut found: Localization,
+    ) -> Result<Localization, LocalizationError> {
+        let k = found.equivalent.min(found.solutions.len());
+        if k < 2 || !self.physical {
+            return Ok(found);
+        }
+        let Ok(checker) = Checker::new(hand, samples) else {
+            return Ok(found);
+        };
+        let possible: Vec<bool> = found.solutions[..k]
+            .iter()
+            .map(|p| checker.possible(p))
+            .collect();
+        let discarded = possible.iter().filter(|&&ok| !ok).count();
+        if discarded == 0 || discarded == k {
+            return Ok(found);
+        }
+        let mut index = 0;
+        found.solutions.retain(|_| {
+            let keep = index >= k || possible[index];
+            index += 1;
+            keep
+        });
+        found.equivalent = k - discarded;
+        found
+            .warnings
+            .retain(|w| !matches!(w, LocalizationWarning::Indistinguishable { .. }));
+        if found.equivalent > 1 {
+            found.warnings.insert(
+                0,
+                LocalizationWarning::Indistinguishable {
+                    count: found.equivalent,
+                },
+            );
+        }
+        found
+            .warnings
+            .push(LocalizationWarning::ImpossibleDiscarded { count: discarded });
+        if !possible[0] {
+            let best = found.solutions[0];
+            let reports = std::mem::take(&mut found.reports);
+            let near = self.localize_near(hand, samples, (best.s0, best.s0_bar))?;
+            found.s0 = near.s0;
+            found.s0_bar = near.s0_bar;
+            found.cost = near.cost;
+            found.std = near.std;
+            found.covariance = near.covariance;
+            found.residual_variance = near.residual_variance;
+            found.solutions[0] = Placement {
+                s0: near.s0,
+                s0_bar: near.s0_bar,
+                cost: near.cost,
+            };
+            found.reports = reports;
+            found.reports.extend(near.reports);
+        }
+        Ok(found)
     }
 
     /// `found` if every number of it is finite, else [`LocalizationError::NonFiniteResult`]

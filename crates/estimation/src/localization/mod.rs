@@ -28,6 +28,7 @@ mod global;
 mod grid;
 mod localizer;
 mod options;
+mod physical;
 mod problem;
 mod types;
 
@@ -39,5 +40,6 @@ pub use localizer::Localizer;
 pub use options::{
     FusedOptions, GridOptions, LocalizeOptions, MultiStartOptions, SingleStartOptions, Strategy,
 };
+pub use physical::physically_possible;
 pub use problem::LocalizationProblem;
 pub use types::{Localization, LocalizationWarning, NoiseModel, Placement, Sample};

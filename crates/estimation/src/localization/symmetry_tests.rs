@@ -88,10 +88,15 @@ fn check_orbits(found: &Localization, description: &str) {
 
 #[test]
 fn global_on_ellipses_finds_what_a_symmetry_blind_search_finds() {
-    let mut localizer = Localizer::new(LocalizeOptions::default()).expect("options");
+    // Both keep the physically impossible answers: the test is of the search, which finds
+    // every answer the data fit.
+    let mut localizer = Localizer::new(LocalizeOptions::default())
+        .expect("options")
+        .keeping_impossible();
     let mut blind = Localizer::new(LocalizeOptions::default())
         .expect("options")
-        .without_symmetry();
+        .without_symmetry()
+        .keeping_impossible();
     for (index, scene, samples) in common::random_ellipses(77, 24) {
         let l = scene.hand.object.perimeter();
         let run = |localizer: &mut Localizer, strategy: Strategy| {
@@ -177,7 +182,9 @@ fn global_with_an_odd_grid_on_ellipses_finds_what_a_symmetry_blind_search_finds(
             ));
             let description = format!("{}, grid side {grid_size}", scene.description);
             let run = |symmetry: bool| {
-                let localizer = Localizer::new(options).expect("options");
+                let localizer = Localizer::new(options)
+                    .expect("options")
+                    .keeping_impossible();
                 let mut localizer = if symmetry {
                     localizer
                 } else {

@@ -139,6 +139,13 @@ pub enum LocalizationWarning {
         /// The cost the noise model explains at the truth.
         expected: f64,
     },
+    /// Some answers fit the readings as well as the best but are physically impossible (the
+    /// fingers overlap each other, or one reaches into the object away from its contact, at a
+    /// sample); they were discarded and are not among the solutions.
+    ImpossibleDiscarded {
+        /// How many were discarded.
+        count: usize,
+    },
 }
 
 impl fmt::Display for LocalizationWarning {
@@ -192,6 +199,11 @@ impl fmt::Display for LocalizationWarning {
                  ({expected:.3e}): probably a local minimum, and its 1-sigma is not meaningful \
                  (use the global search, or more starts)",
                 cost / expected
+            ),
+            Self::ImpossibleDiscarded { count } => write!(
+                f,
+                "{count} more answer(s) fit the data as well but are physically impossible (the \
+                 fingers would overlap each other or the object) and were discarded"
             ),
         }
     }

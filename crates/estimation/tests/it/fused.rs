@@ -5,8 +5,8 @@
 
 use crate::common::rolled;
 use rollgrasp_estimation::{
-    FusedOptions, GridOptions, Localization, LocalizationError, LocalizeOptions, Localizer,
-    NoiseModel, Sample, Strategy,
+    FusedOptions, GridOptions, Localization, LocalizationError, LocalizationWarning,
+    LocalizeOptions, Localizer, NoiseModel, Sample, Strategy,
 };
 use rollgrasp_geometry::periodic_distance;
 
@@ -38,7 +38,16 @@ fn fused_keeps_only_the_true_symmetries_of_an_ellipse() {
     let d = rolled::ellipse();
     let plain = run(&d, &d.samples, LocalizeOptions::new(global())).expect("localizes");
     let l = plain.perimeter;
-    assert_eq!(plain.equivalent, 4, "{:?}", plain.solutions);
+    // Equation (12) alone fits four (each contact ambiguous by L/2 on its own), two of them
+    // with both fingers on one side, impossible and discarded.
+    assert_eq!(plain.equivalent, 2, "{:?}", plain.solutions);
+    assert!(
+        plain
+            .warnings
+            .contains(&LocalizationWarning::ImpossibleDiscarded { count: 2 }),
+        "{:?}",
+        plain.warnings
+    );
     let fused = run(&d, &d.with_offsets(), LocalizeOptions::new(fused(0.0))).expect("localizes");
     assert_eq!(fused.equivalent, 2, "{:?}", fused.solutions);
     let (s, sb) = d.truth;
@@ -116,9 +125,15 @@ fn fused_takes_the_offsets_from_the_samples() {
     let mut localizer = Localizer::new(options).expect("options");
     assert_eq!(localizer.localize(&d.hand, &samples).expect("again"), found);
     assert_eq!(localizer.localize(&d.hand, &samples).expect("again"), found);
-    // The other strategies ignore the offsets: equation (12) alone, four answers again.
+    // The other strategies ignore the offsets: equation (12) alone, four answers again, two of
+    // them impossible.
     let plain = run(&d, &samples, options.with_strategy(global())).expect("localizes");
-    assert_eq!(plain.equivalent, 4);
+    assert_eq!(plain.equivalent, 2);
+    assert!(
+        plain
+            .warnings
+            .contains(&LocalizationWarning::ImpossibleDiscarded { count: 2 })
+    );
     // The warm start of a fused localizer solves the fused problem from the guess.
     let near = localizer
         .localize_near(&d.hand, &samples, (found.s0 + 0.05, found.s0_bar - 0.05))

@@ -31,19 +31,33 @@ fn figure6_global_finds_the_truth() {
     assert!(found.cost < 1e-20, "cost {}", found.cost);
 }
 
-/// Every symmetric equivalent of the truth is among the reported equivalents, each within
-/// `tol` of one of them; returns the number of equivalents reported.
+/// The equally good answers: every image of the truth under the object's rotations (both
+/// contacts turned together) is among them, and each of them is an image of the truth with
+/// each contact turned on its own (of those, the physically impossible ones are discarded, so
+/// there are between `k` and `k^2` of them).
 fn check_equivalents(scene: &common::Scene, found: &rollgrasp_estimation::Localization, tol: f64) {
     let l = found.perimeter;
-    let truths = common::equivalents(scene);
-    assert_eq!(
-        found.equivalent,
-        truths.len(),
-        "{}: expected {} equally good answers, got {:?}",
+    let truths = common::joint_equivalents(scene);
+    let images = common::equivalents(scene);
+    assert!(
+        (truths.len()..=images.len()).contains(&found.equivalent),
+        "{}: expected {} to {} equally good answers, got {:?}",
         scene.description,
         truths.len(),
+        images.len(),
         found.solutions
     );
+    for p in found.equivalents() {
+        let nearest = images
+            .iter()
+            .map(|t| common::placement_error(*t, (p.s0, p.s0_bar), l))
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            nearest <= tol * l,
+            "{}: answer {p:?} is no image of the truth",
+            scene.description
+        );
+    }
     for t in &truths {
         let nearest = found
             .equivalents()
@@ -60,7 +74,7 @@ fn check_equivalents(scene: &common::Scene, found: &rollgrasp_estimation::Locali
 }
 
 #[test]
-fn ellipse_reports_all_four_equivalents() {
+fn ellipse_reports_its_two_possible_equivalents_and_discards_two() {
     let scene = common::Scene {
         hand: Hand {
             object: shape(ShapeSpec::Ellipse { a: 2.0, b: 1.2 }),
@@ -92,7 +106,10 @@ fn ellipse_reports_all_four_equivalents() {
         assert!(
             found.warnings.iter().any(|w| matches!(
                 w,
-                rollgrasp_estimation::LocalizationWarning::Indistinguishable { count: 4 }
+                rollgrasp_estimation::LocalizationWarning::Indistinguishable { count: 2 }
+            )) && found.warnings.iter().any(|w| matches!(
+                w,
+                rollgrasp_estimation::LocalizationWarning::ImpossibleDiscarded { count: 2 }
             )),
             "{:?}",
             found.warnings

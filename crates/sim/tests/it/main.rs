@@ -8,6 +8,7 @@ mod fuzz_parsers;
 mod layers;
 mod online_exact;
 mod procedure;
+mod scale;
 mod scene;
 
 use rollgrasp_sim::{Experiment, Scene, SimError};

@@ -222,6 +222,19 @@ pub fn equivalents(scene: &Scene) -> Vec<(f64, f64)> {
     out
 }
 
+/// The truth's images under the object's rotations, both contacts turned together: always
+/// physically possible when the truth is (the whole hand turned with the object).
+pub fn joint_equivalents(scene: &Scene) -> Vec<(f64, f64)> {
+    let l = scene.hand.object.perimeter();
+    let k = scene.symmetry;
+    (0..k)
+        .map(|a| {
+            let shift = a as f64 * l / k as f64;
+            (wrap(scene.s0 + shift, l), wrap(scene.s0_bar + shift, l))
+        })
+        .collect()
+}
+
 /// The larger of the two periodic distances between placements.
 pub fn placement_error(a: (f64, f64), b: (f64, f64), l: f64) -> f64 {
     periodic_distance(a.0, b.0, l).max(periodic_distance(a.1, b.1, l))
@@ -278,7 +291,8 @@ fn random_finger(rng: &mut ChaCha8Rng) -> Shape {
 }
 
 /// A random valid scene: a random ellipse or star-shaped spline, random fingers (mostly
-/// disks, some ellipses), velocities and starting contacts. Invalid draws are redrawn.
+/// disks, some ellipses), velocities and starting contacts. Invalid draws, and draws whose
+/// fingers overlap each other or the object at the truth, are redrawn.
 pub fn random_scene(rng: &mut ChaCha8Rng, index: usize) -> (Scene, Vec<Sample>) {
     loop {
         let ellipse = rng.random_bool(0.4);
@@ -325,8 +339,19 @@ pub fn random_scene(rng: &mut ChaCha8Rng, index: usize) -> (Scene, Vec<Sample>) 
                 finger_bar,
             },
         };
+        // A hand whose fingers overlap at the truth is no scene: the localizer would rightly
+        // discard the truth as impossible.
         if let Some(samples) = samples(&scene) {
-            return (scene, samples);
+            let truth = rollgrasp_estimation::Placement {
+                s0: scene.s0,
+                s0_bar: scene.s0_bar,
+                cost: 0.0,
+            };
+            if rollgrasp_estimation::physically_possible(&scene.hand, &samples, &truth)
+                .unwrap_or(false)
+            {
+                return (scene, samples);
+            }
         }
     }
 }

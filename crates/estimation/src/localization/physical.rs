@@ -1,0 +1,179 @@
+//! Whether an answer is physically possible: a placement whose fingers overlap each other, or
+//! reach into the object away from their contacts, at some sample cannot be where the hand was,
+//! however well it fits the readings.
+//!
+//! Equation (12) sees only curvatures along the contact paths, so on an object with symmetric
+//! parts each finger's contact is often ambiguous on its own: on an ellipse, `(s0, s0_bar)`,
+//! `(s0 + L/2, s0_bar)`, `(s0, s0_bar + L/2)` and `(s0 + L/2, s0_bar + L/2)` fit equally well,
+//! and in two of the four both fingers sit on the same side of the object, through each other.
+//! [`Localizer::localize`](crate::Localizer::localize) discards such answers from the equally
+//! good ones and says how many.
+
+use super::problem::unwrap_readings;
+use super::{Placement, Sample};
+use rollgrasp_geometry::{
+    Curve, GeometryError, Hand, Shape, ShapeQuery, contact_pose, periodic_distance,
+};
+
+/// Polygon tolerance of the queries, relative to each shape's perimeter (distances and depths
+/// are refined on the exact curves).
+const QUERY_TOLERANCE: f64 = 1e-3;
+/// The part of a finger's perimeter on either side of its contact left out of the depth check
+/// (the depth is zero there by construction).
+const CONTACT_WINDOW: f64 = 0.05;
+/// A depth or an overlap smaller than this fraction of the object's perimeter is rounding, not
+/// a collision.
+const DEPTH_TOLERANCE: f64 = 1e-4;
+/// The samples checked, at most: the first, the last and evenly spread ones between.
+const CHECKED_SAMPLES: usize = 16;
+
+/// Whether `placement` is physically possible for `hand` and `samples`: at the first, the
+/// last and up to 14 samples between, the fingers posed at their contacts are apart and
+/// neither reaches into the object away from its contact (beyond 1e-4 of the perimeter).
+///
+/// ```
+/// use rollgrasp_estimation::{Placement, Sample, physically_possible};
+/// use rollgrasp_geometry::{Curve, Hand, ShapeSpec};
+///
+/// let hand = Hand {
+///     object: ShapeSpec::Ellipse { a: 2.0, b: 1.2 }.build()?,
+///     finger: ShapeSpec::Disk { radius: 0.4 }.build()?,
+///     finger_bar: ShapeSpec::Disk { radius: 0.4 }.build()?,
+/// };
+/// let at = |t: f64| Sample { t, u: 0.0, u_bar: 0.0, theta: 0.0, theta_bar: 0.0, offset: None };
+/// let samples = [at(0.0), at(1.0)];
+/// let l = hand.object.perimeter();
+/// let opposite = Placement { s0: 0.0, s0_bar: 0.5 * l, cost: 0.0 };
+/// let together = Placement { s0: 0.0, s0_bar: 0.01 * l, cost: 0.0 };
+/// assert!(physically_possible(&hand, &samples, &opposite)?);
+/// assert!(!physically_possible(&hand, &samples, &together)?);
+/// # Ok::<(), rollgrasp_geometry::GeometryError>(())
+/// ```
+///
+/// # Errors
+/// A shape whose polygon cannot be built for the queries.
+pub fn physically_possible(
+    hand: &Hand,
+    samples: &[Sample],
+    placement: &Placement,
+) -> Result<bool, GeometryError> {
+    Ok(Checker::new(hand, samples)?.possible(placement))
+}
+
+/// The hand's shapes as queries, built once for every answer checked.
+pub(super) struct Checker<'a> {
+    hand: &'a Hand,
+    /// The object's query, when a finger may reach into it.
+    object: Option<ShapeQuery>,
+    fingers: [ShapeQuery; 2],
+    /// The unwrapped readings of both fingers, and the samples checked.
+    u: [Vec<f64>; 2],
+    checked: Vec<usize>,
+    /// Each finger's largest distance from its frame origin: fingers whose origins are farther
+    /// apart than the sum need no query.
+    reach: [f64; 2],
+    /// Whether a finger can reach into the object away from its contact at all: not when both
+    /// are convex, since two convex bodies tangent at a point touch only there.
+    may_penetrate: [bool; 2],
+}
+
+impl<'a> Checker<'a> {
+    pub(super) fn new(hand: &'a Hand, samples: &[Sample]) -> Result<Checker<'a>, GeometryError> {
+        let query = |shape: &Shape| ShapeQuery::new(shape, QUERY_TOLERANCE * shape.perimeter());
+        let n = samples.len();
+        let mut checked: Vec<usize> = if n <= CHECKED_SAMPLES {
+            (0..n).collect()
+        } else {
+            (0..CHECKED_SAMPLES)
+                .map(|i| i * (n - 1) / (CHECKED_SAMPLES - 1))
+                .collect()
+        };
+        checked.dedup();
+        let fingers = [query(&hand.finger)?, query(&hand.finger_bar)?];
+        let reach = [0, 1].map(|k| {
+            let shape = [&hand.finger, &hand.finger_bar][k];
+            fingers[k]
+                .polygon()
+                .vertices
+                .iter()
+                .map(|v| v.coords.norm())
+                .fold(0.0, f64::max)
+                + QUERY_TOLERANCE * shape.perimeter()
+        });
+        let convex = |shape: &Shape| shape.curvature_range().0 >= 0.0;
+        let object_convex = convex(&hand.object);
+        let may_penetrate = [&hand.finger, &hand.finger_bar].map(|f| !(object_convex && convex(f)));
+        Ok(Checker {
+            hand,
+            object: if may_penetrate.contains(&true) {
+                Some(query(&hand.object)?)
+            } else {
+                None
+            },
+            reach,
+            may_penetrate,
+            fingers,
+            u: [
+                unwrap_readings(samples.iter().map(|s| s.u), hand.finger.perimeter()),
+                unwrap_readings(samples.iter().map(|s| s.u_bar), hand.finger_bar.perimeter()),
+            ],
+            checked,
+        })
+    }
+
+    /// Whether `p` is possible: at every checked sample the fingers are apart and neither
+    /// reaches into the object away from its contact.
+    pub(super) fn possible(&self, p: &Placement) -> bool {
+        let l = self.hand.object.perimeter();
+        let tolerance = DEPTH_TOLERANCE * l;
+        let shapes = [&self.hand.finger, &self.hand.finger_bar];
+        let starts = [p.s0, p.s0_bar];
+        let identity = nalgebra::Isometry2::identity();
+        // Pure rolling: each contact moves on the object as far as on its finger.
+        let contact = |k: usize, i: usize| {
+            let u = self.u[k][i];
+            (u, starts[k] - (u - self.u[k][0]))
+        };
+        let pose = |k: usize, i: usize| {
+            let (u, s) = contact(k, i);
+            contact_pose(&shapes[k].eval(u), &self.hand.object.eval(s))
+        };
+        // The fingers against each other first (cheap), then against the object.
+        for &i in &self.checked {
+            // Two fingers on one contact point are through each other, whatever a query says.
+            if periodic_distance(contact(0, i).1, contact(1, i).1, l) < tolerance {
+                return false;
+            }
+            let poses = [pose(0, i), pose(1, i)];
+            let apart = (poses[0].translation.vector - poses[1].translation.vector).norm();
+            if apart > self.reach[0] + self.reach[1] {
+                continue;
+            }
+            if self.fingers[0].distance(&poses[0], &self.fingers[1], &poses[1]) <= 0.0 {
+                return false;
+            }
+        }
+        let Some(object) = &self.object else {
+            return true;
+        };
+        for k in (0..2).filter(|&k| self.may_penetrate[k]) {
+            let finger_perimeter = shapes[k].perimeter();
+            for &i in &self.checked {
+                let u = contact(k, i).0;
+                let depth = object.penetration(
+                    &identity,
+                    &self.fingers[k],
+                    &pose(k, i),
+                    Some((
+                        u.rem_euclid(finger_perimeter),
+                        CONTACT_WINDOW * finger_perimeter,
+                    )),
+                );
+                if depth > tolerance {
+                    return false;
+                }
+            }
+        }
+        true
+    }
+}

@@ -61,7 +61,12 @@ impl Localizer {
             solutions.sort_by(|a, b| a.cost.total_cmp(&b.cost));
             best = best_of(&solutions);
         }
-        solution_warnings(equivalent, best_report.as_ref(), &mut warnings);
+        solution_warnings(
+            equivalent,
+            problem.object(),
+            best_report.as_ref(),
+            &mut warnings,
+        );
 
         let covariance = self.uncertainty(problem, &best, residual_variance, &mut warnings);
         let std = standard_deviations(covariance, l, &mut warnings);
@@ -265,11 +270,15 @@ pub(super) fn equally_good(solutions: &[Placement], tolerance: f64) -> usize {
 /// solver run did not converge.
 pub(super) fn solution_warnings(
     equivalent: usize,
+    object: &rollgrasp_geometry::Shape,
     best_report: Option<&Report>,
     warnings: &mut Vec<LocalizationWarning>,
 ) {
     if equivalent > 1 {
-        warnings.push(LocalizationWarning::Indistinguishable { count: equivalent });
+        warnings.push(LocalizationWarning::Indistinguishable {
+            count: equivalent,
+            symmetry: crate::online::symmetry_order(object),
+        });
     }
     if let Some(r) = best_report {
         if !r.termination.is_converged() {
@@ -346,5 +355,39 @@ fn observability_warnings(
                 relative_variation,
             });
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rollgrasp_geometry::ShapeSpec;
+
+    fn warning_for(object: &rollgrasp_geometry::Shape) -> String {
+        let mut warnings = Vec::new();
+        solution_warnings(2, object, None, &mut warnings);
+        assert_eq!(warnings.len(), 1);
+        warnings[0].to_string()
+    }
+
+    #[test]
+    fn symmetry_is_named_only_when_the_object_has_one() {
+        let ellipse = ShapeSpec::Ellipse { a: 2.0, b: 1.2 }
+            .build()
+            .expect("ellipse");
+        let text = warning_for(&ellipse);
+        assert!(text.contains("2-fold rotational symmetry"), "{text}");
+        // A pear: no rotational symmetry, so two equally good answers are two placements.
+        let points = (0..12)
+            .map(|i| {
+                let a = std::f64::consts::TAU * i as f64 / 12.0;
+                let r = 1.0 + 0.3 * a.cos() + 0.1 * (2.0 * a).sin();
+                (r * a.cos(), r * a.sin())
+            })
+            .collect();
+        let pear = ShapeSpec::ClosedSpline { points }.build().expect("pear");
+        let text = warning_for(&pear);
+        assert!(text.contains("has no symmetry"), "{text}");
+        assert!(!text.contains("rotational symmetry"), "{text}");
     }
 }

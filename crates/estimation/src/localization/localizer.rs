@@ -177,14 +177,20 @@ impl Localizer {
             keep
         });
         found.equivalent = k - discarded;
-        found
-            .warnings
-            .retain(|w| !matches!(w, LocalizationWarning::Indistinguishable { .. }));
+        let mut symmetry = 1;
+        found.warnings.retain(|w| match w {
+            LocalizationWarning::Indistinguishable { symmetry: k, .. } => {
+                symmetry = *k;
+                false
+            }
+            _ => true,
+        });
         if found.equivalent > 1 {
             found.warnings.insert(
                 0,
                 LocalizationWarning::Indistinguishable {
                     count: found.equivalent,
+                    symmetry,
                 },
             );
         }

@@ -89,6 +89,10 @@ pub enum LocalizationWarning {
     Indistinguishable {
         /// How many answers.
         count: usize,
+        /// The object's rotational symmetry order ([`symmetry_order`](crate::symmetry_order)):
+        /// 1 when it has none, and the answers are different placements the data do not
+        /// reach far enough to separate.
+        symmetry: usize,
     },
     /// The object's curvature barely varies: it is nearly a disk, and rolling on it says little
     /// about where the fingers are.
@@ -151,10 +155,17 @@ pub enum LocalizationWarning {
 impl fmt::Display for LocalizationWarning {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Self::Indistinguishable { count } => write!(
+            Self::Indistinguishable { count, symmetry } if *symmetry > 1 => write!(
                 f,
                 "{count} answers fit the data equally well: the data cannot tell them apart \
-                 (an object with rotational symmetry looks the same from each)"
+                 (the object has {symmetry}-fold rotational symmetry and looks the same from \
+                 each)"
+            ),
+            Self::Indistinguishable { count, .. } => write!(
+                f,
+                "{count} answers fit the data equally well (within the noise): the data cannot \
+                 tell them apart, although the object has no symmetry; roll farther over parts \
+                 of the object that differ, or check the finger shapes"
             ),
             Self::NearlyConstantCurvature { relative_spread } => write!(
                 f,

@@ -106,7 +106,10 @@ fn ellipse_reports_its_two_possible_equivalents_and_discards_two() {
         assert!(
             found.warnings.iter().any(|w| matches!(
                 w,
-                rollgrasp_estimation::LocalizationWarning::Indistinguishable { count: 2 }
+                rollgrasp_estimation::LocalizationWarning::Indistinguishable {
+                    count: 2,
+                    symmetry: 2
+                }
             )) && found.warnings.iter().any(|w| matches!(
                 w,
                 rollgrasp_estimation::LocalizationWarning::ImpossibleDiscarded { count: 2 }

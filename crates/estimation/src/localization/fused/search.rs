@@ -136,7 +136,12 @@ impl Localizer {
         let best = best_of(&solutions);
         let (tolerance, variance) = equivalence(problem, best.cost);
         let equivalent = equally_good(&solutions, tolerance);
-        solution_warnings(equivalent, best_report.as_ref(), &mut warnings);
+        solution_warnings(
+            equivalent,
+            problem.base.object(),
+            best_report.as_ref(),
+            &mut warnings,
+        );
         let covariance = uncertainty(problem, &best, variance, &mut warnings);
         let std = standard_deviations(covariance, l, &mut warnings);
         Localization {

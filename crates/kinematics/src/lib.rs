@@ -125,7 +125,7 @@ pub use contact::{
     GripperTerms, SINGULAR_TOLERANCE, contact_rates, finger_pose_in_object, gripper_omega_object,
     gripper_terms, relative_curvature,
 };
-pub use error::KinematicsError;
+pub use error::{FailurePlace, KinematicsError};
 pub use motion::Motion;
 pub use profile::{Profile, Steps};
 pub use rolling::{Initial, Poses, Rolling, RollingOptions, State};

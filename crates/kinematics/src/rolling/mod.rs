@@ -23,7 +23,7 @@ pub use state::{Initial, Poses, RollingOptions, State};
 
 use crate::collide::Collider;
 use crate::contact::{gripper_terms_from, omega_object_from_terms};
-use crate::error::KinematicsError;
+use crate::error::{FailurePlace, KinematicsError};
 use crate::knots::knot_positions;
 use crate::motion::Motion;
 use crate::per_finger::PerFinger;
@@ -134,8 +134,19 @@ impl Rolling {
             rolling.initial_state.theta_object = terms.theta_object();
             start.state.theta_object = rolling.initial_state.theta_object;
         }
-        rolling.initial_clearances = rolling.check_state(&start)?;
+        rolling.initial_clearances = rolling
+            .check_state(&start)
+            .map_err(|e| rolling.locate(e, &start.state))?;
         Ok(rolling)
+    }
+
+    /// `error` with the contacts of `state` attached, when it is a motion failure.
+    pub(crate) fn locate(&self, error: KinematicsError, state: &State) -> KinematicsError {
+        error.located(FailurePlace::new(
+            state.s,
+            state.s_bar,
+            self.hand.object.perimeter(),
+        ))
     }
 
     /// The hand.

@@ -217,7 +217,9 @@ impl Stepper<'_> {
         }
         let clearances = match clearances {
             Some(c) => c,
-            None => rolling.check_state(&cur)?,
+            None => rolling
+                .check_state(&cur)
+                .map_err(|e| rolling.locate(e, &cur.state))?,
         };
         let mut budget = rolling.budget(&clearances);
         let mut out = Vec::with_capacity(times.len());
@@ -228,12 +230,29 @@ impl Stepper<'_> {
                 self.max_attempts = self.max_attempts.saturating_add(ATTEMPTS_PER_STOP);
                 self.mid = 0.5 * (cur.state.t + end);
                 while cur.state.t != end {
-                    cur = self.step(&cur, end, &mut budget)?;
+                    cur = self
+                        .step(&cur, end, &mut budget)
+                        .map_err(|e| self.locate(&cur, e))?;
                 }
             }
             out.push(cur.state);
         }
         Ok(out)
+    }
+
+    /// `error`, found on a step from `cur`, with the contacts at its time: the state there when
+    /// the step reaches it, else `cur`'s (the last state that passed every check).
+    fn locate(&self, cur: &EvaluatedState, error: KinematicsError) -> KinematicsError {
+        let at = match error.time() {
+            Some(t) if t != cur.state.t => match self.propagate(cur, t) {
+                Ok(there) if there.state.s.is_finite() && there.state.s_bar.is_finite() => {
+                    there.state
+                }
+                _ => cur.state,
+            },
+            _ => cur.state,
+        };
+        self.rolling.locate(error, &at)
     }
 
     /// One accepted step from `cur` towards `end` (in the current segment): as long as the

@@ -199,7 +199,7 @@ fn build(case: &Case) -> Result<Rolling, KinematicsError> {
 
 fn is_motion_failure(e: &KinematicsError) -> bool {
     matches!(
-        e,
+        e.cause(),
         KinematicsError::ContactLost { .. }
             | KinematicsError::FingerObjectCollision { .. }
             | KinematicsError::FingerFingerCollision { .. }
@@ -208,7 +208,7 @@ fn is_motion_failure(e: &KinematicsError) -> bool {
 }
 
 fn failure_time(e: &KinematicsError) -> f64 {
-    match e {
+    match e.cause() {
         KinematicsError::ContactLost { t, .. }
         | KinematicsError::FingerObjectCollision { t, .. }
         | KinematicsError::FingerFingerCollision { t, .. }
@@ -529,7 +529,7 @@ fn dip_beside_the_contact_is_a_collision() {
     );
     let rolling = build(&case).expect("valid at the start");
     let err = rolling.exact(&[case.duration]).expect_err("a collision");
-    let KinematicsError::FingerObjectCollision { t, finger, .. } = err else {
+    let &KinematicsError::FingerObjectCollision { t, finger, .. } = err.cause() else {
         panic!("unexpected error {err}");
     };
     assert_eq!(finger, Finger::Second);

@@ -30,7 +30,7 @@ fn big_finger_into_the_dent() -> Rolling {
 }
 
 fn failure_time(e: &KinematicsError) -> (f64, Option<Finger>) {
-    match e {
+    match e.cause() {
         KinematicsError::ContactLost { t, finger, .. }
         | KinematicsError::FingerObjectCollision { t, finger, .. } => (*t, Some(*finger)),
         KinematicsError::FingerFingerCollision { t, .. } | KinematicsError::Singular { t, .. } => {
@@ -53,8 +53,22 @@ fn contact_loss_in_a_concave_spot_names_time_and_finger() {
         .exact(&[t * (1.0 - 1e-9)])
         .expect("valid before the failure");
     assert!(rolling.exact(&[t * (1.0 + 1e-6)]).is_err());
+    // The error says where on the object: finger 1 at the dent, near s = 2.78 (the disk of
+    // radius 1.2 cannot follow curvature below -1/1.2 there).
+    let place = err.place().expect("a located failure");
+    assert!(
+        (place.s - 2.78).abs() < 0.3,
+        "finger 1 fails at s = {}, not near the dent: {err}",
+        place.s
+    );
+    assert!(
+        (place.s - before[0].s).abs() < 1e-3,
+        "{place:?} vs {:?}",
+        before[0]
+    );
+    assert!(err.to_string().contains("F1 touches the object at s = "), "{err}");
     // And the failure is real where it is reported.
-    match err {
+    match err.cause() {
         KinematicsError::ContactLost { .. } => {
             let k = rolling.relative_curvatures(&before[0])[0];
             assert!(
@@ -90,7 +104,7 @@ fn fingers_rolling_into_each_other_collide() {
     )
     .expect("apart at the start");
     let err = rolling.exact(&[10.0]).expect_err("must collide");
-    let KinematicsError::FingerFingerCollision { t, gap } = err else {
+    let &KinematicsError::FingerFingerCollision { t, gap } = err.cause() else {
         panic!("unexpected {err}");
     };
     assert!(t > 0.0 && t < 10.0);
@@ -99,9 +113,10 @@ fn fingers_rolling_into_each_other_collide() {
         .exact(&[t * (1.0 - 1e-9)])
         .expect("apart just before");
     assert!(rolling.finger_gap(&before[0]) > 0.0);
-    let KinematicsError::FingerFingerCollision { t: t_ode, .. } = rolling
+    let &KinematicsError::FingerFingerCollision { t: t_ode, .. } = rolling
         .integrate(&[10.0], 1e-11, 1e-11)
         .expect_err("must collide")
+        .cause()
     else {
         panic!("the ODE path reports another failure");
     };
@@ -120,7 +135,7 @@ fn invalid_starts_are_refused_at_t_0() {
     )
     .expect_err("overlap");
     assert!(
-        matches!(err, KinematicsError::FingerFingerCollision { t, .. } if t == 0.0),
+        matches!(err.cause(), &KinematicsError::FingerFingerCollision { t, .. } if t == 0.0),
         "{err}"
     );
     // A contact that is not valid: the big disk in the object's dent.
@@ -136,9 +151,15 @@ fn invalid_starts_are_refused_at_t_0() {
         RollingOptions::default(),
     )
     .expect_err("lost contact");
-    match err {
-        KinematicsError::ContactLost { t, finger, .. }
-        | KinematicsError::FingerObjectCollision { t, finger, .. } => {
+    // At the start the place is the initial contacts.
+    let place = err.place().expect("a located failure");
+    assert!(
+        (place.s - 6.41).abs() < 1e-12 && (place.s_bar - 2.78).abs() < 1e-12,
+        "{place:?}"
+    );
+    match err.cause() {
+        &KinematicsError::ContactLost { t, finger, .. }
+        | &KinematicsError::FingerObjectCollision { t, finger, .. } => {
             assert_eq!(t, 0.0);
             assert_eq!(finger, Finger::Second);
         }
@@ -181,7 +202,7 @@ fn absurd_rates_are_an_error_not_a_hang() {
     // Either the budget or a contact/collision failure must stop it; never a hang.
     assert!(
         matches!(
-            err,
+            err.cause(),
             KinematicsError::TooManySteps { .. }
                 | KinematicsError::ContactLost { .. }
                 | KinematicsError::FingerObjectCollision { .. }

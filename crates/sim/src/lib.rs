@@ -67,7 +67,7 @@ mod sensing;
 mod simulate;
 
 pub use data::{MeasurementSample, Measurements, Truth, TruthSample};
-pub use error::SimError;
+pub use error::{SimError, sensing_advice};
 pub use online::{OnlineError, OnlineRun, StopOptions, sense_until_certain};
 pub use procedure::{
     ControlRun, ControlStep, Outcome, ProcedureError, ProcedureOptions, RandomGuess, SensingRun,

@@ -50,8 +50,12 @@ pub enum ProcedureError {
         /// The control layer's reason.
         error: ControlError,
     },
-    /// The controlled rolling broke the contact condition or made a finger collide.
-    #[error("{origin}: rolling to the grasp ({} law): {error}", kind_name(*.law))]
+    /// The controlled rolling broke the contact condition or made a finger collide; the
+    /// message ends with what to change in the scene's `grasp` settings.
+    #[error(
+        "{origin}: rolling to the grasp ({} law): {error}; to roll to the grasp more gently: give a longer grasp.tau or a lower grasp.omega_max",
+        kind_name(*.law)
+    )]
     Motion {
         /// The scene.
         origin: String,

@@ -217,25 +217,52 @@ impl<'a> LocalizationProblem<'a> {
     pub fn residual_covariance(&self, s0: f64, s0_bar: f64, noise: &NoiseModel) -> Mat<f64> {
         let n = self.d.len();
         let su2 = noise.u * noise.u;
-        let st2 = noise.theta * noise.theta;
-        // Sensitivities to u_i (own reading) and u_0 (shared reading), per finger.
-        let own = |i: usize| self.object.curvature(s0 - self.du[i]) + self.k_finger[i + 1];
-        let own_bar =
-            |i: usize| self.object.curvature(s0_bar - self.du_bar[i]) + self.k_finger_bar[i + 1];
+        let (shared, shared_bar) = self.shared_sensitivities(s0, s0_bar);
+        let mut cov = Mat::from_fn(n, n, |i, j| {
+            su2 * (shared[i] * shared[j] + shared_bar[i] * shared_bar[j])
+        });
+        for i in 0..n {
+            cov[(i, i)] += self.own_variance(i, s0, s0_bar, noise);
+        }
+        cov
+    }
+
+    /// The 1-sigma of each residual at `(s0, s0_bar)` under `noise`: the square roots of the
+    /// diagonal of [`residual_covariance`](Self::residual_covariance), in time and memory
+    /// linear in the samples (the covariance itself is quadratic).
+    #[must_use]
+    pub fn residual_std(&self, s0: f64, s0_bar: f64, noise: &NoiseModel) -> Vec<f64> {
+        let su2 = noise.u * noise.u;
+        let (shared, shared_bar) = self.shared_sensitivities(s0, s0_bar);
+        (0..self.d.len())
+            .map(|i| {
+                (su2 * (shared[i] * shared[i] + shared_bar[i] * shared_bar[i])
+                    + self.own_variance(i, s0, s0_bar, noise))
+                .sqrt()
+            })
+            .collect()
+    }
+
+    /// Each residual's sensitivity to the shared first readings `u_0` and `u_bar_0`.
+    fn shared_sensitivities(&self, s0: f64, s0_bar: f64) -> (Vec<f64>, Vec<f64>) {
+        let n = self.d.len();
         let shared: Vec<f64> = (0..n)
             .map(|i| self.object.curvature(s0 - self.du[i]) + self.k_finger[0])
             .collect();
         let shared_bar: Vec<f64> = (0..n)
             .map(|i| self.object.curvature(s0_bar - self.du_bar[i]) + self.k_finger_bar[0])
             .collect();
-        let mut cov = Mat::from_fn(n, n, |i, j| {
-            su2 * (shared[i] * shared[j] + shared_bar[i] * shared_bar[j])
-        });
-        for i in 0..n {
-            let (a, b) = (own(i), own_bar(i));
-            cov[(i, i)] += su2 * (a * a + b * b) + 2.0 * st2;
-        }
-        cov
+        (shared, shared_bar)
+    }
+
+    /// Residual `i`'s variance from its own readings `u_i`, `u_bar_i`, `theta_i`,
+    /// `theta_bar_i`.
+    fn own_variance(&self, i: usize, s0: f64, s0_bar: f64, noise: &NoiseModel) -> f64 {
+        let su2 = noise.u * noise.u;
+        let st2 = noise.theta * noise.theta;
+        let a = self.object.curvature(s0 - self.du[i]) + self.k_finger[i + 1];
+        let b = self.object.curvature(s0_bar - self.du_bar[i]) + self.k_finger_bar[i + 1];
+        su2 * (a * a + b * b) + 2.0 * st2
     }
 
     fn refresh(&mut self, a: f64, b: f64, out: Option<&mut [f64]>) {

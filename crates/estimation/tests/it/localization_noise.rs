@@ -109,3 +109,24 @@ fn figure6_rmse_is_near_the_cramer_rao_bound() {
     );
     assert!(rmse_plain.0 + rmse_plain.1 >= rmse.0 + rmse.1);
 }
+
+#[test]
+fn residual_std_is_the_root_of_the_covariance_diagonal() {
+    let scene = common::figure6();
+    let clean = common::samples(&scene).expect("figure 6 is valid");
+    let problem = LocalizationProblem::new(&scene.hand, &clean).expect("problem");
+    let noise = NoiseModel::new(2e-3, 5e-4);
+    let (s0, s0_bar) = (scene.s0 + 0.1, scene.s0_bar - 0.2);
+    let cov = problem.residual_covariance(s0, s0_bar, &noise);
+    let std = problem.residual_std(s0, s0_bar, &noise);
+    assert_eq!(std.len(), problem.num_equations());
+    for (i, sigma) in std.iter().enumerate() {
+        let want = cov[(i, i)].sqrt();
+        assert!(
+            (sigma - want).abs() <= 1e-14 * want,
+            "residual {i}: {sigma} vs {want}"
+        );
+        // Never below the rotations' own noise: each residual has two of them.
+        assert!(*sigma >= 2f64.sqrt() * noise.theta * (1.0 - 1e-12));
+    }
+}

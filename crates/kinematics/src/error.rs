@@ -379,7 +379,10 @@ mod tests {
     #[test]
     fn a_place_wraps_its_positions_and_gives_fractions_of_the_perimeter() {
         let p = place();
-        assert!((p.s - 2.5).abs() < 1e-12 && (p.s_bar - 7.5).abs() < 1e-12, "{p:?}");
+        assert!(
+            (p.s - 2.5).abs() < 1e-12 && (p.s_bar - 7.5).abs() < 1e-12,
+            "{p:?}"
+        );
         assert!((p.fraction(Finger::Second) - 0.75).abs() < 1e-12);
         assert_eq!(p.describe(Finger::First), "s = 2.5000 (0.2500 L)");
         assert_eq!(p.describe(Finger::Second), "s_bar = 7.5000 (0.7500 L)");

@@ -104,9 +104,7 @@ pub fn sensing_advice(error: &KinematicsError) -> String {
             options.push(format!(
                 "change the rates in motion so that F{n} does not roll there"
             ));
-            options.push(format!(
-                "move {field} away from the concave part{near}"
-            ));
+            options.push(format!("move {field} away from the concave part{near}"));
             options.push(format!("give F{n} a smaller, more curved shape"));
             if matches!(error.cause(), KinematicsError::ContactLost { .. }) {
                 format!("to keep F{n} in contact")
@@ -238,7 +236,10 @@ mod tests {
     #[test]
     fn colliding_fingers_at_the_start_are_told_to_start_further_apart() {
         let text = motion(KinematicsError::FingerFingerCollision { t: 0.0, gap: -0.1 });
-        assert!(text.contains("the two fingers collide at t = 0.000000 s"), "{text}");
+        assert!(
+            text.contains("the two fingers collide at t = 0.000000 s"),
+            "{text}"
+        );
         // At t = 0 no duration helps.
         assert!(!text.contains("sensing.duration"), "{text}");
         assert!(

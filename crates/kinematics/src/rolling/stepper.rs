@@ -241,17 +241,22 @@ impl Stepper<'_> {
     }
 
     /// `error`, found on a step from `cur`, with the contacts at its time: the state there when
-    /// the step reaches it, else `cur`'s (the last state that passed every check).
+    /// the step reaches it, else the state just before it (the failure often stops the solve
+    /// at its own time), else `cur`'s (the last state that passed every check).
     fn locate(&self, cur: &EvaluatedState, error: KinematicsError) -> KinematicsError {
-        let at = match error.time() {
-            Some(t) if t != cur.state.t => match self.propagate(cur, t) {
-                Ok(there) if there.state.s.is_finite() && there.state.s_bar.is_finite() => {
-                    there.state
+        let mut at = cur.state;
+        if let Some(t) = error.time().filter(|t| *t != cur.state.t) {
+            let span = t - cur.state.t;
+            for back in [0.0, 1e-12, 1e-9, 1e-6, 1e-3] {
+                if let Ok(there) = self.propagate(cur, t - back * span)
+                    && there.state.s.is_finite()
+                    && there.state.s_bar.is_finite()
+                {
+                    at = there.state;
+                    break;
                 }
-                _ => cur.state,
-            },
-            _ => cur.state,
-        };
+            }
+        }
         self.rolling.locate(error, &at)
     }
 

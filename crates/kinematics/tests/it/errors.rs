@@ -66,7 +66,10 @@ fn contact_loss_in_a_concave_spot_names_time_and_finger() {
         "{place:?} vs {:?}",
         before[0]
     );
-    assert!(err.to_string().contains("F1 touches the object at s = "), "{err}");
+    assert!(
+        err.to_string().contains("F1 touches the object at s = "),
+        "{err}"
+    );
     // And the failure is real where it is reported.
     match err.cause() {
         KinematicsError::ContactLost { .. } => {

@@ -22,6 +22,9 @@ pub struct ResidualPlot {
     pub predicted: Vec<f64>,
     /// The residuals `r_i = f_i - d_i`, radians, as long as `t`.
     pub residual: Vec<f64>,
+    /// Each residual's 1-sigma under the noise model, radians, drawn as the band `+-sigma_i`
+    /// around zero; empty or as long as `t`.
+    pub sigma: Vec<f64>,
     /// Lines of explanation printed under the plots.
     pub caption: Vec<String>,
 }
@@ -68,7 +71,11 @@ impl Plot for ResidualPlot {
                 self.residual.len()
             ));
         }
-        for (name, v) in [("measured", &self.measured), ("predicted", &self.predicted)] {
+        for (name, v) in [
+            ("measured", &self.measured),
+            ("predicted", &self.predicted),
+            ("sigma", &self.sigma),
+        ] {
             if !v.is_empty() && v.len() != n {
                 return Err(format!("{} {name} values for {n} sample times", v.len()));
             }
@@ -138,7 +145,13 @@ impl Plot for ResidualPlot {
                 .draw()?;
         }
 
-        let (y0, y1) = range(self.residual.iter().copied().chain([0.0]));
+        let (y0, y1) = range(
+            self.residual
+                .iter()
+                .copied()
+                .chain([0.0])
+                .chain(self.sigma.iter().flat_map(|s| [*s, -*s])),
+        );
         let mut chart = ChartBuilder::on(&lower)
             .caption(
                 "residuals r_i = f_i - d_i at the estimate",
@@ -164,6 +177,28 @@ impl Plot for ResidualPlot {
             .label_style(font(13.0))
             .axis_desc_style(font(14.0))
             .draw()?;
+        if !self.sigma.is_empty() {
+            // The band +-sigma_i: upper edge forwards, lower edge back.
+            let band: Vec<(f64, f64)> = self
+                .t
+                .iter()
+                .zip(&self.sigma)
+                .map(|(t, s)| (*t, *s))
+                .chain(self.t.iter().zip(&self.sigma).rev().map(|(t, s)| (*t, -*s)))
+                .collect();
+            let grey = RGBColor(200, 200, 200);
+            chart
+                .draw_series(std::iter::once(Polygon::new(band, grey.mix(0.6).filled())))?
+                .label("1-sigma of each residual under the noise model")
+                .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], grey.filled()));
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperLeft)
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .label_font(font(14.0))
+                .draw()?;
+        }
         chart.draw_series(std::iter::once(PathElement::new(
             vec![(t0, 0.0), (t1, 0.0)],
             OBJECT.stroke_width(1),

@@ -7,15 +7,17 @@ use super::{
 };
 use crate::strategy::describe;
 use nalgebra::{Isometry2, Point2};
-use rollgrasp_estimation::{LeastSquaresProblem, LocalizationProblem, Strategy};
-use rollgrasp_geometry::{Curve, Shape, periodic_distance, wrap};
-use rollgrasp_kinematics::{Motion, Profile, State, finger_pose_in_object};
-use rollgrasp_sim::{Outcome, kind_name};
+use rollgrasp_estimation::{
+    LeastSquaresProblem, Localization, LocalizationProblem, NoiseModel, Strategy,
+};
+use rollgrasp_geometry::{Curve, Hand, Shape, periodic_distance, wrap};
+use rollgrasp_kinematics::{Motion, Profile, Rolling, State, finger_pose_in_object};
+use rollgrasp_sim::{MeasurementSample, Outcome, kind_name};
 use std::path::Path;
 
 /// Points per outline: smooth at the figures' sizes, cheap to draw.
-const OBJECT_POINTS: usize = 240;
-const FINGER_POINTS: usize = 96;
+pub(crate) const OBJECT_POINTS: usize = 240;
+pub(crate) const FINGER_POINTS: usize = 96;
 /// Cells per axis of the cost map.
 const COST_GRID: usize = 120;
 
@@ -41,15 +43,15 @@ pub fn write_run_figures(outcome: &Outcome, dir: &Path) -> Result<Vec<Written>, 
     Ok(written)
 }
 
-fn wrapped(lines: Vec<String>, width: usize) -> Vec<String> {
+pub(crate) fn wrapped(lines: Vec<String>, width: usize) -> Vec<String> {
     lines.iter().flat_map(|l| wrap_words(l, width)).collect()
 }
 
-fn p2(p: Point2<f64>) -> P2 {
+pub(crate) fn p2(p: Point2<f64>) -> P2 {
     [p.x, p.y]
 }
 
-fn outline(shape: &Shape, pose: &Isometry2<f64>, n: usize) -> Vec<P2> {
+pub(crate) fn outline(shape: &Shape, pose: &Isometry2<f64>, n: usize) -> Vec<P2> {
     let l = shape.perimeter();
     (0..n)
         .map(|i| p2(pose * shape.point(l * i as f64 / n as f64)))
@@ -60,14 +62,13 @@ fn spoke(shape: &Shape, pose: &Isometry2<f64>) -> Option<[P2; 2]> {
     Some([p2(pose * Point2::origin()), p2(pose * shape.point(0.0))])
 }
 
-/// The configuration with the object at `object_pose` and the fingers at contacts
+/// The configuration of `hand` with the object at `object_pose` and the fingers at contacts
 /// `(u, s)`, `(u_bar, s_bar)`.
-fn configuration(
-    outcome: &Outcome,
+pub(crate) fn configuration(
+    hand: &Hand,
     object_pose: &Isometry2<f64>,
     contacts: [(f64, f64); 2],
 ) -> Configuration {
-    let hand = outcome.rolling.hand();
     let fingers = [&hand.finger, &hand.finger_bar];
     let poses = [0, 1].map(|i| {
         object_pose * finger_pose_in_object(&hand.object, fingers[i], contacts[i].0, contacts[i].1)
@@ -82,9 +83,14 @@ fn configuration(
 }
 
 fn true_configuration(outcome: &Outcome, state: &State) -> Configuration {
-    let pose = outcome.rolling.poses(state).object;
+    state_configuration(&outcome.rolling, state)
+}
+
+/// The configuration of `rolling`'s hand in `state`, every shape at its pose.
+pub(crate) fn state_configuration(rolling: &Rolling, state: &State) -> Configuration {
+    let pose = rolling.poses(state).object;
     configuration(
-        outcome,
+        rolling.hand(),
         &pose,
         [(state.u, state.s), (state.u_bar, state.s_bar)],
     )
@@ -184,7 +190,7 @@ fn overview(outcome: &Outcome) -> Figure6 {
                 title: "(c) one random initial guess of the placement at t = 0".into(),
                 subtitle: guess_words,
                 config: configuration(
-                    outcome,
+                    hand,
                     &object0,
                     [(u0.0, guess.guess.0), (u0.1, guess.guess.1)],
                 ),
@@ -199,7 +205,7 @@ fn overview(outcome: &Outcome) -> Figure6 {
                     outcome.localization_error,
                     outcome.localization_error / l
                 ),
-                config: configuration(outcome, &object0, [(u0.0, loc.s0), (u0.1, loc.s0_bar)]),
+                config: configuration(hand, &object0, [(u0.0, loc.s0), (u0.1, loc.s0_bar)]),
                 reference: Some(true_configuration(outcome, &first)),
                 ..Default::default()
             },
@@ -257,7 +263,7 @@ fn grasp(outcome: &Outcome) -> GraspPicture {
     let da = rollgrasp_geometry::shortest_step(wrap(last.s, l), ta, l);
     let db = rollgrasp_geometry::shortest_step(wrap(last.s_bar, l), tb, l);
     let target = configuration(
-        outcome,
+        outcome.rolling.hand(),
         &pose,
         [
             (last.u - da, last.s + da),
@@ -431,7 +437,25 @@ fn target_label(goal: f64, l: f64) -> String {
 }
 
 fn cost_map(outcome: &Outcome, problem: &LocalizationProblem<'_>) -> CostMap {
-    let l = outcome.perimeter;
+    cost_map_of(
+        &outcome.scene.name,
+        problem,
+        &outcome.localization,
+        &outcome.strategy,
+        &outcome.truth_equivalents,
+    )
+}
+
+/// The cost (12) of `problem` over all placements, with every minimum of `found`, the
+/// estimate, and the `truth`'s equally good answers when known (none for measured data).
+pub(crate) fn cost_map_of(
+    name: &str,
+    problem: &LocalizationProblem<'_>,
+    found: &Localization,
+    strategy: &Strategy,
+    truth: &[(f64, f64)],
+) -> CostMap {
+    let l = found.perimeter;
     let n = COST_GRID;
     let h = l / n as f64;
     let mut cost = Vec::with_capacity(n * n);
@@ -440,40 +464,37 @@ fn cost_map(outcome: &Outcome, problem: &LocalizationProblem<'_>) -> CostMap {
             cost.push(problem.cost((i as f64 + 0.5) * h, (j as f64 + 0.5) * h));
         }
     }
-    let loc = &outcome.localization;
-    let nearest_truth = outcome
-        .truth_equivalents
-        .iter()
-        .map(|t| periodic_distance(t.0, loc.s0, l).max(periodic_distance(t.1, loc.s0_bar, l)))
-        .fold(f64::INFINITY, f64::min);
+    let loc = found;
+    let minima_words = format!(
+        "{} local minima found (white circles), {} as good as the best; the estimate (triangle)",
+        loc.solutions.len(),
+        loc.equivalent,
+    );
+    let first_line = if truth.is_empty() {
+        format!("{minima_words} (no truth is known for these readings).")
+    } else {
+        let nearest_truth = truth
+            .iter()
+            .map(|t| periodic_distance(t.0, loc.s0, l).max(periodic_distance(t.1, loc.s0_bar, l)))
+            .fold(f64::INFINITY, f64::min);
+        format!("{minima_words} is {nearest_truth:.2e} from the truth (cross).")
+    };
     CostMap {
-        title: format!(
-            "Scene \"{}\": localization cost (equation 12) over all placements",
-            outcome.scene.name
-        ),
+        title: format!("Scene \"{name}\": localization cost (equation 12) over all placements"),
         perimeter: l,
         n,
         cost,
         minima: loc.solutions.iter().map(|p| [p.s0, p.s0_bar]).collect(),
-        truth: outcome
-            .truth_equivalents
-            .iter()
-            .map(|t| [t.0, t.1])
-            .collect(),
+        truth: truth.iter().map(|t| [t.0, t.1]).collect(),
         estimate: [loc.s0, loc.s0_bar],
         caption: wrapped(
             vec![
-                format!(
-                    "{} local minima found (white circles), {} as good as the best; the estimate (triangle) is {:.2e} from the truth (cross).",
-                    loc.solutions.len(),
-                    loc.equivalent,
-                    nearest_truth
-                ),
+                first_line,
                 format!(
                     "Best cost {:.2e}; the search: {}.{}",
                     loc.cost,
-                    describe(&outcome.strategy),
-                    if matches!(outcome.strategy, Strategy::Fused(_)) {
+                    describe(strategy),
+                    if matches!(strategy, Strategy::Fused(_)) {
                         " The map shows equation (12)'s cost alone; the fused search also weighed the finger offsets."
                     } else {
                         ""
@@ -485,31 +506,44 @@ fn cost_map(outcome: &Outcome, problem: &LocalizationProblem<'_>) -> CostMap {
     }
 }
 
-fn residuals(outcome: &Outcome, mut problem: LocalizationProblem<'_>) -> ResidualPlot {
-    let loc = &outcome.localization;
+fn residuals(outcome: &Outcome, problem: LocalizationProblem<'_>) -> ResidualPlot {
+    residuals_of(
+        &outcome.scene.name,
+        problem,
+        &outcome.localization,
+        &outcome.sensing.measurements.samples,
+        &outcome.localize_options.noise,
+    )
+}
+
+/// Equation (11)'s fit at `found`'s estimate over the `samples` `problem` was built from, with
+/// each residual's 1-sigma under `noise`.
+pub(crate) fn residuals_of(
+    name: &str,
+    mut problem: LocalizationProblem<'_>,
+    found: &Localization,
+    samples: &[MeasurementSample],
+    noise: &NoiseModel,
+) -> ResidualPlot {
+    let loc = found;
     let n = problem.num_equations();
     let mut r = vec![0.0; n];
     problem.residuals(&[loc.s0, loc.s0_bar], &mut r);
     let measured = problem.measured().to_vec();
     let predicted: Vec<f64> = r.iter().zip(&measured).map(|(r, d)| r + d).collect();
-    let t: Vec<f64> = outcome.sensing.measurements.samples[1..]
-        .iter()
-        .map(|m| m.t)
-        .collect();
+    let t: Vec<f64> = samples.iter().skip(1).map(|m| m.t).collect();
     let rms = (r.iter().map(|x| x * x).sum::<f64>() / n.max(1) as f64).sqrt();
-    let noise = &outcome.scene.sensing.noise;
+    let sigma = problem.residual_std(loc.s0, loc.s0_bar, noise);
     ResidualPlot {
-        title: format!(
-            "Scene \"{}\": the fit of equation (11) at the estimate",
-            outcome.scene.name
-        ),
+        title: format!("Scene \"{name}\": the fit of equation (11) at the estimate"),
         t,
         measured,
         predicted,
         residual: r,
+        sigma,
         caption: wrap_words(
             &format!(
-                "{n} equations; residual RMS {rms:.2e} rad, cost {:.2e} (sensor noise: u {}, theta {}).",
+                "{n} equations; residual RMS {rms:.2e} rad, cost {:.2e} (noise model: u {}, theta {}; grey: each residual's 1-sigma).",
                 loc.cost, noise.u, noise.theta
             ),
             125,

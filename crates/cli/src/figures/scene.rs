@@ -86,6 +86,23 @@ pub struct ScenePanel {
     pub traces: [Vec<P2>; 2],
     /// Friction cones at the two contacts, with the chord between them.
     pub cones: Option<[Cone; 2]>,
+    /// Marks along the object's boundary (arc-length ticks), each a short line with a label
+    /// at its outer end.
+    pub ticks: Vec<Tick>,
+}
+
+/// A labelled mark on the object's boundary: a short line from `at` (on the boundary) to
+/// `end` (outside it), the label written beyond `end`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Tick {
+    /// The point on the boundary.
+    pub at: P2,
+    /// The line's outer end.
+    pub end: P2,
+    /// Where the label's centre goes.
+    pub label_at: P2,
+    /// The label, e.g. `"2.48"`.
+    pub label: String,
 }
 
 impl ScenePanel {
@@ -94,10 +111,17 @@ impl ScenePanel {
             .points()
             .chain(self.reference.iter().flat_map(|r| r.points()))
             .chain(self.traces.iter().flatten())
+            .chain(self.ticks.iter().flat_map(|t| [&t.at, &t.end, &t.label_at]))
     }
 
     fn check(&self) -> Result<(), String> {
         self.config.check(&self.title)?;
+        check_finite(
+            &self.title,
+            self.ticks
+                .iter()
+                .flat_map(|t| t.at.iter().chain(&t.end).chain(&t.label_at)),
+        )?;
         if let Some(r) = &self.reference {
             r.check(&format!("{} (reference)", self.title))?;
         }
@@ -129,7 +153,9 @@ pub struct Figure6 {
     pub caption: Vec<String>,
 }
 
-/// The configuration at the grasp, with the friction cones at both contacts.
+/// One configuration in one picture with a caption: the grasp with the friction cones at both
+/// contacts (`run`), or the start of a scene with arc-length ticks and the contact paths
+/// (`check`).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct GraspPicture {
     /// The figure's title.
@@ -382,6 +408,22 @@ fn draw_panel<DB: DrawingBackend>(
                 REFERENCE.stroke_width(2),
             )))?;
         }
+    }
+    for tick in &panel.ticks {
+        chart.draw_series(std::iter::once(PathElement::new(
+            vec![(tick.at[0], tick.at[1]), (tick.end[0], tick.end[1])],
+            OBJECT.stroke_width(2),
+        )))?;
+        chart.draw_series(std::iter::once(Text::new(
+            tick.label.clone(),
+            (tick.label_at[0], tick.label_at[1]),
+            font(12.0)
+                .color(&OBJECT)
+                .pos(plotters::style::text_anchor::Pos::new(
+                    plotters::style::text_anchor::HPos::Center,
+                    plotters::style::text_anchor::VPos::Center,
+                )),
+        )))?;
     }
     for (i, trace) in panel.traces.iter().enumerate() {
         chart.draw_series(

@@ -57,6 +57,7 @@ fn panel(title: &str, rot: f64) -> ScenePanel {
         reference_label: String::new(),
         traces: [ellipse(2.0, 1.0, rot, 9), vec![]],
         cones: None,
+        ticks: vec![],
     }
 }
 
@@ -218,15 +219,30 @@ fn plots_are_written() {
     let measured: Vec<f64> = t.iter().map(|t| (2.0 * t).sin()).collect();
     let residual: Vec<f64> = t.iter().map(|t| 1e-13 * (7.0 * t).cos()).collect();
     let predicted: Vec<f64> = measured.iter().zip(&residual).map(|(m, r)| m + r).collect();
+    let sigma: Vec<f64> = t.iter().map(|t| 2e-13 * (1.0 + 0.1 * t)).collect();
     let res = ResidualPlot {
         title: "Residuals".to_string(),
         t,
         measured,
         predicted,
         residual,
+        sigma,
         caption: vec![],
     };
     assert_written(&res.write(&dir, "residuals").expect("residuals"), &dir);
+    let svg = std::fs::read_to_string(dir.join("residuals.svg")).expect("svg");
+    assert!(
+        svg.contains("1-sigma of each residual"),
+        "the band has its legend"
+    );
+    let short = ResidualPlot {
+        sigma: vec![1.0],
+        ..res
+    };
+    assert!(
+        short.write(&dir, "short").is_err(),
+        "a band per sample or none"
+    );
 }
 
 #[test]

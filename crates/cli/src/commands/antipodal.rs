@@ -3,7 +3,7 @@
 
 use super::{Context, Status};
 use anyhow::Context as _;
-use rollgrasp_geometry::antipodal_pairs;
+use rollgrasp_geometry::{GeometryError, Shape, antipodal_pairs};
 use rollgrasp_sim::Scene;
 use std::path::PathBuf;
 
@@ -32,6 +32,31 @@ pub struct PairJson {
     pub width: f64,
 }
 
+/// Every antipodal pair of `object`, in the library's order, as `antipodal` prints them (a
+/// disk is an error: it has a continuum of pairs).
+pub fn pairs(object: &Shape) -> Result<Vec<PairJson>, GeometryError> {
+    Ok(antipodal_pairs(object)?
+        .iter()
+        .map(|p| PairJson {
+            s: p.s,
+            s_bar: p.s_bar,
+            width: p.width,
+        })
+        .collect())
+}
+
+/// The text lines of `pairs`: a count, then one indented line per pair.
+pub fn pairs_text(pairs: &[PairJson]) -> String {
+    let mut out = format!("{} antipodal pair(s):\n", pairs.len());
+    for p in pairs {
+        out += &format!(
+            "  s = {:.9}  s_bar = {:.9}  width = {:.9}\n",
+            p.s, p.s_bar, p.width
+        );
+    }
+    out
+}
+
 /// Runs `antipodal`.
 pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
     // Only the object matters, so the rest of the scene is parsed but not checked.
@@ -41,29 +66,9 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
         .object
         .build()
         .with_context(|| format!("{origin}: field object"))?;
-    let pairs = antipodal_pairs(&object).with_context(|| format!("{origin}: the object"))?;
     let json = AntipodalJson {
-        pairs: pairs
-            .iter()
-            .map(|p| PairJson {
-                s: p.s,
-                s_bar: p.s_bar,
-                width: p.width,
-            })
-            .collect(),
+        pairs: pairs(&object).with_context(|| format!("{origin}: the object"))?,
     };
-    ctx.result(
-        || {
-            let mut out = format!("{} antipodal pair(s):\n", pairs.len());
-            for p in &pairs {
-                out += &format!(
-                    "  s = {:.9}  s_bar = {:.9}  width = {:.9}\n",
-                    p.s, p.s_bar, p.width
-                );
-            }
-            out
-        },
-        &json,
-    )?;
+    ctx.result(|| pairs_text(&json.pairs), &json)?;
     Ok(Status::Success)
 }

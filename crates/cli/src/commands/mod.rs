@@ -18,6 +18,7 @@ use std::io::Write;
 use std::process::ExitCode;
 
 mod antipodal;
+mod check;
 mod localize;
 mod run;
 mod simulate;
@@ -44,6 +45,10 @@ enum Command {
     Localize(localize::Args),
     /// List every antipodal pair of the scene's object.
     Antipodal(antipodal::Args),
+    /// Check a scene before running it: perimeter, curvature, symmetry, antipodal pairs,
+    /// whether the fingers fit at t = 0 and where the sensing motion fails, if it does (exit 1,
+    /// as simulate); with --out DIR, a picture and DIR/check.json.
+    Check(check::Args),
     /// Localize online from samples streamed as JSON lines on stdin, one JSON line out per sample.
     Track(track::Args),
     /// A Monte Carlo study over random scenes (tables and figures in DIR); `study merge`
@@ -62,6 +67,7 @@ fn dispatch(command: &Command, ctx: &Context) -> anyhow::Result<Status> {
         Command::Simulate(args) => simulate::run(args, ctx),
         Command::Localize(args) => localize::run(args, ctx),
         Command::Antipodal(args) => antipodal::run(args, ctx),
+        Command::Check(args) => check::run(args, ctx),
         Command::Track(args) => track::run(args, ctx),
         Command::Study(args) => study::run(args, ctx),
         Command::Run(args) => run::run(args, ctx),

@@ -99,6 +99,10 @@ fn localize_antipodal_and_simulate_print_documents_in_the_documented_form() {
         "antipodal",
         scene,
     ])));
+    let check = stdout(&rollgrasp(&["--format", "json", "check", scene]));
+    assert_documented_form(&check);
+    let v: Value = serde_json::from_str(&check).expect("JSON");
+    assert_eq!(v["schema"], rollgrasp_cli::json::SCHEMA);
     let dir = tempfile::tempdir().expect("tempdir");
     let out = rollgrasp(&[
         "--format",

@@ -2,6 +2,7 @@
 //! One test binary, one module per command (and one for the error table of `docs/errors.md`),
 //! with the shared set-up in [`common`].
 
+mod check;
 mod common;
 mod docs_commands;
 mod errors_table;

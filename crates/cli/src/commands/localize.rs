@@ -32,6 +32,11 @@ pub struct Args {
     pub strategy: StrategyArgs,
     #[command(flatten)]
     pub noise: NoiseArgs,
+    /// Also write DIR/localize.json (the document `--format json` prints) and the figures
+    /// that need no truth: the estimate with the sensed contact paths, the cost map with every
+    /// minimum found, the residuals with their 1-sigma band (DIR is created if needed).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
 }
 
 /// Parses `path` as a scene without validating anything but its shapes, and builds them.
@@ -193,6 +198,10 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
     }
     let samples = samples_of(&measurements);
     let strategy = args.strategy.for_samples(scene.sensing.seed, &samples)?;
+    if let Some(out) = &args.out {
+        // A localization that cannot write its results fails before it spends any time.
+        crate::output::create_output_dir(out)?;
+    }
     let noise = args.noise.resolve(&scene.sensing.noise);
     let clock = Instant::now();
     let found = Localizer::new(options(strategy, &noise))
@@ -210,6 +219,21 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
     for w in &localized.found.warnings {
         ctx.warn(w);
     }
-    ctx.result(|| to_text(&localized), &LocalizeJson::new(&localized))?;
+    let json = LocalizeJson::new(&localized);
+    if let Some(out) = &args.out {
+        let data = crate::figures::LocalizeData {
+            name: &scene.name,
+            hand: &shapes,
+            found: &localized.found,
+            strategy: &localized.strategy,
+            noise: &localized.noise.model,
+            measurements: &measurements,
+        };
+        crate::figures::write_localize_figures(&data, out)
+            .with_context(|| format!("writing the figures into {}", out.display()))?;
+        let text = crate::json::pretty(&json).context("formatting localize.json")?;
+        crate::output::write_all_atomic(&[(out.join("localize.json"), text.into_bytes())])?;
+    }
+    ctx.result(|| to_text(&localized), &json)?;
     Ok(Status::Success)
 }

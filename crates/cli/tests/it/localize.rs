@@ -587,3 +587,82 @@ fn a_csv_or_json_lines_log_localizes_as_the_measurements_file_does() {
         stderr(&out)
     );
 }
+
+/// `localize --out DIR` on a RON measurements file and on the same readings as a CSV log:
+/// `DIR/localize.json` is the document stdout carries, and the three figures are there.
+#[test]
+fn localize_out_writes_the_document_and_the_figures_for_ron_and_csv() {
+    let m =
+        rollgrasp_sim::Measurements::load(root().join("fixtures/figure6_noisy.measurements.ron"))
+            .expect("measurements");
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut csv = String::from("t,u,u_bar,theta,theta_bar\n");
+    for s in &m.samples {
+        csv += &format!(
+            "{:?},{:?},{:?},{:?},{:?}\n",
+            s.t, s.u, s.u_bar, s.theta, s.theta_bar
+        );
+    }
+    let csv_path = dir.path().join("log.csv");
+    std::fs::write(&csv_path, &csv).expect("write");
+    let mut estimates = Vec::new();
+    for (name, data) in [
+        (
+            "ron",
+            root().join("fixtures/figure6_noisy.measurements.ron"),
+        ),
+        ("csv", csv_path.clone()),
+    ] {
+        let out_dir = dir.path().join(name);
+        let out = rollgrasp(&[
+            "--format",
+            "json",
+            "localize",
+            "fixtures/figure6_noisy.ron",
+            data.to_str().expect("utf-8"),
+            "--out",
+            out_dir.to_str().expect("utf-8"),
+        ]);
+        assert_eq!(code(&out), 0, "{name}: {}", stderr(&out));
+        let printed = String::from_utf8_lossy(&out.stdout).into_owned();
+        let written =
+            std::fs::read_to_string(out_dir.join("localize.json")).expect("localize.json");
+        assert_eq!(written, printed, "{name}: the file is the printed document");
+        let mut names: Vec<String> = std::fs::read_dir(&out_dir)
+            .expect("out dir")
+            .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        assert_eq!(
+            names,
+            [
+                "cost.png",
+                "cost.svg",
+                "estimate.png",
+                "estimate.svg",
+                "localize.json",
+                "residuals.png",
+                "residuals.svg"
+            ],
+            "{name}"
+        );
+        let residuals = std::fs::read_to_string(out_dir.join("residuals.svg")).expect("svg");
+        assert!(
+            residuals.contains("1-sigma of each residual"),
+            "{name}: the band"
+        );
+        let cost = std::fs::read_to_string(out_dir.join("cost.svg")).expect("svg");
+        assert!(cost.contains("no truth is known"), "{name}: no truth drawn");
+        let estimate = std::fs::read_to_string(out_dir.join("estimate.svg")).expect("svg");
+        assert!(
+            estimate.contains("sensed contacts"),
+            "{name}: the contact paths"
+        );
+        let v: Value = serde_json::from_str(&written).expect("JSON");
+        estimates.push(pair(&v));
+    }
+    assert_eq!(
+        estimates[0], estimates[1],
+        "RON and CSV give the same estimate"
+    );
+}

@@ -23,7 +23,8 @@
 //!   [`Rolling::integrate`] the ODE path, [`Rolling::advance`] one step with held rates (what a
 //!   controller does), [`Rolling::poses`] the world poses.
 //! * [`KinematicsError`]: why a motion stops or a description is refused, each variant with a
-//!   stable machine-readable [`code`](KinematicsError::code).
+//!   stable machine-readable [`code`](KinematicsError::code); a motion failure comes
+//!   [`Located`](KinematicsError::Located), with both contacts' [`FailurePlace`] on the object.
 //!
 //! ## Method
 //!
@@ -54,8 +55,8 @@
 //! **Checks along the motion** (modules `rolling::stepper`, `rolling::checks`, `collide`). Both
 //! paths march through the requested times by steps, and stop at the first time a contact
 //! condition fails, a finger passes into the object away from its contact, the fingers touch,
-//! or (under `Gripper`) the configuration is singular, with an error naming the time and the
-//! finger. Between two collision checks a finger can move, relative to the object, by at most
+//! or (under `Gripper`) the configuration is singular, with an error naming the time, the
+//! finger and where both contacts are on the object then. Between two collision checks a finger can move, relative to the object, by at most
 //! its rotation relative to the object times its diameter (it rolls about its contact), so
 //! each check's clearance sets how far the motion may go before the next one (conservative
 //! advancement). A failure is then narrowed down by bisection in time to its first instant.

@@ -212,3 +212,75 @@ fn out_writes_the_picture_and_check_json_and_nothing_on_failure() {
         .unwrap_or_default();
     assert!(left.is_empty(), "files left behind: {left:?}");
 }
+
+/// The Figure 6 scene sensed for 6 s instead of 3: the fingers meet at t = 4.255 s. The
+/// message says so with both positions, `check` exits as `simulate` does, and following the
+/// advice (a duration below the failure time) gives a scene that checks.
+#[test]
+fn a_longer_figure6_fails_where_the_fingers_meet_and_the_advice_fixes_it() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let text = std::fs::read_to_string(root().join("fixtures/figure6.ron")).expect("fixture");
+    assert!(
+        text.contains("duration: 3.0"),
+        "the fixture's duration moved"
+    );
+    let long = dir.path().join("long.ron");
+    std::fs::write(&long, text.replace("duration: 3.0", "duration: 6.0")).expect("write");
+    let long = long.to_str().expect("utf-8");
+    let out = rollgrasp(&["--format", "json", "check", long]);
+    let sim_dir = dir.path().join("sim");
+    let simulate = rollgrasp(&["simulate", long, "--out", sim_dir.to_str().expect("utf-8")]);
+    assert_eq!(code(&out), 1, "{}", stderr(&out));
+    assert_eq!(code(&simulate), code(&out));
+    let message = stderr(&out);
+    assert!(
+        message.contains("the two fingers collide at t = 4.255"),
+        "{message}"
+    );
+    let v = stdout_json(&out);
+    let f = &v["failure"];
+    assert_eq!(f["code"], "finger_finger_collision");
+    assert_eq!(f["finger"], Value::Null);
+    let (s, s_bar) = (
+        f["position"]["s"].as_f64().expect("s"),
+        f["position"]["s_bar"].as_f64().expect("s_bar"),
+    );
+    assert!(
+        message.contains(&format!("F1 touches the object at s = {s:.4}"))
+            && message.contains(&format!("F2 at s_bar = {s_bar:.4}")),
+        "{message}"
+    );
+    // The contacts are where the simulator puts them at that time.
+    let experiment = rollgrasp_sim::Experiment::load(long).expect("scene");
+    let rolled = rollgrasp_sim::roll(&experiment).expect_err("fails");
+    let rollgrasp_sim::SimError::Motion { error, .. } = rolled else {
+        panic!("not a motion failure: {rolled}");
+    };
+    let t = error.time().expect("a time");
+    assert_eq!(f["t"].as_f64(), Some(t));
+    let short = rollgrasp_kinematics::Rolling::new(
+        experiment.hand().clone(),
+        *experiment.initial(),
+        experiment.motion().clone(),
+        Default::default(),
+    )
+    .expect("fits at t = 0")
+    .exact(&[t * (1.0 - 1e-9)])
+    .expect("valid just before");
+    let l = v["perimeter"].as_f64().expect("perimeter");
+    assert!(
+        (short[0].s.rem_euclid(l) - s).abs() < 1e-6,
+        "{:?} vs {s}",
+        short[0]
+    );
+    assert!((short[0].s_bar.rem_euclid(l) - s_bar).abs() < 1e-6);
+    assert!(
+        message.contains("shorten sensing.duration to below 4.255 s"),
+        "{message}"
+    );
+    // The advice works.
+    let fixed = dir.path().join("fixed.ron");
+    std::fs::write(&fixed, text.replace("duration: 3.0", "duration: 4.2")).expect("write");
+    let ok = check_json(fixed.to_str().expect("utf-8"));
+    assert_eq!(ok["feasible"], true, "{ok}");
+}

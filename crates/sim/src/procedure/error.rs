@@ -103,3 +103,35 @@ impl ProcedureError {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rollgrasp_geometry::Finger;
+    use rollgrasp_kinematics::FailurePlace;
+
+    #[test]
+    fn a_failed_rolling_to_the_grasp_names_the_place_and_suggests_a_gentler_grasp() {
+        let e = ProcedureError::Motion {
+            origin: "scene.ron".into(),
+            law: ControlKind::Feedback,
+            error: KinematicsError::ContactLost {
+                t: 4.5,
+                finger: Finger::Second,
+                relative_curvature: -0.2,
+            }
+            .located(FailurePlace::new(1.0, 3.0, 8.0)),
+        };
+        let text = e.to_string();
+        for part in [
+            "scene.ron: rolling to the grasp (feedback law): finger 2 loses contact at t = 4.500000 s",
+            "there F2 touches the object at s_bar = 3.0000 (0.3750 L) and F1 at s = 1.0000 (0.1250 L)",
+            "to roll to the grasp more gently: give a longer grasp.tau or a lower grasp.omega_max",
+        ] {
+            assert!(text.contains(part), "{part:?} missing from {text}");
+        }
+        // The sensing advice is for the sensing phase only.
+        assert!(!text.contains("sensing.duration"), "{text}");
+        assert_eq!(e.code(), "rolling");
+    }
+}

@@ -217,7 +217,9 @@ impl Stepper<'_> {
         }
         let clearances = match clearances {
             Some(c) => c,
-            None => rolling.check_state(&cur)?,
+            None => rolling
+                .check_state(&cur)
+                .map_err(|e| rolling.locate(e, &cur.state))?,
         };
         let mut budget = rolling.budget(&clearances);
         let mut out = Vec::with_capacity(times.len());
@@ -228,12 +230,34 @@ impl Stepper<'_> {
                 self.max_attempts = self.max_attempts.saturating_add(ATTEMPTS_PER_STOP);
                 self.mid = 0.5 * (cur.state.t + end);
                 while cur.state.t != end {
-                    cur = self.step(&cur, end, &mut budget)?;
+                    cur = self
+                        .step(&cur, end, &mut budget)
+                        .map_err(|e| self.locate(&cur, e))?;
                 }
             }
             out.push(cur.state);
         }
         Ok(out)
+    }
+
+    /// `error`, found on a step from `cur`, with the contacts at its time: the state there when
+    /// the step reaches it, else the state just before it (the failure often stops the solve
+    /// at its own time), else `cur`'s (the last state that passed every check).
+    fn locate(&self, cur: &EvaluatedState, error: KinematicsError) -> KinematicsError {
+        let mut at = cur.state;
+        if let Some(t) = error.time().filter(|t| *t != cur.state.t) {
+            let span = t - cur.state.t;
+            for back in [0.0, 1e-12, 1e-9, 1e-6, 1e-3] {
+                if let Ok(there) = self.propagate(cur, t - back * span)
+                    && there.state.s.is_finite()
+                    && there.state.s_bar.is_finite()
+                {
+                    at = there.state;
+                    break;
+                }
+            }
+        }
+        self.rolling.locate(error, &at)
     }
 
     /// One accepted step from `cur` towards `end` (in the current segment): as long as the

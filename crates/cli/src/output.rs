@@ -20,19 +20,124 @@ pub struct OutputError {
     pub error: std::io::Error,
 }
 
-/// Creates `dir` and its parents if needed, naming it in the error.
-pub fn create_output_dir(dir: &Path) -> Result<(), OutputError> {
-    std::fs::create_dir_all(dir).map_err(|error| OutputError {
+/// An output folder held for one command: while it lives, no other `rollgrasp` command can
+/// write into the same folder (an advisory lock on the folder itself, released when the
+/// command ends, however it ends; no lock file is left behind).
+#[derive(Debug)]
+#[must_use = "the folder is locked only while this value lives"]
+pub struct OutputDir {
+    _lock: Option<std::fs::File>,
+}
+
+/// Creates `dir` and its parents if needed, naming it in the error, and locks it against a
+/// second command writing into it at the same time (two runs into one folder would leave a
+/// mix of both). Where the file system cannot lock, the folder is used unlocked.
+pub fn create_output_dir(dir: &Path) -> Result<OutputDir, OutputError> {
+    let err = |error| OutputError {
         path: dir.to_path_buf(),
         error,
-    })?;
-    if !dir.is_dir() {
-        return Err(OutputError {
-            path: dir.to_path_buf(),
-            error: std::io::Error::other("exists but is not a directory"),
-        });
+    };
+    if dir.exists() && !dir.is_dir() {
+        return Err(err(std::io::Error::other(
+            "exists and is not a folder: --out must name a folder",
+        )));
     }
-    Ok(())
+    std::fs::create_dir_all(dir).map_err(err)?;
+    if !dir.is_dir() {
+        return Err(err(std::io::Error::other(
+            "exists and is not a folder: --out must name a folder",
+        )));
+    }
+    let lock = std::fs::File::open(dir).ok();
+    if let Some(file) = &lock
+        && let Err(std::fs::TryLockError::WouldBlock) = file.try_lock()
+    {
+        return Err(err(std::io::Error::other(
+            "another rollgrasp command is writing into this folder; wait for it to finish \
+                 or choose another --out",
+        )));
+    }
+    Ok(OutputDir { _lock: lock })
+}
+
+/// The temporary files of outputs being written, removed by [`remove_temporaries`] when the
+/// user interrupts the command.
+static TEMPORARIES: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+fn register(path: &Path) {
+    if let Ok(mut list) = TEMPORARIES.lock() {
+        list.push(path.to_path_buf());
+    }
+}
+
+fn unregister(path: &Path) {
+    if let Ok(mut list) = TEMPORARIES.lock() {
+        list.retain(|p| p != path);
+    }
+}
+
+/// Removes every temporary output file still being written; the finished outputs are whole
+/// and stay. Called on SIGINT and SIGTERM, before the process exits.
+pub fn remove_temporaries() {
+    if let Ok(list) = TEMPORARIES.lock() {
+        for path in list.iter() {
+            let _ = std::fs::remove_file(path);
+        }
+    }
+}
+
+/// Installs the handler that, on SIGINT or SIGTERM, removes the temporary output files and
+/// exits with status 130, so that an interrupted command leaves no partial output behind.
+pub fn remove_temporaries_on_interrupt() {
+    let _ = ctrlc::set_handler(|| {
+        remove_temporaries();
+        eprintln_interrupted();
+        std::process::exit(130);
+    });
+}
+
+fn eprintln_interrupted() {
+    use std::io::Write as _;
+    let _ = writeln!(
+        std::io::stderr(),
+        "interrupted: the outputs finished so far are whole, nothing half-written is left"
+    );
+}
+
+/// A temporary output file, registered for removal on an interrupt while it lives.
+#[derive(Debug)]
+struct Staged {
+    temp: Option<tempfile::NamedTempFile>,
+    path: PathBuf,
+}
+
+impl Staged {
+    fn new(temp: tempfile::NamedTempFile) -> Staged {
+        let path = temp.path().to_path_buf();
+        register(&path);
+        Staged {
+            temp: Some(temp),
+            path,
+        }
+    }
+
+    /// Renames the file to `path`.
+    fn persist(mut self, path: &Path) -> Result<(), OutputError> {
+        match self.temp.take() {
+            Some(temp) => temp.persist(path).map(|_| ()).map_err(|e| OutputError {
+                path: path.to_path_buf(),
+                error: e.error,
+            }),
+            None => Ok(()),
+        }
+    }
+}
+
+impl Drop for Staged {
+    fn drop(&mut self) {
+        // Persisted, or deleted by the NamedTempFile's own drop after this.
+        unregister(&self.path);
+    }
 }
 
 /// Writes `contents` to `path` atomically: readers see either the old file or the whole new
@@ -46,21 +151,29 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<(), OutputError> {
 /// succeeded. (A rename itself failing midway, which needs the directory to change under us,
 /// can still leave the earlier files renamed; each file is whole either way.)
 pub fn write_all_atomic(files: &[(PathBuf, Vec<u8>)]) -> Result<(), OutputError> {
+    // A destination that is a folder would fail its rename after the others succeeded.
+    for (path, _) in files {
+        if path.is_dir() {
+            return Err(OutputError {
+                path: path.clone(),
+                error: std::io::Error::other(
+                    "is a folder, where this file is to be written; move it away",
+                ),
+            });
+        }
+    }
     let mut staged = Vec::with_capacity(files.len());
     for (path, contents) in files {
-        // On error, `staged` drops here and each NamedTempFile deletes itself.
-        staged.push((path, stage(path, contents)?));
+        // On error, `staged` drops here and each temporary file deletes itself.
+        staged.push((path, Staged::new(stage(path, contents)?)));
     }
     let mut dirs = Vec::new();
     for (path, temp) in staged {
-        temp.persist(path).map_err(|e| OutputError {
-            path: path.clone(),
-            error: e.error,
-        })?;
-        if let Some(dir) = parent_dir(path) {
-            if !dirs.contains(&dir) {
-                dirs.push(dir);
-            }
+        temp.persist(path)?;
+        if let Some(dir) = parent_dir(path)
+            && !dirs.contains(&dir)
+        {
+            dirs.push(dir);
         }
     }
     for dir in dirs {
@@ -76,14 +189,26 @@ pub fn write_all_atomic(files: &[(PathBuf, Vec<u8>)]) -> Result<(), OutputError>
 pub struct StreamingFile {
     path: PathBuf,
     temp: Option<std::io::BufWriter<tempfile::NamedTempFile>>,
+    /// The temporary file's own path, registered for removal on an interrupt.
+    temp_path: PathBuf,
+}
+
+impl Drop for StreamingFile {
+    fn drop(&mut self) {
+        unregister(&self.temp_path);
+    }
 }
 
 impl StreamingFile {
     /// Starts `path` with its first line `header`.
     pub fn create(path: &Path, header: &str) -> Result<StreamingFile, OutputError> {
+        let temp = stage(path, b"")?;
+        let temp_path = temp.path().to_path_buf();
+        register(&temp_path);
         let mut file = StreamingFile {
             path: path.to_path_buf(),
-            temp: Some(std::io::BufWriter::new(stage(path, b"")?)),
+            temp: Some(std::io::BufWriter::new(temp)),
+            temp_path,
         };
         file.line(header)?;
         Ok(file)
@@ -246,5 +371,67 @@ mod tests {
         std::fs::write(&file, b"").expect("seed");
         let e = create_output_dir(&file).expect_err("a file");
         assert!(e.to_string().contains("plain"), "{e}");
+        assert!(e.to_string().contains("--out must name a folder"), "{e}");
+    }
+
+    #[test]
+    fn a_second_writer_into_one_folder_is_refused_until_the_first_ends() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let out = dir.path().join("out");
+        let first = create_output_dir(&out).expect("first");
+        let e = create_output_dir(&out).expect_err("locked");
+        assert!(e.to_string().contains("another rollgrasp command"), "{e}");
+        drop(first);
+        let _again = create_output_dir(&out).expect("free again");
+        // The lock leaves no file behind.
+        assert_eq!(std::fs::read_dir(&out).expect("dir").count(), 0);
+    }
+
+    #[test]
+    fn a_destination_that_is_a_folder_fails_before_any_file_is_replaced() {
+        let dir = tempfile::tempdir().expect("tempdir");
+        let a = dir.path().join("a.txt");
+        let b = dir.path().join("b.txt");
+        std::fs::write(&a, b"old").expect("seed");
+        std::fs::create_dir(&b).expect("a folder in the way");
+        let e = write_all_atomic(&[(a.clone(), b"new".to_vec()), (b.clone(), b"x".to_vec())])
+            .expect_err("b is a folder");
+        assert!(e.to_string().contains("b.txt"), "{e}");
+        assert_eq!(std::fs::read(&a).expect("a"), b"old", "a was replaced");
+        let names: Vec<_> = std::fs::read_dir(dir.path())
+            .expect("dir")
+            .map(|e| e.expect("entry").file_name())
+            .collect();
+        assert_eq!(names.len(), 2, "a temporary file was left: {names:?}");
+    }
+
+    /// The removal itself (which would remove other tests' temporaries too) is tested on the
+    /// binary, in `streams::an_interrupted_study_leaves_no_temporary_file_and_exits_130`.
+    #[test]
+    fn temporaries_are_registered_while_they_live() {
+        let registered = |p: &Path| TEMPORARIES.lock().map(|l| l.iter().any(|q| q == p));
+        let dir = tempfile::tempdir().expect("tempdir");
+        let path = dir.path().join("rows.csv");
+        let mut rows = StreamingFile::create(&path, "a,b").expect("create");
+        rows.line("1,2").expect("line");
+        let temp = rows.temp_path.clone();
+        assert!(temp.exists());
+        assert_eq!(registered(&temp).ok(), Some(true));
+        rows.commit().expect("commit");
+        assert_eq!(
+            registered(&temp).ok(),
+            Some(false),
+            "committed files are not"
+        );
+        let staged = Staged::new(stage(&path, b"x").expect("stage"));
+        let staged_path = staged.path.clone();
+        assert_eq!(registered(&staged_path).ok(), Some(true));
+        drop(staged);
+        assert_eq!(
+            registered(&staged_path).ok(),
+            Some(false),
+            "dropped files are not"
+        );
+        assert!(!staged_path.exists());
     }
 }

@@ -155,10 +155,10 @@ impl ObjectRateEstimator {
         finite("theta", theta, t)?;
         finite("theta_bar", theta_bar, t)?;
         contacts.validate(t)?;
-        if let Some(&(previous, _)) = self.history.back() {
-            if t <= previous {
-                return Err(ControlError::TimeNotIncreasing { previous, t });
-            }
+        if let Some(&(previous, _)) = self.history.back()
+            && t <= previous
+        {
+            return Err(ControlError::TimeNotIncreasing { previous, t });
         }
         self.history
             .push_back((t, object_orientation(hand, contacts, theta, theta_bar)));

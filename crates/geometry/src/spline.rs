@@ -87,10 +87,10 @@ impl ClosedSpline {
             .max(f64::MIN_POSITIVE);
         if knots.len() >= 2 {
             let first = knots[0];
-            if let Some(last) = knots.last() {
-                if (last - first).norm() <= 1e-12 * scale {
-                    knots.pop();
-                }
+            if let Some(last) = knots.last()
+                && (last - first).norm() <= 1e-12 * scale
+            {
+                knots.pop();
             }
         }
         let n = knots.len();

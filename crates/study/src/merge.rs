@@ -28,17 +28,17 @@ pub fn merge_rows<R: Read>(
         };
         // Take every row of this trial from input k (a trial's rows are contiguous).
         let trial = heads[k].as_ref().map_or(0, |h| h.trial);
-        if let Some((t, from)) = last {
-            if trial < t || (trial == t && from != k) {
-                return Err(StudyError::BadRow {
-                    origin: inputs[k].origin.clone(),
-                    line: inputs[k].line,
-                    reason: format!(
-                        "trial {trial} is out of order or also in {}",
-                        inputs[from].origin
-                    ),
-                });
-            }
+        if let Some((t, from)) = last
+            && (trial < t || (trial == t && from != k))
+        {
+            return Err(StudyError::BadRow {
+                origin: inputs[k].origin.clone(),
+                line: inputs[k].line,
+                reason: format!(
+                    "trial {trial} is out of order or also in {}",
+                    inputs[from].origin
+                ),
+            });
         }
         while let Some(row) = heads[k].take() {
             if row.trial != trial {

@@ -132,7 +132,7 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
     let experiment = Experiment::load(&args.scene)?;
     if let Some(out) = &args.out {
         // A check that cannot write its results fails before it spends any time.
-        create_output_dir(out)?;
+        let _out_dir = create_output_dir(out)?;
     }
     let hand = experiment.hand();
     let object = &hand.object;

@@ -200,7 +200,7 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
     let strategy = args.strategy.for_samples(scene.sensing.seed, &samples)?;
     if let Some(out) = &args.out {
         // A localization that cannot write its results fails before it spends any time.
-        crate::output::create_output_dir(out)?;
+        let _out_dir = crate::output::create_output_dir(out)?;
     }
     let noise = args.noise.resolve(&scene.sensing.noise);
     let clock = Instant::now();

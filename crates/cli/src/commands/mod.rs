@@ -243,6 +243,7 @@ fn eprintln_safe(args: std::fmt::Arguments<'_>) {
 /// Parses the process's command line, runs the subcommand and turns the outcome into the exit
 /// code.
 pub fn main() -> ExitCode {
+    crate::output::remove_temporaries_on_interrupt();
     run(std::env::args_os())
 }
 

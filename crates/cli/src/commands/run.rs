@@ -96,7 +96,7 @@ fn procedure(
     };
     // Create the directory first: a run that cannot write its results should fail before it
     // spends any time.
-    create_output_dir(&common.out)?;
+    let _out_dir = create_output_dir(&common.out)?;
     let progress = Progress::new();
     let outcome = run_procedure(experiment, &options, &mut |stage| {
         progress.stage(&stage.to_string())

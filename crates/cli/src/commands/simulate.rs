@@ -39,7 +39,7 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
     for warning in &output.warnings {
         ctx.warn(warning);
     }
-    crate::output::create_output_dir(&args.out)?;
+    let _out_dir = crate::output::create_output_dir(&args.out)?;
     let measurements = args.out.join("measurements.ron");
     let truth = args.out.join("truth.ron");
     crate::output::write_all_atomic(&[

@@ -91,7 +91,7 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
     if args.threads == Some(0) {
         bail!("--threads: must be at least 1");
     }
-    crate::output::create_output_dir(&args.out)?;
+    let _out_dir = crate::output::create_output_dir(&args.out)?;
     let manifest = Manifest {
         config: config.clone(),
         shard,
@@ -254,7 +254,7 @@ fn merge(args: &MergeArgs, ctx: &Context) -> anyhow::Result<Status> {
             &path.display().to_string(),
         )?);
     }
-    crate::output::create_output_dir(&args.out)?;
+    let _out_dir = crate::output::create_output_dir(&args.out)?;
     let rows_path = args.out.join("rows.csv");
     let mut rows = crate::output::StreamingFile::create(&rows_path, ROW_HEADER)?;
     let mut summary = Summary::default();

@@ -143,3 +143,49 @@ fn a_closed_stdout_is_an_error_and_dev_null_is_not() {
     let discarded = shell("> /dev/null");
     assert_eq!(code(&discarded), 0, "{}", stderr(&discarded));
 }
+
+#[test]
+fn an_interrupted_study_leaves_no_temporary_file_and_exits_130() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("s");
+    let child = Command::new(env!("CARGO_BIN_EXE_rollgrasp"))
+        .args(["study", "--trials", "1000000", "--threads", "1", "--out"])
+        .arg(&out)
+        .current_dir(root())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("spawns");
+    // Wait until the rows file is being written (its temporary file exists).
+    let started = std::time::Instant::now();
+    let temporary = || {
+        std::fs::read_dir(&out)
+            .map(|d| {
+                d.filter_map(Result::ok)
+                    .any(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+            })
+            .unwrap_or(false)
+    };
+    while !temporary() {
+        assert!(
+            started.elapsed() < std::time::Duration::from_secs(60),
+            "no rows file"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let status = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .expect("kill runs");
+    assert!(status.success());
+    let out_status = child.wait_with_output().expect("waits");
+    assert_eq!(out_status.status.code(), Some(130), "{out_status:?}");
+    assert!(String::from_utf8_lossy(&out_status.stderr).contains("interrupted"));
+    let left: Vec<String> = std::fs::read_dir(&out)
+        .expect("out")
+        .filter_map(Result::ok)
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".tmp"))
+        .collect();
+    assert!(left.is_empty(), "temporary files left: {left:?}");
+}

@@ -98,10 +98,10 @@ impl LawState {
         finite("observation u_bar", observation.u_bar, t)?;
         finite("observation theta", observation.theta, t)?;
         finite("observation theta_bar", observation.theta_bar, t)?;
-        if let Some(previous) = self.last_t {
-            if t <= previous {
-                return Err(ControlError::TimeNotIncreasing { previous, t });
-            }
+        if let Some(previous) = self.last_t
+            && t <= previous
+        {
+            return Err(ControlError::TimeNotIncreasing { previous, t });
         }
         self.last_t = Some(t);
         let sensed = self.tracker.update(observation.u, observation.u_bar);

@@ -280,12 +280,12 @@ pub(super) fn solution_warnings(
             symmetry: crate::online::symmetry_order(object),
         });
     }
-    if let Some(r) = best_report {
-        if !r.termination.is_converged() {
-            warnings.push(LocalizationWarning::NotConverged {
-                reason: r.termination.to_string(),
-            });
-        }
+    if let Some(r) = best_report
+        && !r.termination.is_converged()
+    {
+        warnings.push(LocalizationWarning::NotConverged {
+            reason: r.termination.to_string(),
+        });
     }
 }
 
@@ -297,13 +297,13 @@ pub(super) fn standard_deviations(
     warnings: &mut Vec<LocalizationWarning>,
 ) -> Option<(f64, f64)> {
     let std = covariance.map(|c| (c[0][0].sqrt(), c[1][1].sqrt()));
-    if let Some((a, b)) = std {
-        if a.max(b) > LARGE_UNCERTAINTY * l {
-            warnings.push(LocalizationWarning::LargeUncertainty {
-                std: a.max(b),
-                perimeter: l,
-            });
-        }
+    if let Some((a, b)) = std
+        && a.max(b) > LARGE_UNCERTAINTY * l
+    {
+        warnings.push(LocalizationWarning::LargeUncertainty {
+            std: a.max(b),
+            perimeter: l,
+        });
     }
     std
 }

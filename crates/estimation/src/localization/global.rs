@@ -62,7 +62,7 @@ impl Localizer {
         // whole number of cells; otherwise the node next to a copy is off by a fraction of a
         // cell, maybe in another thin valley, and every grid minimum is refined.
         let period = match self.symmetry_shift(problem) {
-            Some(p) if m % ((l / p).round() as usize).max(1) == 0 => p,
+            Some(p) if m.is_multiple_of(((l / p).round() as usize).max(1)) => p,
             _ => l,
         };
         let GridSearch { minima, band } =

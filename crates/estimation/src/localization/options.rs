@@ -358,14 +358,14 @@ impl GridOptions {
                 reason: "must be finite and positive",
             });
         }
-        if let Some(m) = self.size {
-            if !(4..=MAX_GRID_SIZE).contains(&m) {
-                return Err(LocalizationError::InvalidOption {
-                    option: "grid_size",
-                    value: m as f64,
-                    reason: "must be between 4 and 8192",
-                });
-            }
+        if let Some(m) = self.size
+            && !(4..=MAX_GRID_SIZE).contains(&m)
+        {
+            return Err(LocalizationError::InvalidOption {
+                option: "grid_size",
+                value: m as f64,
+                reason: "must be between 4 and 8192",
+            });
         }
         if self.max_refine == 0 {
             return Err(LocalizationError::InvalidOption {

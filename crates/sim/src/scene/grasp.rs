@@ -107,10 +107,10 @@ impl GraspSettings {
                 "below pi radians",
             ));
         }
-        if let Some(tau) = self.tau {
-            if !(tau.is_finite() && tau > 0.0) {
-                return Err(invalid("tau", tau, "a finite positive number of seconds"));
-            }
+        if let Some(tau) = self.tau
+            && !(tau.is_finite() && tau > 0.0)
+        {
+            return Err(invalid("tau", tau, "a finite positive number of seconds"));
         }
         // Far beyond any real hand, and a run of billions of steps would look like a hang.
         if self.rate_hz > 1e6 {

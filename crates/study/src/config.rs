@@ -1,6 +1,7 @@
 //! What a study runs, which part of it a shard runs, and the manifest that says both.
 
 use crate::error::StudyError;
+use rollgrasp_sim::{Noise, Scene};
 use serde::{Deserialize, Serialize};
 
 /// What a study runs: its size, seed, noise levels and which parts.
@@ -21,6 +22,31 @@ pub struct StudyConfig {
     pub fused: bool,
     /// Trials with index below this also run the whole procedure with both control laws.
     pub grasp_trials: u64,
+    /// The one scene every trial runs, instead of a random scene per trial (absent: random
+    /// scenes). Each trial gives it its own sensing seed; see [`NoiseSource`] for its noise.
+    /// Held in the manifest, so that a merge checks that its shards ran the same scene.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scene: Option<Scene>,
+}
+
+/// Where the noise of a study's noisy readings comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NoiseSource {
+    /// Each trial draws one of [`StudyConfig::noise_levels`] (random scenes, and a given
+    /// scene whose sensors are exact).
+    Levels,
+    /// The given scene's own noise model (`sensing.noise`), the same for every trial.
+    Scene,
+}
+
+impl NoiseSource {
+    /// `levels` or `scene`, as the command's output names it.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            NoiseSource::Levels => "levels",
+            NoiseSource::Scene => "scene",
+        }
+    }
 }
 
 impl Default for StudyConfig {
@@ -32,6 +58,7 @@ impl Default for StudyConfig {
             multistart: 20,
             fused: true,
             grasp_trials: 200,
+            scene: None,
         }
     }
 }
@@ -98,14 +125,41 @@ impl StudyConfig {
         Ok(())
     }
 
-    /// The strategies run on every trial, with their table names, in table order.
+    /// The strategies run on every trial, with their table names, in table order. `fused`
+    /// needs measured finger offsets: it is left out when [`fused`](Self::fused) is off, and
+    /// for a given scene whose own noise model measures no offsets.
     pub fn strategies(&self) -> Vec<&'static str> {
         let mut v = vec![SINGLE, MULTI, GLOBAL];
-        if self.fused {
+        if self.fused && self.measures_offsets() {
             v.push(FUSED);
         }
         v
     }
+
+    /// Whether the trials' hand measures the finger offsets: always for random scenes and for
+    /// a given scene with exact sensors (the study adds offsets of the drawn noise level),
+    /// else when the scene's noise model says so.
+    pub fn measures_offsets(&self) -> bool {
+        self.noise_source() == NoiseSource::Levels
+            || self
+                .scene
+                .as_ref()
+                .is_some_and(|s| s.sensing.noise.measures_offsets())
+    }
+
+    /// Where the noisy readings' noise comes from: the given scene's own noise model when it
+    /// has any noise, else the drawn [`noise_levels`](Self::noise_levels).
+    pub fn noise_source(&self) -> NoiseSource {
+        match &self.scene {
+            Some(scene) if is_noisy(&scene.sensing.noise) => NoiseSource::Scene,
+            _ => NoiseSource::Levels,
+        }
+    }
+}
+
+/// Whether any of `noise`'s standard deviations is positive.
+pub(crate) fn is_noisy(noise: &Noise) -> bool {
+    noise.u > 0.0 || noise.theta > 0.0 || noise.offset.is_some_and(|o| o > 0.0)
 }
 
 /// The table name of the `SingleStart` strategy (one seeded random start): the name the

@@ -1,7 +1,7 @@
 //! The draw of one trial's random scene: a seeded object, two fingers, starting contacts,
 //! rates and a noise level.
 
-use crate::config::StudyConfig;
+use crate::config::{NoiseSource, StudyConfig};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rollgrasp_geometry::{Curve, Shape, ShapeSpec, wrap};
@@ -22,7 +22,8 @@ pub fn trial_seed(seed: u64, index: u64) -> u64 {
     mix(mix(seed) ^ index)
 }
 
-/// The kind of object a trial drew; in rows, `ellipse` or `spline`.
+/// The kind of object a trial drew; in rows, `ellipse`, `spline`, or `scene` for the one
+/// scene of a study of a given scene ([`StudyConfig::scene`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum ObjectKind {
@@ -30,6 +31,8 @@ pub enum ObjectKind {
     Ellipse,
     /// A star-shaped closed spline.
     Spline,
+    /// The given scene's object (a study of one scene).
+    Scene,
 }
 
 impl ObjectKind {
@@ -38,6 +41,7 @@ impl ObjectKind {
         match self {
             ObjectKind::Ellipse => "ellipse",
             ObjectKind::Spline => "spline",
+            ObjectKind::Scene => "scene",
         }
     }
 }
@@ -51,7 +55,8 @@ pub struct TrialScene {
     pub seed: u64,
     /// What kind of object it drew.
     pub object: ObjectKind,
-    /// The noise level `sigma` it drew.
+    /// The noise level `sigma` of its noisy readings: the level it drew, or for a given scene
+    /// with its own noise model the largest of that model's standard deviations.
     pub noise: f64,
     /// The scene, with the noise level in `sensing.noise`.
     pub scene: Scene,
@@ -74,22 +79,42 @@ const FINGER: std::ops::Range<f64> = 0.15..0.45;
 /// generator seeded by [`trial_seed`]. The shapes are built here to know their perimeters
 /// (sizes and rates are relative to them); a shape that cannot be built gives a scene that
 /// [`Scene::build`] refuses, and the study counts it as rejected.
+///
+/// A study of a given scene ([`StudyConfig::scene`]) returns that scene with the trial's seed
+/// as its sensing seed; when the scene's sensors are exact, the trial draws a noise level
+/// (readings, rotations and offsets alike) as a random scene does.
 pub fn trial_scene(config: &StudyConfig, index: u64) -> TrialScene {
     let seed = trial_seed(config.seed, index);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let rng = &mut rng;
-    let kind = if rng.random_bool(0.4) {
-        ObjectKind::Ellipse
+    if let Some(given) = &config.scene {
+        let mut scene = given.clone();
+        scene.sensing.seed = seed;
+        let noise = match config.noise_source() {
+            NoiseSource::Scene => {
+                let n = &scene.sensing.noise;
+                n.u.max(n.theta).max(n.offset.unwrap_or(0.0))
+            }
+            NoiseSource::Levels => {
+                let level = config.noise_levels[rng.random_range(0..config.noise_levels.len())];
+                scene.sensing.noise = Noise::new(level, level).with_offsets(level);
+                level
+            }
+        };
+        return TrialScene {
+            index,
+            seed,
+            object: ObjectKind::Scene,
+            noise,
+            scene,
+        };
+    }
+    let (kind, object) = if rng.random_bool(0.4) {
+        let a = rng.random_range(1.0..2.5);
+        let b = a * rng.random_range(0.35..0.8);
+        (ObjectKind::Ellipse, ShapeSpec::Ellipse { a, b })
     } else {
-        ObjectKind::Spline
-    };
-    let object = match kind {
-        ObjectKind::Ellipse => {
-            let a = rng.random_range(1.0..2.5);
-            let b = a * rng.random_range(0.35..0.8);
-            ShapeSpec::Ellipse { a, b }
-        }
-        ObjectKind::Spline => random_star(rng),
+        (ObjectKind::Spline, random_star(rng))
     };
     let object_shape = object.build().ok();
     // Sizes relative to the object: fingers of an absolute size can be as large as a small

@@ -38,6 +38,13 @@ pub enum StudyError {
         /// The writer's reason.
         reason: String,
     },
+    /// The given scene of a study is one the simulator refuses (the simulator's message, which
+    /// names the scene and the field or time).
+    #[error("{reason}")]
+    Scene {
+        /// The simulator's message.
+        reason: String,
+    },
     /// The worker threads could not be started.
     #[error("starting the worker threads: {reason}")]
     Threads {

@@ -97,7 +97,7 @@ mod summary;
 mod tables;
 mod trial;
 
-pub use config::{Manifest, Shard, StudyConfig};
+pub use config::{Manifest, NoiseSource, Shard, StudyConfig};
 pub use draw::{ObjectKind, TrialScene, trial_scene, trial_seed};
 pub use error::StudyError;
 pub use histogram::LogHistogram;
@@ -105,4 +105,4 @@ pub use merge::merge_rows;
 pub use rows::{ROW_COLUMNS, ROW_HEADER, Record, Row, RowReader, RowWriter};
 pub use schedule::{TrialsRun, run_trials};
 pub use summary::{CrbGroup, GraspGroup, LocalizationGroup, Summary};
-pub use trial::{SIGMA_FACTOR, SUCCESS_FLOOR, TrialRunner};
+pub use trial::{SIGMA_FACTOR, SUCCESS_FLOOR, TrialRunner, check_scene};

@@ -34,8 +34,11 @@ pub fn run_trials<E: From<StudyError>>(
     mut on_row: impl FnMut(&Row) -> Result<(), E>,
     on_progress: impl Fn() + Sync,
 ) -> Result<TrialsRun, E> {
-    // Checks the configuration once, before any thread starts.
+    // Checks the configuration, and the given scene, once, before any thread starts.
     TrialRunner::new(config)?;
+    if let Some(scene) = &config.scene {
+        crate::trial::check_scene(config, &format!("scene {:?}", scene.name))?;
+    }
     if threads == Some(0) {
         return Err(StudyError::InvalidConfig {
             field: "threads".into(),

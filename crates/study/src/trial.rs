@@ -1,7 +1,7 @@
 //! One trial: its scene simulated once, the sensors read exactly and with noise, every
 //! strategy localizing from both, and for the first trials the whole procedure with both laws.
 
-use crate::config::{FUSED, MULTI, SINGLE, StudyConfig};
+use crate::config::{FUSED, MULTI, NoiseSource, SINGLE, StudyConfig};
 use crate::draw::{TrialScene, trial_scene};
 use crate::error::StudyError;
 use crate::reason;
@@ -13,8 +13,8 @@ use rollgrasp_estimation::{
 };
 use rollgrasp_geometry::{Hand, wrap};
 use rollgrasp_sim::{
-    Experiment, Noise, ProcedureOptions, add_offsets, equivalents, kind_name, roll, run_procedure,
-    sense, symmetry_order,
+    Experiment, Measurements, Noise, ProcedureOptions, Rolled, Scene, SimError, add_offsets,
+    equivalents, kind_name, roll, run_procedure, sense, symmetry_order,
 };
 use std::time::Instant;
 
@@ -32,7 +32,8 @@ pub(crate) const AMBIGUOUS: &str = "ambiguous";
 #[derive(Debug)]
 pub struct TrialRunner {
     config: StudyConfig,
-    /// One localizer per noise level (index 0: exact data, then `config.noise_levels`).
+    /// One localizer per noise level (index 0: exact data, then `config.noise_levels`, or
+    /// the given scene's noise model when the noise comes from it).
     localizers: Vec<Localizer>,
 }
 
@@ -40,11 +41,26 @@ impl TrialRunner {
     /// A runner for `config` (checked first).
     pub fn new(config: &StudyConfig) -> Result<TrialRunner, StudyError> {
         config.validate()?;
-        let localizers = std::iter::once(0.0)
-            .chain(config.noise_levels.iter().copied())
-            .map(|sigma| {
-                localizer(sigma).map_err(|e| StudyError::InvalidConfig {
-                    field: "noise_levels".into(),
+        let models: Vec<NoiseModel> = match (&config.scene, config.noise_source()) {
+            (Some(scene), NoiseSource::Scene) => {
+                let n = &scene.sensing.noise;
+                vec![NoiseModel::new(n.u, n.theta)]
+            }
+            _ => config
+                .noise_levels
+                .iter()
+                .map(|&s| NoiseModel::new(s, s))
+                .collect(),
+        };
+        let field = match config.noise_source() {
+            NoiseSource::Scene => "scene.sensing.noise",
+            NoiseSource::Levels => "noise_levels",
+        };
+        let localizers = std::iter::once(NoiseModel::new(0.0, 0.0))
+            .chain(models)
+            .map(|model| {
+                localizer(model).map_err(|e| StudyError::InvalidConfig {
+                    field: field.into(),
                     reason: e.to_string(),
                 })
             })
@@ -68,60 +84,60 @@ impl TrialRunner {
         let mut rows = Vec::new();
         let mut scene_row = Row::new(&trial, Record::Scene, f64::NAN);
         scene_row.noise = trial.noise;
-        let built = trial
-            .scene
-            .clone()
-            .build(&format!("study trial {index}"))
-            .and_then(|experiment| roll(&experiment).map(|rolled| (experiment, rolled)));
-        let (experiment, rolled) = match built {
-            Ok(built) => built,
-            Err(e) => {
-                scene_row.detail = reason::rejected(&e);
-                rows.push(scene_row);
-                return rows;
-            }
-        };
+        let (experiment, rolled, mut clean) =
+            match simulate(&trial.scene, &format!("study trial {index}")) {
+                Ok(simulated) => simulated,
+                Err(e) => {
+                    scene_row.detail = match e {
+                        Refused::Sim(e) => reason::rejected(&e),
+                        Refused::Unwrappable(_) => reason::UNWRAPPABLE.into(),
+                    };
+                    rows.push(scene_row);
+                    return rows;
+                }
+            };
         let hand = experiment.hand();
         let l = experiment.perimeter();
         scene_row.perimeter = l;
-        let perimeters = experiment.finger_perimeters();
-        let (mut clean, warnings) = sense(
-            &rolled.states,
-            perimeters,
-            &Noise::new(0.0, 0.0),
-            trial.seed,
-        );
-        if !warnings.is_empty() {
-            // Readings that jump by half a finger between samples cannot be unwrapped: no
-            // hand could localize from them, so the scene is not a fair trial.
-            scene_row.detail = reason::UNWRAPPABLE.into();
-            rows.push(scene_row);
-            return rows;
-        }
         scene_row.ok = true;
         rows.push(scene_row);
+        let perimeters = experiment.finger_perimeters();
         let (mut noisy, _) = sense(&rolled.states, perimeters, experiment.noise(), trial.seed);
         let symmetry = symmetry_order(&hand.object);
         let initial = experiment.initial();
         let truths = equivalents(initial.s, initial.s_bar, symmetry, l);
-        let level = self
-            .config
-            .noise_levels
-            .iter()
-            .position(|&s| s == trial.noise)
-            .map_or(0, |p| p + 1);
+        let level = match self.config.noise_source() {
+            NoiseSource::Scene => 1,
+            NoiseSource::Levels => self
+                .config
+                .noise_levels
+                .iter()
+                .position(|&s| s == trial.noise)
+                .map_or(0, |p| p + 1),
+        };
+        let offset_noise = experiment.noise().offset.unwrap_or(0.0);
         let strategies = self.config.strategies();
-        for (data, sigma, slot) in [(&mut clean, 0.0, 0), (&mut noisy, trial.noise, level)] {
-            if self.config.fused {
+        let fused = strategies.contains(&FUSED);
+        for (data, sigma, offset_sigma, slot) in [
+            (&mut clean, 0.0, 0.0, 0),
+            (&mut noisy, trial.noise, offset_noise, level),
+        ] {
+            if fused {
                 // The scene's offset noise for the noisy data, none for the exact.
-                add_offsets(data, &rolled.rolling, &rolled.states, sigma, trial.seed);
+                add_offsets(
+                    data,
+                    &rolled.rolling,
+                    &rolled.states,
+                    offset_sigma,
+                    trial.seed,
+                );
             }
             let samples = data.estimation_samples();
             for &name in &strategies {
                 let mut row = Row::new(&trial, Record::Localization, l);
                 row.noise = sigma;
                 row.label = name.to_string();
-                let strategy = self.strategy(name, trial.seed, sigma);
+                let strategy = self.strategy(name, trial.seed, offset_sigma);
                 let clock = Instant::now();
                 let result = localize(&mut self.localizers[slot], hand, &samples, &strategy);
                 row.time_us = clock.elapsed().as_secs_f64() * 1e6;
@@ -136,21 +152,67 @@ impl TrialRunner {
     }
 
     /// The strategy of table name `name`, seeded by the trial; the fused one with offsets of
-    /// noise level `sigma`.
-    fn strategy(&self, name: &str, seed: u64, sigma: f64) -> Strategy {
+    /// noise level `offset_sigma`.
+    fn strategy(&self, name: &str, seed: u64, offset_sigma: f64) -> Strategy {
         match name {
             SINGLE => Strategy::SingleStart(SingleStartOptions::new(None, seed)),
             MULTI => Strategy::MultiStart(MultiStartOptions::new(self.config.multistart, seed)),
-            FUSED => Strategy::Fused(FusedOptions::default().with_offset_noise(sigma)),
+            FUSED => Strategy::Fused(FusedOptions::default().with_offset_noise(offset_sigma)),
             _ => Strategy::Global(GridOptions::default()),
         }
     }
 }
 
-/// The localizer for data of noise level `sigma` (readings and rotations alike); each
-/// localization sets its strategy.
-fn localizer(sigma: f64) -> Result<Localizer, LocalizationError> {
-    Localizer::new(LocalizeOptions::default().with_noise(NoiseModel::new(sigma, sigma)))
+/// The localizer for data of noise `model`; each localization sets its strategy.
+fn localizer(model: NoiseModel) -> Result<Localizer, LocalizationError> {
+    Localizer::new(LocalizeOptions::default().with_noise(model))
+}
+
+/// Why the simulator refuses a trial's scene.
+enum Refused {
+    /// The scene does not build or its motion cannot be carried out.
+    Sim(SimError),
+    /// Exact readings move by more than half a finger between two samples.
+    Unwrappable(String),
+}
+
+/// Builds `scene`, rolls its sensing motion and reads the sensors exactly: what every trial
+/// needs before it localizes, or why the scene is refused.
+fn simulate(scene: &Scene, origin: &str) -> Result<(Experiment, Rolled, Measurements), Refused> {
+    let experiment = scene.clone().build(origin).map_err(Refused::Sim)?;
+    let rolled = roll(&experiment).map_err(Refused::Sim)?;
+    let (clean, warnings) = sense(
+        &rolled.states,
+        experiment.finger_perimeters(),
+        &Noise::new(0.0, 0.0),
+        scene.sensing.seed,
+    );
+    if let Some(w) = warnings.first() {
+        // Readings that jump by half a finger between samples cannot be unwrapped: no hand
+        // could localize from them, so the scene is not a fair trial.
+        return Err(Refused::Unwrappable(w.to_string()));
+    }
+    Ok((experiment, rolled, clean))
+}
+
+/// Checks, before any trial runs, that the simulator accepts the given scene of a study
+/// ([`StudyConfig::scene`]; nothing to check for random scenes): it builds, its sensing
+/// motion rolls, and its exact readings can be unwrapped. Every trial runs the same scene and
+/// motion (only the noise differs), so a scene that passes is accepted by every trial, and one
+/// that fails is an error here instead of a rejected row per trial. `origin` names the scene
+/// in the message (usually its file).
+pub fn check_scene(config: &StudyConfig, origin: &str) -> Result<(), StudyError> {
+    let Some(scene) = &config.scene else {
+        return Ok(());
+    };
+    simulate(scene, origin)
+        .map(|_| ())
+        .map_err(|e| StudyError::Scene {
+            reason: match e {
+                Refused::Sim(e) => e.to_string(),
+                Refused::Unwrappable(w) => format!("{origin}: {w} (sensing.interval)"),
+            },
+        })
 }
 
 /// The one call of the estimation layer's localization in this crate.

@@ -1,4 +1,5 @@
-//! `rollgrasp study`: a Monte Carlo study over random scenes, on all cores, writing its rows
+//! `rollgrasp study`: a Monte Carlo study over random scenes (or, with `--scene`, over noise
+//! seeds and random guesses on one given scene), on all cores, writing its rows
 //! as they come (`DIR/rows.csv`), then tables (`DIR/study.md`, `DIR/*.csv`) and figures
 //! (`DIR/study_*.png` and `.svg`) computed from the rows alone; `rollgrasp study merge`
 //! combines shards (`--shard I/N`) into the same tables as one unsharded run.
@@ -12,9 +13,10 @@ use super::{Context, Status};
 use crate::figures::{BarChart, Line, LinePlot};
 use anyhow::{Context as _, bail};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use rollgrasp_sim::Scene;
 use rollgrasp_study::{
-    LogHistogram, Manifest, ROW_HEADER, Row, RowReader, Shard, StudyConfig, Summary, merge_rows,
-    run_trials,
+    LogHistogram, Manifest, NoiseSource, ROW_HEADER, Row, RowReader, Shard, StudyConfig, Summary,
+    check_scene, merge_rows, run_trials,
 };
 use std::fs::File;
 use std::io::{BufReader, IsTerminal};
@@ -28,6 +30,11 @@ pub struct Args {
     /// Combine shard outputs instead of running trials.
     #[command(subcommand)]
     pub action: Option<Action>,
+    /// Study this scene file (RON) instead of random scenes: every trial runs it with its own
+    /// noise seed (and random guesses), with the scene's noise model, or a drawn noise level
+    /// when its sensors are exact.
+    #[arg(long, value_name = "SCENE")]
+    pub scene: Option<PathBuf>,
     /// Number of trials (the whole study's, also when running one shard), at most 10^7.
     #[arg(long, default_value_t = StudyConfig::default().trials,
           value_parser = super::at_most(StudyConfig::MAX_TRIALS))]
@@ -80,14 +87,20 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
         Some(s) => Shard::parse(s)?,
         None => Shard::WHOLE,
     };
+    let scene = args.scene.as_ref().map(Scene::load).transpose()?;
     let config = StudyConfig {
         trials: args.trials,
         seed: args.seed,
         grasp_trials: args.grasp_trials,
         fused: !args.no_fused,
+        scene,
         ..StudyConfig::default()
     };
     config.validate()?;
+    if let Some(path) = &args.scene {
+        // A scene the simulator refuses is refused once, here, not once per trial.
+        check_scene(&config, &path.display().to_string())?;
+    }
     if args.threads == Some(0) {
         bail!("--threads: must be at least 1");
     }
@@ -121,7 +134,8 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
     rows.commit()?;
     let manifest_path = args.out.join("study.ron");
     crate::output::write_atomic(&manifest_path, manifest.to_ron_string()?.as_bytes())?;
-    let written = write_outputs(&summary, &args.out)?;
+    let written = write_outputs(&summary, &config, &args.out)?;
+    let grasp_trials = shard.trial_count(config.grasp_trials.min(config.trials));
     let per_minute = ran.trials as f64 / elapsed * 60.0;
     // On a shared machine the wall clock also counts other programs' turns: the CPU time the
     // trials took says what the same threads would do with the cores to themselves.
@@ -137,13 +151,15 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
                 _ => String::new(),
             };
             format!(
-                "study seed {} shard {shard}: {} trials ({} accepted, {} rejected) in {elapsed:.1} s \
-                 on {threads} threads ({per_minute:.0} trials/minute{cpu_text}); wrote {} and {} \
-                 more files in {}\n",
+                "{} seed {} shard {shard}: {} trials ({} accepted, {} rejected; {grasp_trials} \
+                 grasp trials) in {elapsed:.1} s on {threads} threads ({per_minute:.0} \
+                 trials/minute{cpu_text}); {}; wrote {} and {} more files in {}\n",
+                subject(&config),
                 config.seed,
                 summary.trials,
                 summary.accepted(),
                 summary.trials - summary.accepted(),
+                noise_text(&config),
                 rows_path.display(),
                 written.len(),
                 args.out.display()
@@ -154,9 +170,12 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
             cpu_s: cpu,
             elapsed_s: elapsed,
             files: every_file(&rows_path, &manifest_path, &written),
+            grasp_trials,
             localization: results(&summary),
+            noise: config.noise_source().as_str(),
             out: args.out.display().to_string(),
             rejected: summary.trials - summary.accepted(),
+            scene: config.scene.as_ref().map(|s| s.name.clone()),
             seed: config.seed,
             shard: shard.to_string(),
             threads,
@@ -218,6 +237,15 @@ fn merge(args: &MergeArgs, ctx: &Context) -> anyhow::Result<Status> {
         );
     }
     for (dir, m) in &manifests {
+        if m.config.scene != first.config.scene {
+            bail!(
+                "{} is from a different study than {}: {} against {}",
+                dir.display(),
+                first_dir.display(),
+                scene_name(&m.config),
+                scene_name(&first.config)
+            );
+        }
         if m.config != first.config || m.shard.count != count {
             bail!(
                 "{} is from a different study than {} (the configurations or shard counts differ)",
@@ -285,12 +313,15 @@ fn merge(args: &MergeArgs, ctx: &Context) -> anyhow::Result<Status> {
         &args.out.join("study.ron"),
         manifest.to_ron_string()?.as_bytes(),
     )?;
-    let written = write_outputs(&summary, &args.out)?;
+    let written = write_outputs(&summary, &first.config, &args.out)?;
+    let grasp_trials = first.config.grasp_trials.min(first.config.trials);
     ctx.result(
         || {
             format!(
-                "merged {} shards: {} trials; wrote {} and {} more files in {}\n",
+                "merged {} shards of the {}: {} trials ({grasp_trials} grasp trials); wrote {} and \
+                 {} more files in {}\n",
                 manifests.len(),
+                subject(&first.config),
                 summary.trials,
                 rows_path.display(),
                 written.len(),
@@ -299,8 +330,10 @@ fn merge(args: &MergeArgs, ctx: &Context) -> anyhow::Result<Status> {
         },
         &MergeJson {
             files: every_file(&rows_path, &args.out.join("study.ron"), &written),
+            grasp_trials,
             localization: results(&summary),
             out: args.out.display().to_string(),
+            scene: first.config.scene.as_ref().map(|s| s.name.clone()),
             shards: manifests.len(),
             trials: summary.trials,
         },
@@ -319,12 +352,19 @@ pub struct StudyJson {
     pub elapsed_s: f64,
     /// Every file written: the rows, the manifest, the tables and the figures.
     pub files: Vec<String>,
+    /// Trials of this run that also ran the whole procedure with both laws.
+    pub grasp_trials: u64,
     /// The localization results, per strategy and data.
     pub localization: Vec<StudyResultJson>,
+    /// Where the noisy readings' noise came from: `scene` (the given scene's own noise model)
+    /// or `levels` (each trial drew one of the study's noise levels).
+    pub noise: &'static str,
     /// The output folder.
     pub out: String,
-    /// Trials whose random scene was rejected.
+    /// Trials whose scene was rejected.
     pub rejected: u64,
+    /// The given scene's name (`--scene`); `null` for random scenes.
+    pub scene: Option<String>,
     /// The study's seed.
     pub seed: u64,
     /// The shard run, `I/N`.
@@ -344,10 +384,14 @@ pub struct StudyJson {
 pub struct MergeJson {
     /// Every file written: the rows, the manifest, the tables and the figures.
     pub files: Vec<String>,
+    /// Trials of the merged study that also ran the whole procedure with both laws.
+    pub grasp_trials: u64,
     /// The localization results of the merged study, per strategy and data.
     pub localization: Vec<StudyResultJson>,
     /// The output folder.
     pub out: String,
+    /// The given scene's name; `null` for random scenes.
+    pub scene: Option<String>,
     /// How many shards were merged.
     pub shards: usize,
     /// Trials in the merged study.
@@ -397,13 +441,72 @@ fn every_file(rows: &Path, manifest: &Path, written: &[PathBuf]) -> Vec<String> 
         .collect()
 }
 
+/// What the study ran on: `study of random scenes` or `study of scene NAME`.
+fn subject(config: &StudyConfig) -> String {
+    format!("study of {}", scene_name(config))
+}
+
+/// `random scenes` or `scene "NAME"`.
+fn scene_name(config: &StudyConfig) -> String {
+    match &config.scene {
+        Some(s) => format!("scene {:?}", s.name),
+        None => "random scenes".into(),
+    }
+}
+
+/// Where the noise came from, and what it left out, in words.
+fn noise_text(config: &StudyConfig) -> String {
+    let levels = || {
+        config
+            .noise_levels
+            .iter()
+            .map(f64::to_string)
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    match (&config.scene, config.noise_source()) {
+        (Some(scene), NoiseSource::Scene) => {
+            let n = &scene.sensing.noise;
+            let offsets = match n.offset {
+                Some(o) => format!("offsets {o}"),
+                None if config.fused => "no offsets measured, so no fused strategy".into(),
+                None => "no offsets measured".into(),
+            };
+            format!(
+                "noise: the scene's own model (readings {}, rotations {}, {offsets})",
+                n.u, n.theta
+            )
+        }
+        (Some(_), NoiseSource::Levels) => format!(
+            "noise: the scene's sensors are exact, so each trial drew a level from {}",
+            levels()
+        ),
+        (None, _) => format!("noise: each trial drew a level from {}", levels()),
+    }
+}
+
 /// Writes the tables (Markdown and CSV) and the figures; returns every path written.
-fn write_outputs(summary: &Summary, dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
+fn write_outputs(
+    summary: &Summary,
+    config: &StudyConfig,
+    dir: &Path,
+) -> anyhow::Result<Vec<PathBuf>> {
     let mut written = Vec::new();
     let md = dir.join("study.md");
+    let mut subject = subject(config);
+    if let Some(first) = subject.get_mut(..1) {
+        first.make_ascii_uppercase();
+    }
     crate::output::write_atomic(
         &md,
-        format!("## Study\n\n{}", summary.markdown()).as_bytes(),
+        format!(
+            "## Study\n\n{subject}, {} trials, seed {}; {}.\n\n{}",
+            config.trials,
+            config.seed,
+            noise_text(config),
+            summary.markdown()
+        )
+        .as_bytes(),
     )?;
     written.push(md);
     for (stem, text) in summary.csv_tables() {
@@ -419,7 +522,7 @@ fn write_outputs(summary: &Summary, dir: &Path) -> anyhow::Result<Vec<PathBuf>> 
         Figure::Bars(_) => true,
         Figure::Lines(l) => l.lines.iter().any(|l| !l.points.is_empty()),
     };
-    for w in figures(summary)
+    for w in figures(summary, config)
         .into_iter()
         .filter(|(_, fig)| drawable(fig))
         .map(|(stem, fig)| fig.write(dir, stem))
@@ -460,7 +563,7 @@ fn cdf_points(h: &LogHistogram) -> Vec<(f64, f64)> {
         .collect()
 }
 
-fn figures(summary: &Summary) -> Vec<(&'static str, Figure)> {
+fn figures(summary: &Summary, config: &StudyConfig) -> Vec<(&'static str, Figure)> {
     let mut out = Vec::new();
     let mut names: Vec<String> = Vec::new();
     for ((name, _), _) in &summary.localization {
@@ -478,7 +581,10 @@ fn figures(summary: &Summary) -> Vec<(&'static str, Figure)> {
     out.push((
         "study_success",
         Figure::Bars(BarChart {
-            title: format!("Localization success over {} random scenes", summary.accepted()),
+            title: match &config.scene {
+                Some(s) => format!("Localization success over {} trials of {}", summary.accepted(), s.name),
+                None => format!("Localization success over {} random scenes", summary.accepted()),
+            },
             y_desc: "success rate (%)".into(),
             categories: names.clone(),
             series: vec![

@@ -6,6 +6,7 @@ mod config;
 mod draw;
 mod merge;
 mod rows;
+mod scene;
 mod summary;
 mod trials;
 

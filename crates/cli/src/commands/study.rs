@@ -21,7 +21,9 @@ use rollgrasp_study::{
 use std::fs::File;
 use std::io::{BufReader, IsTerminal};
 use std::path::{Path, PathBuf};
-use std::time::Instant;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Condvar, Mutex};
+use std::time::{Duration, Instant};
 
 /// Arguments of `study`.
 #[derive(Debug, clap::Args)]
@@ -110,27 +112,32 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
         shard,
     };
 
-    let progress = progress_bar(shard.trial_count(config.trials));
+    let progress = Progress::new(shard.trial_count(config.trials));
     let rows_path = args.out.join("rows.csv");
     let mut rows = crate::output::StreamingFile::create(&rows_path, ROW_HEADER)?;
     let mut summary = Summary::default();
     let clock = Instant::now();
     let cpu_start = process_cpu_seconds();
-    let ran = run_trials(
-        &config,
-        shard,
-        args.threads,
-        |row: &Row| -> anyhow::Result<()> {
-            rows.line(&row.to_csv()?)?;
-            summary.add(row);
-            Ok(())
-        },
-        || progress.inc(1),
-    )?;
+    let ran = std::thread::scope(|scope| {
+        // Between trials that end, the log still gets a line every 30 s.
+        scope.spawn(|| progress.tick_every(LOG_INTERVAL));
+        let ran = run_trials(
+            &config,
+            shard,
+            args.threads,
+            |row: &Row| -> anyhow::Result<()> {
+                rows.line(&row.to_csv()?)?;
+                summary.add(row);
+                Ok(())
+            },
+            || progress.trial_done(),
+        );
+        progress.finish();
+        ran
+    })?;
     let threads = ran.threads;
     let elapsed = clock.elapsed().as_secs_f64();
     let cpu = cpu_start.and_then(|a| process_cpu_seconds().map(|b| b - a));
-    progress.finish_and_clear();
     rows.commit()?;
     let manifest_path = args.out.join("study.ron");
     crate::output::write_atomic(&manifest_path, manifest.to_ron_string()?.as_bytes())?;
@@ -199,20 +206,135 @@ fn process_cpu_seconds() -> Option<f64> {
     Some((utime + stime) / 100.0)
 }
 
-fn progress_bar(len: u64) -> ProgressBar {
-    // On stderr, and only on a terminal: logs and pipes get no control characters.
-    let target = if std::io::stderr().is_terminal() {
-        ProgressDrawTarget::stderr()
-    } else {
-        ProgressDrawTarget::hidden()
-    };
-    let bar = ProgressBar::with_draw_target(Some(len), target);
-    if let Ok(style) = ProgressStyle::with_template(
-        "{elapsed_precise} [{bar:40}] {pos}/{len} trials ({per_sec}, eta {eta})",
-    ) {
-        bar.set_style(style.progress_chars("=> "));
+/// The longest a log goes without a progress line.
+const LOG_INTERVAL: Duration = Duration::from_secs(30);
+
+/// The trials' progress on stderr: a bar on a terminal; elsewhere (a batch job's log) a line
+/// each time another tenth of the trials is done, and at least every [`LOG_INTERVAL`], with
+/// the trials done, the rate and the time left.
+struct Progress {
+    total: u64,
+    done: AtomicU64,
+    start: Instant,
+    /// The bar, on a terminal.
+    bar: Option<ProgressBar>,
+    /// Off a terminal: when the last line was printed and the tenths done then.
+    log: Mutex<(Instant, u64)>,
+    /// Set when the trials have ended, to stop [`Progress::tick_every`].
+    finished: (Mutex<bool>, Condvar),
+}
+
+impl Progress {
+    fn new(total: u64) -> Progress {
+        // Only on a terminal: logs and pipes get no control characters.
+        let bar = std::io::stderr().is_terminal().then(|| {
+            let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
+            if let Ok(style) = ProgressStyle::with_template(
+                "{elapsed_precise} [{bar:40}] {pos}/{len} trials ({per_sec}, eta {eta})",
+            ) {
+                bar.set_style(style.progress_chars("=> "));
+            }
+            bar
+        });
+        let start = Instant::now();
+        Progress {
+            total,
+            done: AtomicU64::new(0),
+            start,
+            bar,
+            log: Mutex::new((start, 0)),
+            finished: (Mutex::new(false), Condvar::new()),
+        }
     }
-    bar
+
+    /// One trial ended (called from the worker threads).
+    fn trial_done(&self) {
+        let done = self.done.fetch_add(1, Ordering::Relaxed) + 1;
+        match &self.bar {
+            Some(bar) => bar.inc(1),
+            None => {
+                let tenths = done * 10 / self.total.max(1);
+                if let Ok(mut log) = self.log.lock() {
+                    if tenths > log.1 {
+                        *log = (Instant::now(), tenths);
+                        self.line(done);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Prints a line whenever `every` passes without one, until [`Progress::finish`].
+    fn tick_every(&self, every: Duration) {
+        if self.bar.is_some() {
+            return;
+        }
+        let (lock, ended) = &self.finished;
+        let Ok(mut finished) = lock.lock() else {
+            return;
+        };
+        while !*finished {
+            let since = self.log.lock().map_or(Duration::ZERO, |l| l.0.elapsed());
+            let wait = every.saturating_sub(since).max(Duration::from_millis(10));
+            finished = match ended.wait_timeout(finished, wait) {
+                Ok((guard, _)) => guard,
+                Err(_) => return,
+            };
+            if *finished {
+                break;
+            }
+            if let Ok(mut log) = self.log.lock() {
+                if log.0.elapsed() >= every {
+                    log.0 = Instant::now();
+                    self.line(self.done.load(Ordering::Relaxed));
+                }
+            }
+        }
+    }
+
+    /// `study: 40/100 trials (40 %), 12.5 trials/s, about 4 s left`.
+    fn line(&self, done: u64) {
+        let elapsed = self.start.elapsed().as_secs_f64();
+        let rate = done as f64 / elapsed.max(1e-9);
+        let left = if done == 0 {
+            "time left not known yet".to_string()
+        } else {
+            format!(
+                "about {} left",
+                duration_text(self.total.saturating_sub(done) as f64 / rate)
+            )
+        };
+        eprintln!(
+            "study: {done}/{} trials ({} %), {rate:.3} trials/s, {left}",
+            self.total,
+            done * 100 / self.total.max(1),
+        );
+    }
+
+    /// The trials have ended: the bar is cleared and the ticker stops.
+    fn finish(&self) {
+        if let Some(bar) = &self.bar {
+            bar.finish_and_clear();
+        }
+        let (lock, ended) = &self.finished;
+        if let Ok(mut finished) = lock.lock() {
+            *finished = true;
+        }
+        ended.notify_all();
+    }
+}
+
+/// `42 s`, `3 min 12 s`, `2 h 05 min`.
+fn duration_text(seconds: f64) -> String {
+    if !seconds.is_finite() {
+        return "an unknown time".into();
+    }
+    let s = seconds.round() as u64;
+    match s {
+        0..60 => format!("{s} s"),
+        60..3600 => format!("{} min {:02} s", s / 60, s % 60),
+        _ => format!("{} h {:02} min", s / 3600, s % 3600 / 60),
+    }
 }
 
 /// `study merge`: checks that the shards belong to one study and cover it exactly once, then

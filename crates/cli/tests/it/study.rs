@@ -265,3 +265,307 @@ fn bad_shard_and_threads_are_refused_with_a_message() {
     let o = rollgrasp(&["study", "--trials", "many"]);
     assert_eq!(o.status.code(), Some(2), "bad usage");
 }
+
+/// The lines of `stderr` that report progress.
+fn progress_lines(stderr: &[u8]) -> Vec<String> {
+    String::from_utf8_lossy(stderr)
+        .lines()
+        .filter(|l| l.starts_with("study: "))
+        .map(str::to_string)
+        .collect()
+}
+
+/// The `e0` column of the noisy `global` rows of a rows file.
+fn noisy_global_errors(dir: &Path) -> Vec<String> {
+    read(&dir.join("rows.csv"))
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(str::to_string).collect::<Vec<_>>())
+        .filter(|f| f[1] == "localization" && f[5] == "global" && f[4] != "0e0")
+        .map(|f| f[8].clone())
+        .collect()
+}
+
+#[test]
+fn a_study_of_one_scene_writes_the_tables_of_that_scene() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let p = |name: &str| dir.path().join(name).to_str().expect("utf-8").to_string();
+    let run = |seed: &str, out: &str| {
+        let o = rollgrasp(&[
+            "--format",
+            "json",
+            "study",
+            "--scene",
+            "fixtures/figure6_noisy.ron",
+            "--trials",
+            "8",
+            "--grasp-trials",
+            "1",
+            "--seed",
+            seed,
+            "--out",
+            out,
+        ]);
+        ok(&o);
+        o
+    };
+    let o = run("3", &p("a"));
+    let printed = String::from_utf8_lossy(&o.stdout);
+    crate::json_documents::assert_documented_form(&printed);
+    let json: serde_json::Value = serde_json::from_str(&printed).expect("JSON");
+    assert_eq!(json["scene"], "figure6_noisy", "{json}");
+    assert_eq!(json["noise"], "scene", "the fixture's own noise model");
+    assert_eq!(
+        (json["trials"].as_u64(), json["grasp_trials"].as_u64()),
+        (Some(8), Some(1))
+    );
+    let results = json["localization"].as_array().expect("results");
+    // The fixture measures no offsets: single, multi and global on exact and noisy data.
+    assert_eq!(results.len(), 6, "{json}");
+    assert!(results.iter().all(|r| r["strategy"] != "fused"));
+    let global_exact = results
+        .iter()
+        .find(|r| r["strategy"] == "global" && r["data"] == "exact")
+        .expect("global on exact data");
+    assert_eq!(
+        global_exact["success_rate"].as_f64(),
+        Some(1.0),
+        "{global_exact}"
+    );
+    assert_eq!(global_exact["trials"].as_u64(), Some(8));
+    // One object kind in the tables.
+    let a = dir.path().join("a");
+    assert_eq!(
+        read(&a.join("scenes.csv")),
+        "object,trials,accepted,rejected\nscene,8,8,0\n"
+    );
+    assert!(read(&a.join("study.md")).contains("the scene's own model"));
+    for table in RESULT_TABLES {
+        assert!(a.join(table).is_file(), "{table}");
+    }
+    assert!(a.join("study_success.png").is_file());
+    // Each trial its own noise; another study seed, other noise.
+    let first = noisy_global_errors(&a);
+    assert_eq!(first.len(), 8);
+    assert!(first.windows(2).all(|w| w[0] != w[1]), "{first:?}");
+    run("4", &p("b"));
+    let second = noisy_global_errors(&dir.path().join("b"));
+    assert_eq!(second.len(), 8);
+    assert!(
+        first.iter().zip(&second).all(|(x, y)| x != y),
+        "{first:?} {second:?}"
+    );
+    // The manifest names the scene.
+    assert!(read(&a.join("study.ron")).contains("figure6_noisy"));
+}
+
+#[test]
+fn shards_of_different_scenes_are_not_merged() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let p = |name: &str| dir.path().join(name).to_str().expect("utf-8").to_string();
+    for (scene, shard, out) in [
+        ("fixtures/figure6_noisy.ron", "0/2", "a"),
+        ("fixtures/figure6_fused.ron", "1/2", "b"),
+    ] {
+        ok(&rollgrasp(&[
+            "study",
+            "--scene",
+            scene,
+            "--trials",
+            "4",
+            "--grasp-trials",
+            "0",
+            "--shard",
+            shard,
+            "--out",
+            &p(out),
+        ]));
+    }
+    let o = rollgrasp(&["study", "merge", "--out", &p("m"), &p("a"), &p("b")]);
+    assert_eq!(o.status.code(), Some(1), "{o:?}");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("different study")
+            && err.contains("figure6_fused")
+            && err.contains("figure6_noisy"),
+        "{err}"
+    );
+    assert!(!dir.path().join("m").join("rows.csv").exists());
+}
+
+#[test]
+fn a_scene_the_simulator_refuses_is_one_error_before_any_trial() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let scene = dir.path().join("bad.ron");
+    let text = read(&crate::common::fixture("figure6_noisy.ron")).replace(
+        "fingers: (Disk(radius: 0.4),",
+        "fingers: (Disk(radius: -0.4),",
+    );
+    std::fs::write(&scene, text).expect("write");
+    let out = dir.path().join("out");
+    let o = rollgrasp(&[
+        "study",
+        "--scene",
+        scene.to_str().expect("utf-8"),
+        "--trials",
+        "10000",
+        "--out",
+        out.to_str().expect("utf-8"),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{o:?}");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("bad.ron") && err.contains("fingers.0"),
+        "{err}"
+    );
+    assert!(!out.exists(), "nothing written");
+    // A missing scene file is named too.
+    let o = rollgrasp(&[
+        "study",
+        "--scene",
+        "fixtures/none.ron",
+        "--out",
+        out.to_str().expect("utf-8"),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("fixtures/none.ron"),
+        "{o:?}"
+    );
+}
+
+#[test]
+fn a_log_gets_a_progress_line_every_tenth_of_the_trials() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("s");
+    // stderr is a pipe here, as in a batch job's log.
+    let o = rollgrasp(&[
+        "study",
+        "--trials",
+        "40",
+        "--grasp-trials",
+        "1",
+        "--no-fused",
+        "--out",
+        out.to_str().expect("utf-8"),
+    ]);
+    ok(&o);
+    let lines = progress_lines(&o.stderr);
+    assert!(
+        (10..=12).contains(&lines.len()),
+        "one line per tenth (and one per 30 s): {lines:?}"
+    );
+    assert!(
+        !String::from_utf8_lossy(&o.stderr).contains('\r'),
+        "no bar in a log"
+    );
+    let mut last_done = 0;
+    for line in &lines {
+        // `study: 4/40 trials (10 %), 1.234 trials/s, about 12 s left`
+        let done: u64 = line["study: ".len()..]
+            .split('/')
+            .next()
+            .and_then(|d| d.parse().ok())
+            .unwrap_or_else(|| panic!("{line}"));
+        assert!(done >= last_done && done <= 40, "{line}");
+        last_done = done;
+        assert!(
+            line.contains("/40 trials (") && line.contains("trials/s"),
+            "{line}"
+        );
+        assert!(line.contains(" left"), "{line}");
+    }
+    assert!(
+        lines
+            .last()
+            .is_some_and(|l| l.starts_with("study: 40/40 trials (100 %)")),
+        "{lines:?}"
+    );
+    // The final output says how many trials were grasp trials.
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains("1 grasp trials"),
+        "{o:?}"
+    );
+}
+
+#[test]
+fn four_shards_run_in_parallel_merge_into_a_single_runs_tables() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let p = |name: &str| dir.path().join(name).to_str().expect("utf-8").to_string();
+    let common = [
+        "--trials",
+        "13",
+        "--seed",
+        "21",
+        "--grasp-trials",
+        "2",
+        "--threads",
+        "1",
+    ];
+    let command = |extra: &[&str], out: &str| {
+        let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_rollgrasp"));
+        c.arg("study")
+            .args(common)
+            .args(extra)
+            .args(["--out", out])
+            .current_dir(crate::common::root())
+            .stdin(std::process::Stdio::null())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped());
+        c
+    };
+    // Four processes at once, as a job array or GNU parallel runs them.
+    let children: Vec<_> = (0..4)
+        .map(|i| {
+            command(&["--shard", &format!("{i}/4")], &p(&format!("shard{i}")))
+                .spawn()
+                .expect("spawns")
+        })
+        .collect();
+    for child in children {
+        ok(&child.wait_with_output().expect("waits"));
+    }
+    ok(&command(&[], &p("whole")).output().expect("runs"));
+    let mut merge = vec!["study", "merge", "--out"];
+    let merged = p("merged");
+    merge.push(&merged);
+    let shards: Vec<String> = (0..4).map(|i| p(&format!("shard{i}"))).collect();
+    merge.extend(shards.iter().map(String::as_str));
+    ok(&rollgrasp(&merge));
+
+    let (whole, merged) = (dir.path().join("whole"), dir.path().join("merged"));
+    assert_eq!(untimed_rows(&whole), untimed_rows(&merged));
+    // Every file but the timings is the same, byte for byte.
+    let mut names: Vec<String> = std::fs::read_dir(&whole)
+        .expect("list")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    let mut merged_names: Vec<String> = std::fs::read_dir(&merged)
+        .expect("list")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    merged_names.sort();
+    assert_eq!(names, merged_names);
+    for name in &names {
+        // Timings, and the tables and figures that hold them (study.md's timing table).
+        if matches!(name.as_str(), "rows.csv" | "timing.csv" | "study.md") {
+            continue;
+        }
+        assert!(
+            std::fs::read(whole.join(name)).expect("read")
+                == std::fs::read(merged.join(name)).expect("read"),
+            "{name} differs"
+        );
+    }
+    // study.md differs only in its timing table.
+    let untimed_md = |d: &Path| -> String {
+        let md = read(&d.join("study.md"));
+        let start = md.find("### Time per localization").expect("timing table");
+        let end = md[start + 1..]
+            .find("\n### ")
+            .map_or(md.len(), |e| start + 1 + e);
+        format!("{}{}", &md[..start], &md[end..])
+    };
+    assert_eq!(untimed_md(&whole), untimed_md(&merged));
+}

@@ -16,6 +16,13 @@
 //! velocities that roll both contacts the same way round by 10 to 35 % of the perimeter each,
 //! a random number of samples (10 to 25) over 3 s, and one of the study's noise levels.
 //!
+//! A study of one given scene ([`StudyConfig::scene`]) runs that scene in every trial instead,
+//! with the trial's seed as its sensing seed: a Monte Carlo over noise seeds (and the random
+//! guesses of `SingleStart` and `MultiStart`, seeded per trial). The noise is the scene's own
+//! model when it has one, else a drawn noise level ([`NoiseSource`]); rows name the object
+//! kind `scene`. Every trial rolls the same motion, so [`check_scene`] refuses a scene the
+//! simulator refuses once, before any trial runs.
+//!
 //! Every trial localizes with `SingleStart` (one seeded random guess), `MultiStart`
 //! ([`StudyConfig::multistart`] seeded guesses, 20 by default, each screened by a loose
 //! Levenberg-Marquardt and the best polished), `Global` and (unless [`StudyConfig::fused`] is

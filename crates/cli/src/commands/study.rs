@@ -209,6 +209,14 @@ fn process_cpu_seconds() -> Option<f64> {
 /// The longest a log goes without a progress line.
 const LOG_INTERVAL: Duration = Duration::from_secs(30);
 
+/// When the last progress line was printed, and how far the trials were then.
+struct LastLine {
+    at: Instant,
+    done: u64,
+    /// Tenths of the trials done.
+    tenths: u64,
+}
+
 /// The trials' progress on stderr: a bar on a terminal; elsewhere (a batch job's log) a line
 /// each time another tenth of the trials is done, and at least every [`LOG_INTERVAL`], with
 /// the trials done, the rate and the time left.
@@ -218,8 +226,8 @@ struct Progress {
     start: Instant,
     /// The bar, on a terminal.
     bar: Option<ProgressBar>,
-    /// Off a terminal: when the last line was printed and the tenths done then.
-    log: Mutex<(Instant, u64)>,
+    /// Off a terminal: the last line.
+    log: Mutex<LastLine>,
     /// Set when the trials have ended, to stop [`Progress::tick_every`].
     finished: (Mutex<bool>, Condvar),
 }
@@ -242,7 +250,11 @@ impl Progress {
             done: AtomicU64::new(0),
             start,
             bar,
-            log: Mutex::new((start, 0)),
+            log: Mutex::new(LastLine {
+                at: start,
+                done: 0,
+                tenths: 0,
+            }),
             finished: (Mutex::new(false), Condvar::new()),
         }
     }
@@ -255,9 +267,9 @@ impl Progress {
             None => {
                 let tenths = done * 10 / self.total.max(1);
                 if let Ok(mut log) = self.log.lock() {
-                    if tenths > log.1 {
-                        *log = (Instant::now(), tenths);
-                        self.line(done);
+                    if tenths > log.tenths {
+                        log.tenths = tenths;
+                        self.line(&mut log, done);
                     }
                 }
             }
@@ -274,7 +286,7 @@ impl Progress {
             return;
         };
         while !*finished {
-            let since = self.log.lock().map_or(Duration::ZERO, |l| l.0.elapsed());
+            let since = self.log.lock().map_or(Duration::ZERO, |l| l.at.elapsed());
             let wait = every.saturating_sub(since).max(Duration::from_millis(10));
             finished = match ended.wait_timeout(finished, wait) {
                 Ok((guard, _)) => guard,
@@ -284,18 +296,27 @@ impl Progress {
                 break;
             }
             if let Ok(mut log) = self.log.lock() {
-                if log.0.elapsed() >= every {
-                    log.0 = Instant::now();
-                    self.line(self.done.load(Ordering::Relaxed));
+                if log.at.elapsed() >= every {
+                    self.line(&mut log, self.done.load(Ordering::Relaxed));
                 }
             }
         }
     }
 
-    /// `study: 40/100 trials (40 %), 12.5 trials/s, about 4 s left`.
-    fn line(&self, done: u64) {
-        let elapsed = self.start.elapsed().as_secs_f64();
-        let rate = done as f64 / elapsed.max(1e-9);
+    /// Prints `study: 40/100 trials (40 %), 12.5 trials/s, about 4 s left` and makes it the
+    /// last line. The rate is that of the trials since the last line (at least a tenth of
+    /// them, or 30 s), not of the whole run: the first trials also run the whole procedure
+    /// (`--grasp-trials`) and take longer, so the time left follows the trials now running.
+    fn line(&self, last: &mut LastLine, done: u64) {
+        let now = Instant::now();
+        let recent = now.duration_since(last.at).as_secs_f64();
+        let rate = if done > last.done && recent > 0.0 {
+            (done - last.done) as f64 / recent
+        } else {
+            done as f64 / self.start.elapsed().as_secs_f64().max(1e-9)
+        };
+        last.at = now;
+        last.done = done;
         let left = if done == 0 {
             "time left not known yet".to_string()
         } else {
@@ -821,4 +842,21 @@ fn figures(summary: &Summary, config: &StudyConfig) -> Vec<(&'static str, Figure
         ));
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::duration_text;
+
+    #[test]
+    fn the_time_left_reads_in_seconds_minutes_or_hours() {
+        assert_eq!(duration_text(0.4), "0 s");
+        assert_eq!(duration_text(59.4), "59 s");
+        assert_eq!(duration_text(192.0), "3 min 12 s");
+        assert_eq!(
+            duration_text(2.0 * 3600.0 + 5.0 * 60.0 + 10.0),
+            "2 h 05 min"
+        );
+        assert_eq!(duration_text(f64::INFINITY), "an unknown time");
+    }
 }

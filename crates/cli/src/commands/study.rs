@@ -235,7 +235,12 @@ struct Progress {
 impl Progress {
     fn new(total: u64) -> Progress {
         // Only on a terminal: logs and pipes get no control characters.
-        let bar = std::io::stderr().is_terminal().then(|| {
+        Progress::with_bar(total, std::io::stderr().is_terminal())
+    }
+
+    /// Progress as a bar (`bar`) or as log lines.
+    fn with_bar(total: u64, bar: bool) -> Progress {
+        let bar = bar.then(|| {
             let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
             if let Ok(style) = ProgressStyle::with_template(
                 "{elapsed_precise} [{bar:40}] {pos}/{len} trials ({per_sec}, eta {eta})",
@@ -846,7 +851,27 @@ fn figures(summary: &Summary, config: &StudyConfig) -> Vec<(&'static str, Figure
 
 #[cfg(test)]
 mod tests {
-    use super::duration_text;
+    use super::{Duration, Instant, Progress, duration_text};
+
+    #[test]
+    fn a_log_gets_a_line_when_the_interval_passes_without_a_trial() {
+        let progress = Progress::with_bar(1000, false);
+        let every = Duration::from_millis(40);
+        let start = Instant::now();
+        std::thread::scope(|scope| {
+            scope.spawn(|| progress.tick_every(every));
+            std::thread::sleep(Duration::from_millis(200));
+            progress.finish();
+        });
+        let last = progress.log.lock().expect("not poisoned");
+        // No trial ended, so no tenth passed: only the ticker printed.
+        assert_eq!((last.done, last.tenths), (0, 0));
+        assert!(last.at > start, "the ticker printed a line");
+        assert!(
+            start.elapsed() < Duration::from_secs(5),
+            "finish stops the ticker"
+        );
+    }
 
     #[test]
     fn the_time_left_reads_in_seconds_minutes_or_hours() {

@@ -1,4 +1,5 @@
-//! `rollgrasp study`: a Monte Carlo study over random scenes, on all cores, writing its rows
+//! `rollgrasp study`: a Monte Carlo study over random scenes (or, with `--scene`, over noise
+//! seeds and random guesses on one given scene), on all cores, writing its rows
 //! as they come (`DIR/rows.csv`), then tables (`DIR/study.md`, `DIR/*.csv`) and figures
 //! (`DIR/study_*.png` and `.svg`) computed from the rows alone; `rollgrasp study merge`
 //! combines shards (`--shard I/N`) into the same tables as one unsharded run.
@@ -12,14 +13,17 @@ use super::{Context, Status};
 use crate::figures::{BarChart, Line, LinePlot};
 use anyhow::{Context as _, bail};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use rollgrasp_sim::Scene;
 use rollgrasp_study::{
-    LogHistogram, Manifest, ROW_HEADER, Row, RowReader, Shard, StudyConfig, Summary, merge_rows,
-    run_trials,
+    LogHistogram, Manifest, NoiseSource, ROW_HEADER, Row, RowReader, Shard, StudyConfig, Summary,
+    check_scene, merge_rows, run_trials,
 };
 use std::fs::File;
 use std::io::{BufReader, IsTerminal};
 use std::path::{Path, PathBuf};
-use std::time::Instant;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Condvar, Mutex};
+use std::time::{Duration, Instant};
 
 /// Arguments of `study`.
 #[derive(Debug, clap::Args)]
@@ -28,6 +32,11 @@ pub struct Args {
     /// Combine shard outputs instead of running trials.
     #[command(subcommand)]
     pub action: Option<Action>,
+    /// Study this scene file (RON) instead of random scenes: every trial runs it with its own
+    /// noise seed (and random guesses), with the scene's noise model, or a drawn noise level
+    /// when its sensors are exact.
+    #[arg(long, value_name = "SCENE")]
+    pub scene: Option<PathBuf>,
     /// Number of trials (the whole study's, also when running one shard), at most 10^7.
     #[arg(long, default_value_t = StudyConfig::default().trials,
           value_parser = super::at_most(StudyConfig::MAX_TRIALS))]
@@ -80,14 +89,20 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
         Some(s) => Shard::parse(s)?,
         None => Shard::WHOLE,
     };
+    let scene = args.scene.as_ref().map(Scene::load).transpose()?;
     let config = StudyConfig {
         trials: args.trials,
         seed: args.seed,
         grasp_trials: args.grasp_trials,
         fused: !args.no_fused,
+        scene,
         ..StudyConfig::default()
     };
     config.validate()?;
+    if let Some(path) = &args.scene {
+        // A scene the simulator refuses is refused once, here, not once per trial.
+        check_scene(&config, &path.display().to_string())?;
+    }
     if args.threads == Some(0) {
         bail!("--threads: must be at least 1");
     }
@@ -97,31 +112,37 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
         shard,
     };
 
-    let progress = progress_bar(shard.trial_count(config.trials));
+    let progress = Progress::new(shard.trial_count(config.trials));
     let rows_path = args.out.join("rows.csv");
     let mut rows = crate::output::StreamingFile::create(&rows_path, ROW_HEADER)?;
     let mut summary = Summary::default();
     let clock = Instant::now();
     let cpu_start = process_cpu_seconds();
-    let ran = run_trials(
-        &config,
-        shard,
-        args.threads,
-        |row: &Row| -> anyhow::Result<()> {
-            rows.line(&row.to_csv()?)?;
-            summary.add(row);
-            Ok(())
-        },
-        || progress.inc(1),
-    )?;
+    let ran = std::thread::scope(|scope| {
+        // Between trials that end, the log still gets a line every 30 s.
+        scope.spawn(|| progress.tick_every(LOG_INTERVAL));
+        let ran = run_trials(
+            &config,
+            shard,
+            args.threads,
+            |row: &Row| -> anyhow::Result<()> {
+                rows.line(&row.to_csv()?)?;
+                summary.add(row);
+                Ok(())
+            },
+            || progress.trial_done(),
+        );
+        progress.finish();
+        ran
+    })?;
     let threads = ran.threads;
     let elapsed = clock.elapsed().as_secs_f64();
     let cpu = cpu_start.and_then(|a| process_cpu_seconds().map(|b| b - a));
-    progress.finish_and_clear();
     rows.commit()?;
     let manifest_path = args.out.join("study.ron");
     crate::output::write_atomic(&manifest_path, manifest.to_ron_string()?.as_bytes())?;
-    let written = write_outputs(&summary, &args.out)?;
+    let written = write_outputs(&summary, &config, &args.out)?;
+    let grasp_trials = shard.trial_count(config.grasp_trials.min(config.trials));
     let per_minute = ran.trials as f64 / elapsed * 60.0;
     // On a shared machine the wall clock also counts other programs' turns: the CPU time the
     // trials took says what the same threads would do with the cores to themselves.
@@ -137,13 +158,15 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
                 _ => String::new(),
             };
             format!(
-                "study seed {} shard {shard}: {} trials ({} accepted, {} rejected) in {elapsed:.1} s \
-                 on {threads} threads ({per_minute:.0} trials/minute{cpu_text}); wrote {} and {} \
-                 more files in {}\n",
+                "{} seed {} shard {shard}: {} trials ({} accepted, {} rejected; {grasp_trials} \
+                 grasp trials) in {elapsed:.1} s on {threads} threads ({per_minute:.0} \
+                 trials/minute{cpu_text}); {}; wrote {} and {} more files in {}\n",
+                subject(&config),
                 config.seed,
                 summary.trials,
                 summary.accepted(),
                 summary.trials - summary.accepted(),
+                noise_text(&config),
                 rows_path.display(),
                 written.len(),
                 args.out.display()
@@ -154,9 +177,12 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
             cpu_s: cpu,
             elapsed_s: elapsed,
             files: every_file(&rows_path, &manifest_path, &written),
+            grasp_trials,
             localization: results(&summary),
+            noise: config.noise_source().as_str(),
             out: args.out.display().to_string(),
             rejected: summary.trials - summary.accepted(),
+            scene: config.scene.as_ref().map(|s| s.name.clone()),
             seed: config.seed,
             shard: shard.to_string(),
             threads,
@@ -180,20 +206,161 @@ fn process_cpu_seconds() -> Option<f64> {
     Some((utime + stime) / 100.0)
 }
 
-fn progress_bar(len: u64) -> ProgressBar {
-    // On stderr, and only on a terminal: logs and pipes get no control characters.
-    let target = if std::io::stderr().is_terminal() {
-        ProgressDrawTarget::stderr()
-    } else {
-        ProgressDrawTarget::hidden()
-    };
-    let bar = ProgressBar::with_draw_target(Some(len), target);
-    if let Ok(style) = ProgressStyle::with_template(
-        "{elapsed_precise} [{bar:40}] {pos}/{len} trials ({per_sec}, eta {eta})",
-    ) {
-        bar.set_style(style.progress_chars("=> "));
+/// The longest a log goes without a progress line.
+const LOG_INTERVAL: Duration = Duration::from_secs(30);
+
+/// When the last progress line was printed, and how far the trials were then.
+struct LastLine {
+    at: Instant,
+    done: u64,
+    /// Tenths of the trials done.
+    tenths: u64,
+}
+
+/// The trials' progress on stderr: a bar on a terminal; elsewhere (a batch job's log) a line
+/// each time another tenth of the trials is done, and at least every [`LOG_INTERVAL`], with
+/// the trials done, the rate and the time left.
+struct Progress {
+    total: u64,
+    done: AtomicU64,
+    start: Instant,
+    /// The bar, on a terminal.
+    bar: Option<ProgressBar>,
+    /// Off a terminal: the last line.
+    log: Mutex<LastLine>,
+    /// Set when the trials have ended, to stop [`Progress::tick_every`].
+    finished: (Mutex<bool>, Condvar),
+}
+
+impl Progress {
+    fn new(total: u64) -> Progress {
+        // Only on a terminal: logs and pipes get no control characters.
+        Progress::with_bar(total, std::io::stderr().is_terminal())
     }
-    bar
+
+    /// Progress as a bar (`bar`) or as log lines.
+    fn with_bar(total: u64, bar: bool) -> Progress {
+        let bar = bar.then(|| {
+            let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
+            if let Ok(style) = ProgressStyle::with_template(
+                "{elapsed_precise} [{bar:40}] {pos}/{len} trials ({per_sec}, eta {eta})",
+            ) {
+                bar.set_style(style.progress_chars("=> "));
+            }
+            bar
+        });
+        let start = Instant::now();
+        Progress {
+            total,
+            done: AtomicU64::new(0),
+            start,
+            bar,
+            log: Mutex::new(LastLine {
+                at: start,
+                done: 0,
+                tenths: 0,
+            }),
+            finished: (Mutex::new(false), Condvar::new()),
+        }
+    }
+
+    /// One trial ended (called from the worker threads).
+    fn trial_done(&self) {
+        let done = self.done.fetch_add(1, Ordering::Relaxed) + 1;
+        match &self.bar {
+            Some(bar) => bar.inc(1),
+            None => {
+                let tenths = done * 10 / self.total.max(1);
+                if let Ok(mut log) = self.log.lock() {
+                    if tenths > log.tenths {
+                        log.tenths = tenths;
+                        self.line(&mut log, done);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Prints a line whenever `every` passes without one, until [`Progress::finish`].
+    fn tick_every(&self, every: Duration) {
+        if self.bar.is_some() {
+            return;
+        }
+        let (lock, ended) = &self.finished;
+        let Ok(mut finished) = lock.lock() else {
+            return;
+        };
+        while !*finished {
+            let since = self.log.lock().map_or(Duration::ZERO, |l| l.at.elapsed());
+            let wait = every.saturating_sub(since).max(Duration::from_millis(10));
+            finished = match ended.wait_timeout(finished, wait) {
+                Ok((guard, _)) => guard,
+                Err(_) => return,
+            };
+            if *finished {
+                break;
+            }
+            if let Ok(mut log) = self.log.lock() {
+                if log.at.elapsed() >= every {
+                    self.line(&mut log, self.done.load(Ordering::Relaxed));
+                }
+            }
+        }
+    }
+
+    /// Prints `study: 40/100 trials (40 %), 12.5 trials/s, about 4 s left` and makes it the
+    /// last line. The rate is that of the trials since the last line (at least a tenth of
+    /// them, or 30 s), not of the whole run: the first trials also run the whole procedure
+    /// (`--grasp-trials`) and take longer, so the time left follows the trials now running.
+    fn line(&self, last: &mut LastLine, done: u64) {
+        let now = Instant::now();
+        let recent = now.duration_since(last.at).as_secs_f64();
+        let rate = if done > last.done && recent > 0.0 {
+            (done - last.done) as f64 / recent
+        } else {
+            done as f64 / self.start.elapsed().as_secs_f64().max(1e-9)
+        };
+        last.at = now;
+        last.done = done;
+        let left = if done == 0 {
+            "time left not known yet".to_string()
+        } else {
+            format!(
+                "about {} left",
+                duration_text(self.total.saturating_sub(done) as f64 / rate)
+            )
+        };
+        eprintln!(
+            "study: {done}/{} trials ({} %), {rate:.3} trials/s, {left}",
+            self.total,
+            done * 100 / self.total.max(1),
+        );
+    }
+
+    /// The trials have ended: the bar is cleared and the ticker stops.
+    fn finish(&self) {
+        if let Some(bar) = &self.bar {
+            bar.finish_and_clear();
+        }
+        let (lock, ended) = &self.finished;
+        if let Ok(mut finished) = lock.lock() {
+            *finished = true;
+        }
+        ended.notify_all();
+    }
+}
+
+/// `42 s`, `3 min 12 s`, `2 h 05 min`.
+fn duration_text(seconds: f64) -> String {
+    if !seconds.is_finite() {
+        return "an unknown time".into();
+    }
+    let s = seconds.round() as u64;
+    match s {
+        0..60 => format!("{s} s"),
+        60..3600 => format!("{} min {:02} s", s / 60, s % 60),
+        _ => format!("{} h {:02} min", s / 3600, s % 3600 / 60),
+    }
 }
 
 /// `study merge`: checks that the shards belong to one study and cover it exactly once, then
@@ -218,6 +385,15 @@ fn merge(args: &MergeArgs, ctx: &Context) -> anyhow::Result<Status> {
         );
     }
     for (dir, m) in &manifests {
+        if m.config.scene != first.config.scene {
+            bail!(
+                "{} is from a different study than {}: {} against {}",
+                dir.display(),
+                first_dir.display(),
+                scene_name(&m.config),
+                scene_name(&first.config)
+            );
+        }
         if m.config != first.config || m.shard.count != count {
             bail!(
                 "{} is from a different study than {} (the configurations or shard counts differ)",
@@ -285,12 +461,15 @@ fn merge(args: &MergeArgs, ctx: &Context) -> anyhow::Result<Status> {
         &args.out.join("study.ron"),
         manifest.to_ron_string()?.as_bytes(),
     )?;
-    let written = write_outputs(&summary, &args.out)?;
+    let written = write_outputs(&summary, &first.config, &args.out)?;
+    let grasp_trials = first.config.grasp_trials.min(first.config.trials);
     ctx.result(
         || {
             format!(
-                "merged {} shards: {} trials; wrote {} and {} more files in {}\n",
+                "merged {} shards of the {}: {} trials ({grasp_trials} grasp trials); wrote {} and \
+                 {} more files in {}\n",
                 manifests.len(),
+                subject(&first.config),
                 summary.trials,
                 rows_path.display(),
                 written.len(),
@@ -299,8 +478,10 @@ fn merge(args: &MergeArgs, ctx: &Context) -> anyhow::Result<Status> {
         },
         &MergeJson {
             files: every_file(&rows_path, &args.out.join("study.ron"), &written),
+            grasp_trials,
             localization: results(&summary),
             out: args.out.display().to_string(),
+            scene: first.config.scene.as_ref().map(|s| s.name.clone()),
             shards: manifests.len(),
             trials: summary.trials,
         },
@@ -319,12 +500,19 @@ pub struct StudyJson {
     pub elapsed_s: f64,
     /// Every file written: the rows, the manifest, the tables and the figures.
     pub files: Vec<String>,
+    /// Trials of this run that also ran the whole procedure with both laws.
+    pub grasp_trials: u64,
     /// The localization results, per strategy and data.
     pub localization: Vec<StudyResultJson>,
+    /// Where the noisy readings' noise came from: `scene` (the given scene's own noise model)
+    /// or `levels` (each trial drew one of the study's noise levels).
+    pub noise: &'static str,
     /// The output folder.
     pub out: String,
-    /// Trials whose random scene was rejected.
+    /// Trials whose scene was rejected.
     pub rejected: u64,
+    /// The given scene's name (`--scene`); `null` for random scenes.
+    pub scene: Option<String>,
     /// The study's seed.
     pub seed: u64,
     /// The shard run, `I/N`.
@@ -344,10 +532,14 @@ pub struct StudyJson {
 pub struct MergeJson {
     /// Every file written: the rows, the manifest, the tables and the figures.
     pub files: Vec<String>,
+    /// Trials of the merged study that also ran the whole procedure with both laws.
+    pub grasp_trials: u64,
     /// The localization results of the merged study, per strategy and data.
     pub localization: Vec<StudyResultJson>,
     /// The output folder.
     pub out: String,
+    /// The given scene's name; `null` for random scenes.
+    pub scene: Option<String>,
     /// How many shards were merged.
     pub shards: usize,
     /// Trials in the merged study.
@@ -397,13 +589,72 @@ fn every_file(rows: &Path, manifest: &Path, written: &[PathBuf]) -> Vec<String> 
         .collect()
 }
 
+/// What the study ran on: `study of random scenes` or `study of scene NAME`.
+fn subject(config: &StudyConfig) -> String {
+    format!("study of {}", scene_name(config))
+}
+
+/// `random scenes` or `scene "NAME"`.
+fn scene_name(config: &StudyConfig) -> String {
+    match &config.scene {
+        Some(s) => format!("scene {:?}", s.name),
+        None => "random scenes".into(),
+    }
+}
+
+/// Where the noise came from, and what it left out, in words.
+fn noise_text(config: &StudyConfig) -> String {
+    let levels = || {
+        config
+            .noise_levels
+            .iter()
+            .map(f64::to_string)
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    match (&config.scene, config.noise_source()) {
+        (Some(scene), NoiseSource::Scene) => {
+            let n = &scene.sensing.noise;
+            let offsets = match n.offset {
+                Some(o) => format!("offsets {o}"),
+                None if config.fused => "no offsets measured, so no fused strategy".into(),
+                None => "no offsets measured".into(),
+            };
+            format!(
+                "noise: the scene's own model (readings {}, rotations {}, {offsets})",
+                n.u, n.theta
+            )
+        }
+        (Some(_), NoiseSource::Levels) => format!(
+            "noise: the scene's sensors are exact, so each trial drew a level from {}",
+            levels()
+        ),
+        (None, _) => format!("noise: each trial drew a level from {}", levels()),
+    }
+}
+
 /// Writes the tables (Markdown and CSV) and the figures; returns every path written.
-fn write_outputs(summary: &Summary, dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
+fn write_outputs(
+    summary: &Summary,
+    config: &StudyConfig,
+    dir: &Path,
+) -> anyhow::Result<Vec<PathBuf>> {
     let mut written = Vec::new();
     let md = dir.join("study.md");
+    let mut subject = subject(config);
+    if let Some(first) = subject.get_mut(..1) {
+        first.make_ascii_uppercase();
+    }
     crate::output::write_atomic(
         &md,
-        format!("## Study\n\n{}", summary.markdown()).as_bytes(),
+        format!(
+            "## Study\n\n{subject}, {} trials, seed {}; {}.\n\n{}",
+            config.trials,
+            config.seed,
+            noise_text(config),
+            summary.markdown()
+        )
+        .as_bytes(),
     )?;
     written.push(md);
     for (stem, text) in summary.csv_tables() {
@@ -419,7 +670,7 @@ fn write_outputs(summary: &Summary, dir: &Path) -> anyhow::Result<Vec<PathBuf>> 
         Figure::Bars(_) => true,
         Figure::Lines(l) => l.lines.iter().any(|l| !l.points.is_empty()),
     };
-    for w in figures(summary)
+    for w in figures(summary, config)
         .into_iter()
         .filter(|(_, fig)| drawable(fig))
         .map(|(stem, fig)| fig.write(dir, stem))
@@ -460,7 +711,7 @@ fn cdf_points(h: &LogHistogram) -> Vec<(f64, f64)> {
         .collect()
 }
 
-fn figures(summary: &Summary) -> Vec<(&'static str, Figure)> {
+fn figures(summary: &Summary, config: &StudyConfig) -> Vec<(&'static str, Figure)> {
     let mut out = Vec::new();
     let mut names: Vec<String> = Vec::new();
     for ((name, _), _) in &summary.localization {
@@ -478,7 +729,10 @@ fn figures(summary: &Summary) -> Vec<(&'static str, Figure)> {
     out.push((
         "study_success",
         Figure::Bars(BarChart {
-            title: format!("Localization success over {} random scenes", summary.accepted()),
+            title: match &config.scene {
+                Some(s) => format!("Localization success over {} trials of {}", summary.accepted(), s.name),
+                None => format!("Localization success over {} random scenes", summary.accepted()),
+            },
             y_desc: "success rate (%)".into(),
             categories: names.clone(),
             series: vec![
@@ -593,4 +847,41 @@ fn figures(summary: &Summary) -> Vec<(&'static str, Figure)> {
         ));
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Duration, Instant, Progress, duration_text};
+
+    #[test]
+    fn a_log_gets_a_line_when_the_interval_passes_without_a_trial() {
+        let progress = Progress::with_bar(1000, false);
+        let every = Duration::from_millis(40);
+        let start = Instant::now();
+        std::thread::scope(|scope| {
+            scope.spawn(|| progress.tick_every(every));
+            std::thread::sleep(Duration::from_millis(200));
+            progress.finish();
+        });
+        let last = progress.log.lock().expect("not poisoned");
+        // No trial ended, so no tenth passed: only the ticker printed.
+        assert_eq!((last.done, last.tenths), (0, 0));
+        assert!(last.at > start, "the ticker printed a line");
+        assert!(
+            start.elapsed() < Duration::from_secs(5),
+            "finish stops the ticker"
+        );
+    }
+
+    #[test]
+    fn the_time_left_reads_in_seconds_minutes_or_hours() {
+        assert_eq!(duration_text(0.4), "0 s");
+        assert_eq!(duration_text(59.4), "59 s");
+        assert_eq!(duration_text(192.0), "3 min 12 s");
+        assert_eq!(
+            duration_text(2.0 * 3600.0 + 5.0 * 60.0 + 10.0),
+            "2 h 05 min"
+        );
+        assert_eq!(duration_text(f64::INFINITY), "an unknown time");
+    }
 }

@@ -271,11 +271,11 @@ impl Progress {
             Some(bar) => bar.inc(1),
             None => {
                 let tenths = done * 10 / self.total.max(1);
-                if let Ok(mut log) = self.log.lock() {
-                    if tenths > log.tenths {
-                        log.tenths = tenths;
-                        self.line(&mut log, done);
-                    }
+                if let Ok(mut log) = self.log.lock()
+                    && tenths > log.tenths
+                {
+                    log.tenths = tenths;
+                    self.line(&mut log, done);
                 }
             }
         }
@@ -300,10 +300,10 @@ impl Progress {
             if *finished {
                 break;
             }
-            if let Ok(mut log) = self.log.lock() {
-                if log.at.elapsed() >= every {
-                    self.line(&mut log, self.done.load(Ordering::Relaxed));
-                }
+            if let Ok(mut log) = self.log.lock()
+                && log.at.elapsed() >= every
+            {
+                self.line(&mut log, self.done.load(Ordering::Relaxed));
             }
         }
     }

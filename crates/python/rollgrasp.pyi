@@ -47,6 +47,15 @@ class SimError(RollgraspError):
 class ProcedureError(RollgraspError):
     """A stage of the whole procedure failed; ``code`` names the stage."""
 
+class KinematicsError(SimError, ProcedureError):
+    """A simulated motion cannot be carried out: a contact lost, a collision, a motion too
+    fast to follow (the kinematics layer's KinematicsError). Also a SimError and a
+    ProcedureError."""
+
+class ControlError(ProcedureError):
+    """No grasp can be planned, a control law refuses its input, or the grasp check cannot be
+    evaluated (the control layer's ControlError). Also a ProcedureError."""
+
 class Shape:
     """A closed, counter-clockwise curve addressed by arc-length position ``s`` (periodic
     with the perimeter). The base of ``Disk``, ``Ellipse`` and ``ClosedSpline``.
@@ -281,13 +290,17 @@ def run(
     scene: Scene,
     *,
     strategy: Optional[str] = None,
+    controller: Optional[str] = None,
     compare_control: bool = False,
     stop_when_certain: Optional[float] = None,
 ) -> Dict[str, Any]:
     """Runs the whole procedure (sense, localize, plan, roll under control, check the grasp)
     and returns the ``localization``, ``plan`` and ``grasp`` parts of the command line's
-    ``report.json`` with its keys, and its ``perimeter`` and ``scene``. Raises
-    ``ProcedureError`` (``code`` names the stage) or ``SimError``."""
+    ``report.json`` with its keys, and its ``perimeter`` and ``scene``. ``controller`` is
+    ``"feedback"`` or ``"open-loop"`` (default: the scene's, else feedback), as the command
+    line's ``--controller``. Raises ``KinematicsError`` for a motion that cannot be carried
+    out, ``ControlError`` for a grasp that cannot be planned or controlled, ``SimError`` for
+    an invalid scene, ``ProcedureError`` for another stage (``code`` names it)."""
 
 def _rust_localize_seconds(
     object: Shape,

@@ -1,5 +1,7 @@
-//! The exceptions: `RollgraspError` and one subclass per kind of error of the library, each
-//! carrying the library's message (the text the command line prints) and its `code`.
+//! The exceptions: `RollgraspError` and one subclass per kind of error of the library
+//! (`GeometryError`, `KinematicsError`, `LocalizationError`, `ControlError`, `SimError`,
+//! `ProcedureError`, and `InputError` for what only Python can get wrong), each carrying the
+//! library's message (the text the command line prints) and its `code`.
 //!
 //! The classes are made with Python's `type` when the module is imported, because
 //! `InputError` derives from both `RollgraspError` and `ValueError`, which the exception
@@ -18,6 +20,8 @@ struct Classes {
     localization: Py<PyType>,
     sim: Py<PyType>,
     procedure: Py<PyType>,
+    kinematics: Py<PyType>,
+    control: Py<PyType>,
 }
 
 static CLASSES: PyOnceLock<Classes> = PyOnceLock::new();
@@ -35,6 +39,11 @@ pub enum Kind {
     Sim,
     /// `ProcedureError` of the simulation layer (the whole procedure).
     Procedure,
+    /// `KinematicsError` of the kinematics layer: a simulated motion that cannot be carried
+    /// out (the sensing motion, or the controlled rolling of `run`).
+    Kinematics,
+    /// `ControlError` of the control layer: planning, a control law, the grasp check.
+    Control,
 }
 
 fn make(
@@ -65,6 +74,8 @@ fn classes(py: Python<'_>) -> PyResult<&Classes> {
         let sub =
             |name: &str, doc: &str| make(py, name, vec![base.bind(py).clone().into_any()], doc);
         Ok::<_, PyErr>(Classes {
+            kinematics: base.clone_ref(py),
+            control: base.clone_ref(py),
             input: make(
                 py,
                 "InputError",
@@ -96,6 +107,30 @@ fn classes(py: Python<'_>) -> PyResult<&Classes> {
             )?,
             base,
         })
+        .and_then(|mut c| {
+            // A motion fails in `simulate` (a SimError) and in `run` (a ProcedureError); a
+            // plan or a control law only in `run`. The finer classes derive from those, so
+            // that code catching the coarser ones keeps working.
+            c.kinematics = make(
+                py,
+                "KinematicsError",
+                vec![
+                    c.sim.bind(py).clone().into_any(),
+                    c.procedure.bind(py).clone().into_any(),
+                ],
+                "A simulated motion cannot be carried out: a contact lost, a collision, a motion \
+                 too fast to follow (the kinematics layer's KinematicsError). Also a SimError \
+                 and a ProcedureError.",
+            )?;
+            c.control = make(
+                py,
+                "ControlError",
+                vec![c.procedure.bind(py).clone().into_any()],
+                "No grasp can be planned, a control law refuses its input, or the grasp check \
+                 cannot be evaluated (the control layer's ControlError). Also a ProcedureError.",
+            )?;
+            Ok(c)
+        })
     })
 }
 
@@ -110,6 +145,8 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
         &c.localization,
         &c.sim,
         &c.procedure,
+        &c.kinematics,
+        &c.control,
     ] {
         let class = class.bind(py);
         m.add(class.name()?, class)?;
@@ -132,6 +169,8 @@ fn build(py: Python<'_>, kind: Kind, code: &str, message: String) -> Result<PyEr
         Kind::Localization => &c.localization,
         Kind::Sim => &c.sim,
         Kind::Procedure => &c.procedure,
+        Kind::Kinematics => &c.kinematics,
+        Kind::Control => &c.control,
     };
     let value = class.bind(py).call1((message,))?;
     value.setattr("code", code)?;
@@ -153,12 +192,27 @@ pub fn localization(e: &rollgrasp_estimation::LocalizationError) -> PyErr {
     error(Kind::Localization, e.code(), e.to_string())
 }
 
-/// The Python exception of a simulation error.
+/// The Python exception of a simulation error: a `KinematicsError` for a motion that cannot
+/// be carried out, else a `SimError`.
 pub fn sim(e: &rollgrasp_sim::SimError) -> PyErr {
-    error(Kind::Sim, e.code(), e.to_string())
+    let kind = match e {
+        rollgrasp_sim::SimError::Motion { .. } => Kind::Kinematics,
+        _ => Kind::Sim,
+    };
+    error(kind, e.code(), e.to_string())
 }
 
-/// The Python exception of a procedure error.
+/// The Python exception of a procedure error: the layer's own class where one failed (a
+/// motion: `KinematicsError`; planning, a control law, the check: `ControlError`), else a
+/// `ProcedureError`.
 pub fn procedure(e: &rollgrasp_sim::ProcedureError) -> PyErr {
-    error(Kind::Procedure, e.code(), e.to_string())
+    use rollgrasp_sim::{ProcedureError as P, SimError};
+    let kind = match e {
+        P::Sim(SimError::Motion { .. }) | P::Motion { .. } => Kind::Kinematics,
+        P::RateEstimate { .. } | P::Planning { .. } | P::Law { .. } | P::Check { .. } => {
+            Kind::Control
+        }
+        _ => Kind::Procedure,
+    };
+    error(kind, e.code(), e.to_string())
 }

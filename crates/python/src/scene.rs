@@ -357,14 +357,26 @@ fn report(outcome: &Outcome) -> Value {
 
 /// Runs the whole procedure on the scene (see the stub for the parameters and the result).
 #[pyfunction]
-#[pyo3(signature = (scene, *, strategy=None, compare_control=false, stop_when_certain=None))]
+#[pyo3(signature = (scene, *, strategy=None, controller=None, compare_control=false, stop_when_certain=None))]
 pub fn run<'py>(
     py: Python<'py>,
     scene: &PyScene,
     strategy: Option<&str>,
+    controller: Option<&str>,
     compare_control: bool,
     stop_when_certain: Option<f64>,
 ) -> PyResult<Bound<'py, PyAny>> {
+    let controller = match controller {
+        None => None,
+        Some("feedback") => Some(rollgrasp_control::ControlKind::Feedback),
+        Some("open-loop") => Some(rollgrasp_control::ControlKind::OpenLoop),
+        Some(other) => {
+            return Err(errors::input(format!(
+                "controller must be \"feedback\" or \"open-loop\" (as the command line's \
+                 --controller), got {other:?}"
+            )));
+        }
+    };
     let experiment = scene.experiment()?;
     let strategy = match strategy {
         None => None,
@@ -390,7 +402,7 @@ pub fn run<'py>(
     }
     let options = ProcedureOptions {
         strategy,
-        controller: None,
+        controller,
         compare_control,
         stop_when_certain,
     };

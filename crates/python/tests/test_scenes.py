@@ -2,6 +2,7 @@
 `run`."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -135,3 +136,44 @@ def test_run_returns_the_reports_parts_with_its_keys_and_values(cli, tmp_path, f
     assert ours["localization"]["error"] < 1e-6
     with pytest.raises(rollgrasp.InputError, match="strategy must be one of"):
         rollgrasp.run(scene, strategy="nope")
+
+
+def test_run_takes_the_control_law_as_the_cli_does(cli, tmp_path, figure6_scene_path):
+    scene = rollgrasp.load_scene(figure6_scene_path)
+    ours = rollgrasp.run(scene, controller="open-loop")
+    report = cli.json("run", figure6_scene_path, "--controller", "open-loop", "--out", tmp_path / "r")
+    assert ours["grasp"]["law"] == "open-loop" == report["grasp"]["law"]
+    assert ours["grasp"]["final"] == report["grasp"]["final"]
+    assert rollgrasp.run(scene)["grasp"]["law"] == "feedback"
+    with pytest.raises(rollgrasp.InputError, match='controller must be "feedback" or "open-loop"'):
+        rollgrasp.run(scene, controller="pid")
+
+
+BAD_INPUTS = Path(__file__).resolve().parents[2] / "cli" / "tests" / "bad_inputs"
+
+
+def test_a_motion_that_fails_is_a_kinematics_error_as_the_cli_says(cli, tmp_path):
+    path = BAD_INPUTS / "contact_lost.ron"
+    scene = rollgrasp.load_scene(path)
+    want = cli_error(cli, "simulate", path, "--out", tmp_path / "out")
+    with pytest.raises(rollgrasp.KinematicsError) as raised:
+        rollgrasp.simulate(scene)
+    assert str(raised.value) == want
+    assert "loses contact" in want
+    # Code written against the coarser classes keeps catching it.
+    assert isinstance(raised.value, rollgrasp.SimError)
+    assert isinstance(raised.value, rollgrasp.RollgraspError)
+    with pytest.raises(rollgrasp.KinematicsError) as raised:
+        rollgrasp.run(scene)
+    assert isinstance(raised.value, rollgrasp.ProcedureError)
+    assert raised.value.code == "sensing"
+
+
+def test_a_plan_that_cannot_be_carried_out_is_a_control_error_as_the_cli_says(cli, tmp_path):
+    path = BAD_INPUTS / "tiny_omega_max.ron"
+    want = cli_error(cli, "run", path, "--out", tmp_path / "out")
+    with pytest.raises(rollgrasp.ControlError) as raised:
+        rollgrasp.run(rollgrasp.load_scene(path))
+    assert str(raised.value) == want
+    assert isinstance(raised.value, rollgrasp.ProcedureError)
+    assert not isinstance(raised.value, rollgrasp.KinematicsError)

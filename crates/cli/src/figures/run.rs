@@ -596,7 +596,14 @@ pub(crate) fn residuals_of(
     let predicted: Vec<f64> = r.iter().zip(&measured).map(|(r, d)| r + d).collect();
     let t: Vec<f64> = samples.iter().skip(1).map(|m| m.t).collect();
     let rms = (r.iter().map(|x| x * x).sum::<f64>() / n.max(1) as f64).sqrt();
-    let sigma = problem.residual_std(loc.s0, loc.s0_bar, noise);
+    let mut sigma = problem.residual_std(loc.s0, loc.s0_bar, noise);
+    // A noise model too large to compute with (1e308) gives no band rather than no figure.
+    let band = if sigma.iter().all(|v| v.is_finite()) {
+        "grey: each residual's 1-sigma"
+    } else {
+        sigma.clear();
+        "no 1-sigma band: the noise model is too large to compute with"
+    };
     ResidualPlot {
         title: format!("Scene \"{name}\": the fit of equation (11) at the estimate"),
         t,
@@ -606,7 +613,7 @@ pub(crate) fn residuals_of(
         sigma,
         caption: wrap_words(
             &format!(
-                "{n} equations; residual RMS {rms:.2e} rad, cost {:.2e} (noise model: u {}, theta {}; grey: each residual's 1-sigma).",
+                "{n} equations; residual RMS {rms:.2e} rad, cost {:.2e} (noise model: u {}, theta {}; {band}).",
                 loc.cost, noise.u, noise.theta
             ),
             125,

@@ -9,6 +9,7 @@ mod docs_commands;
 mod errors_table;
 mod json_documents;
 mod localize;
+mod robust;
 mod run;
 mod simulate;
 mod streams;

@@ -314,7 +314,7 @@ fn online_options() -> impl Strategy<Value = OnlineOptions> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: cases(), ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: cases(), rng_seed: proptest::test_runner::RngSeed::Fixed(0x5eed_0e57), ..ProptestConfig::default() })]
 
     #[test]
     fn wild_samples_never_panic_or_hang(

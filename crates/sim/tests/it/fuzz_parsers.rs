@@ -199,7 +199,7 @@ fn exercise_data(text: String) -> Result<(), String> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: cases(), ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: cases(), rng_seed: proptest::test_runner::RngSeed::Fixed(0x5eed_0517), ..ProptestConfig::default() })]
 
     #[test]
     fn arbitrary_text_never_panics_or_hangs(text in any::<String>()) {

@@ -260,12 +260,34 @@ impl Manifest {
         })
     }
 
-    /// Parses a manifest; `origin` names it in messages.
+    /// Parses a manifest and checks it (a shard `index` below its `count`, a `count` of at
+    /// least 1, a valid configuration); `origin` names it in messages.
     pub fn from_ron_str(text: &str, origin: &str) -> Result<Manifest, StudyError> {
-        ron::from_str(text).map_err(|e| StudyError::BadRow {
+        let manifest: Manifest = ron::from_str(text).map_err(|e| StudyError::BadRow {
             origin: origin.to_string(),
             line: e.span.start.line,
             reason: e.code.to_string(),
-        })
+        })?;
+        let bad = |reason: String| StudyError::InvalidConfig {
+            field: format!("{origin}: shard"),
+            reason,
+        };
+        if manifest.shard.count == 0 {
+            return Err(bad("count must be at least 1, got 0".into()));
+        }
+        if manifest.shard.index >= manifest.shard.count {
+            return Err(bad(format!(
+                "index must be below count, got {}/{}",
+                manifest.shard.index, manifest.shard.count
+            )));
+        }
+        manifest.config.validate().map_err(|e| match e {
+            StudyError::InvalidConfig { field, reason } => StudyError::InvalidConfig {
+                field: format!("{origin}: config.{field}"),
+                reason,
+            },
+            other => other,
+        })?;
+        Ok(manifest)
     }
 }

@@ -278,6 +278,9 @@ pub struct RowReader<R> {
     record: csv::StringRecord,
     pub(crate) origin: String,
     pub(crate) line: usize,
+    /// With [`RowReader::of_shard`]: the shard and the study's trial count every row must
+    /// belong to.
+    shard: Option<(crate::Shard, u64)>,
 }
 
 impl<R: Read> RowReader<R> {
@@ -289,6 +292,7 @@ impl<R: Read> RowReader<R> {
             record: csv::StringRecord::new(),
             origin: origin.to_string(),
             line: 1,
+            shard: None,
         };
         let bad_header = |reason: String| StudyError::BadRow {
             origin: origin.into(),
@@ -308,6 +312,15 @@ impl<R: Read> RowReader<R> {
             )));
         }
         Ok(reader)
+    }
+
+    /// The same reader, checking that every row belongs to `shard` of a study of `trials`
+    /// trials (its trial index below `trials` and equal to the shard's index modulo its
+    /// count): a row of another shard or study is an error naming its line.
+    #[must_use]
+    pub fn of_shard(mut self, shard: crate::Shard, trials: u64) -> RowReader<R> {
+        self.shard = Some((shard, trials));
+        self
     }
 
     /// Reads the next record into `self.record`, keeping its line number; `false` at the end.
@@ -345,11 +358,24 @@ impl<R: Read> Iterator for RowReader<R> {
             Ok(false) => None,
             Err(e) => Some(Err(e)),
             Ok(true) => Some(
-                parse_record(&self.record).map_err(|reason| StudyError::BadRow {
-                    origin: self.origin.clone(),
-                    line: self.line,
-                    reason,
-                }),
+                parse_record(&self.record)
+                    .and_then(|row| match self.shard {
+                        Some((shard, trials))
+                            if row.trial >= trials || row.trial % shard.count != shard.index =>
+                        {
+                            Err(format!(
+                                "trial {} does not belong to shard {shard} of a study of {trials} \
+                                 trials",
+                                row.trial
+                            ))
+                        }
+                        _ => Ok(row),
+                    })
+                    .map_err(|reason| StudyError::BadRow {
+                        origin: self.origin.clone(),
+                        line: self.line,
+                        reason,
+                    }),
             ),
         }
     }

@@ -421,14 +421,24 @@ fn merge(args: &MergeArgs, ctx: &Context) -> anyhow::Result<Status> {
         bail!("shards missing from the merge: {}", missing.join(", "));
     }
 
-    let mut readers = Vec::new();
+    // The merged files must not replace an input's.
+    let out = std::fs::canonicalize(&args.out).ok();
     for (dir, _) in &manifests {
+        if out.is_some() && std::fs::canonicalize(dir).ok() == out {
+            bail!(
+                "--out {} is one of the shard folders being merged; choose another folder",
+                args.out.display()
+            );
+        }
+    }
+    let mut readers = Vec::new();
+    for (dir, m) in &manifests {
         let path = dir.join("rows.csv");
         let file = File::open(&path).with_context(|| format!("cannot read {}", path.display()))?;
-        readers.push(RowReader::new(
-            BufReader::new(file),
-            &path.display().to_string(),
-        )?);
+        readers.push(
+            RowReader::new(BufReader::new(file), &path.display().to_string())?
+                .of_shard(m.shard, m.config.trials),
+        );
     }
     let _out_dir = crate::output::create_output_dir(&args.out)?;
     let rows_path = args.out.join("rows.csv");
@@ -634,6 +644,15 @@ fn noise_text(config: &StudyConfig) -> String {
 }
 
 /// Writes the tables (Markdown and CSV) and the figures; returns every path written.
+/// Every figure a study can draw (some only when it has the data for them).
+const STUDY_FIGURES: [&str; 5] = [
+    "study_success",
+    "study_errors_exact",
+    "study_errors_noisy",
+    "study_crb",
+    "study_grasp",
+];
+
 fn write_outputs(
     summary: &Summary,
     config: &StudyConfig,
@@ -662,22 +681,33 @@ fn write_outputs(
         crate::output::write_atomic(&path, text.as_bytes())?;
         written.push(path);
     }
-    if summary.accepted() == 0 {
-        return Ok(written);
-    }
     // A figure with nothing to draw (no completed grasp in a small shard) is left out.
     let drawable = |fig: &Figure| match fig {
         Figure::Bars(_) => true,
         Figure::Lines(l) => l.lines.iter().any(|l| !l.points.is_empty()),
     };
-    for w in figures(summary, config)
-        .into_iter()
-        .filter(|(_, fig)| drawable(fig))
-        .map(|(stem, fig)| fig.write(dir, stem))
-    {
-        let w = w?;
-        written.push(w.png);
-        written.push(w.svg);
+    let all = figures(summary, config);
+    if summary.accepted() > 0 {
+        for w in all
+            .into_iter()
+            .filter(|(_, fig)| drawable(fig))
+            .map(|(stem, fig)| fig.write(dir, stem))
+        {
+            let w = w?;
+            written.push(w.png);
+            written.push(w.svg);
+        }
+    }
+    // A figure an earlier run into this folder drew, and this one did not, would sit beside
+    // tables it does not belong to: it goes.
+    for stem in STUDY_FIGURES {
+        for ext in ["png", "svg"] {
+            let path = dir.join(format!("{stem}.{ext}"));
+            if !written.contains(&path) && path.is_file() {
+                std::fs::remove_file(&path)
+                    .with_context(|| format!("removing the stale {}", path.display()))?;
+            }
+        }
     }
     Ok(written)
 }

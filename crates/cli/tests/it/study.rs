@@ -569,3 +569,66 @@ fn four_shards_run_in_parallel_merge_into_a_single_runs_tables() {
     };
     assert_eq!(untimed_md(&whole), untimed_md(&merged));
 }
+
+#[test]
+fn merge_checks_manifests_rows_and_its_output_folder_and_reruns_leave_no_stale_figure() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let p = |name: &str| dir.path().join(name).to_str().expect("utf-8").to_string();
+    let study = |extra: &[&str], out: &str| {
+        let mut args = vec!["study", "--trials", "6", "--seed", "4", "--no-fused"];
+        args.extend_from_slice(extra);
+        args.extend_from_slice(&["--out", out]);
+        ok(&rollgrasp(&args));
+    };
+    study(&["--grasp-trials", "2", "--shard", "0/2"], &p("a"));
+    study(&["--grasp-trials", "2", "--shard", "1/2"], &p("b"));
+    let merge = |out: &str, shards: &[&str]| {
+        let mut args = vec!["study", "merge", "--out", out];
+        args.extend_from_slice(shards);
+        rollgrasp(&args)
+    };
+    let fails_with = |o: &Output, text: &str| {
+        assert_eq!(o.status.code(), Some(1), "{o:?}");
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(stderr.contains(text), "expected `{text}` in: {stderr}");
+        assert!(!stderr.contains("panicked"), "{stderr}");
+    };
+    // Into one of its own inputs: refused, and the input is untouched.
+    let before = read(&dir.path().join("a/rows.csv"));
+    fails_with(
+        &merge(&p("a"), &[&p("a"), &p("b")]),
+        "is one of the shard folders",
+    );
+    assert_eq!(read(&dir.path().join("a/rows.csv")), before);
+    // A manifest whose shard index is not below its count.
+    let manifest = dir.path().join("b/study.ron");
+    let good = read(&manifest);
+    std::fs::write(&manifest, good.replace("index: 1", "index: 7")).expect("write");
+    fails_with(
+        &merge(&p("m1"), &[&p("a"), &p("b")]),
+        "index must be below count",
+    );
+    std::fs::write(&manifest, &good).expect("restore");
+    // Rows of shard 0 in shard 1's folder.
+    std::fs::copy(dir.path().join("a/rows.csv"), dir.path().join("b/rows.csv")).expect("copy");
+    fails_with(
+        &merge(&p("m2"), &[&p("a"), &p("b")]),
+        "does not belong to shard 1/2",
+    );
+    assert!(
+        !dir.path().join("m2/rows.csv").exists(),
+        "no merged rows left"
+    );
+    // A re-run without grasp trials into a folder that had them removes the grasp figure.
+    study(&["--grasp-trials", "2"], &p("w"));
+    assert!(dir.path().join("w/study_grasp.png").is_file());
+    study(&["--grasp-trials", "0"], &p("w"));
+    assert!(
+        !dir.path().join("w/study_grasp.png").exists(),
+        "a stale figure stayed"
+    );
+    assert!(
+        !dir.path().join("w/study_grasp.svg").exists(),
+        "a stale figure stayed"
+    );
+}

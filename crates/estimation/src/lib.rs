@@ -109,6 +109,6 @@ pub use localization::{
     Sample, SingleStartOptions, Strategy, physically_possible,
 };
 pub use online::{
-    DEFAULT_MIN_SAMPLES, DEFAULT_RECHECK_EVERY, Estimate, OnlineLocalizer, OnlineOptions, Update,
+    DEFAULT_MIN_SAMPLES, Estimate, OnlineLocalizer, OnlineOptions, RECHECK_GROWTH, Update,
     symmetry_order,
 };

@@ -52,7 +52,7 @@ pub struct PyOnlineLocalizer {
 impl PyOnlineLocalizer {
     #[new]
     #[pyo3(signature = (object, finger, finger_bar, *, tolerance=0.01, strategy="fused",
-        noise_u=None, noise_theta=None, noise_offset=None, recheck_every=10, min_samples=5))]
+        noise_u=None, noise_theta=None, noise_offset=None, recheck_every=None, min_samples=5))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         object: &Bound<'_, Shape>,
@@ -63,7 +63,7 @@ impl PyOnlineLocalizer {
         noise_u: Option<f64>,
         noise_theta: Option<f64>,
         noise_offset: Option<f64>,
-        recheck_every: usize,
+        recheck_every: Option<usize>,
         min_samples: usize,
     ) -> PyResult<Self> {
         let search = Search {
@@ -76,11 +76,13 @@ impl PyOnlineLocalizer {
             noise_offset: noise_offset.unwrap_or(0.0),
         };
         let localize = search.options(search.strategy(&[])?.0)?;
-        let options = OnlineOptions::default()
+        let mut options = OnlineOptions::default()
             .with_tolerance(tolerance)
-            .with_recheck_every(recheck_every)
             .with_min_samples(min_samples)
             .with_localize(localize);
+        if let Some(every) = recheck_every {
+            options = options.with_recheck_every(every);
+        }
         let inner = OnlineLocalizer::new_owned(hand(object, finger, finger_bar), options)
             .map_err(|e| errors::localization(&e))?;
         Ok(Self { inner })

@@ -26,8 +26,10 @@ pub struct StopOptions {
     /// or a scene without the offset sensor, gives the readings and rotations alone
     /// (equation 12).
     pub offsets: bool,
-    /// After certification, repeat the global search every this many updates.
-    pub recheck_every: usize,
+    /// Also repeat the global search every this many updates (default: only when the data
+    /// call for it and whenever the samples have doubled, see
+    /// [`OnlineOptions::recheck_every`]).
+    pub recheck_every: Option<usize>,
 }
 
 impl Default for StopOptions {
@@ -36,7 +38,7 @@ impl Default for StopOptions {
             tolerance: 0.01,
             max_duration: None,
             offsets: true,
-            recheck_every: rollgrasp_estimation::DEFAULT_RECHECK_EVERY,
+            recheck_every: None,
         }
     }
 }
@@ -183,10 +185,12 @@ pub(crate) fn feed(
     } else {
         Strategy::Global(GridOptions::default())
     };
-    let online_options = OnlineOptions::default()
+    let mut online_options = OnlineOptions::default()
         .with_tolerance(options.tolerance)
-        .with_recheck_every(options.recheck_every)
         .with_localize(experiment.noise().localize_options(strategy));
+    if let Some(every) = options.recheck_every {
+        online_options = online_options.with_recheck_every(every);
+    }
     let mut online = OnlineLocalizer::new(experiment.hand(), online_options)?;
     let mut updates = Vec::new();
     let mut certain = false;

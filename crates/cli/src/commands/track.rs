@@ -29,10 +29,10 @@ pub struct Args {
     /// The 1-sigma uncertainty (arc length) below which the answer counts as certain.
     #[arg(long, default_value_t = 0.01, value_name = "TOL", value_parser = super::positive)]
     pub tol: f64,
-    /// After certification, repeat the global search every N updates (N at least 1).
-    #[arg(long, default_value_t = rollgrasp_estimation::DEFAULT_RECHECK_EVERY, value_name = "N",
-          value_parser = super::at_least_one)]
-    pub recheck: usize,
+    /// Also repeat the global search every N updates (N at least 1); by default it runs when
+    /// the data call for it and whenever the samples have doubled.
+    #[arg(long, value_name = "N", value_parser = super::at_least_one)]
+    pub recheck: Option<usize>,
     #[command(flatten)]
     pub noise: NoiseArgs,
     /// Ignore the offsets even when every sample has one.
@@ -200,10 +200,12 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
     } else {
         Strategy::Fused(FusedOptions::default())
     };
-    let options = OnlineOptions::default()
+    let mut options = OnlineOptions::default()
         .with_tolerance(args.tol)
-        .with_recheck_every(args.recheck)
         .with_localize(super::localize::options(strategy, &noise));
+    if let Some(every) = args.recheck {
+        options = options.with_recheck_every(every);
+    }
     let mut online = OnlineLocalizer::new(&shapes, options)
         .with_context(|| format!("{}: cannot track this object", args.scene.display()))?;
     ctx.note(format_args!(

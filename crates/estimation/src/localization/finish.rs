@@ -5,7 +5,7 @@
 use faer::MatRef;
 use rollgrasp_geometry::{Curve, periodic_distance, wrap};
 
-use super::problem::{Whitened, cholesky, forward_substitute};
+use super::noise::{Generalized, NoiseStructure, inverse_2x2};
 use super::{
     Localization, LocalizationError, LocalizationProblem, LocalizationWarning, Localizer, Placement,
 };
@@ -18,10 +18,10 @@ pub(super) const SAME_MINIMUM: f64 = 1e-6;
 pub(super) const SCREENED_SAME: f64 = 1e-3;
 /// Per-equation cost below which two answers count as equally good even without noise: the
 /// residuals are then at the level of the arc-length tables' rounding.
-pub(super) const COST_FLOOR_PER_EQUATION: f64 = 1e-16;
+pub(crate) const COST_FLOOR_PER_EQUATION: f64 = 1e-16;
 /// Answers whose cost exceeds the best by less than this many residual variances cannot be told
 /// apart by the data (a likelihood-ratio test with one degree of freedom at about 95 %).
-pub(super) const INDISTINGUISHABLE_VARIANCES: f64 = 4.0;
+pub(crate) const INDISTINGUISHABLE_VARIANCES: f64 = 4.0;
 /// Below this relative curvature spread the object is nearly a disk.
 const NEARLY_CONSTANT: f64 = 0.05;
 /// A finger whose object contact saw less than this fraction of the object's curvature spread
@@ -88,28 +88,24 @@ impl Localizer {
         })
     }
 
-    /// The generalized least-squares estimate from `p`: residuals whitened by their noise
-    /// covariance at `p`. `None` when that covariance is singular.
+    /// The generalized least-squares estimate from `p`: residuals weighted by their noise
+    /// covariance at `p` ([`Generalized`]). `None` when that covariance is singular.
     fn generalized(
         &mut self,
         problem: &mut LocalizationProblem<'_>,
         p: &Placement,
     ) -> Result<Option<Placement>, LocalizationError> {
-        let cov = problem.residual_covariance(p.s0, p.s0_bar, &self.options.noise);
-        let Some(factor) = cholesky(&cov) else {
+        let Some(structure) = NoiseStructure::new(problem, p.s0, p.s0_bar, &self.options.noise)
+        else {
             return Ok(None);
         };
         let l = problem.perimeter();
-        let mut x = [wrap(p.s0, l) + l, wrap(p.s0_bar, l) + l];
-        let mut whitened = Whitened {
-            inner: problem,
-            factor,
-            column: Vec::new(),
-        };
-        let report = self
-            .options
-            .solver
-            .minimize_in_place(&mut whitened, &mut x, &mut self.ws)?;
+        let mut x = [wrap(p.s0, l) + l, wrap(p.s0_bar, l) + l, 0.0, 0.0];
+        let mut generalized = Generalized::new(problem, structure);
+        let report =
+            self.options
+                .solver
+                .minimize_in_place(&mut generalized, &mut x, &mut self.ws)?;
         self.log.push(report);
         let (s0, s0_bar) = (wrap(x[0], l), wrap(x[1], l));
         Ok(Some(Placement {
@@ -122,8 +118,9 @@ impl Localizer {
     /// First-order covariance of the estimate. With a noise model it is `(J^T S^-1 J)^-1`,
     /// `S` the residual covariance of [`LocalizationProblem::residual_covariance`] (the
     /// residuals share `u_0`, so `S` is not diagonal): the covariance of the generalized
-    /// least-squares estimate and the Cramer-Rao bound. Without, `sigma^2 (J^T J)^-1` with
-    /// `sigma^2` estimated from the residuals.
+    /// least-squares estimate and the Cramer-Rao bound, from the factored `S`
+    /// ([`NoiseStructure::information`]). Without, `sigma^2 (J^T J)^-1` with `sigma^2`
+    /// estimated from the residuals.
     fn uncertainty(
         &self,
         problem: &LocalizationProblem<'_>,
@@ -134,32 +131,25 @@ impl Localizer {
         if !best.s0.is_finite() {
             return None;
         }
-        let n = problem.num_equations();
-        let mut j = problem.jacobian_at(best.s0, best.s0_bar);
         let noise = &self.options.noise;
-        let scale = if noise.is_zero() {
-            residual_variance
-        } else {
-            let cov = problem.residual_covariance(best.s0, best.s0_bar, noise);
-            let Some(factor) = cholesky(&cov) else {
-                warnings.push(LocalizationWarning::IllConditioned { ratio: 0.0 });
-                return None;
+        if noise.is_zero() {
+            let j = problem.jacobian_at(best.s0, best.s0_bar);
+            return match inverse_information(j.as_ref()) {
+                Ok(inv) => Some(scaled(inv, residual_variance)),
+                Err(warning) => {
+                    warnings.push(warning);
+                    None
+                }
             };
-            // Whiten J: the information matrix is then J~^T J~.
-            let mut column = vec![0.0; n];
-            for c in 0..2 {
-                for i in 0..n {
-                    column[i] = j[(i, c)];
-                }
-                forward_substitute(&factor, &mut column);
-                for i in 0..n {
-                    j[(i, c)] = column[i];
-                }
-            }
-            1.0
+        }
+        let information = NoiseStructure::new(problem, best.s0, best.s0_bar, noise)
+            .and_then(|s| s.information(&problem.jacobian_rows(best.s0, best.s0_bar)));
+        let Some(information) = information else {
+            warnings.push(LocalizationWarning::IllConditioned { ratio: 0.0 });
+            return None;
         };
-        match inverse_information(j.as_ref()) {
-            Ok(inv) => Some(scaled(inv, scale)),
+        match invert_information(information) {
+            Ok(inv) => Some(inv),
             Err(warning) => {
                 warnings.push(warning);
                 None
@@ -183,8 +173,7 @@ impl Localizer {
                 0.0
             }
         } else {
-            let cov = problem.residual_covariance(best.s0, best.s0_bar, noise);
-            (0..n).map(|i| cov[(i, i)]).sum::<f64>() / n as f64
+            problem.mean_residual_variance(best.s0, best.s0_bar, noise)
         };
         let tolerance =
             n as f64 * COST_FLOOR_PER_EQUATION + INDISTINGUISHABLE_VARIANCES * residual_variance;
@@ -217,6 +206,22 @@ pub(super) fn inverse_information(
         return Err(ill(ratio));
     }
     Ok(inv)
+}
+
+/// The inverse of a `2 x 2` information matrix, or the warning that it is (nearly) singular:
+/// its smallest over largest eigenvalue at most [`ILL_CONDITIONED`].
+pub(crate) fn invert_information(
+    information: [[f64; 2]; 2],
+) -> Result<[[f64; 2]; 2], LocalizationWarning> {
+    let (p, q, r) = (information[0][0], information[0][1], information[1][1]);
+    let mean = 0.5 * (p + r);
+    let root = (0.25 * (p - r) * (p - r) + q * q).sqrt();
+    let (lmax, lmin) = (mean + root, mean - root);
+    let ratio = if lmax > 0.0 { lmin / lmax } else { 0.0 };
+    if ratio.partial_cmp(&ILL_CONDITIONED) != Some(std::cmp::Ordering::Greater) {
+        return Err(LocalizationWarning::IllConditioned { ratio });
+    }
+    inverse_2x2(information).ok_or(LocalizationWarning::IllConditioned { ratio })
 }
 
 /// `m` times `scale`, entry by entry.

@@ -27,6 +27,7 @@ mod fused;
 mod global;
 mod grid;
 mod localizer;
+mod noise;
 mod options;
 mod physical;
 mod problem;
@@ -36,7 +37,9 @@ mod types;
 mod symmetry_tests;
 
 pub use error::LocalizationError;
+pub(crate) use finish::{COST_FLOOR_PER_EQUATION, INDISTINGUISHABLE_VARIANCES, invert_information};
 pub use localizer::Localizer;
+pub(crate) use noise::inverse_2x2;
 pub use options::{
     FusedOptions, GridOptions, LocalizeOptions, MultiStartOptions, SingleStartOptions, Strategy,
 };

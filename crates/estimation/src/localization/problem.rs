@@ -213,6 +213,9 @@ impl<'a> LocalizationProblem<'a> {
     /// `dr_i/du_i = -(k_beta(s_i) + k_alpha(u_i))`, `dr_i/du_0 = k_beta(s_i) + k_alpha(u_0)`,
     /// the opposite signs for the second finger, and `dr_i/dtheta_i = -1`,
     /// `dr_i/dtheta_bar_i = 1`. The shared `u_0` and `u_bar_0` correlate all residuals.
+    ///
+    /// The matrix takes memory quadratic in the samples; the localization itself never forms
+    /// it but works with its factored form (diagonal plus rank two).
     #[must_use]
     pub fn residual_covariance(&self, s0: f64, s0_bar: f64, noise: &NoiseModel) -> Mat<f64> {
         let n = self.d.len();
@@ -263,6 +266,40 @@ impl<'a> LocalizationProblem<'a> {
         let a = self.object.curvature(s0 - self.du[i]) + self.k_finger[i + 1];
         let b = self.object.curvature(s0_bar - self.du_bar[i]) + self.k_finger_bar[i + 1];
         su2 * (a * a + b * b) + 2.0 * st2
+    }
+
+    /// Residual `i`'s own variance and its sensitivities to the shared readings `u_0` and
+    /// `u_bar_0` at `(s0, s0_bar)`: the terms of row `i` of
+    /// [`residual_covariance`](Self::residual_covariance), which is
+    /// `diag(own) + sigma_u^2 (a a^T + b b^T)`.
+    pub(crate) fn noise_terms(
+        &self,
+        i: usize,
+        s0: f64,
+        s0_bar: f64,
+        noise: &NoiseModel,
+    ) -> (f64, f64, f64) {
+        let a = self.object.curvature(s0 - self.du[i]) + self.k_finger[0];
+        let b = self.object.curvature(s0_bar - self.du_bar[i]) + self.k_finger_bar[0];
+        (self.own_variance(i, s0, s0_bar, noise), a, b)
+    }
+
+    /// The mean of the residual variances at `(s0, s0_bar)` under `noise` (the mean of the
+    /// diagonal of [`residual_covariance`](Self::residual_covariance)), in linear time.
+    #[must_use]
+    pub fn mean_residual_variance(&self, s0: f64, s0_bar: f64, noise: &NoiseModel) -> f64 {
+        let n = self.d.len();
+        if n == 0 {
+            return 0.0;
+        }
+        let su2 = noise.u * noise.u;
+        (0..n)
+            .map(|i| {
+                let (own, a, b) = self.noise_terms(i, s0, s0_bar, noise);
+                own + su2 * (a * a + b * b)
+            })
+            .sum::<f64>()
+            / n as f64
     }
 
     fn refresh(&mut self, a: f64, b: f64, out: Option<&mut [f64]>) {
@@ -338,80 +375,6 @@ impl LeastSquaresProblem for LocalizationProblem<'_> {
         for i in 0..n {
             out[(i, 0)] = self.cache_k[2 + i] - ka0;
             out[(i, 1)] = kb0 - self.cache_k[2 + n + i];
-        }
-    }
-}
-
-/// The lower Cholesky factor `C` of an `n x n` symmetric matrix, row-major, or `None` when the
-/// matrix is not (numerically) positive definite.
-pub(crate) fn cholesky(a: &Mat<f64>) -> Option<Vec<f64>> {
-    let n = a.nrows();
-    let mut c = vec![0.0; n * n];
-    for i in 0..n {
-        for j in 0..=i {
-            let mut sum = a[(i, j)];
-            for k in 0..j {
-                sum -= c[i * n + k] * c[j * n + k];
-            }
-            if i == j {
-                if sum.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
-                    return None;
-                }
-                c[i * n + i] = sum.sqrt();
-            } else {
-                c[i * n + j] = sum / c[j * n + j];
-            }
-        }
-    }
-    Some(c)
-}
-
-/// Solves `C y = v` in place (`v` becomes `y`) for the lower triangular `C`, row-major: `v_i`
-/// is read only at step `i`, after which it is free to hold `y_i`.
-pub(crate) fn forward_substitute(c: &[f64], v: &mut [f64]) {
-    let n = v.len();
-    for i in 0..n {
-        let row = &c[i * n..i * n + i];
-        let sum = v[i] - row.iter().zip(&v[..i]).map(|(a, b)| a * b).sum::<f64>();
-        v[i] = sum / c[i * n + i];
-    }
-}
-
-/// The problem with its residuals whitened by their noise covariance `S = C C^T`: residuals
-/// `C^-1 r` and Jacobian `C^-1 J`, so that the least-squares minimum is the generalized
-/// least-squares estimate `min r^T S^-1 r`, which reaches the Cramer-Rao bound.
-pub(crate) struct Whitened<'p, 'a> {
-    pub(crate) inner: &'p mut LocalizationProblem<'a>,
-    pub(crate) factor: Vec<f64>,
-    pub(crate) column: Vec<f64>,
-}
-
-impl LeastSquaresProblem for Whitened<'_, '_> {
-    fn num_params(&self) -> usize {
-        2
-    }
-
-    fn num_residuals(&self) -> usize {
-        self.inner.num_residuals()
-    }
-
-    fn residuals(&mut self, x: &[f64], out: &mut [f64]) {
-        self.inner.residuals(x, out);
-        forward_substitute(&self.factor, out);
-    }
-
-    fn jacobian(&mut self, x: &[f64], mut out: MatMut<'_, f64>) {
-        self.inner.jacobian(x, out.as_mut());
-        let n = out.nrows();
-        self.column.resize(n, 0.0);
-        for j in 0..2 {
-            for i in 0..n {
-                self.column[i] = out[(i, j)];
-            }
-            forward_substitute(&self.factor, &mut self.column);
-            for i in 0..n {
-                out[(i, j)] = self.column[i];
-            }
         }
     }
 }

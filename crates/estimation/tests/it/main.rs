@@ -15,4 +15,5 @@ mod localization_inputs;
 mod localization_narrow_basins;
 mod localization_noise;
 mod localization_noise_free;
+mod online_stream;
 mod random_starts;

@@ -170,12 +170,10 @@ impl<'a> FusedProblem<'a> {
     /// Sets the weight `w` from the noise model's residual variance at `(s0, s0_bar)` (see
     /// [`FusedOptions`](crate::FusedOptions)); `w = 1` when a noise level is unknown.
     pub(crate) fn reweight(&mut self, s0: f64, s0_bar: f64) {
-        let n = self.base.num_equations();
         let sigma12_sq = if self.noise.is_zero() {
             0.0
         } else {
-            let cov = self.base.residual_covariance(s0, s0_bar, &self.noise);
-            (0..n).map(|i| cov[(i, i)]).sum::<f64>() / n as f64
+            self.base.mean_residual_variance(s0, s0_bar, &self.noise)
         };
         (self.weight, self.variance) = if sigma12_sq > 0.0 && self.offset_noise > 0.0 {
             (sigma12_sq.sqrt() / self.offset_noise, sigma12_sq)

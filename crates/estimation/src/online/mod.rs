@@ -11,13 +11,20 @@ use crate::localization::{
     FusedOptions, Localization, LocalizationError, LocalizeOptions, Localizer, Sample, Strategy,
 };
 
-/// Default [`OnlineOptions::recheck_every`].
-pub const DEFAULT_RECHECK_EVERY: usize = 10;
+mod linear;
+
+use linear::{Answer, Stream, Track};
+
 /// Default [`OnlineOptions::min_samples`].
 pub const DEFAULT_MIN_SAMPLES: usize = 5;
 /// A warm-started cost per equation this many times the previous one (plus the noise level)
 /// means the data may have left the basin: search globally again.
 const COST_JUMP: f64 = 4.0;
+/// Without [`OnlineOptions::recheck_every`], the global search is repeated once the number of
+/// samples has grown by this factor since the last one.
+pub const RECHECK_GROWTH: usize = 2;
+/// At most this many minima of a global search, the cheapest, are followed between searches.
+const MAX_TRACKS: usize = 4;
 
 /// Settings of the [`OnlineLocalizer`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -25,8 +32,11 @@ const COST_JUMP: f64 = 4.0;
 pub struct OnlineOptions {
     /// The 1-sigma uncertainty, in arc length, below which both contacts count as known.
     pub tolerance: f64,
-    /// After certification, the global search is repeated every this many updates (at least 1).
-    pub recheck_every: usize,
+    /// When set, the global search is also repeated every this many updates (at least 1).
+    /// Without it (the default) it is repeated when the data call for it (see
+    /// [`OnlineLocalizer`]) and whenever the number of samples has doubled since the last
+    /// one, so that its cost spread over the updates stays constant.
+    pub recheck_every: Option<usize>,
     /// No verdict "certain" before this many samples (at least 3).
     pub min_samples: usize,
     /// The localization settings: the noise model, the solver, and the global search that
@@ -40,7 +50,7 @@ impl Default for OnlineOptions {
     fn default() -> Self {
         Self {
             tolerance: 0.01,
-            recheck_every: DEFAULT_RECHECK_EVERY,
+            recheck_every: None,
             min_samples: DEFAULT_MIN_SAMPLES,
             localize: LocalizeOptions::new(Strategy::Fused(FusedOptions::default())),
         }
@@ -55,10 +65,10 @@ impl OnlineOptions {
         self
     }
 
-    /// Repeating the global search every `recheck_every` updates after certification.
+    /// Repeating the global search every `recheck_every` updates as well.
     #[must_use]
     pub fn with_recheck_every(mut self, recheck_every: usize) -> Self {
-        self.recheck_every = recheck_every;
+        self.recheck_every = Some(recheck_every);
         self
     }
 
@@ -128,15 +138,28 @@ pub struct Update {
 ///
 /// # Cost per update
 ///
-/// Each update rebuilds the least-squares problem from the samples so far (linear in their
-/// number) and runs Levenberg-Marquardt from the previous answer (the *warm start*,
-/// [`Localizer::localize_near`]), which converges in a few iterations since one sample moves
-/// the minimum little. The global search, which certifies uniqueness, runs only when it can
-/// change the verdict: on every update until the answer is unique, once more when the
-/// uncertainty first drops below the tolerance (so that "certain" always rests on a search
-/// over the data that include the last sample), every [`OnlineOptions::recheck_every`] updates
-/// afterwards, and whenever the warm-started cost jumps (the data left the basin). Each
-/// [`Update`] reports whether it searched globally and how long it took.
+/// With equation (12) alone, an update costs the same whatever the length of the stream. The
+/// localizer follows every equally good answer of its last global search as a *track*: the
+/// sums over the equations that give, at a placement near the answer, the cost, the
+/// Gauss-Newton step to the minimum and the covariance (with a noise model, of the generalized
+/// least-squares cost). One sample adds one term to each sum, and a second set of sums is
+/// taken at the newer answer a fixed number of equations per update, replacing the first once
+/// it is complete, so that the sums in use follow the answer. Up to 96 equations every update
+/// takes the sums afresh and iterates to convergence. The answer agrees with a batch
+/// localization on the same samples to a small fraction of its 1-sigma.
+///
+/// The global search, which certifies uniqueness, runs when it can change the verdict: at the
+/// first update that has rolling in it, once when the uncertainty first drops below the
+/// tolerance (so that "certain" rests on a search over data that include that sample),
+/// whenever the cost of the best track jumps (the data left its basin) or a track's quadratic
+/// model breaks down, every [`OnlineOptions::recheck_every`] updates when that is set, and
+/// otherwise whenever the number of samples has doubled since the last search. Its cost is
+/// linear in the samples, so spread over the updates between searches it stays constant too.
+/// Each [`Update`] reports whether it searched globally and how long it took.
+///
+/// With [`Strategy::Fused`] and offsets in every sample, each update runs Levenberg-Marquardt
+/// on the fused problem from the previous answer ([`Localizer::localize_near`]): time linear in
+/// the samples so far.
 ///
 /// ```
 /// use rollgrasp_estimation::{OnlineLocalizer, OnlineOptions, Sample};
@@ -180,6 +203,13 @@ pub struct OnlineLocalizer<'a> {
     /// With [`Strategy::Fused`], the fused search and its warm starts.
     fused: Option<Localizer>,
     samples: Vec<Sample>,
+    /// The equations of equation (12) so far, and the minima followed through them.
+    stream: Stream,
+    tracks: Vec<Track>,
+    /// Samples at the last global search.
+    searched_at: usize,
+    /// The next global search certifies a precise answer.
+    certifying: bool,
     symmetry: usize,
     last: Option<Estimate>,
     /// The last global search found a unique answer.
@@ -252,7 +282,7 @@ impl<'a> OnlineLocalizer<'a> {
                 reason: "must be finite and positive",
             });
         }
-        if options.recheck_every == 0 {
+        if options.recheck_every == Some(0) {
             return Err(LocalizationError::InvalidOption {
                 option: "recheck_every",
                 value: 0.0,
@@ -285,6 +315,10 @@ impl<'a> OnlineLocalizer<'a> {
             fused,
             options,
             samples: Vec::new(),
+            stream: Stream::default(),
+            tracks: Vec::new(),
+            searched_at: 0,
+            certifying: false,
             symmetry,
             last: None,
             unique: false,
@@ -323,6 +357,7 @@ impl<'a> OnlineLocalizer<'a> {
         let index = self.samples.len();
         check_sample(index, &sample, self.samples.last())?;
         self.samples.push(sample);
+        self.stream.push(&self.hand, &sample);
         let mut global = false;
         let estimate = if self.samples.len() < 3 {
             None
@@ -333,6 +368,8 @@ impl<'a> OnlineLocalizer<'a> {
                 Err(LocalizationError::NoRolling) => None,
                 Err(e) => {
                     self.samples.pop();
+                    self.stream.pop(&self.hand, &self.samples);
+                    self.tracks.clear();
                     return Err(e);
                 }
             }
@@ -374,17 +411,155 @@ impl<'a> OnlineLocalizer<'a> {
         Ok((found, fused))
     }
 
+    /// Whether the schedule calls for a global search: every `recheck_every` updates when set,
+    /// else when the samples have doubled since the last one.
+    fn recheck_due(&self) -> bool {
+        match self.options.recheck_every {
+            Some(k) => self.since_global >= k,
+            None => self.samples.len() >= RECHECK_GROWTH * self.searched_at,
+        }
+    }
+
     fn update(&mut self, global: &mut bool) -> Result<Estimate, LocalizationError> {
-        let fused_now = self.fused_now();
-        let previous = self.last.filter(|e| e.fused == fused_now);
+        if self.fused_now() {
+            return self.update_fused(global);
+        }
+        if !self.stream.rolled() {
+            return Err(LocalizationError::NoRolling);
+        }
+        let previous = self.last.filter(|e| !e.fused);
+        let mut followed = None;
+        if let Some(prev) = previous
+            && !self.tracks.is_empty()
+        {
+            followed = self.follow(prev);
+        }
+        if let Some((best, alternatives)) = followed {
+            return Ok(Estimate {
+                s0: best.s0,
+                s0_bar: best.s0_bar,
+                std: best.std,
+                cost: best.cost,
+                perimeter: self.hand.object.perimeter(),
+                alternatives,
+                fused: false,
+            });
+        }
+        *global = true;
+        self.since_global = 0;
+        self.searched_at = self.samples.len();
+        let (g, fused) = self.run(None)?;
+        let alternatives = self.distinct_grasps(&g);
+        self.unique = alternatives == 1;
+        self.certified = std::mem::take(&mut self.certifying)
+            || g.std
+                .is_some_and(|(a, b)| a.max(b) < self.options.tolerance);
+        let noise = self.options.localize.noise;
+        // Every distinct minimum is followed, not only the equally good ones: one that fits
+        // worse now may fit better after more samples.
+        self.tracks = g
+            .solutions
+            .iter()
+            .take(MAX_TRACKS)
+            .filter_map(|p| Track::new(&self.hand.object, &self.stream, (p.s0, p.s0_bar), &noise))
+            .collect();
+        Ok(estimate_of(&g, fused, alternatives))
+    }
+
+    /// Every track one sample on; the best answer and the number of distinct grasps among the
+    /// equally good ones, or `None` when a global search is needed.
+    fn follow(&mut self, prev: Estimate) -> Option<(Answer, usize)> {
+        let noise = self.options.localize.noise;
+        let mut answers = Vec::with_capacity(self.tracks.len());
+        let object = &self.hand.object;
+        let mut kept = Vec::with_capacity(self.tracks.len());
+        for (k, mut track) in std::mem::take(&mut self.tracks).into_iter().enumerate() {
+            // Few equations: the whole problem solved again from the track's last answer by
+            // Gauss-Newton on the sums. More: the sums one sample on, or taken afresh when
+            // their model breaks down (the answer moved far from where they were taken,
+            // which happens while it is still uncertain). Where Gauss-Newton fails, the batch
+            // solver (Levenberg-Marquardt) from the last answer.
+            let mut answer = if self.stream.len() <= linear::FULL_REBUILD {
+                track.converge(object, &self.stream, &noise)
+            } else {
+                track
+                    .update(object, &self.stream, &noise)
+                    .or_else(|| track.converge(object, &self.stream, &noise))
+            };
+            if answer.is_none() {
+                let near = track.answer();
+                if let Ok(found) =
+                    self.plain
+                        .localize_near(&self.hand, &self.samples, (near.s0, near.s0_bar))
+                {
+                    let solved = Answer::of(&found, self.stream.len(), &near);
+                    track = Track::solved(object, &self.stream, solved, &noise);
+                    answer = Some(solved);
+                }
+            }
+            match answer {
+                Some(answer) => {
+                    answers.push(answer);
+                    kept.push(track);
+                }
+                // The best minimum lost: search again. Another one lost is let go: the next
+                // search finds it again if it matters.
+                None if k == 0 => return None,
+                None => {}
+            }
+        }
+        // The tracks in the order of their cost, the best first.
+        let mut order: Vec<usize> = (0..answers.len()).collect();
+        order.sort_by(|&a, &b| answers[a].cost.total_cmp(&answers[b].cost));
+        let mut slots: Vec<Option<Track>> = kept.into_iter().map(Some).collect();
+        self.tracks = order.iter().filter_map(|&i| slots[i].take()).collect();
+        answers.sort_by(|a, b| a.cost.total_cmp(&b.cost));
+        let best = *answers.first()?;
+        let n_eq = self.stream.len() as f64;
+        let per_eq = best.cost / n_eq;
+        let prev_per_eq = prev.cost / (n_eq - 1.0).max(1.0);
+        // The noise level enters the jump test only when it is known: without a noise model
+        // the residual variance is estimated from this very cost, which would hide any jump.
+        let noise_level = if noise.is_zero() {
+            0.0
+        } else {
+            best.tolerance / crate::localization::INDISTINGUISHABLE_VARIANCES
+        };
+        let jumped = per_eq > COST_JUMP * (prev_per_eq + noise_level) + 1e-14;
+        let precise = best
+            .std
+            .is_some_and(|(a, b)| a.max(b) < self.options.tolerance);
+        self.since_global += 1;
+        if !precise {
+            self.certified = false;
+        }
+        let certify = precise && !self.certified;
+        if jumped || certify || self.recheck_due() {
+            // The search that certifies a precise answer counts even where its own 1-sigma
+            // is a little above the tolerance; the verdict takes the 1-sigma of each update.
+            self.certifying = certify;
+            return None;
+        }
+        let equally_good: Vec<(f64, f64)> = answers
+            .iter()
+            .take_while(|a| a.cost <= best.cost + best.tolerance)
+            .map(|a| (a.s0, a.s0_bar))
+            .collect();
+        let l = self.hand.object.perimeter();
+        let alternatives = self.classes(&equally_good, best.std.unwrap_or((0.0, 0.0)), l);
+        self.unique = alternatives == 1;
+        Some((best, alternatives))
+    }
+
+    /// The fused update: Levenberg-Marquardt from the previous answer, or the global search.
+    fn update_fused(&mut self, global: &mut bool) -> Result<Estimate, LocalizationError> {
+        let previous = self.last.filter(|e| e.fused);
         let n_eq = (self.samples.len() - 1) as f64;
         let mut found = None;
         if let Some(prev) = previous {
             let (warm, fused) = self.run(Some((prev.s0, prev.s0_bar)))?;
             let per_eq = warm.cost / n_eq;
             let prev_per_eq = prev.cost / (n_eq - 1.0).max(1.0);
-            // The noise level enters the jump test only when it is known: without a noise model
-            // the residual variance is estimated from this very cost, which would hide any jump.
             let noise_level = if self.options.localize.noise.is_zero() {
                 0.0
             } else {
@@ -395,10 +570,8 @@ impl<'a> OnlineLocalizer<'a> {
                 .std
                 .is_some_and(|(a, b)| a.max(b) < self.options.tolerance);
             self.since_global += 1;
-            let need_global = !self.unique
-                || jumped
-                || (precise && !self.certified)
-                || self.since_global >= self.options.recheck_every;
+            let need_global =
+                !self.unique || jumped || (precise && !self.certified) || self.recheck_due();
             if !precise {
                 self.certified = false;
             }
@@ -411,50 +584,63 @@ impl<'a> OnlineLocalizer<'a> {
             None => {
                 *global = true;
                 self.since_global = 0;
+                self.searched_at = self.samples.len();
                 let (g, fused) = self.run(None)?;
                 let alternatives = self.distinct_grasps(&g);
                 self.unique = alternatives == 1;
-                let precise = g
+                self.certified = g
                     .std
                     .is_some_and(|(a, b)| a.max(b) < self.options.tolerance);
-                self.certified = precise;
                 (g, fused, alternatives)
             }
         };
-        Ok(Estimate {
-            s0: found.s0,
-            s0_bar: found.s0_bar,
-            std: found.std,
-            cost: found.cost,
-            perimeter: found.perimeter,
-            alternatives,
-            fused,
-        })
+        Ok(estimate_of(&found, fused, alternatives))
     }
 
     /// The equally good answers of a global search, counting images under the object's
     /// symmetry (both contacts moved by the same `j L / k`) once.
     fn distinct_grasps(&self, found: &Localization) -> usize {
-        let l = found.perimeter;
+        let placements: Vec<(f64, f64)> = found
+            .equivalents()
+            .iter()
+            .map(|p| (p.s0, p.s0_bar))
+            .collect();
+        self.classes(&placements, std_of(found), found.perimeter)
+    }
+
+    /// The number of distinct grasps among `placements` with 1-sigma `std`: placements within
+    /// three sigma of each other, or of each other's symmetric image, count once.
+    fn classes(&self, placements: &[(f64, f64)], std: (f64, f64), l: f64) -> usize {
         let k = self.symmetry.max(1);
         let step = l / k as f64;
-        let eq = found.equivalents();
         let tol = 1e-6 * l;
         let mut classes: Vec<(f64, f64)> = Vec::new();
-        for p in eq {
+        for &(s0, s0_bar) in placements {
             let same = classes.iter().any(|&(a, b)| {
                 (0..k).any(|j| {
                     let shift = j as f64 * step;
-                    periodic_distance(p.s0, a + shift, l) <= tol.max(3.0 * std_of(found).0)
-                        && periodic_distance(p.s0_bar, b + shift, l)
-                            <= tol.max(3.0 * std_of(found).1)
+                    periodic_distance(s0, a + shift, l) <= tol.max(3.0 * std.0)
+                        && periodic_distance(s0_bar, b + shift, l) <= tol.max(3.0 * std.1)
                 })
             });
             if !same {
-                classes.push((p.s0, p.s0_bar));
+                classes.push((s0, s0_bar));
             }
         }
         classes.len().max(1)
+    }
+}
+
+/// The estimate that a localization gives.
+fn estimate_of(found: &Localization, fused: bool, alternatives: usize) -> Estimate {
+    Estimate {
+        s0: found.s0,
+        s0_bar: found.s0_bar,
+        std: found.std,
+        cost: found.cost,
+        perimeter: found.perimeter,
+        alternatives,
+        fused,
     }
 }
 

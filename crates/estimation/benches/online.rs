@@ -1,0 +1,80 @@
+//! Criterion benchmarks of the online localizer with equation (12) alone on Figure 6's motion
+//! sampled at a tactile sensor's rate (300 samples a second for three seconds, 901 samples):
+//! the whole stream, reported per update, without and with a noise model. Before timing, each
+//! stream is fed once with every update timed alone, and the 50th and 99th percentiles and the
+//! largest update are printed, with the number of global searches.
+//!
+//! Run with `cargo bench -p rollgrasp-estimation --bench online`.
+
+mod common;
+
+use std::hint::black_box;
+use std::time::Instant;
+
+use criterion::measurement::Measurement;
+use criterion::{Criterion, Throughput};
+use rollgrasp_estimation::{
+    GridOptions, LocalizeOptions, NoiseModel, OnlineLocalizer, OnlineOptions, Strategy,
+};
+
+fn options(noise: NoiseModel) -> OnlineOptions {
+    OnlineOptions::default().with_localize(
+        LocalizeOptions::new(Strategy::Global(GridOptions::default())).with_noise(noise),
+    )
+}
+
+fn percentiles(case: &common::Case, noise: NoiseModel) {
+    let mut times = Vec::new();
+    let mut searches = 0;
+    for _ in 0..5 {
+        let mut online = OnlineLocalizer::new(&case.hand, options(noise)).expect("localizer");
+        for s in &case.samples {
+            let start = Instant::now();
+            let update = online.push(*s).expect("update");
+            times.push(start.elapsed().as_secs_f64() * 1e6);
+            searches += usize::from(update.global);
+        }
+    }
+    times.sort_by(f64::total_cmp);
+    let at = |q: f64| times[((times.len() - 1) as f64 * q).round() as usize];
+    eprintln!(
+        "online/{}: {} updates, p50 {:.1} us, p99 {:.1} us, max {:.1} us, {} global searches per stream",
+        case.name,
+        case.samples.len(),
+        at(0.5),
+        at(0.99),
+        at(1.0),
+        searches / 5
+    );
+}
+
+fn benches<M: Measurement>(c: &mut Criterion<M>) {
+    let mut g = common::group(c, "online");
+    for (case, noise) in [
+        (
+            common::figure6_stream("figure6_300hz", 300.0, 0.0),
+            NoiseModel::default(),
+        ),
+        (
+            common::figure6_stream("figure6_300hz_noisy", 300.0, 2e-3),
+            NoiseModel::new(2e-3, 2e-3),
+        ),
+    ] {
+        percentiles(&case, noise);
+        g.throughput(Throughput::Elements(case.samples.len() as u64));
+        g.bench_function(format!("{}/per_update", case.name), |b| {
+            b.iter(|| {
+                let mut online =
+                    OnlineLocalizer::new(&case.hand, options(noise)).expect("localizer");
+                for s in &case.samples {
+                    black_box(online.push(*s).expect("update"));
+                }
+            })
+        });
+    }
+    g.finish();
+}
+
+fn main() {
+    common::criterion_main_with_cpu_clock!(benches);
+}

@@ -2,7 +2,8 @@
 //! sampled at a tactile sensor's rate (300 samples a second for three seconds, 901 samples):
 //! the whole stream, reported per update, without and with a noise model. Before timing, each
 //! stream is fed once with every update timed alone, and the 50th and 99th percentiles and the
-//! largest update are printed, with the number of global searches.
+//! largest update are printed, with the number of global searches and the same percentiles
+//! of the updates that did not search globally.
 //!
 //! Run with `cargo bench -p rollgrasp-estimation --bench online`.
 
@@ -25,26 +26,36 @@ fn options(noise: NoiseModel) -> OnlineOptions {
 
 fn percentiles(case: &common::Case, noise: NoiseModel) {
     let mut times = Vec::new();
+    let mut local = Vec::new();
     let mut searches = 0;
     for _ in 0..5 {
         let mut online = OnlineLocalizer::new(&case.hand, options(noise)).expect("localizer");
         for s in &case.samples {
             let start = Instant::now();
             let update = online.push(*s).expect("update");
-            times.push(start.elapsed().as_secs_f64() * 1e6);
+            let us = start.elapsed().as_secs_f64() * 1e6;
+            times.push(us);
+            if !update.global {
+                local.push(us);
+            }
             searches += usize::from(update.global);
         }
     }
     times.sort_by(f64::total_cmp);
-    let at = |q: f64| times[((times.len() - 1) as f64 * q).round() as usize];
+    local.sort_by(f64::total_cmp);
+    let at = |t: &[f64], q: f64| t[((t.len() - 1) as f64 * q).round() as usize];
     eprintln!(
-        "online/{}: {} updates, p50 {:.1} us, p99 {:.1} us, max {:.1} us, {} global searches per stream",
+        "online/{}: {} updates, p50 {:.1} us, p99 {:.1} us, max {:.1} us; {} global searches \
+         per stream; without them p50 {:.1} us, p99 {:.1} us, max {:.1} us",
         case.name,
         case.samples.len(),
-        at(0.5),
-        at(0.99),
-        at(1.0),
-        searches / 5
+        at(&times, 0.5),
+        at(&times, 0.99),
+        at(&times, 1.0),
+        searches / 5,
+        at(&local, 0.5),
+        at(&local, 0.99),
+        at(&local, 1.0),
     );
 }
 

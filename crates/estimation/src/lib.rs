@@ -109,6 +109,5 @@ pub use localization::{
     Sample, SingleStartOptions, Strategy, physically_possible,
 };
 pub use online::{
-    DEFAULT_MIN_SAMPLES, Estimate, OnlineLocalizer, OnlineOptions, RECHECK_GROWTH, Update,
-    symmetry_order,
+    DEFAULT_MIN_SAMPLES, Estimate, OnlineLocalizer, OnlineOptions, Update, symmetry_order,
 };

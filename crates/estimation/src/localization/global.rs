@@ -65,17 +65,31 @@ impl Localizer {
             Some(p) if m.is_multiple_of(((l / p).round() as usize).max(1)) => p,
             _ => l,
         };
-        let GridSearch { minima, band } =
-            grid_search(problem, m, Some(options.refine), &mut self.grid);
+        let GridSearch {
+            minima,
+            band,
+            threshold,
+        } = grid_search(problem, m, Some(options.refine), &mut self.grid);
+        // A basin whose grid minimum costs `c` holds no placement cheaper than
+        // `(sqrt(c) - band)^2`: the bound of those left unrefined, the ones the grid did not
+        // list first.
+        let floor = |c: f64| (c.max(0.0).sqrt() - band).max(0.0).powi(2);
+        self.unrefined_bound = if threshold.is_finite() {
+            floor(threshold)
+        } else {
+            f64::INFINITY
+        };
         let mut best = f64::INFINITY;
         let mut refined = Vec::new();
         for (rank, gm) in minima.iter().enumerate() {
             let in_band = gm.cost.sqrt() <= best.sqrt() + band;
             if rank >= options.refine && !in_band {
                 // Sorted by grid cost: no later minimum is in the band either.
+                self.unrefined_bound = self.unrefined_bound.min(floor(gm.cost));
                 break;
             }
             if found.len() >= options.max_refine {
+                self.unrefined_bound = self.unrefined_bound.min(floor(gm.cost));
                 if in_band {
                     warnings.push(LocalizationWarning::RefinementLimit {
                         limit: options.max_refine,

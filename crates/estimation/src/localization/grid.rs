@@ -219,6 +219,8 @@ pub(crate) struct GridSearch {
     pub(crate) minima: Vec<GridMinimum>,
     /// Bound on `|r(x) - r(node)|` for the node nearest to any `x`.
     pub(crate) band: f64,
+    /// Every local minimum of the grid not in [`minima`](Self::minima) costs more than this.
+    pub(crate) threshold: f64,
 }
 
 /// Evaluates the cost on the `m x m` grid and returns the band and its local minima: with
@@ -320,7 +322,11 @@ pub(crate) fn grid_search(
         });
     }
     minima.sort_by(|a, b| a.cost.total_cmp(&b.cost));
-    GridSearch { minima, band }
+    GridSearch {
+        minima,
+        band,
+        threshold,
+    }
 }
 
 /// The smallest value, four lanes at a time (a plain fold would not vectorize).

@@ -49,6 +49,11 @@ pub struct Localizer {
     /// Whether physically impossible answers are discarded (always, outside the tests of the
     /// search itself).
     pub(super) physical: bool,
+    /// After a [`Strategy::Global`] search: a lower bound, by the grid's band, of the cost of
+    /// every basin whose grid minimum it did not refine (infinite when it refined them all).
+    /// Every minimum cheaper than it is among the solutions, unless it was discarded as
+    /// physically impossible.
+    pub(crate) unrefined_bound: f64,
 }
 
 impl Localizer {
@@ -68,6 +73,7 @@ impl Localizer {
             log: Vec::new(),
             symmetry: true,
             physical: true,
+            unrefined_bound: f64::INFINITY,
         })
     }
 

@@ -34,6 +34,8 @@ mod problem;
 mod types;
 
 #[cfg(test)]
+mod bound_tests;
+#[cfg(test)]
 mod symmetry_tests;
 
 pub use error::LocalizationError;

@@ -30,14 +30,11 @@ pub(super) const EQUATIONS_PER_UPDATE: usize = 128;
 /// Up to this many equations, every update solves the whole problem by Levenberg-Marquardt
 /// from the previous answer, as a batch localization would, and takes the sums there.
 pub(super) const FULL_REBUILD: usize = 96;
-/// Gauss-Newton steps allowed to converge at most.
-const FULL_ITERATIONS: usize = 10;
+/// Levenberg-Marquardt iterations of [`Track::converge`] at most.
+const DAMPED_ITERATIONS: usize = 60;
 /// A linearized step longer than this fraction of the perimeter leaves the region where the
 /// quadratic model holds: the localizer searches globally instead.
 const LARGEST_STEP: f64 = 0.02;
-/// The longest step that [`Track::converge`] takes: each of its steps takes the sums afresh
-/// where it lands, so it may go further than the model of one set of sums reaches.
-const CONVERGE_STEP: f64 = 0.1;
 
 /// The equations (11) of a stream of samples, built one sample at a time exactly as
 /// [`LocalizationProblem`](crate::LocalizationProblem) builds them from the whole stream.
@@ -224,33 +221,55 @@ impl Sums {
 
     /// The minimum of the model, or `None` when the model has none (a singular information
     /// matrix, a non-finite step).
-    fn solve(&self, noise: &NoiseModel, l: f64) -> Option<Answer> {
-        let n = self.count;
-        let (info, gradient) = if noise.is_zero() {
-            (self.h, self.g)
-        } else {
-            if self.degenerate {
-                return None;
-            }
-            let m = [
-                [1.0 + self.uu[0][0], self.uu[0][1]],
-                [self.uu[1][0], 1.0 + self.uu[1][1]],
-            ];
-            let m_inv = inverse_2x2(m)?;
-            let mut info = self.hw;
-            let mut gradient = self.gw;
-            for p in 0..2 {
-                for r in 0..2 {
-                    for t in 0..2 {
-                        gradient[p] -= self.uj[r][p] * m_inv[r][t] * self.ur[t];
-                        for q in 0..2 {
-                            info[p][q] -= self.uj[r][p] * m_inv[r][t] * self.uj[t][q];
-                        }
+    /// The model of the objective: its value, half its gradient and half its Hessian at the
+    /// sums' placement. With `generalized` (and a noise model) `r^T S^-1 r` by the Woodbury
+    /// identity, else `sum r_i^2`.
+    fn model(&self, generalized: bool) -> Option<(f64, [f64; 2], [[f64; 2]; 2])> {
+        if !generalized {
+            return Some((self.rr, self.g, self.h));
+        }
+        if self.degenerate {
+            return None;
+        }
+        let m = [
+            [1.0 + self.uu[0][0], self.uu[0][1]],
+            [self.uu[1][0], 1.0 + self.uu[1][1]],
+        ];
+        let m_inv = inverse_2x2(m)?;
+        let mut value = self.rrw;
+        let mut info = self.hw;
+        let mut gradient = self.gw;
+        for p in 0..2 {
+            for r in 0..2 {
+                value -= self.ur[p] * m_inv[p][r] * self.ur[r];
+                for t in 0..2 {
+                    gradient[p] -= self.uj[r][p] * m_inv[r][t] * self.ur[t];
+                    for q in 0..2 {
+                        info[p][q] -= self.uj[r][p] * m_inv[r][t] * self.uj[t][q];
                     }
                 }
             }
-            (info, gradient)
-        };
+        }
+        Some((value, gradient, info))
+    }
+
+    /// The Levenberg-Marquardt step with damping `lambda` (Marquardt's scaling) on the model
+    /// of [`model`](Self::model).
+    fn damped_step(&self, generalized: bool, lambda: f64) -> Option<(f64, [f64; 2])> {
+        let (value, gradient, mut info) = self.model(generalized)?;
+        info[0][0] *= 1.0 + lambda;
+        info[1][1] *= 1.0 + lambda;
+        let inv = inverse_2x2(info)?;
+        let step = [
+            -(inv[0][0] * gradient[0] + inv[0][1] * gradient[1]),
+            -(inv[1][0] * gradient[0] + inv[1][1] * gradient[1]),
+        ];
+        (step[0].is_finite() && step[1].is_finite()).then_some((value, step))
+    }
+
+    fn solve(&self, noise: &NoiseModel, l: f64) -> Option<Answer> {
+        let n = self.count;
+        let (_, gradient, info) = self.model(!noise.is_zero())?;
         let newton = |info: [[f64; 2]; 2], gradient: [f64; 2]| -> Option<[f64; 2]> {
             let inv = inverse_2x2(info)?;
             let step = [
@@ -401,9 +420,11 @@ impl Track {
         }
     }
 
-    /// The minimum over every equation of `stream` by Gauss-Newton from the current answer,
-    /// the sums taken afresh at each step (time linear in the equations); `None` when a step
-    /// leaves the model's region or the iteration does not settle.
+    /// The minimum over every equation of `stream` from the current answer, as a batch
+    /// localization finds it: Levenberg-Marquardt on `sum r_i^2`, then, with a noise model,
+    /// on the generalized cost with the residual covariance at that least-squares minimum.
+    /// Each iteration takes the sums afresh (time linear in the equations). `None` when the
+    /// iteration does not settle.
     pub(super) fn converge(
         &mut self,
         object: &Shape,
@@ -411,25 +432,19 @@ impl Track {
         noise: &NoiseModel,
     ) -> Option<Answer> {
         let l = object.perimeter();
-        let mut points = self.answer.points();
-        for _ in 0..FULL_ITERATIONS {
-            let sums = full(object, stream, points, noise);
-            let answer = sums.solve(noise, l)?;
-            if answer.step > CONVERGE_STEP * l {
-                return None;
-            }
-            self.active = sums;
-            self.answer = answer;
-            let moved = (answer.ols.0 - points.1[0])
-                .abs()
-                .max((answer.ols.1 - points.1[1]).abs());
-            points = answer.points();
-            if answer.step <= 1e-10 * l && (noise.is_zero() || moved <= 1e-7 * l) {
-                self.building = Sums::new(object, points);
-                return Some(answer);
-            }
-        }
-        None
+        let start = [self.answer.s0, self.answer.s0_bar];
+        let ols = damped(object, stream, noise, (start, start), false)?;
+        let sums = if noise.is_zero() {
+            ols
+        } else {
+            damped(object, stream, noise, (ols.at, ols.at), true)?
+        };
+        let mut answer = sums.solve(noise, l)?;
+        answer.ols = (wrap(ols.at[0], l), wrap(ols.at[1], l));
+        self.active = sums;
+        self.building = Sums::new(object, answer.points());
+        self.answer = answer;
+        Some(answer)
     }
 
     /// The current answer.
@@ -459,6 +474,44 @@ impl Track {
         self.answer = self.active.solve(noise, l)?;
         (self.answer.step <= LARGEST_STEP * l).then_some(self.answer)
     }
+}
+
+/// Levenberg-Marquardt on the objective of [`Sums::model`] from `points`, the covariance held
+/// where `points` puts it; the sums at the minimum, or `None` when it does not settle.
+fn damped(
+    object: &Shape,
+    stream: &Stream,
+    noise: &NoiseModel,
+    (mut at, noise_at): ([f64; 2], [f64; 2]),
+    generalized: bool,
+) -> Option<Sums> {
+    let l = object.perimeter();
+    let mut sums = full(object, stream, (at, noise_at), noise);
+    let mut lambda = 1e-4;
+    for _ in 0..DAMPED_ITERATIONS {
+        let (value, step) = sums.damped_step(generalized, lambda)?;
+        if step[0].abs().max(step[1].abs()) <= 1e-12 * l {
+            return Some(sums);
+        }
+        let trial_at = [at[0] + step[0], at[1] + step[1]];
+        let trial = full(object, stream, (trial_at, noise_at), noise);
+        let (trial_value, _, _) = trial.model(generalized)?;
+        if trial_value <= value {
+            let settled = value - trial_value <= 1e-14 * value;
+            at = trial_at;
+            sums = trial;
+            lambda = (lambda / 4.0).max(1e-12);
+            if settled {
+                return Some(sums);
+            }
+        } else {
+            lambda *= 8.0;
+            if lambda > 1e12 {
+                return None;
+            }
+        }
+    }
+    None
 }
 
 /// The sums at `at` (residuals, covariance) over every equation of `stream`.

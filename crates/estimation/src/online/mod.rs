@@ -20,11 +20,15 @@ pub const DEFAULT_MIN_SAMPLES: usize = 5;
 /// A warm-started cost per equation this many times the previous one (plus the noise level)
 /// means the data may have left the basin: search globally again.
 const COST_JUMP: f64 = 4.0;
-/// Without [`OnlineOptions::recheck_every`], the global search is repeated once the number of
-/// samples has grown by this factor since the last one.
-pub const RECHECK_GROWTH: usize = 2;
+/// While the bound on the basins not followed cannot exclude them, the global search runs
+/// again once the samples have grown by this factor since the last one.
+const RECHECK_GROWTH: usize = 2;
 /// At most this many minima of a global search, the cheapest, are followed between searches.
 const MAX_TRACKS: usize = 4;
+/// A followed minimum whose cost exceeds the best one's by more than this many times the
+/// margin of "equally good" is let go (its cost then bounds its basin, see
+/// [`OnlineLocalizer`]).
+const LET_GO_MARGINS: f64 = 25.0;
 
 /// Settings of the [`OnlineLocalizer`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -33,9 +37,8 @@ pub struct OnlineOptions {
     /// The 1-sigma uncertainty, in arc length, below which both contacts count as known.
     pub tolerance: f64,
     /// When set, the global search is also repeated every this many updates (at least 1).
-    /// Without it (the default) it is repeated when the data call for it (see
-    /// [`OnlineLocalizer`]) and whenever the number of samples has doubled since the last
-    /// one, so that its cost spread over the updates stays constant.
+    /// Without it (the default) it is repeated only when the data call for it (see
+    /// [`OnlineLocalizer`]).
     pub recheck_every: Option<usize>,
     /// No verdict "certain" before this many samples (at least 3).
     pub min_samples: usize,
@@ -149,13 +152,20 @@ pub struct Update {
 /// localization on the same samples to a small fraction of its 1-sigma.
 ///
 /// The global search, which certifies uniqueness, runs when it can change the verdict: at the
-/// first update that has rolling in it, once when the uncertainty first drops below the
-/// tolerance (so that "certain" rests on a search over data that include that sample),
-/// whenever the cost of the best track jumps (the data left its basin) or a track's quadratic
-/// model breaks down, every [`OnlineOptions::recheck_every`] updates when that is set, and
-/// otherwise whenever the number of samples has doubled since the last search. Its cost is
-/// linear in the samples, so spread over the updates between searches it stays constant too.
-/// Each [`Update`] reports whether it searched globally and how long it took.
+/// first update that has rolling in it; once when the uncertainty first drops below the
+/// tolerance (so that "certain" rests on a search over data that include that sample);
+/// whenever the cost of the best track jumps (the data left its basin) or its model and a
+/// fresh solve from it both fail; every [`OnlineOptions::recheck_every`] updates when that is
+/// set; and when a basin it does not follow might fit as well as the best answer. That last
+/// test needs no search: each term of equation (12) is a square, so the cost of every
+/// placement only grows as samples arrive, and a lower bound of a basin's cost stays a bound.
+/// The search leaves one for every basin it does not follow (the cost of each minimum found
+/// beyond the four cheapest, which are followed, and the grid's band bound on the minima it
+/// did not refine), and so does every track let go (its last cost); the search runs again
+/// once the best cost plus the margin of "equally good" reaches the smallest of them and the
+/// samples have doubled since the last search. The band bound is often too loose to exclude
+/// anything, so in practice the search reruns at each doubling: its cost, linear in the
+/// samples, spread over the updates between searches stays constant.
 ///
 /// With [`Strategy::Fused`] and offsets in every sample, each update runs Levenberg-Marquardt
 /// on the fused problem from the previous answer ([`Localizer::localize_near`]): time linear in
@@ -206,6 +216,10 @@ pub struct OnlineLocalizer<'a> {
     /// The equations of equation (12) so far, and the minima followed through them.
     stream: Stream,
     tracks: Vec<Track>,
+    /// A lower bound of the cost of every basin not followed: the costs only grow as samples
+    /// arrive, so none of them can fit as well as the best answer while this bound exceeds
+    /// the best cost plus its margin.
+    unfollowed_bound: f64,
     /// Samples at the last global search.
     searched_at: usize,
     /// The next global search certifies a precise answer.
@@ -317,6 +331,7 @@ impl<'a> OnlineLocalizer<'a> {
             samples: Vec::new(),
             stream: Stream::default(),
             tracks: Vec::new(),
+            unfollowed_bound: f64::INFINITY,
             searched_at: 0,
             certifying: false,
             symmetry,
@@ -411,13 +426,11 @@ impl<'a> OnlineLocalizer<'a> {
         Ok((found, fused))
     }
 
-    /// Whether the schedule calls for a global search: every `recheck_every` updates when set,
-    /// else when the samples have doubled since the last one.
+    /// Whether the schedule asked for calls for a global search: every `recheck_every` updates.
     fn recheck_due(&self) -> bool {
-        match self.options.recheck_every {
-            Some(k) => self.since_global >= k,
-            None => self.samples.len() >= RECHECK_GROWTH * self.searched_at,
-        }
+        self.options
+            .recheck_every
+            .is_some_and(|k| self.since_global >= k)
     }
 
     fn update(&mut self, global: &mut bool) -> Result<Estimate, LocalizationError> {
@@ -463,6 +476,14 @@ impl<'a> OnlineLocalizer<'a> {
             .take(MAX_TRACKS)
             .filter_map(|p| Track::new(&self.hand.object, &self.stream, (p.s0, p.s0_bar), &noise))
             .collect();
+        // Every other basin: the minima found but not followed, and those the grid did not
+        // refine.
+        self.unfollowed_bound = g
+            .solutions
+            .iter()
+            .skip(MAX_TRACKS)
+            .map(|p| p.cost)
+            .fold(self.plain.unrefined_bound, f64::min);
         Ok(estimate_of(&g, fused, alternatives))
     }
 
@@ -477,8 +498,9 @@ impl<'a> OnlineLocalizer<'a> {
             // Few equations: the whole problem solved again from the track's last answer by
             // Gauss-Newton on the sums. More: the sums one sample on, or taken afresh when
             // their model breaks down (the answer moved far from where they were taken,
-            // which happens while it is still uncertain). Where Gauss-Newton fails, the batch
-            // solver (Levenberg-Marquardt) from the last answer.
+            // which happens while it is still uncertain). Where Gauss-Newton fails on the best
+            // minimum, the batch solver (Levenberg-Marquardt) from its last answer; another
+            // minimum is let go.
             let mut answer = if self.stream.len() <= linear::FULL_REBUILD {
                 track.converge(object, &self.stream, &noise)
             } else {
@@ -486,7 +508,7 @@ impl<'a> OnlineLocalizer<'a> {
                     .update(object, &self.stream, &noise)
                     .or_else(|| track.converge(object, &self.stream, &noise))
             };
-            if answer.is_none() {
+            if answer.is_none() && k == 0 {
                 let near = track.answer();
                 if let Ok(found) =
                     self.plain
@@ -505,7 +527,10 @@ impl<'a> OnlineLocalizer<'a> {
                 // The best minimum lost: search again. Another one lost is let go: the next
                 // search finds it again if it matters.
                 None if k == 0 => return None,
-                None => {}
+                None => {
+                    let last = track.answer().cost;
+                    self.unfollowed_bound = self.unfollowed_bound.min(last);
+                }
             }
         }
         // The tracks in the order of their cost, the best first.
@@ -514,6 +539,16 @@ impl<'a> OnlineLocalizer<'a> {
         let mut slots: Vec<Option<Track>> = kept.into_iter().map(Some).collect();
         self.tracks = order.iter().filter_map(|&i| slots[i].take()).collect();
         answers.sort_by(|a, b| a.cost.total_cmp(&b.cost));
+        // Minima that fit far worse than the best are let go; their costs bound their basins.
+        if let Some(best) = answers.first().copied() {
+            let limit = best.cost + LET_GO_MARGINS * best.tolerance;
+            while answers.len() > 1 && answers.last().is_some_and(|a| a.cost > limit) {
+                if let Some(a) = answers.pop() {
+                    self.unfollowed_bound = self.unfollowed_bound.min(a.cost);
+                }
+                self.tracks.pop();
+            }
+        }
         let best = *answers.first()?;
         let n_eq = self.stream.len() as f64;
         let per_eq = best.cost / n_eq;
@@ -534,7 +569,12 @@ impl<'a> OnlineLocalizer<'a> {
             self.certified = false;
         }
         let certify = precise && !self.certified;
-        if jumped || certify || self.recheck_due() {
+        // Another basin may now fit as well as the best: the bound no longer excludes it.
+        // The bound is a band bound of the grid, often too loose to exclude anything: the
+        // search then waits until the samples have doubled.
+        let unexcluded = best.cost + best.tolerance >= self.unfollowed_bound
+            && self.samples.len() >= RECHECK_GROWTH * self.searched_at;
+        if jumped || certify || unexcluded || self.recheck_due() {
             // The search that certifies a precise answer counts even where its own 1-sigma
             // is a little above the tolerance; the verdict takes the 1-sigma of each update.
             self.certifying = certify;

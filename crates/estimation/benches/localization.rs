@@ -2,9 +2,9 @@
 //! residuals and Jacobian, Levenberg-Marquardt from a guess near the truth (this solver and the
 //! `levenberg-marquardt` crate, a MINPACK port, on the same problem, with the same answer), and
 //! the strategies end to end; the strategies on noisy Figure 6 data with the noise model (the
-//! generalized least-squares estimate, whose residuals are whitened at every evaluation); and
-//! `Global` on the ellipse of the fused tests (16 equations, four equally good answers), whose
-//! evaluations call sine and cosine.
+//! generalized least-squares estimate, with the residual covariance in factored form); and
+//! `Global` on the ellipse of the fused tests (16 equations, two equally good answers once the
+//! two physically impossible ones are discarded), whose evaluations call sine and cosine.
 //!
 //! Run with `cargo bench -p rollgrasp-estimation --bench localization`. On a shared machine
 //! wall-clock times include the time other processes hold the core; with
@@ -123,7 +123,7 @@ fn benches<M: Measurement>(c: &mut Criterion<M>) {
     let found = localizer
         .localize(&ellipse.hand, &ellipse.samples)
         .expect("localizes");
-    assert_eq!(found.equivalent, 4, "{:?}", found.solutions);
+    assert_eq!(found.equivalent, 2, "{:?}", found.solutions);
     let mut g = common::group(c, "localization/ellipse");
     common::residuals_and_jacobian(&mut g, &mut problem, ellipse.truth);
     g.bench_function("global", |b| {

@@ -141,7 +141,8 @@ pub fn figure6_stream(name: &'static str, rate: f64, sigma: f64) -> Case {
 }
 
 /// The ellipse of the fused tests (semi-axes 2 and 1.2, a disk and an elliptic finger): 17
-/// exact samples 1/8 s apart. Equation (12) alone has four equally good answers.
+/// exact samples 1/8 s apart. Equation (12) alone fits four placements
+/// equally well, two of them physically impossible.
 pub fn ellipse() -> Case {
     case(
         "ellipse",

@@ -2,15 +2,13 @@
 //! ([`Localizer::unrefined_bound`]): every local minimum cheaper than it must be one that the
 //! search reports. Checked by Levenberg-Marquardt from random placements, each minimum it
 //! reaches below the bound held to the reported ones, on random noise-free and noisy scenes
-//! (the integration tests' own, included).
+//! (the integration tests' own, included by the symmetry tests).
 
 use rand::Rng;
-use rollgrasp_geometry::{Curve, periodic_distance};
+use rollgrasp_geometry::periodic_distance;
 
+use super::symmetry_tests::common;
 use crate::{LocalizationProblem, Localizer, NoiseModel};
-
-#[path = "../../tests/it/common/scenes.rs"]
-mod common;
 
 #[test]
 fn no_minimum_below_the_bound_is_left_out() {

@@ -31,10 +31,12 @@ const MAX_GRID_SIZE: usize = 8192;
 ///   equation (12) cannot ([`FusedOptions`] explains it). [`Strategy::for_samples`] picks it
 ///   when every sample has an offset.
 ///
-/// In files (a scene's `grasp.strategy`) a strategy is written `Global`, `Fused`,
-/// `MultiStart(starts: 20, seed: 1)` or `SingleStart(guess: None, seed: 1)`: the name, with
-/// the settings of the random starts. `Global` and `Fused` are read with their default
-/// settings, and written without theirs.
+/// In files (a scene's `grasp.strategy`) a strategy is written `global`, `fused`,
+/// `multi(starts: 20, seed: 1)` or `single(guess: Some((2.4, 6.4)), seed: 1)` (`guess` may be
+/// left out: a seeded random guess): the names of the command line's `--strategy`, with the
+/// settings of the random starts. `global` and `fused` are read with their default settings,
+/// and written without theirs. The names `Global`, `Fused`, `MultiStart` and `SingleStart` are
+/// read too.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(from = "StrategyFile", into = "StrategyFile")]
 #[non_exhaustive]
@@ -131,15 +133,17 @@ impl Strategy {
 #[derive(Serialize, Deserialize)]
 #[serde(rename = "Strategy")]
 enum StrategyFile {
+    #[serde(rename = "single", alias = "SingleStart")]
     SingleStart {
+        #[serde(default)]
         guess: Option<(f64, f64)>,
         seed: u64,
     },
-    MultiStart {
-        starts: usize,
-        seed: u64,
-    },
+    #[serde(rename = "multi", alias = "MultiStart")]
+    MultiStart { starts: usize, seed: u64 },
+    #[serde(rename = "global", alias = "Global")]
     Global,
+    #[serde(rename = "fused", alias = "Fused")]
     Fused,
 }
 
@@ -594,21 +598,32 @@ mod tests {
     #[test]
     fn files_name_the_strategy_and_the_settings_of_random_starts() {
         let cases = [
-            ("Global", Strategy::Global(GridOptions::default())),
-            ("Fused", Strategy::Fused(FusedOptions::default())),
+            ("global", "Global", Strategy::Global(GridOptions::default())),
+            ("fused", "Fused", Strategy::Fused(FusedOptions::default())),
             (
+                "multi(starts:20,seed:1)",
                 "MultiStart(starts:20,seed:1)",
                 Strategy::MultiStart(MultiStartOptions::new(20, 1)),
             ),
             (
+                "single(guess:Some((1.0,2.0)),seed:3)",
                 "SingleStart(guess:Some((1.0,2.0)),seed:3)",
                 Strategy::SingleStart(SingleStartOptions::new(Some((1.0, 2.0)), 3)),
             ),
         ];
-        for (text, strategy) in cases {
+        for (text, older, strategy) in cases {
             let read: Strategy = ron::from_str(text).expect(text);
             assert_eq!(read, strategy, "{text}");
             assert_eq!(ron::to_string(&strategy).expect("writes"), text);
+            // Files written with the names of the Rust variants still load.
+            let read: Strategy = ron::from_str(older).expect(older);
+            assert_eq!(read, strategy, "{older}");
         }
+        // Without a guess, a seeded random one.
+        let read: Strategy = ron::from_str("single(seed:4)").expect("no guess");
+        assert_eq!(
+            read,
+            Strategy::SingleStart(SingleStartOptions::new(None, 4))
+        );
     }
 }

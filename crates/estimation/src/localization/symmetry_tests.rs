@@ -10,7 +10,7 @@ use crate::{
 };
 
 #[path = "../../tests/it/common/scenes.rs"]
-mod common;
+pub(super) mod common;
 
 /// Costs equal up to the rounding of the residuals (noise-free answers cost about 1e-28).
 fn same_cost(a: &Placement, b: &Placement) -> bool {

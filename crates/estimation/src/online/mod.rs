@@ -37,8 +37,8 @@ pub struct OnlineOptions {
     /// The 1-sigma uncertainty, in arc length, below which both contacts count as known.
     pub tolerance: f64,
     /// When set, the global search is also repeated every this many updates (at least 1).
-    /// Without it (the default) it is repeated only when the data call for it (see
-    /// [`OnlineLocalizer`]).
+    /// Without it (the default) it is repeated only when the data may call for it (see
+    /// [`OnlineLocalizer`]), at most once each time the samples double.
     pub recheck_every: Option<usize>,
     /// No verdict "certain" before this many samples (at least 3).
     pub min_samples: usize,

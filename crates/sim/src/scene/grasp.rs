@@ -32,9 +32,9 @@ pub struct GraspSettings {
     /// Largest angle, radians, by which the two inward normals may miss being opposite for
     /// the grasp to hold (default 5 degrees).
     pub normal_tolerance: f64,
-    /// How the localization searches (default: [`Strategy::for_samples`], `Fused` since the
-    /// simulated samples carry the finger offsets; or `Global`, `MultiStart(starts: 20,
-    /// seed: 1)`, `SingleStart(guess: None, seed: 1)`, written bare as in `strategy: Global`).
+    /// How the localization searches (default: [`Strategy::for_samples`], `fused` when the
+    /// simulated samples carry the finger offsets, else `global`; or `multi(starts: 20,
+    /// seed: 1)`, `single(seed: 1)`, written bare as in `strategy: global`).
     #[serde(
         default,
         skip_serializing_if = "Option::is_none",
@@ -43,7 +43,7 @@ pub struct GraspSettings {
     pub strategy: Option<Strategy>,
 }
 
-/// `strategy: Global` in a scene file rather than `strategy: Some(Global)`.
+/// `strategy: global` in a scene file rather than `strategy: Some(global)`.
 mod bare_strategy {
     use rollgrasp_estimation::Strategy;
     use serde::{Deserialize, Deserializer, Serialize, Serializer};

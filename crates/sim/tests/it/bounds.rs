@@ -42,13 +42,13 @@ fn the_grasp_time_is_capped_in_control_steps() {
 fn the_random_starts_of_the_grasp_strategy_are_capped() {
     assert!(
         build(
-            &with_grasp("(strategy: MultiStart(starts: 10000, seed: 1))"),
+            &with_grasp("(strategy: multi(starts: 10000, seed: 1))"),
             "s"
         )
         .is_ok()
     );
     let e = build(
-        &with_grasp("(strategy: MultiStart(starts: 100000000, seed: 1))"),
+        &with_grasp("(strategy: multi(starts: 100000000, seed: 1))"),
         "s.ron",
     )
     .expect_err("10^8 starts")

@@ -1,28 +1,37 @@
 //! Criterion benchmark of the LM solver against the `levenberg-marquardt` crate (a MINPACK
 //! port) on the reference problems, plus the two normal-equation paths of this solver.
 //!
-//! Run with `cargo bench -p rollgrasp-estimation --bench lm`. To add a problem, implement
+//! Run with `cargo bench -p rollgrasp-estimation --bench lm`; with `ROLLGRASP_BENCH_CPU=1`
+//! criterion measures this thread's CPU time instead of wall-clock time (see
+//! `benches/common`), for a machine shared with other work. To add a problem, implement
 //! `LeastSquaresProblem` for it and call [`compare`] from `benches` below;
-//! `tests/it/lm_reference.rs` asserts that both solvers agree on the problems benchmarked here.
+//! `tests/it/lm_reference.rs` and `tests/it/lm_nist.rs` check both solvers' answers on the
+//! problems benchmarked here.
+//!
+//! On BoxBOD from NIST's first start the two do not do the same work: the MINPACK port stops
+//! after a few evaluations on a plateau with nine times the certified residual sum of squares,
+//! where this solver goes on to the minimum.
 
+mod common;
 #[path = "../tests/it/common/lm.rs"]
 mod lm_common;
 
 use std::hint::black_box;
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::Criterion;
+use criterion::measurement::Measurement;
 use lm_common::{Minpack, Nist, NistModel, Rosenbrock};
 use rollgrasp_estimation::{LeastSquaresProblem, LevenbergMarquardt, NormalSolver, Workspace};
 
 /// Benchmarks one problem from one start with this solver (reusing a workspace, as a caller
 /// solving many problems would) and with the MINPACK port, in a group named `group`.
-pub fn compare<P: LeastSquaresProblem + Clone>(
-    c: &mut Criterion,
+pub fn compare<P: LeastSquaresProblem + Clone, M: Measurement>(
+    c: &mut Criterion<M>,
     group: &str,
     problem: &P,
     x0: &[f64],
 ) {
-    let mut g = c.benchmark_group(group);
+    let mut g = common::group(c, group);
     let lm = LevenbergMarquardt::new();
     let mut ws = Workspace::new();
     let mut p = problem.clone();
@@ -41,13 +50,13 @@ pub fn compare<P: LeastSquaresProblem + Clone>(
 }
 
 /// This solver with each normal-equation implementation.
-fn normal_solvers<P: LeastSquaresProblem + Clone>(
-    c: &mut Criterion,
+fn normal_solvers<P: LeastSquaresProblem + Clone, M: Measurement>(
+    c: &mut Criterion<M>,
     name: &str,
     problem: &P,
     x0: &[f64],
 ) {
-    let mut g = c.benchmark_group(format!("normal_solver/{name}"));
+    let mut g = common::group(c, &format!("normal_solver/{name}"));
     for (label, solver) in [
         ("small_qr", NormalSolver::Small),
         ("faer_cholesky", NormalSolver::Faer),
@@ -70,11 +79,13 @@ fn normal_solvers<P: LeastSquaresProblem + Clone>(
     g.finish();
 }
 
-fn benches(c: &mut Criterion) {
+fn benches<M: Measurement>(c: &mut Criterion<M>) {
     compare(c, "rosenbrock", &Rosenbrock, &[-1.2, 1.0]);
     let misra = Nist::load(NistModel::Misra1a);
     let thurber = Nist::load(NistModel::Thurber);
-    for p in [&misra, &thurber] {
+    let mgh10 = Nist::load(NistModel::Mgh10);
+    let boxbod = Nist::load(NistModel::BoxBod);
+    for p in [&misra, &thurber, &mgh10, &boxbod] {
         for (label, start) in p.starts() {
             let group = format!("{}/{}", p.name.to_lowercase(), label.replace(' ', ""));
             compare(c, &group, p, start);
@@ -84,5 +95,6 @@ fn benches(c: &mut Criterion) {
     normal_solvers(c, "thurber", &thurber, &thurber.start2);
 }
 
-criterion_group!(lm_benches, benches);
-criterion_main!(lm_benches);
+fn main() {
+    common::criterion_main_with_cpu_clock!(benches);
+}

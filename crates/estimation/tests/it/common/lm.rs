@@ -78,6 +78,10 @@ pub enum NistModel {
     Thurber,
     /// `b1 (x^2 + x b2) / (x^2 + x b3 + b4)`
     Mgh09,
+    /// `b1 exp(b2 / (x + b3))` (Meyer's function)
+    Mgh10,
+    /// `b1 (1 - exp(-b2 x))`, Misra1a's model on data that determine it poorly
+    BoxBod,
 }
 
 impl NistModel {
@@ -86,12 +90,14 @@ impl NistModel {
             NistModel::Misra1a => "Misra1a.dat",
             NistModel::Thurber => "Thurber.dat",
             NistModel::Mgh09 => "MGH09.dat",
+            NistModel::Mgh10 => "MGH10.dat",
+            NistModel::BoxBod => "BoxBOD.dat",
         }
     }
 
     fn value_and_gradient(self, b: &[f64], x: f64, grad: Option<&mut [f64]>) -> f64 {
         match self {
-            NistModel::Misra1a => {
+            NistModel::Misra1a | NistModel::BoxBod => {
                 let e = (-b[1] * x).exp();
                 if let Some(g) = grad {
                     g[0] = 1.0 - e;
@@ -125,6 +131,16 @@ impl NistModel {
                     g[3] = -b[0] * p / (q * q);
                 }
                 b[0] * p / q
+            }
+            NistModel::Mgh10 => {
+                let t = 1.0 / (x + b[2]);
+                let e = (b[1] * t).exp();
+                if let Some(g) = grad {
+                    g[0] = e;
+                    g[1] = b[0] * e * t;
+                    g[2] = -b[0] * e * b[1] * t * t;
+                }
+                b[0] * e
             }
         }
     }
@@ -257,14 +273,46 @@ impl<P: LeastSquaresProblem> Minpack<P> {
     /// Minimizes with the crate's default settings (tolerances `30 eps`); returns the solution,
     /// the cost `|r|^2` and whether the crate reported success.
     pub fn solve(problem: P, x0: &[f64]) -> (Vec<f64>, f64, bool) {
-        let (done, report) =
-            levenberg_marquardt::LevenbergMarquardt::new().minimize(Self::new(problem, x0));
-        (
-            done.x.as_slice().to_vec(),
-            2.0 * report.objective_function,
-            report.termination.was_successful(),
-        )
+        let out = Self::run(problem, x0);
+        (out.x, out.cost, out.converged)
     }
+
+    /// As [`Minpack::solve`], with the crate's count of residual evaluations and its reason to
+    /// stop.
+    pub fn run(problem: P, x0: &[f64]) -> MinpackOutcome {
+        Self::run_with(levenberg_marquardt::LevenbergMarquardt::new(), problem, x0)
+    }
+
+    /// As [`Minpack::run`], with the crate configured by the caller.
+    pub fn run_with(
+        solver: levenberg_marquardt::LevenbergMarquardt<f64>,
+        problem: P,
+        x0: &[f64],
+    ) -> MinpackOutcome {
+        let (done, report) = solver.minimize(Self::new(problem, x0));
+        MinpackOutcome {
+            x: done.x.as_slice().to_vec(),
+            cost: 2.0 * report.objective_function,
+            converged: report.termination.was_successful(),
+            evaluations: report.number_of_evaluations,
+            termination: format!("{:?}", report.termination),
+        }
+    }
+}
+
+/// The outcome of one solve by the `levenberg-marquardt` crate.
+#[derive(Debug, Clone)]
+pub struct MinpackOutcome {
+    /// The parameters it returned.
+    pub x: Vec<f64>,
+    /// The cost `|r|^2` there (the crate reports half of it).
+    pub cost: f64,
+    /// Whether the crate reported success.
+    pub converged: bool,
+    /// Its residual evaluations, the starting point included (MINPACK's `nfev`).
+    pub evaluations: usize,
+    /// Its termination reason, as text.
+    pub termination: String,
 }
 
 impl<P: LeastSquaresProblem> levenberg_marquardt::LeastSquaresProblem<f64, Dyn, Dyn>

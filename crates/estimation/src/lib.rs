@@ -21,7 +21,9 @@
 //!   from [`Sample::offset`]). The [`NoiseModel`] says how noisy the readings are.
 //! * [`OnlineLocalizer`]: samples one at a time, with a verdict "certain" after each.
 //! * [`LevenbergMarquardt`], the solver underneath, for any [`LeastSquaresProblem`] (cost
-//!   `sum r_i^2`, no factor one half); [`LocalizationProblem`] is equation (12) as one.
+//!   `sum r_i^2`, no factor one half): Moré's trust region by default, Nielsen's damping
+//!   update as the alternative ([`StepControl`]), convergence reported only at a stationary
+//!   point ([`Termination`]); [`LocalizationProblem`] is equation (12) as one.
 //!
 //! Errors are [`LocalizationError`] and [`LmError`], each variant with its own message.
 //!
@@ -99,9 +101,10 @@ extern crate self as rollgrasp_estimation;
 
 pub use lm::{
     DEFAULT_EVALUATIONS_PER_PARAM, DEFAULT_FTOL, DEFAULT_GTOL, DEFAULT_INITIAL_DAMPING,
-    DEFAULT_XTOL, JacobianCheck, LeastSquaresProblem, LevenbergMarquardt, LmError, Loss,
-    NormalSolver, Report, SMALL_MAX_PARAMS, Solution, Termination, Workspace, check_jacobian,
-    covariance, covariance_at, finite_difference_jacobian, residual_variance,
+    DEFAULT_INITIAL_STEP_BOUND, DEFAULT_XTOL, JacobianCheck, LeastSquaresProblem,
+    LevenbergMarquardt, LmError, Loss, NormalSolver, Report, SMALL_MAX_PARAMS, Solution,
+    StepControl, Termination, Workspace, check_jacobian, covariance, covariance_at,
+    finite_difference_jacobian, residual_variance,
 };
 pub use localization::{
     FusedOptions, GridOptions, Localization, LocalizationError, LocalizationProblem,

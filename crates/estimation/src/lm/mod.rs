@@ -9,53 +9,96 @@
 //!
 //! # Algorithm
 //!
-//! Each iteration solves the damped normal equations with **Marquardt's scaling**
+//! Each step solves the damped least-squares problem with **Marquardt's scaling**
 //!
 //! ```text
-//! (J^T J + lambda D) dx = -J^T r,      D = diag(J^T J)  (running maximum over iterations)
+//! min |J dx + r|^2 + lambda |D^1/2 dx|^2,     D = diag(J^T J)  (running maximum over iterations)
 //! ```
 //!
 //! rather than `lambda I`, so that the iteration does not depend on the units of the parameters
 //! (the NIST Misra1a problem has sensitivities that differ by five orders of magnitude). `D` is
-//! kept as its running maximum, as in MINPACK (Moré, 1978), and floored at `1e-30 max(D)` so
-//! that a parameter with no influence yet (a zero column) cannot make the system singular.
+//! kept as its running maximum, as in MINPACK (Moré, *The Levenberg-Marquardt algorithm:
+//! implementation and theory*, 1978), and floored at `1e-30 max(D)` so that a parameter with no
+//! influence yet (a zero column) cannot make the system singular. [`StepControl`] says how the
+//! damping `lambda` is chosen.
 //!
-//! The damping follows **Nielsen's update** (Madsen, Nielsen and Tingleff, *Methods for
-//! non-linear least squares problems*, 2004, section 3.2): with the gain ratio
-//! `rho = (C(x) - C(x + dx)) / (L(0) - L(dx))` of actual to predicted reduction, a step is taken
-//! iff the cost decreases; then `lambda *= max(1/3, 1 - (2 rho - 1)^3)` and `nu = 2`; otherwise
-//! `lambda *= nu` and `nu *= 2`. This is a smooth function of `rho` with no thresholds to tune,
-//! cheaper per iteration than the Moré trust region of MINPACK (one Cholesky solve per trial, no
-//! inner iteration for the trust-region radius), and converges on the same reference problems
-//! (`tests/lm_reference.rs`). A trial point where the residuals are not finite counts as a
-//! failed step, so that models which are undefined in places (exponentials that overflow) are
-//! handled by shortening the step.
+//! **Moré's trust region** ([`StepControl::TrustRegion`], the default; MINPACK's `lmder` and
+//! `lmpar`): `J` is factored once per Jacobian by Householder QR with column pivoting; the solver
+//! keeps a region `|D^1/2 dx| <= delta` and takes the Gauss-Newton step (`lambda = 0`) when it
+//! fits, otherwise the damping whose step is as long as the region (a safeguarded Newton search on
+//! `lambda`, each try a Givens update of `R`, usually one to three tries). With the gain ratio
+//! `rho = (C(x) - C(x + dx)) / (L(0) - L(dx))` of actual to predicted reduction, `delta`
+//! doubles when `rho >= 3/4` (or the step was Gauss-Newton) and shrinks by a factor between
+//! 1/10 and 1/2 when `rho <= 1/4`; a step is taken when `rho >= 1e-4`. The first region is
+//! [`DEFAULT_INITIAL_STEP_BOUND`] (1) times `|D^1/2 x0|`, not MINPACK's 100: on NIST's BoxBOD from
+//! its first start, the long first steps that 100 allows take the exponential `exp(-b2 x)` to where
+//! it vanishes, where MINPACK stops and this solver needs a detour (below); with 1 the reference
+//! problems need about as many evaluations, or far fewer (MGH09 from its first start), see
+//! `docs/results.md`. Controlling the step length rather than the damping is what a long curved
+//! valley needs: on NIST's MGH10 from its first start Nielsen's update (below) settles on a far
+//! plateau of the valley and spends thousands of evaluations, where the trust region needs fewer
+//! than MINPACK.
 //!
-//! A robust loss is handled by iteratively reweighted least squares, see [`Loss`].
+//! **A plateau**: when a step changes the cost by less than `ftol` although the point is not
+//! stationary (see Termination) — the linear model promises a reduction that short steps
+//! cannot show, as where an exponential has vanished — the region grows tenfold instead of
+//! shrinking, and once a longer step has failed it is bisected geometrically between
+//! the two lengths, until a step reduces the cost (on BoxBOD this finds the way back from
+//! MINPACK's stopping point) or the two lengths are within 10 % of each other
+//! ([`Termination::NoImprovement`]).
+//!
+//! **Nielsen's update** ([`StepControl::Nielsen`]; Madsen, Nielsen and Tingleff, *Methods for
+//! non-linear least squares problems*, 2004, section 3.2), from `lambda =`
+//! [`DEFAULT_INITIAL_DAMPING`]: a step is taken iff the cost decreases; then
+//! `lambda *= max(1/3, 1 - (2 rho - 1)^3)` and `nu = 2`; otherwise `lambda *= nu` and
+//! `nu *= 2`. It is a smooth function of `rho` with no thresholds to tune and one linear solve
+//! per trial, and on well-conditioned problems it needs about as many evaluations as the trust
+//! region (each of its trials costs less, see `docs/results.md`); it cannot leave a plateau
+//! (the damping only grows there) and is slow in curved valleys.
+//!
+//! With either, a trial point where the residuals are not finite counts as a failed step, so
+//! that models which are undefined in places (exponentials that overflow) are handled by
+//! shortening the step. A robust loss is handled by iteratively reweighted least squares, see
+//! [`Loss`].
 //!
 //! # Termination
 //!
-//! Convergence, in the spirit of MINPACK's tests (all are scale-invariant):
-//! [`Termination::CostConverged`] when the actual and the predicted relative reduction are both
-//! at most `ftol`; [`Termination::StepConverged`] when `|D^1/2 dx| <= xtol |D^1/2 x|`;
-//! [`Termination::GradientConverged`] when the cosine between `r` and every column of `J` is at
-//! most `gtol`; [`Termination::ResidualsZero`]. Failure: [`Termination::MaxEvaluations`] or
-//! [`Termination::NoImprovement`]. Misuse (wrong dimensions, non-finite start, invalid
-//! settings) is an [`LmError`], never a panic.
+//! Every claim of convergence means a stationary point. The point is **stationary** when the
+//! full Gauss-Newton step of the linear model at it would reduce `|r|^2` by at most
+//! `max(ftol, 1e-10)` of it (the cosine between `r` and the range of `J` is at most `1e-5`
+//! for the default `ftol`; tighter would be below the rounding of the cost on some of NIST's
+//! problems), or when that step is at most `xtol |D^1/2 x|` long (the test that applies
+//! when the residuals vanish at the solution, where the cosine stays of order one).
+//!
+//! * [`Termination::GradientConverged`]: the cosine between `r` and every column of `J` is at
+//!   most `gtol` (MINPACK's scale-invariant test).
+//! * [`Termination::CostConverged`]: the actual and the predicted relative reduction of a step
+//!   are at most `ftol` (MINPACK's test), at a stationary point.
+//! * [`Termination::StepConverged`]: the trust region's radius (Nielsen: the scaled step) is at
+//!   most `xtol |D^1/2 x|`, at a stationary point.
+//! * [`Termination::ResidualsZero`].
+//!
+//! A small reduction or a short step alone also happens away from a minimum: on BoxBOD's
+//! plateau, at nine times the certified residual sum of squares, MINPACK stops with its cost
+//! test; this solver goes on. Failure: [`Termination::MaxEvaluations`], or
+//! [`Termination::NoImprovement`] (no representable step reduces the cost: Nielsen's damping
+//! grew beyond `1e16`, or the trust region's last step moved no parameter by more than `xtol`
+//! of itself, or its plateau search closed). Misuse (wrong dimensions, non-finite start,
+//! invalid settings) is an [`LmError`], never a panic.
 //!
 //! # Speed and accuracy of the linear algebra
 //!
 //! All buffers live in a [`Workspace`]; [`LevenbergMarquardt::minimize_in_place`] with a
-//! workspace of the right size performs no allocation. For a handful of parameters faer's
-//! per-call overhead (about 0.4 us for a 2x2 Cholesky solve through its high-level API) exceeds
-//! the arithmetic, so [`NormalSolver::Auto`] uses a hand-written Householder QR of the stacked
-//! matrix `[J; sqrt(lambda D)]` (as MINPACK does) up to [`SMALL_MAX_PARAMS`] parameters, and
-//! faer beyond: `J^T J` and `J^T r` by faer's `matmul`, the damped system by faer's blocked
-//! Cholesky. QR works with the condition number of `J`; the normal equations square it, which
-//! on Powell's singular function stalls the iteration near `|x| ~ 1e-8`. On well-posed
-//! problems both paths give the same answers (the NIST tests run both); their speed is
-//! compared in `benches/lm.rs` (group `normal_solver`): on the 7-parameter Thurber problem they
-//! are within 10 % of each other.
+//! workspace of the right size performs no allocation. The trust region's QR and Givens
+//! updates are hand-written (MINPACK's `qrfac`, `lmpar`, `qrsolv`). For Nielsen's update the
+//! [`NormalSolver`] chooses: for a handful of parameters faer's per-call overhead exceeds the
+//! arithmetic, so [`NormalSolver::Auto`] uses a hand-written Householder QR of the stacked
+//! matrix `[J; sqrt(lambda D)]` up to [`SMALL_MAX_PARAMS`] parameters, and faer beyond: `J^T J`
+//! and `J^T r` by faer's `matmul`, the damped system by faer's blocked Cholesky. QR works with
+//! the condition number of `J`; the normal equations square it, which on Powell's singular
+//! function stalls the iteration near `|x| ~ 1e-8`. On well-posed problems both paths give
+//! the same answers (the NIST tests run both); their speed is compared in `benches/lm.rs`
+//! (group `normal_solver`, numbers in `docs/results.md`).
 //!
 //! The [`covariance`] uses the SVD of `J`, never `(J^T J)^-1`, where squaring the condition
 //! number would cost digits of the answer itself.
@@ -69,13 +112,15 @@ mod error;
 mod loss;
 mod solver;
 mod stats;
+mod trust;
 
 pub use dense::{NormalSolver, SMALL_MAX_PARAMS};
 pub use error::LmError;
 pub use loss::Loss;
 pub use solver::{
     DEFAULT_EVALUATIONS_PER_PARAM, DEFAULT_FTOL, DEFAULT_GTOL, DEFAULT_INITIAL_DAMPING,
-    DEFAULT_XTOL, LevenbergMarquardt, Report, Solution, Termination, Workspace,
+    DEFAULT_INITIAL_STEP_BOUND, DEFAULT_XTOL, LevenbergMarquardt, Report, Solution, StepControl,
+    Termination, Workspace,
 };
 pub use stats::{
     JacobianCheck, check_jacobian, covariance, covariance_at, finite_difference_jacobian,

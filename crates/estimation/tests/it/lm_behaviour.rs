@@ -9,8 +9,8 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr_free::normal;
 use rollgrasp_estimation::{
-    LeastSquaresProblem, LevenbergMarquardt, LmError, Loss, NormalSolver, Termination, Workspace,
-    check_jacobian, covariance, covariance_at, residual_variance,
+    LeastSquaresProblem, LevenbergMarquardt, LmError, Loss, NormalSolver, StepControl, Termination,
+    Workspace, check_jacobian, covariance, covariance_at, residual_variance,
 };
 
 /// Box-Muller, so that the test needs no extra dependency for Gaussian noise.
@@ -216,6 +216,16 @@ fn misuse_is_an_error() {
             ..
         })
     ));
+    for bound in [0.0, -1.0, f64::INFINITY, f64::NAN] {
+        assert!(matches!(
+            lm.with_initial_step_bound(bound)
+                .minimize(&mut Rosenbrock, &[0.0, 0.0]),
+            Err(LmError::InvalidConfig {
+                setting: "initial_step_bound",
+                ..
+            })
+        ));
+    }
     assert!(matches!(
         lm.with_loss(Loss::Huber { delta: 0.0 })
             .minimize(&mut Rosenbrock, &[0.0, 0.0]),
@@ -245,10 +255,13 @@ fn misuse_is_an_error() {
         lm.minimize(&mut Sqrt, &[-1.0]),
         Err(LmError::NonFiniteInitialResidual { index: 0, .. })
     ));
-    // From x = 4 the first Gauss-Newton step overshoots below zero; the solver must recover.
-    let sol = lm.minimize(&mut Sqrt, &[4.0]).expect("finite start");
-    assert!(sol.report.termination.is_converged(), "{:?}", sol.report);
-    assert!((sol.x[0] - 0.01).abs() < 1e-10, "{:?}", sol.x);
+    // From x = 4 the first Gauss-Newton step overshoots below zero; the solver must recover,
+    // with either step control.
+    for lm in [lm, lm.with_step_control(StepControl::Nielsen)] {
+        let sol = lm.minimize(&mut Sqrt, &[4.0]).expect("finite start");
+        assert!(sol.report.termination.is_converged(), "{:?}", sol.report);
+        assert!((sol.x[0] - 0.01).abs() < 1e-10, "{:?}", sol.x);
+    }
 }
 
 #[test]
@@ -280,18 +293,31 @@ fn a_reused_workspace_gives_identical_results() {
     assert_eq!(x.to_vec(), fresh.x);
 }
 
+/// Nielsen's damping with either normal-equation implementation, and the trust region, find
+/// the same minimum.
 #[test]
-fn both_normal_solvers_find_the_same_minimum() {
+fn both_normal_solvers_and_both_step_controls_find_the_same_minimum() {
     let mut line = noisy_line(3, 40);
-    let a = LevenbergMarquardt::new()
+    let nielsen = LevenbergMarquardt::new().with_step_control(StepControl::Nielsen);
+    let a = nielsen
         .with_normal_solver(NormalSolver::Small)
         .minimize(&mut line, &[5.0, 5.0])
         .expect("valid");
-    let b = LevenbergMarquardt::new()
+    let b = nielsen
         .with_normal_solver(NormalSolver::Faer)
         .minimize(&mut line, &[5.0, 5.0])
         .expect("valid");
-    for (u, v) in a.x.iter().zip(&b.x) {
-        assert!((u - v).abs() < 1e-10, "{:?} vs {:?}", a.x, b.x);
+    let c = LevenbergMarquardt::new()
+        .minimize(&mut line, &[5.0, 5.0])
+        .expect("valid");
+    for other in [&b, &c] {
+        assert!(
+            other.report.termination.is_converged(),
+            "{:?}",
+            other.report
+        );
+        for (u, v) in a.x.iter().zip(&other.x) {
+            assert!((u - v).abs() < 1e-10, "{:?} vs {:?}", a.x, other.x);
+        }
     }
 }

@@ -6,8 +6,8 @@ use crate::common::lm as lm_common;
 
 use lm_common::{Minpack, Nist, NistModel, PowellSingular, Rosenbrock};
 use rollgrasp_estimation::{
-    LeastSquaresProblem, LevenbergMarquardt, NormalSolver, Termination, check_jacobian,
-    covariance_at, residual_variance,
+    LeastSquaresProblem, LevenbergMarquardt, NormalSolver, StepControl, Termination,
+    check_jacobian, covariance_at, residual_variance,
 };
 
 fn rel(a: f64, b: f64) -> f64 {
@@ -69,10 +69,19 @@ fn nist_jacobians_are_right() {
     }
 }
 
-/// Solves one NIST problem from both starts and checks parameters, RSS and standard deviations.
+/// Solves one NIST problem from both starts and checks parameters, RSS and standard deviations,
+/// by default (the trust region) and with Nielsen's damping on the normal solver `solver`.
 fn check_nist(model: NistModel, param_tol: f64, solver: NormalSolver) {
+    let nielsen = LevenbergMarquardt::new()
+        .with_step_control(StepControl::Nielsen)
+        .with_normal_solver(solver);
+    for lm in [LevenbergMarquardt::new(), nielsen] {
+        check_nist_with(model, param_tol, lm);
+    }
+}
+
+fn check_nist_with(model: NistModel, param_tol: f64, lm: LevenbergMarquardt) {
     let mut p = Nist::load(model);
-    let lm = LevenbergMarquardt::new().with_normal_solver(solver);
     let (m, n) = (p.num_residuals(), p.num_params());
     for (label, start) in p.clone().starts() {
         let sol = lm.minimize(&mut p, start).expect("well-posed problem");
@@ -83,7 +92,7 @@ fn check_nist(model: NistModel, param_tol: f64, solver: NormalSolver) {
             .map(|(a, b)| rel(*a, *b))
             .fold(0.0, f64::max);
         eprintln!(
-            "{} {label} ({solver:?}): worst rel param error {worst:.2e}, rss {:.11e} (cert {:.11e}), {:?}",
+            "{} {label} ({lm:?}): worst rel param error {worst:.2e}, rss {:.11e} (cert {:.11e}), {:?}",
             p.name, sol.report.final_cost, p.certified_rss, sol.report
         );
         assert!(

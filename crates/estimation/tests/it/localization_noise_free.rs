@@ -2,7 +2,8 @@
 
 use crate::common::scenes as common;
 use rollgrasp_estimation::{
-    GridOptions, LocalizeOptions, Localizer, MultiStartOptions, SingleStartOptions, Strategy,
+    GridOptions, LocalizeOptions, Localizer, MultiStartOptions, SingleStartOptions, StepControl,
+    Strategy,
 };
 use rollgrasp_geometry::{Curve, Hand, ShapeSpec};
 use rollgrasp_test_support::hands::{disk, shape};
@@ -176,4 +177,55 @@ fn random_scenes_global_always_succeeds() {
         multi + scenes / 20 >= single,
         "single {single}, multi {multi}"
     );
+}
+
+/// The solver inside the search: with the default trust region every refinement of the global
+/// search and of twenty random starts ends converged, and all of them together take no more
+/// residual evaluations than with Nielsen's damping, on the same random scenes.
+#[test]
+fn the_trust_region_converges_on_every_refinement_and_needs_no_more_evaluations() {
+    let with_nielsen = |o: LocalizeOptions| {
+        o.with_solver(o.solver.with_step_control(StepControl::Nielsen))
+            .with_screening(o.screening.with_step_control(StepControl::Nielsen))
+    };
+    let mut rng = common::rng(5);
+    let mut scenes = vec![(common::figure6(), None)];
+    for index in 0..60 {
+        let (scene, samples) = common::random_scene(&mut rng, index);
+        scenes.push((scene, Some(samples)));
+    }
+    for strategy in [
+        Strategy::Global(GridOptions::default()),
+        Strategy::MultiStart(MultiStartOptions::new(20, 1)),
+    ] {
+        let options = LocalizeOptions::new(strategy);
+        let mut evaluations = [0usize; 2];
+        for (scene, samples) in &scenes {
+            let samples = samples
+                .clone()
+                .or_else(|| common::samples(scene))
+                .expect("valid scene");
+            for (k, o) in [options, with_nielsen(options)].into_iter().enumerate() {
+                let found = Localizer::new(o)
+                    .expect("options")
+                    .localize(&scene.hand, &samples)
+                    .unwrap_or_else(|e| panic!("{}: {e}", scene.description));
+                for report in &found.reports {
+                    evaluations[k] += report.residual_evaluations;
+                    if k == 0 {
+                        assert!(
+                            report.termination.is_converged(),
+                            "{} {strategy:?}: {report:?}",
+                            scene.description
+                        );
+                    }
+                }
+            }
+        }
+        eprintln!(
+            "{strategy:?}: {} residual evaluations with the trust region, {} with Nielsen's damping",
+            evaluations[0], evaluations[1]
+        );
+        assert!(evaluations[0] <= evaluations[1], "{evaluations:?}");
+    }
 }

@@ -10,6 +10,7 @@ mod common;
 mod fused;
 mod fuzz_localize;
 mod lm_behaviour;
+mod lm_nist;
 mod lm_reference;
 mod localization_inputs;
 mod localization_narrow_basins;

@@ -184,10 +184,11 @@ struct TrScratch<'a> {
     w1: &'a mut [f64],
     w2: &'a mut [f64],
     keep: &'a mut [f64],
+    acnorm: &'a mut [f64],
 }
 
 /// Number of `n`-vectors in [`TrScratch`].
-const TR_VECTORS: usize = 9;
+const TR_VECTORS: usize = 10;
 
 fn tr_scratch(buf: &mut [f64], n: usize) -> TrScratch<'_> {
     let (scale, rest) = buf.split_at_mut(n);
@@ -198,7 +199,8 @@ fn tr_scratch(buf: &mut [f64], n: usize) -> TrScratch<'_> {
     let (dl, rest) = rest.split_at_mut(n);
     let (w1, rest) = rest.split_at_mut(n);
     let (w2, rest) = rest.split_at_mut(n);
-    let (keep, _) = rest.split_at_mut(n);
+    let (keep, rest) = rest.split_at_mut(n);
+    let (acnorm, _) = rest.split_at_mut(n);
     TrScratch {
         scale,
         qtr,
@@ -209,6 +211,7 @@ fn tr_scratch(buf: &mut [f64], n: usize) -> TrScratch<'_> {
         w1,
         w2,
         keep,
+        acnorm,
     }
 }
 
@@ -285,7 +288,7 @@ impl Workspace {
     }
 
     /// Factors `J` (in `jac`, weighted for a robust loss) with the residuals `rw` into `qr`:
-    /// `J P = Q R`, `Q^T rw` into `tr`'s `qtr`.
+    /// `J P = Q R`, `Q^T rw` into `tr`'s `qtr`, `J`'s column norms into its `acnorm`.
     fn factor(&mut self, weighted: bool) {
         let (m, n) = (self.m, self.n);
         let rows = m.max(n);
@@ -307,6 +310,7 @@ impl Workspace {
             t.norms,
             &mut self.ipvt,
             t.qtr,
+            t.acnorm,
         );
     }
 }
@@ -619,6 +623,29 @@ impl LevenbergMarquardt {
         pr: &mut Progress,
         full: bool,
     ) -> Result<(f64, f64, f64), LmError> {
+        self.evaluate_jacobian(problem, x, ws, pr)?;
+        let (m, n) = (ws.m, ws.n);
+        let robust = self.is_robust();
+        let rw: &[f64] = if robust { &ws.r_weighted } else { &ws.r };
+        normal_equations(!full, &ws.jac, m, n, rw, &mut ws.jtj, &mut ws.g);
+        let rnorm2 = dot(rw, rw);
+        let (gcos, floor) = update_scaling(
+            &mut ws.diag,
+            (0..n).map(|j| (ws.g[j], ws.jtj[j + j * n])),
+            rnorm2,
+        );
+        Ok((rnorm2, gcos, floor))
+    }
+
+    /// Evaluates the Jacobian at `x` (whose residuals are `ws.r`) into `ws.jac`; for a robust
+    /// loss, weights its rows and the residuals (into `ws.r_weighted`) by `sqrt(rho')`.
+    fn evaluate_jacobian<P: LeastSquaresProblem + ?Sized>(
+        &self,
+        problem: &mut P,
+        x: &[f64],
+        ws: &mut Workspace,
+        pr: &mut Progress,
+    ) -> Result<(), LmError> {
         let (m, n) = (ws.m, ws.n);
         ws.jac.fill(0.0);
         problem.jacobian(x, MatMut::from_column_major_slice_mut(&mut ws.jac, m, n));
@@ -642,24 +669,7 @@ impl LevenbergMarquardt {
                 }
             }
         }
-        let rw: &[f64] = if robust { &ws.r_weighted } else { &ws.r };
-        normal_equations(!full, &ws.jac, m, n, rw, &mut ws.jtj, &mut ws.g);
-        let rnorm2 = dot(rw, rw);
-        let rnorm = rnorm2.sqrt();
-        let mut gcos = 0.0f64;
-        let mut dmax = 0.0f64;
-        for j in 0..n {
-            let cnorm2 = ws.jtj[j + j * n];
-            if cnorm2 > 0.0 {
-                gcos = gcos.max(ws.g[j].abs() / (cnorm2.sqrt() * rnorm));
-            }
-            // Marquardt scaling, kept as the running maximum over iterations (Moré 1978) so
-            // that a column that momentarily loses its sensitivity is not left undamped.
-            ws.diag[j] = ws.diag[j].max(cnorm2);
-            dmax = dmax.max(ws.diag[j]);
-        }
-        let floor = (dmax * DIAG_FLOOR).max(f64::MIN_POSITIVE);
-        Ok((rnorm2, gcos, floor))
+        Ok(())
     }
 
     fn is_robust(&self) -> bool {
@@ -692,12 +702,27 @@ impl LevenbergMarquardt {
             if ws.r.iter().all(|&v| v == 0.0) {
                 return Ok(Termination::ResidualsZero);
             }
-            let (rnorm2, gcos, floor) = self.linearize(problem, x, ws, pr, false)?;
+            self.evaluate_jacobian(problem, x, ws, pr)?;
+            ws.factor(robust);
+            let t = tr_scratch(&mut ws.tr, n);
+            // J^T r = P R^T Q^T r and the column norms, from the factorization.
+            let rnorm2 = if robust {
+                dot(&ws.r_weighted, &ws.r_weighted)
+            } else {
+                dot(&ws.r, &ws.r)
+            };
+            for k in 0..n {
+                let col = &ws.qr[k * rows..k * rows + k + 1];
+                t.w1[ws.ipvt[k]] = dot(col, &t.qtr[..=k]);
+            }
+            let (gcos, floor) = update_scaling(
+                &mut ws.diag,
+                (0..n).map(|j| (t.w1[j], t.acnorm[j] * t.acnorm[j])),
+                rnorm2,
+            );
             if gcos <= self.gtol {
                 return Ok(Termination::GradientConverged);
             }
-            ws.factor(robust);
-            let t = tr_scratch(&mut ws.tr, n);
             for (d, &dj) in t.scale.iter_mut().zip(&ws.diag) {
                 *d = dj.max(floor).sqrt();
             }
@@ -1026,6 +1051,28 @@ impl LevenbergMarquardt {
             loss => r.iter().map(|&v| loss.cost(v)).sum(),
         }
     }
+}
+
+/// Updates the Marquardt scaling `diag` (the running maximum of `|J_j|^2` over iterations,
+/// Moré 1978, so that a column that momentarily loses its sensitivity is not left undamped)
+/// from `(J_j . r, |J_j|^2)` per column. Returns the gradient cosine
+/// `max_j |J_j . r| / (|J_j| |r|)` and the floor of the scaling.
+fn update_scaling(
+    diag: &mut [f64],
+    columns: impl Iterator<Item = (f64, f64)>,
+    rnorm2: f64,
+) -> (f64, f64) {
+    let rnorm = rnorm2.sqrt();
+    let mut gcos = 0.0f64;
+    let mut dmax = 0.0f64;
+    for (d, (g, cnorm2)) in diag.iter_mut().zip(columns) {
+        if cnorm2 > 0.0 {
+            gcos = gcos.max(g.abs() / (cnorm2.sqrt() * rnorm));
+        }
+        *d = d.max(cnorm2);
+        dmax = dmax.max(*d);
+    }
+    (gcos, (dmax * DIAG_FLOOR).max(f64::MIN_POSITIVE))
 }
 
 /// Counters and the current cost of a solve.

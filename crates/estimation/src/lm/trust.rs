@@ -35,7 +35,8 @@ pub(crate) struct Factored<'a> {
 /// Householder QR with column pivoting of `a` (`rows x n`, `rows >= n`) in place, and `Q^T r`
 /// of the residuals `r` (length `rows`, overwritten): on return `a`'s upper triangle is `R`,
 /// `ipvt` the permutation `P` (column `j` of `R` is column `ipvt[j]` of `J`) and `qtr` the first
-/// `n` components of `Q^T r`. `rdiag` and `norms` are scratch of length `n`.
+/// `n` components of `Q^T r`, and `acnorm` the norms of `J`'s columns (in `J`'s order).
+/// `rdiag` and `norms` are scratch of length `n`.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn qr_factor(
     a: &mut [f64],
@@ -46,11 +47,13 @@ pub(crate) fn qr_factor(
     norms: &mut [f64],
     ipvt: &mut [usize],
     qtr: &mut [f64],
+    acnorm: &mut [f64],
 ) {
     for j in 0..n {
         let c = &a[j * rows..(j + 1) * rows];
         rdiag[j] = dot(c, c).sqrt();
         norms[j] = rdiag[j];
+        acnorm[j] = rdiag[j];
         ipvt[j] = j;
     }
     for j in 0..n {
@@ -425,12 +428,12 @@ mod tests {
         let (m, n) = (r.len(), d.len());
         let mut a = jac.to_vec();
         let mut rr = r.to_vec();
-        let mut v = vec![vec![0.0; n]; 9];
+        let mut v = vec![vec![0.0; n]; 10];
         let mut ipvt = vec![0; n];
-        let [rdiag, norms, qtr, sdiag, dl, w1, w2, keep, x] = &mut v[..] else {
+        let [rdiag, norms, qtr, sdiag, dl, w1, w2, keep, x, acnorm] = &mut v[..] else {
             unreachable!()
         };
-        qr_factor(&mut a, m, n, &mut rr, rdiag, norms, &mut ipvt, qtr);
+        qr_factor(&mut a, m, n, &mut rr, rdiag, norms, &mut ipvt, qtr, acnorm);
         let mut f = Factored {
             a: &mut a,
             rows: m,

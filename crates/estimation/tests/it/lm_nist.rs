@@ -238,6 +238,10 @@ fn started_on_the_plateau_the_solver_leaves_it_or_says_it_did_not_converge() {
             .with_gtol(1e-6)
             .minimize(&mut p, &minpack.x)
             .expect("well-posed problem");
+        eprintln!(
+            "from the plateau, ftol {ftol}, xtol {xtol}: {:?}",
+            sol.report
+        );
         assert!(sol.report.termination.is_converged(), "{:?}", sol.report);
         assert!(
             rel(sol.report.final_cost, p.certified_rss) < 1e-4,

@@ -10,7 +10,7 @@
 //!
 //! On BoxBOD from NIST's first start the two do not do the same work: the MINPACK port stops
 //! after a few evaluations on a plateau with nine times the certified residual sum of squares,
-//! where this solver goes on to the minimum.
+//! where this solver reaches the minimum.
 
 mod common;
 #[path = "../tests/it/common/lm.rs"]
@@ -21,10 +21,13 @@ use std::hint::black_box;
 use criterion::Criterion;
 use criterion::measurement::Measurement;
 use lm_common::{Minpack, Nist, NistModel, Rosenbrock};
-use rollgrasp_estimation::{LeastSquaresProblem, LevenbergMarquardt, NormalSolver, Workspace};
+use rollgrasp_estimation::{
+    LeastSquaresProblem, LevenbergMarquardt, NormalSolver, StepControl, Workspace,
+};
 
 /// Benchmarks one problem from one start with this solver (reusing a workspace, as a caller
-/// solving many problems would) and with the MINPACK port, in a group named `group`.
+/// solving many problems would), by default (`rollgrasp`, the trust region) and with Nielsen's
+/// damping (`rollgrasp-nielsen`), and with the MINPACK port, in a group named `group`.
 pub fn compare<P: LeastSquaresProblem + Clone, M: Measurement>(
     c: &mut Criterion<M>,
     group: &str,
@@ -32,24 +35,32 @@ pub fn compare<P: LeastSquaresProblem + Clone, M: Measurement>(
     x0: &[f64],
 ) {
     let mut g = common::group(c, group);
-    let lm = LevenbergMarquardt::new();
-    let mut ws = Workspace::new();
-    let mut p = problem.clone();
-    let mut x = x0.to_vec();
-    g.bench_function("rollgrasp", |b| {
-        b.iter(|| {
-            x.copy_from_slice(x0);
-            let report = lm.minimize_in_place(&mut p, &mut x, &mut ws);
-            black_box((x[0], report.map(|r| r.final_cost).unwrap_or(f64::NAN)))
-        })
-    });
+    for (label, lm) in [
+        ("rollgrasp", LevenbergMarquardt::new()),
+        (
+            "rollgrasp-nielsen",
+            LevenbergMarquardt::new().with_step_control(StepControl::Nielsen),
+        ),
+    ] {
+        let mut ws = Workspace::new();
+        let mut p = problem.clone();
+        let mut x = x0.to_vec();
+        g.bench_function(label, |b| {
+            b.iter(|| {
+                x.copy_from_slice(x0);
+                let report = lm.minimize_in_place(&mut p, &mut x, &mut ws);
+                black_box((x[0], report.map(|r| r.final_cost).unwrap_or(f64::NAN)))
+            })
+        });
+    }
     g.bench_function("levenberg-marquardt", |b| {
         b.iter(|| black_box(Minpack::solve(problem.clone(), x0)))
     });
     g.finish();
 }
 
-/// This solver with each normal-equation implementation.
+/// This solver with Nielsen's damping and each normal-equation implementation (the trust
+/// region always uses its QR).
 fn normal_solvers<P: LeastSquaresProblem + Clone, M: Measurement>(
     c: &mut Criterion<M>,
     name: &str,
@@ -61,7 +72,9 @@ fn normal_solvers<P: LeastSquaresProblem + Clone, M: Measurement>(
         ("small_qr", NormalSolver::Small),
         ("faer_cholesky", NormalSolver::Faer),
     ] {
-        let lm = LevenbergMarquardt::new().with_normal_solver(solver);
+        let lm = LevenbergMarquardt::new()
+            .with_step_control(StepControl::Nielsen)
+            .with_normal_solver(solver);
         let mut ws = Workspace::new();
         let mut p = problem.clone();
         let mut x = x0.to_vec();

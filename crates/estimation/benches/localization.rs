@@ -1,10 +1,11 @@
 //! Criterion benchmarks of finger localization on the Figure 6 problem (18 equations): the
-//! residuals and Jacobian, Levenberg-Marquardt from a guess near the truth (this solver and the
-//! `levenberg-marquardt` crate, a MINPACK port, on the same problem, with the same answer), and
-//! the strategies end to end; the strategies on noisy Figure 6 data with the noise model (the
-//! generalized least-squares estimate, whose residuals are whitened at every evaluation); and
-//! `Global` on the ellipse of the fused tests (16 equations, four equally good answers), whose
-//! evaluations call sine and cosine.
+//! residuals and Jacobian, Levenberg-Marquardt from a guess near the truth (this solver with its
+//! default trust region and with Nielsen's damping, and the `levenberg-marquardt` crate, a
+//! MINPACK port, on the same problem, with the same answer), and the strategies end to end
+//! (`Global` also with Nielsen's damping in both of its solvers); the strategies on noisy
+//! Figure 6 data with the noise model (the generalized least-squares estimate, whose residuals
+//! are whitened at every evaluation); and `Global` on the ellipse of the fused tests (16
+//! equations, four equally good answers), whose evaluations call sine and cosine.
 //!
 //! Run with `cargo bench -p rollgrasp-estimation --bench localization`. On a shared machine
 //! wall-clock times include the time other processes hold the core; with
@@ -22,7 +23,7 @@ use criterion::measurement::Measurement;
 use lm_common::Minpack;
 use rollgrasp_estimation::{
     GridOptions, LevenbergMarquardt, LocalizationProblem, LocalizeOptions, Localizer,
-    MultiStartOptions, NoiseModel, SingleStartOptions, Strategy, Workspace,
+    MultiStartOptions, NoiseModel, SingleStartOptions, StepControl, Strategy, Workspace,
 };
 
 fn benches<M: Measurement>(c: &mut Criterion<M>) {
@@ -52,12 +53,38 @@ fn benches<M: Measurement>(c: &mut Criterion<M>) {
             black_box((x[0], report.map(|r| r.final_cost).ok()))
         })
     });
+    let nielsen = LevenbergMarquardt::new().with_step_control(StepControl::Nielsen);
+    g.bench_function("lm_near_guess/rollgrasp-nielsen", |b| {
+        b.iter(|| {
+            x = near;
+            let report = nielsen.minimize_in_place(&mut problem, &mut x, &mut ws);
+            black_box((x[0], report.map(|r| r.final_cost).ok()))
+        })
+    });
     g.bench_function("lm_near_guess/levenberg-marquardt", |b| {
         b.iter(|| black_box(Minpack::solve(problem.clone(), &near)))
     });
 
     let global = Strategy::Global(GridOptions::default());
     let mut localizer = Localizer::new(LocalizeOptions::new(global)).expect("options");
+    // The same search with Nielsen's damping in both of its solvers, for comparison.
+    let defaults = LocalizeOptions::new(global);
+    let mut nielsen_localizer = Localizer::new(
+        defaults
+            .with_solver(defaults.solver.with_step_control(StepControl::Nielsen))
+            .with_screening(defaults.screening.with_step_control(StepControl::Nielsen)),
+    )
+    .expect("options");
+    g.bench_function("global-nielsen", |b| {
+        b.iter(|| {
+            black_box(
+                nielsen_localizer
+                    .localize(&scene.hand, samples)
+                    .map(|l| l.s0)
+                    .ok(),
+            )
+        })
+    });
     for (name, strategy) in [
         (
             "single_start_near",

@@ -321,3 +321,49 @@ fn both_normal_solvers_and_both_step_controls_find_the_same_minimum() {
         }
     }
 }
+
+/// Fewer residuals than parameters: `x0 + x1 = 3` and `x0 - x1 = 1` in one residual each with a
+/// third parameter that no residual sees. Both step controls reach a zero residual, and the
+/// unseen parameter stays where it started (to rounding: Nielsen's update damps its zero column
+/// by the floor of the scaling only).
+#[test]
+fn an_underdetermined_problem_converges_with_either_step_control() {
+    struct Under;
+    impl LeastSquaresProblem for Under {
+        fn num_params(&self) -> usize {
+            3
+        }
+        fn num_residuals(&self) -> usize {
+            2
+        }
+        fn residuals(&mut self, x: &[f64], out: &mut [f64]) {
+            out[0] = x[0] + x[1] - 3.0;
+            out[1] = (x[0] - x[1] - 1.0) * (1.0 + x[0] * x[0]);
+        }
+        fn jacobian(&mut self, x: &[f64], mut out: MatMut<'_, f64>) {
+            let d = x[0] - x[1] - 1.0;
+            out[(0, 0)] = 1.0;
+            out[(0, 1)] = 1.0;
+            out[(1, 0)] = 1.0 + x[0] * x[0] + 2.0 * x[0] * d;
+            out[(1, 1)] = -(1.0 + x[0] * x[0]);
+        }
+    }
+    for control in [StepControl::TrustRegion, StepControl::Nielsen] {
+        let sol = LevenbergMarquardt::new()
+            .with_step_control(control)
+            .minimize(&mut Under, &[0.0, 0.0, 5.0])
+            .expect("valid");
+        assert!(
+            sol.report.termination.is_converged(),
+            "{control:?}: {:?}",
+            sol.report
+        );
+        assert!(
+            sol.report.final_cost < 1e-20,
+            "{control:?}: {:?}",
+            sol.report
+        );
+        assert!((sol.x[0] - 2.0).abs() < 1e-9 && (sol.x[1] - 1.0).abs() < 1e-9);
+        assert!((sol.x[2] - 5.0).abs() < 1e-9, "{control:?}: {:?}", sol.x);
+    }
+}

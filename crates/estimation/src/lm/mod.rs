@@ -27,9 +27,9 @@
 //! keeps a region `|D^1/2 dx| <= delta` and takes the Gauss-Newton step (`lambda = 0`) when it
 //! fits, otherwise the damping whose step is as long as the region (a safeguarded Newton search on
 //! `lambda`, each try a Givens update of `R`, usually one to three tries). With the gain ratio
-//! `rho = (C(x) - C(x + dx)) / (L(0) - L(dx))` of actual to predicted reduction, `delta`
-//! doubles when `rho >= 3/4` (or the step was Gauss-Newton) and shrinks by a factor between
-//! 1/10 and 1/2 when `rho <= 1/4`; a step is taken when `rho >= 1e-4`. The first region is
+//! `rho = (C(x) - C(x + dx)) / (L(0) - L(dx))` of actual to predicted reduction, `delta` becomes
+//! twice the step's length when `rho >= 3/4` (or the step was Gauss-Newton) and shrinks by a factor
+//! between 1/10 and 1/2 when `rho <= 1/4`; a step is taken when `rho >= 1e-4`. The first region is
 //! [`DEFAULT_INITIAL_STEP_BOUND`] (1) times `|D^1/2 x0|`, not MINPACK's 100: on NIST's BoxBOD from
 //! its first start, the long first steps that 100 allows take the exponential `exp(-b2 x)` to where
 //! it vanishes, where MINPACK stops and this solver needs a detour (below); with 1 the reference
@@ -39,10 +39,10 @@
 //! plateau of the valley and spends thousands of evaluations, where the trust region needs fewer
 //! than MINPACK.
 //!
-//! **A plateau**: when a step changes the cost by less than `ftol` although the point is not
-//! stationary (see Termination) — the linear model promises a reduction that short steps
-//! cannot show, as where an exponential has vanished — the region grows tenfold instead of
-//! shrinking, and once a longer step has failed it is bisected geometrically between
+//! **A plateau**: when a step does not raise the cost and changes it by less than `ftol` although
+//! the point is not stationary (see Termination) — the linear model promises a reduction that
+//! short steps cannot show, as where an exponential has vanished — the region grows tenfold
+//! instead of shrinking, and once a longer step has failed it is bisected geometrically between
 //! the two lengths, until a step reduces the cost (on BoxBOD this finds the way back from
 //! MINPACK's stopping point) or the two lengths are within 10 % of each other
 //! ([`Termination::NoImprovement`]).

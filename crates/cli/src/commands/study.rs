@@ -730,15 +730,18 @@ impl Figure {
     }
 }
 
-/// Error levels at which the cumulative curves are evaluated: 8 per decade from 1e-16 to 1.
+/// Error levels at which the cumulative curves are evaluated: 8 per decade from 1e-16 to 1,
+/// from the last level below every error on (so that the axis spans the errors there are).
 fn cdf_points(h: &LogHistogram) -> Vec<(f64, f64)> {
-    (0..=128)
+    let points: Vec<(f64, f64)> = (0..=128)
         .map(|k| {
             let x = 10f64.powf(-16.0 + f64::from(k) / 8.0);
             (x, h.fraction_below(x))
         })
         .filter(|p| p.1.is_finite())
-        .collect()
+        .collect();
+    let first = points.iter().position(|p| p.1 > 0.0).unwrap_or(0);
+    points[first.saturating_sub(1)..].to_vec()
 }
 
 fn figures(summary: &Summary, config: &StudyConfig) -> Vec<(&'static str, Figure)> {
@@ -881,7 +884,25 @@ fn figures(summary: &Summary, config: &StudyConfig) -> Vec<(&'static str, Figure
 
 #[cfg(test)]
 mod tests {
-    use super::{Duration, Instant, Progress, duration_text};
+    use super::{Duration, Instant, LogHistogram, Progress, cdf_points, duration_text};
+
+    #[test]
+    fn the_error_curve_starts_just_below_the_smallest_error() {
+        let mut h = LogHistogram::default();
+        for v in [2e-4, 5e-4, 3e-3, 0.2] {
+            h.add(v);
+        }
+        let points = cdf_points(&h);
+        // The first level holds no error, the next one does: the axis starts a step below.
+        assert_eq!(points[0].1, 0.0);
+        assert!(points[1].1 > 0.0, "{points:?}");
+        assert!(points[0].0 < 2e-4 && points[1].0 >= 2e-4, "{points:?}");
+        assert_eq!(points.last().map(|p| p.1), Some(1.0));
+        // Errors at the floor keep the whole range.
+        let mut exact = LogHistogram::default();
+        exact.add(0.0);
+        assert!(cdf_points(&exact)[0].0 <= 1e-16);
+    }
 
     #[test]
     fn a_log_gets_a_line_when_the_interval_passes_without_a_trial() {

@@ -112,7 +112,8 @@ impl Plot for BarChart {
             .margin(12)
             .x_label_area_size(40)
             .y_label_area_size(64)
-            .build_cartesian_2d(0.0..n as f64, 0.0..105.0)?;
+            // Headroom above 100 % for the legend, which then covers no bar.
+            .build_cartesian_2d(0.0..n as f64, 0.0..128.0)?;
         let categories = self.categories.clone();
         chart
             .configure_mesh()
@@ -124,6 +125,13 @@ impl Plot for BarChart {
                 let i = x.floor();
                 if (x - i - 0.5).abs() < 1e-6 && i >= 0.0 {
                     categories.get(i as usize).cloned().unwrap_or_default()
+                } else {
+                    String::new()
+                }
+            })
+            .y_label_formatter(&|y| {
+                if *y <= 100.0 + 1e-9 {
+                    format!("{y:.0}")
                 } else {
                     String::new()
                 }
@@ -169,7 +177,7 @@ impl Plot for BarChart {
         }
         finish(
             &mut chart,
-            SeriesLabelPosition::LowerRight,
+            SeriesLabelPosition::UpperRight,
             &foot,
             &self.caption,
         )

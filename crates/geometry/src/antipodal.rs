@@ -252,9 +252,15 @@ pub fn antipodal_pairs<C: Curve + ?Sized>(curve: &C) -> Result<Vec<AntipodalPair
         })
         .collect();
     pairs.sort_by(|x, y| x.s.total_cmp(&y.s).then(x.s_bar.total_cmp(&y.s_bar)));
+    // The same unordered pair found twice: within a thousandth of a grid cell (pairs closer
+    // than a cell are not resolved anyway, see above), either way round, since a point a
+    // little below L is the origin. On a nearly round object the chord function is flat and
+    // its roots are only known to about the square root of the rounding, which is why a fixed
+    // fraction of L is not enough.
+    let tol = (1e-8 * l).max(1e-3 * h);
+    let near = |a: f64, b: f64| periodic_distance(a, b, l) <= tol;
     let same = |x: &AntipodalPair, y: &AntipodalPair| {
-        periodic_distance(x.s, y.s, l) <= 1e-8 * l
-            && periodic_distance(x.s_bar, y.s_bar, l) <= 1e-8 * l
+        (near(x.s, y.s) && near(x.s_bar, y.s_bar)) || (near(x.s, y.s_bar) && near(x.s_bar, y.s))
     };
     let mut unique: Vec<AntipodalPair> = Vec::with_capacity(pairs.len());
     for p in pairs {

@@ -241,3 +241,28 @@ proptest! {
         prop_assert!(missed.is_empty(), "missed {:?} (found {:?})", missed, pairs);
     }
 }
+
+#[test]
+fn nearly_round_ellipses_have_their_two_pairs_once() {
+    // The closer to a disk, the flatter the chord function and the less precise its roots:
+    // each axis must still be listed once, whichever way round its ends were found.
+    for excess in [1e-2, 1e-4, 1e-6, 1e-7, 1e-8, 1e-9] {
+        let e = Ellipse::new(1.0 + excess, 1.0).expect("ellipse");
+        let l = e.perimeter();
+        let pairs = antipodal_pairs(&e).expect("pairs");
+        assert_eq!(pairs.len(), 2, "a = 1 + {excess:e}: {pairs:?}");
+        // The major axis (ends at s = 0 and L/2) and the minor one (L/4, 3L/4).
+        let axis = |p: &AntipodalPair, s: f64| {
+            periodic_distance(p.s, s, l) <= 1e-5 * l
+                && periodic_distance(p.s_bar, s + 0.5 * l, l) <= 1e-5 * l
+        };
+        assert!(
+            pairs.iter().any(|p| axis(p, 0.0)),
+            "a = 1 + {excess:e}: {pairs:?}"
+        );
+        assert!(
+            pairs.iter().any(|p| axis(p, 0.25 * l)),
+            "a = 1 + {excess:e}: {pairs:?}"
+        );
+    }
+}

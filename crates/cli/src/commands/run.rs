@@ -5,7 +5,7 @@
 //! Figure 6 scene.
 
 use super::{Context, Format, Status};
-use crate::figures::{run_animation, write_run_figures};
+use crate::figures::{draw_run_figures, run_animation};
 use crate::output::{create_output_dir, write_all_atomic};
 use crate::report::{ANIMATION, HTML, TRAJECTORY};
 use crate::report::{ExtraTimings, ReportJson, report_text};
@@ -123,11 +123,14 @@ fn procedure(
     }
     progress.stage("drawing the figures");
     let clock = Instant::now();
-    let figures = write_run_figures(&outcome, &common.out);
+    // Every file is drawn in memory first and written at the end, all or nothing: a failure on
+    // the way leaves the folder as it was.
+    let drawn = draw_run_figures(&outcome, &common.out);
     let animation = run_animation(&outcome).svg();
     progress.finish();
-    let figures =
-        figures.with_context(|| format!("writing the figures into {}", common.out.display()))?;
+    let drawn =
+        drawn.with_context(|| format!("drawing the figures for {}", common.out.display()))?;
+    let figures: Vec<_> = drawn.iter().map(|d| d.written.clone()).collect();
     let animation = animation
         .map_err(|e| anyhow::anyhow!("drawing the animation: {e}"))
         .with_context(|| format!("writing {}", common.out.join(ANIMATION).display()))?;
@@ -141,19 +144,22 @@ fn procedure(
     let text = crate::json::pretty(&report).context("formatting the report")?;
     let value: serde_json::Value =
         serde_json::from_str(&text).context("reading back the report")?;
-    let mut embedded = Vec::with_capacity(figures.len());
-    for written in &figures {
-        let svg = std::fs::read_to_string(&written.svg)
-            .with_context(|| format!("reading back {}", written.svg.display()))?;
-        let name = written
-            .svg
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        embedded.push((name, svg));
-    }
+    let embedded: Vec<(String, String)> = drawn
+        .iter()
+        .map(|d| {
+            let name = d
+                .written
+                .svg
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            (name, d.svg.clone())
+        })
+        .collect();
     let html = crate::html::report_html(&value, &animation, &embedded);
-    write_all_atomic(&[
+    let mut files: Vec<(std::path::PathBuf, Vec<u8>)> =
+        drawn.into_iter().flat_map(|d| d.files()).collect();
+    files.extend([
         (
             common.out.join(TRAJECTORY),
             crate::trajectory::trajectory_csv(&outcome).into_bytes(),
@@ -161,7 +167,8 @@ fn procedure(
         (common.out.join(ANIMATION), animation.into_bytes()),
         (common.out.join(HTML), html.into_bytes()),
         (path.clone(), text.into_bytes()),
-    ])?;
+    ]);
+    write_all_atomic(&files)?;
     ctx.result(|| report_text(&outcome, &path, extra), &report)?;
     if outcome.check.holds {
         Ok(Status::Success)

@@ -79,8 +79,38 @@ pub(crate) trait Plot {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), DrawError>;
 }
 
+/// One figure drawn in memory: where it goes and its two files' contents.
+#[derive(Debug, Clone)]
+pub struct Drawn {
+    /// Where the files go.
+    pub written: Written,
+    /// The SVG text.
+    pub svg: String,
+    /// The PNG bytes.
+    pub png: Vec<u8>,
+}
+
+impl Drawn {
+    /// The two files, for [`write_all_atomic`] together with the other files of a command.
+    pub fn files(self) -> [(std::path::PathBuf, Vec<u8>); 2] {
+        [
+            (self.written.svg, self.svg.into_bytes()),
+            (self.written.png, self.png),
+        ]
+    }
+}
+
 /// Draws `plot` twice, to `dir/stem.svg` and `dir/stem.png`.
 pub(crate) fn render<P: Plot>(plot: &P, dir: &Path, stem: &str) -> Result<Written, FigureError> {
+    let drawn = draw(plot, dir, stem)?;
+    let written = drawn.written.clone();
+    write_all_atomic(&drawn.files())?;
+    Ok(written)
+}
+
+/// Draws `plot` twice, as the SVG and the PNG that go to `dir/stem.svg` and `dir/stem.png`,
+/// in memory.
+pub(crate) fn draw<P: Plot>(plot: &P, dir: &Path, stem: &str) -> Result<Drawn, FigureError> {
     ensure_font()?;
     let draw_err = |e: DrawError| FigureError::Draw {
         figure: stem.to_string(),
@@ -102,7 +132,7 @@ pub(crate) fn render<P: Plot>(plot: &P, dir: &Path, stem: &str) -> Result<Writte
     let svg_path = dir.join(format!("{stem}.svg"));
 
     // The PNG is drawn into memory and encoded there, so that both files go through the one
-    // atomic writer, all or nothing.
+    // atomic writer, all or nothing (with the other files of the command, where it wants).
     let (w, h) = size;
     let mut pixels = vec![0u8; w as usize * h as usize * 3];
     {
@@ -121,13 +151,13 @@ pub(crate) fn render<P: Plot>(plot: &P, dir: &Path, stem: &str) -> Result<Writte
     )
     .map_err(|e| draw_err(DrawError(format!("PNG encoding: {e}"))))?;
     let png_path = dir.join(format!("{stem}.png"));
-    write_all_atomic(&[
-        (svg_path.clone(), svg.into_bytes()),
-        (png_path.clone(), png),
-    ])?;
-    Ok(Written {
-        svg: svg_path,
-        png: png_path,
+    Ok(Drawn {
+        written: Written {
+            svg: svg_path,
+            png: png_path,
+        },
+        svg,
+        png,
     })
 }
 

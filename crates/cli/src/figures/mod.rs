@@ -34,7 +34,7 @@ mod run;
 mod scene;
 mod study;
 
-pub use backend::{FigureError, Written};
+pub use backend::{Drawn, FigureError, Written};
 pub use check::{CHECK_STEM, check_picture};
 pub use cost::CostMap;
 pub use history::{ContactHistory, FingerHistory, Phase, Series};
@@ -42,7 +42,7 @@ pub use localize::{
     LOCALIZE_STEMS, LocalizeData, estimate_picture, sensed_paths, write_localize_figures,
 };
 pub use residuals::ResidualPlot;
-pub use run::{FIGURE_STEMS, run_animation, write_run_figures};
+pub use run::{FIGURE_STEMS, draw_run_figures, run_animation};
 pub use scene::{Cone, Configuration, Figure6, GraspPicture, ScenePanel, Tick};
 pub use study::{BarChart, Line, LinePlot};
 

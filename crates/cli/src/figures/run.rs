@@ -1,9 +1,10 @@
 //! The figures of one run of the procedure, from its [`Outcome`].
 
+use super::backend::draw;
 use super::scene::wrap_words;
 use super::{
-    Cone, Configuration, ContactHistory, CostMap, Figure6, FigureError, FingerHistory,
-    GraspPicture, P2, Phase, ResidualPlot, ScenePanel, Series, Written,
+    Cone, Configuration, ContactHistory, CostMap, Drawn, Figure6, FigureError, FingerHistory,
+    GraspPicture, P2, Phase, ResidualPlot, ScenePanel, Series,
 };
 use crate::strategy::describe;
 use nalgebra::{Isometry2, Point2};
@@ -21,12 +22,12 @@ pub(crate) const FINGER_POINTS: usize = 96;
 /// Cells per axis of the cost map.
 const COST_GRID: usize = 120;
 
-/// The file stems of the figures, in the order [`write_run_figures`] writes them.
+/// The file stems of the figures, in the order [`draw_run_figures`] draws them.
 pub const FIGURE_STEMS: [&str; 5] = ["overview", "grasp", "contacts", "cost", "residuals"];
 
-/// Writes every figure of the run into `dir` (SVG and PNG each); returns the files in the
-/// order of [`FIGURE_STEMS`].
-pub fn write_run_figures(outcome: &Outcome, dir: &Path) -> Result<Vec<Written>, FigureError> {
+/// Draws every figure of the run, for `dir` (SVG and PNG each), in memory: the command writes
+/// them with its other files, all or nothing. In the order of [`FIGURE_STEMS`].
+pub fn draw_run_figures(outcome: &Outcome, dir: &Path) -> Result<Vec<Drawn>, FigureError> {
     let data = |message: String| FigureError::Data {
         figure: "run".into(),
         message,
@@ -34,13 +35,13 @@ pub fn write_run_figures(outcome: &Outcome, dir: &Path) -> Result<Vec<Written>, 
     let samples = outcome.sensing.measurements.estimation_samples();
     let hand = outcome.rolling.hand();
     let problem = LocalizationProblem::new(hand, &samples).map_err(|e| data(e.to_string()))?;
-    let mut written = Vec::with_capacity(FIGURE_STEMS.len());
-    written.push(overview(outcome).write(dir, FIGURE_STEMS[0])?);
-    written.push(grasp(outcome).write(dir, FIGURE_STEMS[1])?);
-    written.push(history(outcome).write(dir, FIGURE_STEMS[2])?);
-    written.push(cost_map(outcome, &problem).write(dir, FIGURE_STEMS[3])?);
-    written.push(residuals(outcome, problem).write(dir, FIGURE_STEMS[4])?);
-    Ok(written)
+    Ok(vec![
+        draw(&overview(outcome), dir, FIGURE_STEMS[0])?,
+        draw(&grasp(outcome), dir, FIGURE_STEMS[1])?,
+        draw(&history(outcome), dir, FIGURE_STEMS[2])?,
+        draw(&cost_map(outcome, &problem), dir, FIGURE_STEMS[3])?,
+        draw(&residuals(outcome, problem), dir, FIGURE_STEMS[4])?,
+    ])
 }
 
 /// The animation of the whole run (`animation.svg`): every body in its own frame, moved

@@ -434,3 +434,25 @@ fn run_writes_the_animation_and_one_page_report() {
         assert!(html.contains(&format!("<caption>{caption}")), "{caption}");
     }
 }
+
+#[test]
+fn a_run_that_cannot_write_its_report_leaves_no_figure() {
+    // `report.html` is a folder in the output folder: the run fails at its very last write,
+    // after drawing everything, and must leave the folder as it found it.
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("out");
+    std::fs::create_dir_all(out.join("report.html")).expect("the obstacle");
+    let output = run_scene(&fixture("figure6.ron"), &out, &[]);
+    assert_eq!(code(&output), 1, "{}", stderr(&output));
+    assert!(
+        stderr(&output).contains("report.html"),
+        "{}",
+        stderr(&output)
+    );
+    let mut left: Vec<String> = std::fs::read_dir(&out)
+        .expect("the folder")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    left.sort();
+    assert_eq!(left, ["report.html"], "files left behind");
+}

@@ -88,33 +88,23 @@ fn case(
 /// The Figure 6 scene of the paper (section 5): the spline object, two disk fingers of radius
 /// 0.4, 19 samples 1/6 s apart (18 equations), with noise `sigma`.
 pub fn figure6(name: &'static str, sigma: f64) -> Case {
-    case(
-        name,
-        ShapeSpec::ClosedSpline {
-            points: FIGURE6_POINTS.to_vec(),
-        },
-        (
-            ShapeSpec::Disk { radius: 0.4 },
-            ShapeSpec::Disk { radius: 0.4 },
-        ),
-        Initial {
-            s: 2.44,
-            s_bar: 6.41,
-            u: 0.0,
-            u_bar: 0.0,
-            theta_object: 0.0,
-        },
-        (PI / 4.0, 1.5 * PI, -0.4),
-        (0..=18).map(|k| k as f64 / 6.0).collect(),
-        sigma,
-    )
+    figure6_sampled(name, 6.0, sigma)
 }
 
 /// Figure 6's motion sampled `rate` times a second for its three seconds, as a tactile sensor
 /// reports it, with noise `sigma` and without offsets (equation (12) alone).
 pub fn figure6_stream(name: &'static str, rate: f64, sigma: f64) -> Case {
+    let mut c = figure6_sampled(name, rate, sigma);
+    for s in &mut c.samples {
+        s.offset = None;
+    }
+    c
+}
+
+/// Figure 6's motion sampled `rate` times a second for its three seconds, with offsets.
+fn figure6_sampled(name: &'static str, rate: f64, sigma: f64) -> Case {
     let count = (3.0 * rate).round() as usize;
-    let mut c = case(
+    case(
         name,
         ShapeSpec::ClosedSpline {
             points: FIGURE6_POINTS.to_vec(),
@@ -133,11 +123,7 @@ pub fn figure6_stream(name: &'static str, rate: f64, sigma: f64) -> Case {
         (PI / 4.0, 1.5 * PI, -0.4),
         (0..=count).map(|k| k as f64 / rate).collect(),
         sigma,
-    );
-    for s in &mut c.samples {
-        s.offset = None;
-    }
-    c
+    )
 }
 
 /// The ellipse of the fused tests (semi-axes 2 and 1.2, a disk and an elliptic finger): 17

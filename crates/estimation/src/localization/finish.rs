@@ -197,15 +197,21 @@ pub(super) fn inverse_information(
     };
     let inv = [[c[(0, 0)], c[(0, 1)]], [c[(1, 0)], c[(1, 1)]]];
     // The eigenvalues of (J^T J)^-1 are those of J^T J inverted: the same ratio.
-    let (p, q, r) = (inv[0][0], inv[0][1], inv[1][1]);
-    let mean = 0.5 * (p + r);
-    let root = (0.25 * (p - r) * (p - r) + q * q).sqrt();
-    let (lmax, lmin) = (mean + root, mean - root);
-    let ratio = if lmax > 0.0 { lmin / lmax } else { 0.0 };
+    let ratio = eigenvalue_ratio(inv);
     if ratio.partial_cmp(&ILL_CONDITIONED) != Some(std::cmp::Ordering::Greater) {
         return Err(ill(ratio));
     }
     Ok(inv)
+}
+
+/// The smallest over the largest eigenvalue of a symmetric `2 x 2` matrix (0 when the largest
+/// is not positive).
+fn eigenvalue_ratio(m: [[f64; 2]; 2]) -> f64 {
+    let (p, q, r) = (m[0][0], m[0][1], m[1][1]);
+    let mean = 0.5 * (p + r);
+    let root = (0.25 * (p - r) * (p - r) + q * q).sqrt();
+    let (lmax, lmin) = (mean + root, mean - root);
+    if lmax > 0.0 { lmin / lmax } else { 0.0 }
 }
 
 /// The inverse of a `2 x 2` information matrix, or the warning that it is (nearly) singular:
@@ -213,11 +219,7 @@ pub(super) fn inverse_information(
 pub(crate) fn invert_information(
     information: [[f64; 2]; 2],
 ) -> Result<[[f64; 2]; 2], LocalizationWarning> {
-    let (p, q, r) = (information[0][0], information[0][1], information[1][1]);
-    let mean = 0.5 * (p + r);
-    let root = (0.25 * (p - r) * (p - r) + q * q).sqrt();
-    let (lmax, lmin) = (mean + root, mean - root);
-    let ratio = if lmax > 0.0 { lmin / lmax } else { 0.0 };
+    let ratio = eigenvalue_ratio(information);
     if ratio.partial_cmp(&ILL_CONDITIONED) != Some(std::cmp::Ordering::Greater) {
         return Err(LocalizationWarning::IllConditioned { ratio });
     }

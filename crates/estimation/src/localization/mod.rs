@@ -30,7 +30,7 @@ mod localizer;
 mod noise;
 mod options;
 mod physical;
-mod problem;
+pub(crate) mod problem;
 mod types;
 
 #[cfg(test)]
@@ -41,7 +41,7 @@ mod symmetry_tests;
 pub use error::LocalizationError;
 pub(crate) use finish::{COST_FLOOR_PER_EQUATION, INDISTINGUISHABLE_VARIANCES, invert_information};
 pub use localizer::Localizer;
-pub(crate) use noise::inverse_2x2;
+pub(crate) use noise::{capacitance, inverse_2x2, minus_woodbury};
 pub use options::{
     FusedOptions, GridOptions, LocalizeOptions, MultiStartOptions, SingleStartOptions, Strategy,
 };

@@ -63,15 +63,15 @@ impl NoiseStructure {
 
     /// `M = I + U^T D^-1 U`.
     fn capacitance(&self) -> [[f64; 2]; 2] {
-        let mut m = [[1.0, 0.0], [0.0, 1.0]];
+        let mut uwu = [[0.0; 2]; 2];
         for (u, w) in self.shared.iter().zip(&self.inverse_own) {
             for p in 0..2 {
                 for q in 0..2 {
-                    m[p][q] += w * u[p] * u[q];
+                    uwu[p][q] += w * u[p] * u[q];
                 }
             }
         }
-        m
+        capacitance(uwu)
     }
 
     /// The information matrix `J^T S^-1 J` of the rows `jacobian` (one `[d/ds0, d/ds0_bar]`
@@ -88,16 +88,7 @@ impl NoiseStructure {
             }
         }
         let m_inv = inverse_2x2(self.capacitance())?;
-        let mut info = jwj;
-        for p in 0..2 {
-            for q in 0..2 {
-                for r in 0..2 {
-                    for t in 0..2 {
-                        info[p][q] -= c[r][p] * m_inv[r][t] * c[t][q];
-                    }
-                }
-            }
-        }
+        let info = minus_woodbury(jwj, &c, &m_inv, &c);
         info.iter().flatten().all(|v| v.is_finite()).then_some(info)
     }
 
@@ -120,6 +111,32 @@ impl NoiseStructure {
         }
         rwr - correction
     }
+}
+
+/// `M = I + U^T D^-1 U` from `U^T D^-1 U`.
+pub(crate) fn capacitance(uwu: [[f64; 2]; 2]) -> [[f64; 2]; 2] {
+    [[1.0 + uwu[0][0], uwu[0][1]], [uwu[1][0], 1.0 + uwu[1][1]]]
+}
+
+/// `a - c^T m_inv d`, the Woodbury identity's correction of a `2 x 2` block (`c`, `d` the
+/// blocks `U^T D^-1 X` and `U^T D^-1 Y` of the two sides).
+pub(crate) fn minus_woodbury(
+    a: [[f64; 2]; 2],
+    c: &[[f64; 2]; 2],
+    m_inv: &[[f64; 2]; 2],
+    d: &[[f64; 2]; 2],
+) -> [[f64; 2]; 2] {
+    let mut out = a;
+    for (p, row) in out.iter_mut().enumerate() {
+        for (q, v) in row.iter_mut().enumerate() {
+            for (r, m_row) in m_inv.iter().enumerate() {
+                for (t, m) in m_row.iter().enumerate() {
+                    *v -= c[r][p] * m * d[t][q];
+                }
+            }
+        }
+    }
+    out
 }
 
 /// The inverse of a `2 x 2` matrix; `None` when it is singular or not finite.

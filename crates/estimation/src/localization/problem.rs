@@ -59,6 +59,20 @@ pub(crate) fn unwrap_readings(readings: impl Iterator<Item = f64>, period: f64) 
     out
 }
 
+/// The measured side `d_i` of equation (11) for sample `s` with unwrapped readings `u`, against
+/// the first sample `first` with readings `u0` (see [`LocalizationProblem`]).
+pub(crate) fn measured_side(
+    hand: &Hand,
+    first: &Sample,
+    u0: (f64, f64),
+    s: &Sample,
+    u: (f64, f64),
+) -> f64 {
+    hand.finger.total_curvature(u0.0, u.0) - hand.finger_bar.total_curvature(u0.1, u.1)
+        + (s.theta - first.theta)
+        - (s.theta_bar - first.theta_bar)
+}
+
 /// Finger localization as a least-squares problem in `x = (s0, s0_bar)`, equations (11)-(12):
 ///
 /// ```text
@@ -128,11 +142,13 @@ impl<'a> LocalizationProblem<'a> {
         for (i, s) in samples.iter().enumerate().skip(1) {
             du.push(u[i] - u[0]);
             du_bar.push(u_bar[i] - u_bar[0]);
-            d.push(
-                finger.total_curvature(u[0], u[i]) - finger_bar.total_curvature(u_bar[0], u_bar[i])
-                    + (s.theta - first.theta)
-                    - (s.theta_bar - first.theta_bar),
-            );
+            d.push(measured_side(
+                hand,
+                first,
+                (u[0], u_bar[0]),
+                s,
+                (u[i], u_bar[i]),
+            ));
         }
         Ok(Self {
             object,

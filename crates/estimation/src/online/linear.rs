@@ -20,9 +20,10 @@
 
 use rollgrasp_geometry::{Curve, Hand, Shape, periodic_distance, shortest_step, wrap};
 
+use crate::localization::problem::measured_side;
 use crate::localization::{
     COST_FLOOR_PER_EQUATION, INDISTINGUISHABLE_VARIANCES, Localization, NoiseModel, Sample,
-    inverse_2x2, invert_information,
+    capacitance, inverse_2x2, invert_information, minus_woodbury,
 };
 
 /// Equations per update that the newer set of sums takes in.
@@ -55,10 +56,8 @@ pub(super) struct Stream {
 
 #[derive(Debug, Clone, Copy)]
 struct First {
-    u: f64,
-    u_bar: f64,
-    theta: f64,
-    theta_bar: f64,
+    /// The sample itself: its readings are the unwrapped ones' origin.
+    sample: Sample,
     k_finger: f64,
     k_finger_bar: f64,
 }
@@ -68,10 +67,7 @@ impl Stream {
     pub(super) fn push(&mut self, hand: &Hand, s: &Sample) {
         let Some(first) = self.first else {
             self.first = Some(First {
-                u: s.u,
-                u_bar: s.u_bar,
-                theta: s.theta,
-                theta_bar: s.theta_bar,
+                sample: *s,
                 k_finger: hand.finger.curvature(s.u),
                 k_finger_bar: hand.finger_bar.curvature(s.u_bar),
             });
@@ -84,17 +80,14 @@ impl Stream {
             self.last.1 + shortest_step(self.last_raw.1, s.u_bar, hand.finger_bar.perimeter());
         self.last_raw = (s.u, s.u_bar);
         self.last = (u, u_bar);
-        self.du.push(u - first.u);
-        self.du_bar.push(u_bar - first.u_bar);
-        self.d.push(
-            hand.finger.total_curvature(first.u, u)
-                - hand.finger_bar.total_curvature(first.u_bar, u_bar)
-                + (s.theta - first.theta)
-                - (s.theta_bar - first.theta_bar),
-        );
+        let origin = (first.sample.u, first.sample.u_bar);
+        self.du.push(u - origin.0);
+        self.du_bar.push(u_bar - origin.1);
+        self.d
+            .push(measured_side(hand, &first.sample, origin, s, (u, u_bar)));
         self.k_finger.push(hand.finger.curvature(u));
         self.k_finger_bar.push(hand.finger_bar.curvature(u_bar));
-        self.rolled |= u != first.u || u_bar != first.u_bar;
+        self.rolled |= u != origin.0 || u_bar != origin.1;
     }
 
     /// Removes the last sample (one that the localizer then rejects).
@@ -231,26 +224,14 @@ impl Sums {
         if self.degenerate {
             return None;
         }
-        let m = [
-            [1.0 + self.uu[0][0], self.uu[0][1]],
-            [self.uu[1][0], 1.0 + self.uu[1][1]],
-        ];
-        let m_inv = inverse_2x2(m)?;
-        let mut value = self.rrw;
-        let mut info = self.hw;
-        let mut gradient = self.gw;
-        for p in 0..2 {
-            for r in 0..2 {
-                value -= self.ur[p] * m_inv[p][r] * self.ur[r];
-                for t in 0..2 {
-                    gradient[p] -= self.uj[r][p] * m_inv[r][t] * self.ur[t];
-                    for q in 0..2 {
-                        info[p][q] -= self.uj[r][p] * m_inv[r][t] * self.uj[t][q];
-                    }
-                }
-            }
-        }
-        Some((value, gradient, info))
+        let m_inv = inverse_2x2(capacitance(self.uu))?;
+        // The vectors as the first columns of 2 x 2 blocks.
+        let column = |v: [f64; 2]| [[v[0], 0.0], [v[1], 0.0]];
+        let ur = column(self.ur);
+        let value = minus_woodbury([[self.rrw, 0.0], [0.0, 0.0]], &ur, &m_inv, &ur)[0][0];
+        let gradient = minus_woodbury(column(self.gw), &self.uj, &m_inv, &ur);
+        let info = minus_woodbury(self.hw, &self.uj, &m_inv, &self.uj);
+        Some((value, [gradient[0][0], gradient[1][0]], info))
     }
 
     /// The Levenberg-Marquardt step with damping `lambda` (Marquardt's scaling) on the model

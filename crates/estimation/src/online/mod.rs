@@ -491,7 +491,6 @@ impl<'a> OnlineLocalizer<'a> {
     /// equally good ones, or `None` when a global search is needed.
     fn follow(&mut self, prev: Estimate) -> Option<(Answer, usize)> {
         let noise = self.options.localize.noise;
-        let mut answers = Vec::with_capacity(self.tracks.len());
         let object = &self.hand.object;
         let mut kept = Vec::with_capacity(self.tracks.len());
         for (k, mut track) in std::mem::take(&mut self.tracks).into_iter().enumerate() {
@@ -501,14 +500,13 @@ impl<'a> OnlineLocalizer<'a> {
             // which happens while it is still uncertain). Where Gauss-Newton fails on the best
             // minimum, the batch solver (Levenberg-Marquardt) from its last answer; another
             // minimum is let go.
-            let mut answer = if self.stream.len() <= linear::FULL_REBUILD {
-                track.converge(object, &self.stream, &noise)
+            let mut followed = if self.stream.len() <= linear::FULL_REBUILD {
+                track.converge(object, &self.stream, &noise).is_some()
             } else {
-                track
-                    .update(object, &self.stream, &noise)
-                    .or_else(|| track.converge(object, &self.stream, &noise))
+                track.update(object, &self.stream, &noise).is_some()
+                    || track.converge(object, &self.stream, &noise).is_some()
             };
-            if answer.is_none() && k == 0 {
+            if !followed && k == 0 {
                 let near = track.answer();
                 if let Ok(found) =
                     self.plain
@@ -516,39 +514,31 @@ impl<'a> OnlineLocalizer<'a> {
                 {
                     let solved = Answer::of(&found, self.stream.len(), &near);
                     track = Track::solved(object, &self.stream, solved, &noise);
-                    answer = Some(solved);
+                    followed = true;
                 }
             }
-            match answer {
-                Some(answer) => {
-                    answers.push(answer);
-                    kept.push(track);
-                }
+            match (followed, k) {
+                (true, _) => kept.push(track),
                 // The best minimum lost: search again. Another one lost is let go: the next
                 // search finds it again if it matters.
-                None if k == 0 => return None,
-                None => {
-                    let last = track.answer().cost;
-                    self.unfollowed_bound = self.unfollowed_bound.min(last);
+                (false, 0) => return None,
+                (false, _) => {
+                    self.unfollowed_bound = self.unfollowed_bound.min(track.answer().cost);
                 }
             }
         }
-        // The tracks in the order of their cost, the best first.
-        let mut order: Vec<usize> = (0..answers.len()).collect();
-        order.sort_by(|&a, &b| answers[a].cost.total_cmp(&answers[b].cost));
-        let mut slots: Vec<Option<Track>> = kept.into_iter().map(Some).collect();
-        self.tracks = order.iter().filter_map(|&i| slots[i].take()).collect();
-        answers.sort_by(|a, b| a.cost.total_cmp(&b.cost));
-        // Minima that fit far worse than the best are let go; their costs bound their basins.
-        if let Some(best) = answers.first().copied() {
-            let limit = best.cost + LET_GO_MARGINS * best.tolerance;
-            while answers.len() > 1 && answers.last().is_some_and(|a| a.cost > limit) {
-                if let Some(a) = answers.pop() {
-                    self.unfollowed_bound = self.unfollowed_bound.min(a.cost);
-                }
-                self.tracks.pop();
+        // The tracks in the order of their cost, the best first; those that fit far worse
+        // than the best are let go, their costs bounding their basins.
+        kept.sort_by(|a, b| a.answer().cost.total_cmp(&b.answer().cost));
+        let best = kept.first()?.answer();
+        let limit = best.cost + LET_GO_MARGINS * best.tolerance;
+        while kept.len() > 1 && kept.last().is_some_and(|t| t.answer().cost > limit) {
+            if let Some(t) = kept.pop() {
+                self.unfollowed_bound = self.unfollowed_bound.min(t.answer().cost);
             }
         }
+        self.tracks = kept;
+        let answers: Vec<Answer> = self.tracks.iter().map(Track::answer).collect();
         let best = *answers.first()?;
         let n_eq = self.stream.len() as f64;
         let per_eq = best.cost / n_eq;

@@ -159,8 +159,14 @@ class Localization:
         """The global search's grid side, when a grid ran."""
     @property
     def certified(self) -> bool:
-        """Whether a grid search over every placement ran (``global``, ``fused``), so that
-        no better minimum exists than those found."""
+        """Whether the global search's branch and bound proved that every placement as good
+        as the best lies by one of the solutions (``global``, certificate complete);
+        ``False`` for ``fused``, ``single`` and ``multi``."""
+    @property
+    def certificate(self) -> dict[str, Any] | None:
+        """What the branch and bound proved: ``best_cost``, ``cells``, ``complete``,
+        ``pruned_bound`` (``None`` when no cell was pruned), ``searched``, ``threshold``;
+        ``None`` for the strategies other than ``global``."""
     @property
     def residual_variance(self) -> float: ...
 

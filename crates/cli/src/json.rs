@@ -142,3 +142,35 @@ pub(crate) mod tests {
         );
     }
 }
+
+/// The certificate of the global search, as every JSON document writes it (keys in
+/// alphabetical order; `pruned_bound` is `null` when no cell was pruned).
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct CertificateJson {
+    /// The best cost found, equation (12).
+    pub best_cost: f64,
+    /// Cells bounded.
+    pub cells: usize,
+    /// Whether every cell was pruned, covered by an answer or searched.
+    pub complete: bool,
+    /// The smallest lower bound over the pruned cells.
+    pub pruned_bound: Option<f64>,
+    /// Cells from which a local solve ran.
+    pub searched: usize,
+    /// The best cost plus the tolerance of equally good answers: every placement this good
+    /// lies by a reported answer or in a searched cell.
+    pub threshold: f64,
+}
+
+impl From<rollgrasp_estimation::Certificate> for CertificateJson {
+    fn from(c: rollgrasp_estimation::Certificate) -> Self {
+        CertificateJson {
+            best_cost: c.best_cost,
+            cells: c.cells,
+            complete: c.complete,
+            pruned_bound: c.pruned_bound.is_finite().then_some(c.pruned_bound),
+            searched: c.searched,
+            threshold: c.threshold,
+        }
+    }
+}

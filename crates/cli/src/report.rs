@@ -127,6 +127,8 @@ pub struct ReportJson {
 /// The report's `localization`.
 #[derive(Debug, Clone, Serialize)]
 pub struct LocalizationJson {
+    /// What the global search's branch and bound proved (`null` for the other strategies).
+    pub certificate: Option<crate::json::CertificateJson>,
     /// The cost (12) at the estimate.
     pub cost: f64,
     /// How many of the solutions are as good as the best.
@@ -470,6 +472,9 @@ impl ReportJson {
                 tau: run.tau,
             },
             localization: LocalizationJson {
+                certificate: loc
+                    .certificate
+                    .map(crate::json::CertificateJson::from),
                 cost: loc.cost,
                 equivalent: loc.equivalent,
                 error: outcome.localization_error,

@@ -107,7 +107,7 @@ pub use lm::{
     finite_difference_jacobian, residual_variance,
 };
 pub use localization::{
-    FusedOptions, GridOptions, Localization, LocalizationError, LocalizationProblem,
+    Certificate, FusedOptions, GridOptions, Localization, LocalizationError, LocalizationProblem,
     LocalizationWarning, LocalizeOptions, Localizer, MultiStartOptions, NoiseModel, Placement,
     Sample, SingleStartOptions, Strategy, physically_possible,
 };

@@ -32,6 +32,9 @@ use crate::curve::{CurvePoint, cross};
 use crate::error::GeometryError;
 use nalgebra::{Point2, Vector2};
 use std::f64::consts::TAU;
+use std::sync::OnceLock;
+
+use crate::bounds::{CurvatureBounds, Enclose};
 
 /// A regular parametric curve `c(t)`, `t` in `[0, period)`.
 pub(crate) trait Parametric {
@@ -183,6 +186,15 @@ pub(crate) struct ArcLengthMap<P> {
     buckets_per_length: f64,
     kmin: f64,
     kmax: f64,
+    /// The curvature enclosures of [`CurvatureBounds`], built on first use.
+    bounds: OnceLock<CurvatureBounds>,
+}
+
+impl<P: Enclose> ArcLengthMap<P> {
+    /// The rigorous curvature enclosures over arcs, built on first use.
+    pub(crate) fn curvature_bounds(&self) -> &CurvatureBounds {
+        self.bounds.get_or_init(|| CurvatureBounds::build(self))
+    }
 }
 
 impl<P: Parametric> ArcLengthMap<P> {
@@ -295,6 +307,7 @@ impl<P: Parametric> ArcLengthMap<P> {
             buckets_per_length: bucket_count as f64 / s,
             kmin,
             kmax,
+            bounds: OnceLock::new(),
         })
     }
 

@@ -5,7 +5,9 @@ use crate::cheb::sin_cos;
 use crate::curve::{Curve, CurvePoint};
 use crate::error::{GeometryError, check_size};
 use nalgebra::{Point2, Vector2};
-use std::f64::consts::PI;
+use std::f64::consts::{PI, TAU};
+
+use crate::bounds::{Enclose, Interval, ellipse_enclosure};
 
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct EllipseParam {
@@ -23,6 +25,16 @@ impl Parametric for EllipseParam {
             Vector2::new(-self.a * sin, self.b * cos),
             Vector2::new(-self.a * cos, -self.b * sin),
         )
+    }
+}
+
+impl Enclose for EllipseParam {
+    fn period(&self) -> f64 {
+        TAU
+    }
+
+    fn enclose(&self, t0: f64, t1: f64) -> Interval {
+        ellipse_enclosure(self.a, self.b, t0, t1)
     }
 }
 

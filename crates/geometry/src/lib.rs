@@ -71,6 +71,7 @@
 
 mod antipodal;
 mod arclen;
+mod bounds;
 mod cheb;
 mod curve;
 mod disk;

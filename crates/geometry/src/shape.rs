@@ -107,6 +107,32 @@ impl Shape {
         }
     }
 
+    /// An interval that holds the curvature at every position of the arc from `s0` to `s1`
+    /// (`s0 <= s1`, any lap; an arc of a whole perimeter or more gets the whole curve's),
+    /// proven rather than sampled: the curvature formula of an ellipse, or interval
+    /// arithmetic on a spline piece's derivatives, over the parameter range of each of 512
+    /// bins of the perimeter, widened for the arc-length table's error and for rounding; an
+    /// arc narrower than a bin is enclosed on its own, as tightly as the curve varies over it. The bins are built on the first call
+    /// (a few tens of microseconds) and kept with the shape.
+    ///
+    /// ```
+    /// use rollgrasp_geometry::{Curve, ShapeSpec};
+    /// let e = ShapeSpec::Ellipse { a: 2.0, b: 1.0 }.build()?;
+    /// let (lo, hi) = e.curvature_enclosure(0.1, 0.4);
+    /// for s in [0.1, 0.25, 0.4] {
+    ///     assert!(lo <= e.curvature(s) && e.curvature(s) <= hi);
+    /// }
+    /// # Ok::<(), rollgrasp_geometry::GeometryError>(())
+    /// ```
+    #[must_use]
+    pub fn curvature_enclosure(&self, s0: f64, s1: f64) -> (f64, f64) {
+        match self {
+            Shape::Disk(d) => (1.0 / d.radius(), 1.0 / d.radius()),
+            Shape::Ellipse(e) => e.map.curvature_bounds().over(&e.map, s0, s1),
+            Shape::ClosedSpline(c) => c.map.curvature_bounds().over(&c.map, s0, s1),
+        }
+    }
+
     /// True when the curvature is nowhere negative.
     pub fn is_convex(&self) -> bool {
         self.curvature_range().0 >= 0.0

@@ -1,6 +1,7 @@
 //! The closed periodic cubic spline through a list of points.
 
 use crate::arclen::{ArcLengthMap, Parametric};
+use crate::bounds::{Enclose, Interval, cubic_enclosure};
 use crate::curve::{Curve, CurvePoint, cross};
 use crate::error::GeometryError;
 use nalgebra::{Point2, Vector2};
@@ -43,6 +44,27 @@ impl Parametric for SplineParam {
         let d1 = c1 + (c2 * 2.0 + c3 * (3.0 * tau)) * tau;
         let d2 = c2 * 2.0 + c3 * (6.0 * tau);
         (Point2::from(p), d1, d2)
+    }
+}
+
+impl Enclose for SplineParam {
+    fn period(&self) -> f64 {
+        self.pieces.len() as f64
+    }
+
+    fn enclose(&self, t0: f64, t1: f64) -> Interval {
+        let n = self.pieces.len();
+        let first = (t0.max(0.0) as usize).min(n - 1);
+        let last = ((t1.max(0.0).ceil() as usize).max(first + 1) - 1).min(n - 1);
+        let mut out = Interval::new(f64::INFINITY, f64::NEG_INFINITY);
+        for i in first..=last {
+            let c = self.pieces[i].c.map(|v| [v.x, v.y]);
+            let x0 = (t0 - i as f64).clamp(0.0, 1.0);
+            let x1 = (t1 - i as f64).clamp(0.0, 1.0);
+            let e = cubic_enclosure(&c, x0, x1);
+            out = Interval::new(out.lo.min(e.lo), out.hi.max(e.hi));
+        }
+        out
     }
 }
 

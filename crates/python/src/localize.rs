@@ -4,6 +4,7 @@ use crate::arrays;
 use crate::errors;
 use crate::shapes::Shape;
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 use rollgrasp_estimation::{
     FusedOptions, GridOptions, Localization as Found, LocalizeOptions, Localizer,
     MultiStartOptions, NoiseModel, Sample, SingleStartOptions, Strategy,
@@ -188,12 +189,33 @@ impl PyLocalization {
     fn grid_size(&self) -> Option<usize> {
         self.found.grid_size
     }
-    /// Whether the answer is certified: a grid search over every placement ran (`global`,
-    /// `fused`), so no better minimum exists than the solutions found; `False` for the random
+    /// Whether the answer is certified: the global search's branch and bound proved that
+    /// every placement as good as the best lies by one of the solutions (`global` with its
+    /// certificate complete); `False` for `fused` (a grid, no proof) and for the random
     /// starts of `single` and `multi`.
     #[getter]
     fn certified(&self) -> bool {
-        self.found.grid_size.is_some()
+        self.found.certificate.is_some_and(|c| c.complete)
+    }
+    /// What the global search's branch and bound proved, as a dict (`best_cost`, `cells`,
+    /// `complete`, `pruned_bound`, `searched`, `threshold`, the keys of the JSON documents),
+    /// or `None` for the other strategies.
+    #[getter]
+    fn certificate<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let Some(c) = self.found.certificate else {
+            return Ok(None);
+        };
+        let d = PyDict::new(py);
+        d.set_item("best_cost", c.best_cost)?;
+        d.set_item("cells", c.cells)?;
+        d.set_item("complete", c.complete)?;
+        d.set_item(
+            "pruned_bound",
+            c.pruned_bound.is_finite().then_some(c.pruned_bound),
+        )?;
+        d.set_item("searched", c.searched)?;
+        d.set_item("threshold", c.threshold)?;
+        Ok(Some(d))
     }
     /// The residual variance used: the noise model's, or `cost / (n - 2)`.
     #[getter]

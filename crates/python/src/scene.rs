@@ -309,6 +309,7 @@ fn report(outcome: &Outcome) -> Value {
             "tau": run.tau,
         },
         "localization": {
+            "certificate": loc.certificate.map(certificate_json),
             "cost": loc.cost,
             "equivalent": loc.equivalent,
             "error": outcome.localization_error,
@@ -412,4 +413,17 @@ pub fn run<'py>(
     let text = serde_json::to_string(&report(&outcome))
         .map_err(|e| errors::input(format!("the report cannot be written as JSON: {e}")))?;
     py.import("json")?.getattr("loads")?.call1((text,))
+}
+
+/// The global search's certificate as the JSON documents write it (`pruned_bound` `None`
+/// when no cell was pruned).
+fn certificate_json(c: rollgrasp_estimation::Certificate) -> Value {
+    json!({
+        "best_cost": c.best_cost,
+        "cells": c.cells,
+        "complete": c.complete,
+        "pruned_bound": c.pruned_bound.is_finite().then_some(c.pruned_bound),
+        "searched": c.searched,
+        "threshold": c.threshold,
+    })
 }

@@ -77,11 +77,16 @@ def test_the_default_strategy_follows_the_offsets(figure6):
     assert localize(figure6).strategy == "fused"
     found = localize(figure6, samples[:, :5].copy())
     assert found.strategy == "global" and found.certified and found.grid_size > 0
+    cert = found.certificate
+    assert cert["complete"] and cert["cells"] > 0
+    assert cert["best_cost"] <= found.cost * (1 + 1e-9) + 1e-20
+    assert cert["threshold"] >= cert["best_cost"]
+    assert cert["pruned_bound"] is None or cert["pruned_bound"] > cert["threshold"]
     assert found.s0 == pytest.approx(2.44, abs=1e-9)
     assert found.s0_bar == pytest.approx(6.41, abs=1e-9)
     assert found.equivalents == found.solutions[: found.equivalent]
     single = localize(figure6, strategy="single", guess=(2.3, 6.5))
-    assert not single.certified and single.grid_size is None
+    assert not single.certified and single.grid_size is None and single.certificate is None
 
 
 def test_samples_of_the_wrong_shape_are_refused(figure6):

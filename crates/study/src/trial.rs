@@ -400,6 +400,7 @@ mod tests {
             warnings: Vec::new(),
             grid_size: None,
             reports: Vec::new(),
+            certificate: None,
         }
     }
 

@@ -7,7 +7,7 @@
 //! simulated motion).
 
 use super::{Context, Status};
-use crate::json::{InitialContacts, Solution, messages};
+use crate::json::{CertificateJson, InitialContacts, Solution, messages};
 use crate::strategy::{NoiseArgs, NoiseChoice, NoiseJson, StrategyArgs, StrategyJson, describe};
 use anyhow::Context as _;
 use rollgrasp_estimation::{Localization, LocalizeOptions, Localizer, Sample, Strategy};
@@ -74,6 +74,8 @@ pub fn samples_of(m: &Measurements) -> Vec<Sample> {
 /// alphabetical order, as [`crate::json`] says).
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct LocalizeJson {
+    /// What the global search's branch and bound proved (`null` for the other strategies).
+    pub certificate: Option<CertificateJson>,
     /// The cost (12) at the estimate.
     pub cost: f64,
     /// How many of the solutions are as good as the best.
@@ -130,6 +132,7 @@ impl LocalizeJson {
     pub fn new(l: &Localized<'_>) -> LocalizeJson {
         let found = &l.found;
         LocalizeJson {
+            certificate: found.certificate.map(CertificateJson::from),
             cost: found.cost,
             equivalent: found.equivalent,
             measurements: l.measurements.display().to_string(),

@@ -39,7 +39,21 @@ impl Localizer {
             push_symmetric_copies(problem, shift, &p, r, &mut found);
         }
         self.narrow_basins(problem, m, &mut found)?;
-        self.finish(problem, found, warnings, Some(m))
+        let certificate = if grid.certify {
+            let certificate = self.certify(problem, problem.perimeter() / m as f64, &mut found)?;
+            if !certificate.complete {
+                warnings.push(LocalizationWarning::CertificateIncomplete {
+                    cells: certificate.cells,
+                    searched: certificate.searched,
+                });
+            }
+            Some(certificate)
+        } else {
+            None
+        };
+        let mut localization = self.finish(problem, found, warnings, Some(m))?;
+        localization.certificate = certificate;
+        Ok(localization)
     }
 
     /// The grid stage and the screened refinements of its minima; returns the grid side.
@@ -129,7 +143,7 @@ impl Localizer {
     /// The shift of the rotational symmetry that the global search searches up to: the
     /// object's ([`Shape::symmetry_shift`](rollgrasp_geometry::Shape::symmetry_shift)), unless
     /// the localizer is blind to it.
-    fn symmetry_shift(&self, problem: &LocalizationProblem<'_>) -> Option<f64> {
+    pub(super) fn symmetry_shift(&self, problem: &LocalizationProblem<'_>) -> Option<f64> {
         if self.symmetry {
             problem.object().symmetry_shift()
         } else {

@@ -15,12 +15,13 @@
 //! The modules, each one idea: `types` (samples, noise model, placements, the result and its
 //! warnings), `options` (the strategies and their settings), `error`, `problem` (equation
 //! (12)'s residuals), `localizer` (the entry point and the strategies from random starts),
-//! `global` and `grid` (the global search on equation (12)), `finish` (the distinct minima,
+//! `global` and `grid` (the global search on equation (12)), `certify` (its branch and bound), `finish` (the distinct minima,
 //! the generalized least-squares estimate, the covariance, the warnings), and `fused`
 //! (equation (12) plus the offsets: its problem, search and grid). What the search does and
 //! why is documented on the public items, where rustdoc shows it: [`Strategy`],
 //! [`GridOptions`], [`FusedOptions`], [`Localization`] and [`NoiseModel`].
 
+mod certify;
 mod error;
 mod finish;
 mod fused;
@@ -47,4 +48,4 @@ pub use options::{
 };
 pub use physical::physically_possible;
 pub use problem::LocalizationProblem;
-pub use types::{Localization, LocalizationWarning, NoiseModel, Placement, Sample};
+pub use types::{Certificate, Localization, LocalizationWarning, NoiseModel, Placement, Sample};

@@ -312,6 +312,15 @@ pub struct GridOptions {
     /// The most grid minima refined; a warning says when more were in the band that may hold
     /// an answer as good as the best.
     pub max_refine: usize,
+    /// Whether the answers are certified by branch and bound (on by default): the cost's
+    /// rigorous lower bound on cells of `[0, L)^2`, from the curvature's enclosures over the
+    /// arcs the contacts sweep, prunes every cell that cannot hold a placement as good as the
+    /// best within the tolerance of equally good answers, and what cannot be pruned is either
+    /// an answer's neighbourhood or searched by a local solve. The result carries its
+    /// [`Certificate`](crate::Certificate); the method is in the `certify` module's source
+    /// docs and `docs/math.md`. Off, the search rests on the grid's band alone, whose
+    /// curvature range is sampled, not proven.
+    pub certify: bool,
 }
 
 impl Default for GridOptions {
@@ -321,6 +330,7 @@ impl Default for GridOptions {
             size: None,
             refine: DEFAULT_REFINE,
             max_refine: DEFAULT_MAX_REFINE,
+            certify: true,
         }
     }
 }
@@ -344,6 +354,13 @@ impl GridOptions {
     #[must_use]
     pub fn with_refine(mut self, refine: usize) -> Self {
         self.refine = refine;
+        self
+    }
+
+    /// With or without the branch-and-bound certificate ([`certify`](Self::certify)).
+    #[must_use]
+    pub fn with_certify(mut self, certify: bool) -> Self {
+        self.certify = certify;
         self
     }
 

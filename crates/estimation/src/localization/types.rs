@@ -134,6 +134,16 @@ pub enum LocalizationWarning {
         /// The limit that was reached.
         limit: usize,
     },
+    /// The certified global search ran out of its budget of cells or local solves before
+    /// every cell was pruned, covered or searched ([`Certificate::complete`] is false): a
+    /// placement as good as the best may lie in the cells left. Typical of barely determined
+    /// data, whose equally good placements spread along a valley.
+    CertificateIncomplete {
+        /// Cells bounded.
+        cells: usize,
+        /// Local solves from searched cells.
+        searched: usize,
+    },
     /// A `SingleStart` or `MultiStart` answer costs far more than the noise model explains:
     /// the random starts probably ended in a local minimum, and its 1-sigma uncertainty is not
     /// meaningful (it describes the wrong basin). `Global` or more starts find the answer.
@@ -204,6 +214,12 @@ impl fmt::Display for LocalizationWarning {
                 "more than {limit} grid minima could hold an answer as good as the best; only \
                  {limit} were refined (lower grid_resolution or raise max_refine)"
             ),
+            Self::CertificateIncomplete { cells, searched } => write!(
+                f,
+                "the global search could not prove that no other placement fits as well: it \
+                 stopped after {cells} cells and {searched} local solves (the data barely \
+                 determine the contacts; roll further)"
+            ),
             Self::ProbablyLocalMinimum { cost, expected } => write!(
                 f,
                 "the answer's cost {cost:.3e} is {:.0} times what the noise explains \
@@ -222,6 +238,46 @@ impl fmt::Display for LocalizationWarning {
 
 /// The result of a localization.
 ///
+/// What the certified global search proves about equation (12)'s cost: every placement
+/// that costs at most [`threshold`](Self::threshold) lies within the neighbourhood of a
+/// reported answer (where the cost stays within the tolerance of the answer's) or in one of
+/// the [`searched`](Self::searched) cells from which a local solve ran; everywhere else the
+/// cost is at least [`pruned_bound`](Self::pruned_bound). It holds when
+/// [`complete`](Self::complete); otherwise the search ran out of its budget of cells or solves
+/// and a [`LocalizationWarning::CertificateIncomplete`] says so. The bound and the search are
+/// described at [`GridOptions::certify`](crate::GridOptions::certify).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Certificate {
+    /// The best cost found, equation (12) (before any generalized least-squares estimate).
+    pub best_cost: f64,
+    /// The best cost plus the tolerance within which answers are equally good.
+    pub threshold: f64,
+    /// The smallest lower bound of the cost over every cell pruned (above the threshold);
+    /// infinite when none was.
+    pub pruned_bound: f64,
+    /// Cells bounded.
+    pub cells: usize,
+    /// Cells from whose centre a local solve ran: a cell that could not be pruned at the
+    /// finest size, or one cheaper at its centre than the best answer so far.
+    pub searched: usize,
+    /// Whether every cell was pruned, covered by an answer or searched within the budget.
+    pub complete: bool,
+}
+
+impl Certificate {
+    /// The certificate of a search with nothing to certify.
+    pub(crate) fn empty() -> Certificate {
+        Certificate {
+            best_cost: f64::INFINITY,
+            threshold: f64::INFINITY,
+            pruned_bound: f64::INFINITY,
+            cells: 0,
+            searched: 0,
+            complete: false,
+        }
+    }
+}
+
 /// The best placement in `[0, L)`, its cost, and every distinct local minimum found
 /// (`solutions`, sorted by cost, duplicates mod `L` removed). The first
 /// [`equivalent`](Self::equivalent) of them fit the data equally well within the noise: an
@@ -263,6 +319,10 @@ pub struct Localization {
     pub grid_size: Option<usize>,
     /// Reports of every Levenberg-Marquardt run, in the order they ran.
     pub reports: Vec<Report>,
+    /// [`Strategy::Global`](crate::Strategy::Global) with
+    /// [`GridOptions::certify`](crate::GridOptions::certify): what the branch and bound
+    /// proved.
+    pub certificate: Option<Certificate>,
 }
 
 impl Localization {

@@ -157,6 +157,7 @@ impl Localizer {
             warnings,
             grid_size,
             reports: std::mem::take(&mut self.log),
+            certificate: None,
         }
     }
 }

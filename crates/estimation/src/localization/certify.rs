@@ -1,0 +1,549 @@
+//! The certificate of the global search: branch and bound over `[0, L)^2` with a rigorous
+//! lower bound of equation (12)'s cost on every cell.
+//!
+//! # The bound
+//!
+//! Residual `i` separates, `r_i(a, b) = F_i(a) - G_i(b) - d_i` with
+//! `F_i(a) = phi(a - du_i) - phi(a)`, and `F_i'(a) = k(a - du_i) - k(a)`. Over an interval
+//! `A` of half-width `w / 2` and centre `c`, `|F_i(a) - F_i(c)| <= (w / 2) max_A |F_i'|`, and
+//! `max_A |F_i'|` is at most the largest difference between the curvature enclosures of the
+//! arcs `A - du_i` and `A` ([`Shape::curvature_enclosure`], proven by interval arithmetic, not
+//! sampled). The same holds for `G_i` over `B`. So on the cell `A x B` every residual lies in
+//! `r_i(c, c') +- m_i`, `m_i` the two radii plus `1e-12` for the arc-length table's error in
+//! the tangent angle, and the cost is at least `sum_i max(|r_i(c, c')| - m_i, 0)^2`.
+//!
+//! # The search
+//!
+//! Cells start at `L / 16` a side (over `[0, L / 2)` in `s0` on an ellipse, whose half turn
+//! maps the rest onto it) and are split in four until each is
+//!
+//! - **pruned**: its bound is above the threshold, the best cost plus the tolerance within
+//!   which answers are equally good, so it holds no placement that good;
+//! - **covered**: it lies within the neighbourhood of an answer already found, the box of
+//!   half-widths `max(1e-6 L, 2 sqrt(tolerance (J^T J)^-1_jj))` in which the cost stays within
+//!   the tolerance of the answer's to first order (the answer's own spread); or
+//! - **searched**: at the finest size (at most half of `1e-6 L`) neither, so
+//!   Levenberg-Marquardt runs from its centre, and what it finds joins the answers.
+//!
+//! A cell whose centre is cheaper than the best answer so far is searched as soon as it is
+//! no wider than an eighth of a grid cell, so that a basin the grid missed is found early and
+//! lowers the threshold for the rest. The result is a [`Certificate`]: every placement that
+//! costs at most its threshold lies in a covered or searched cell.
+
+use rollgrasp_geometry::{Curve, periodic_distance};
+
+use super::finish::{SAME_MINIMUM, inverse_information, same_place};
+use super::{Certificate, LocalizationError, LocalizationProblem, Localizer, Placement};
+use crate::lm::Report;
+
+/// Cells a side at the coarsest level.
+const ROOT_CELLS: usize = 16;
+/// The most cells bounded before the certificate is given up as incomplete.
+pub(crate) const MAX_CELLS: usize = 200_000;
+/// The most local solves from searched cells.
+pub(crate) const MAX_SEARCHES: usize = 48;
+/// Allowance per residual for the arc-length table's error in the tangent angle (four
+/// evaluations of `phi`, each within `2e-14` rad, and their rounding).
+const TABLE_ALLOWANCE: f64 = 1e-12;
+/// Projected Newton steps towards a quadrant's minimum in the tight bound.
+const NEWTON_STEPS: usize = 6;
+/// An answer's neighbourhood is at most this fraction of the perimeter a side: a wider
+/// spread means a barely determined answer, whose equally good placements are searched.
+const MAX_NEIGHBOURHOOD: f64 = 0.02;
+
+/// One interval of a coordinate, `[lo, lo + width)`, with each residual's half of equation
+/// (11) at the centre and its radius over the interval.
+struct Side {
+    /// Half the interval's width.
+    half: f64,
+    /// Per residual: `F_i(c)` (or `G_i(c)`), the enclosure `[slope_lo, slope_hi]` of `F_i'`
+    /// over the interval, and the radius `(w / 2) max |F_i'| + allowance`.
+    centre: Vec<f64>,
+    slope_lo: Vec<f64>,
+    slope_hi: Vec<f64>,
+    radius: Vec<f64>,
+}
+
+impl Side {
+    fn new(problem: &LocalizationProblem<'_>, lo: f64, width: f64, first: bool) -> Side {
+        let object = problem.object();
+        let (du, du_bar) = problem.rolled();
+        let shifts = if first { du } else { du_bar };
+        let c = lo + 0.5 * width;
+        let phi_c = object.tangent_angle(c);
+        let (klo, khi) = object.curvature_enclosure(lo, lo + width);
+        let n = shifts.len();
+        let mut side = Side {
+            half: 0.5 * width,
+            centre: Vec::with_capacity(n),
+            slope_lo: Vec::with_capacity(n),
+            slope_hi: Vec::with_capacity(n),
+            radius: Vec::with_capacity(n),
+        };
+        for &d in shifts {
+            side.centre.push(object.tangent_angle(c - d) - phi_c);
+            let (slo, shi) = object.curvature_enclosure(lo - d, lo - d + width);
+            let (lo_slope, hi_slope) = (slo - khi, shi - klo);
+            side.slope_lo.push(lo_slope);
+            side.slope_hi.push(hi_slope);
+            let slope = lo_slope.abs().max(hi_slope.abs());
+            side.radius.push(0.5 * width * slope + TABLE_ALLOWANCE);
+        }
+        side
+    }
+}
+
+/// A cell: its level (side `L / (16 2^level)`) and its indices in either coordinate.
+#[derive(Debug, Clone, Copy)]
+struct Cell {
+    level: u32,
+    ia: u64,
+    ib: u64,
+}
+
+/// A found answer's neighbourhood: the box of half-widths `ra`, `rb` about it.
+struct Neighbourhood {
+    s0: f64,
+    s0_bar: f64,
+    ra: f64,
+    rb: f64,
+}
+
+impl Localizer {
+    /// Certifies the answers `found` (sorted by cost, best first) of a global search on
+    /// `problem`: branch and bound on the rigorous cell bound of the module docs, with the
+    /// answers of its searched cells added to `found`. `grid_cell` is the grid's spacing.
+    pub(super) fn certify(
+        &mut self,
+        problem: &mut LocalizationProblem<'_>,
+        grid_cell: f64,
+        found: &mut Vec<(Placement, Report)>,
+    ) -> Result<Certificate, LocalizationError> {
+        let l = problem.perimeter();
+        let Some(&(best, _)) = found.first() else {
+            return Ok(Certificate::empty());
+        };
+        let (tolerance, _) = self.equivalence_tolerance(problem, &best);
+        let mut best_cost = best.cost;
+        let mut threshold = best_cost + tolerance;
+        let mut areas: Vec<Neighbourhood> = found
+            .iter()
+            .map(|(p, _)| neighbourhood(problem, p, tolerance))
+            .collect();
+
+        let root = l / ROOT_CELLS as f64;
+        // An ellipse's half turn maps `s0 + L / 2` onto `s0` with the same residuals, and its
+        // answers come with their copies: the first half of `s0` is enough.
+        let a_cells = match self.symmetry_shift(problem) {
+            Some(p) if (p - 0.5 * l).abs() <= 1e-12 * l => ROOT_CELLS / 2,
+            _ => ROOT_CELLS,
+        };
+        // The finest level: cells at most half the smallest neighbourhood.
+        let finest = ((2.0 * root / (SAME_MINIMUM * l)).log2().ceil() as u32).max(1);
+        let eager = ((root / (grid_cell / 8.0)).log2().ceil().max(0.0)) as u32;
+
+        let mut sides_a = SideCache::default();
+        let mut sides_b = SideCache::default();
+        let mut stack: Vec<Cell> = Vec::new();
+        for ib in (0..ROOT_CELLS as u64).rev() {
+            for ia in (0..a_cells as u64).rev() {
+                stack.push(Cell { level: 0, ia, ib });
+            }
+        }
+        let mut cells = 0usize;
+        let mut searched = 0usize;
+        let mut pruned_bound = f64::INFINITY;
+        let mut complete = true;
+        while let Some(cell) = stack.pop() {
+            if cells >= MAX_CELLS || searched >= MAX_SEARCHES {
+                complete = false;
+                break;
+            }
+            cells += 1;
+            let width = root / 2f64.powi(cell.level as i32);
+            let (a0, b0) = (cell.ia as f64 * width, cell.ib as f64 * width);
+            let fa = sides_a.get(problem, cell.level, cell.ia, a0, width, true);
+            let gb = sides_b.get(problem, cell.level, cell.ib, b0, width, false);
+            let (quick, centre_cost) = cell_bound(problem.measured(), fa, gb);
+            let bound = if quick > threshold {
+                quick
+            } else {
+                quick.max(tight_bound(problem.measured(), fa, gb))
+            };
+            if bound > threshold {
+                pruned_bound = pruned_bound.min(bound);
+                continue;
+            }
+            let covered = areas.iter().any(|n| {
+                within(a0, width, n.s0, n.ra, l) && within(b0, width, n.s0_bar, n.rb, l)
+            });
+            if covered {
+                continue;
+            }
+            let promising = centre_cost < best_cost && cell.level >= eager;
+            if cell.level >= finest || promising {
+                searched += 1;
+                let start = (a0 + 0.5 * width, b0 + 0.5 * width);
+                let solver = self.options.solver;
+                let (p, r) = self.refine(solver, problem, start)?;
+                let new = !found.iter().any(|(q, _)| same_place(&p, q, l));
+                if new {
+                    areas.push(neighbourhood(problem, &p, tolerance));
+                    found.push((p, r));
+                    if p.cost < best_cost {
+                        best_cost = p.cost;
+                        threshold = threshold.min(best_cost + tolerance);
+                    }
+                }
+                if cell.level >= finest {
+                    continue;
+                }
+                // A promising cell is split like any other: its solve says where one minimum
+                // is, not that the cell holds no other.
+            }
+            let level = cell.level + 1;
+            for (da, db) in [(1, 1), (0, 1), (1, 0), (0, 0)] {
+                stack.push(Cell {
+                    level,
+                    ia: 2 * cell.ia + da,
+                    ib: 2 * cell.ib + db,
+                });
+            }
+        }
+        found.sort_by(|a, b| a.0.cost.total_cmp(&b.0.cost));
+        Ok(Certificate {
+            best_cost,
+            threshold,
+            pruned_bound,
+            cells,
+            searched,
+            complete,
+        })
+    }
+}
+
+/// The [`Side`]s of the intervals in use, two per level: the depth-first order splits a cell
+/// into four children that share two intervals of each coordinate and searches each child's
+/// subtree, on deeper levels only, before the next; so each child finds its intervals here,
+/// and memory stays at four sides per level.
+#[derive(Default)]
+struct SideCache {
+    /// Per level, the sides kept and their indices, newest last: all of the root level's,
+    /// two of every other.
+    levels: Vec<Vec<(u64, Side)>>,
+}
+
+impl SideCache {
+    fn get(
+        &mut self,
+        problem: &LocalizationProblem<'_>,
+        level: u32,
+        index: u64,
+        lo: f64,
+        width: f64,
+        first: bool,
+    ) -> &Side {
+        let keep = if level == 0 { ROOT_CELLS } else { 2 };
+        let level = level as usize;
+        if self.levels.len() <= level {
+            self.levels.resize_with(level + 1, Vec::new);
+        }
+        let slots = &mut self.levels[level];
+        let at = match slots.iter().position(|(ix, _)| *ix == index) {
+            Some(at) => at,
+            None => {
+                if slots.len() >= keep {
+                    // The oldest makes way.
+                    slots.remove(0);
+                }
+                slots.push((index, Side::new(problem, lo, width, first)));
+                slots.len() - 1
+            }
+        };
+        &slots[at].1
+    }
+}
+
+/// The cell's quick lower bound (every residual within its radius of its centre value) and
+/// the cost at its centre.
+fn cell_bound(d: &[f64], fa: &Side, gb: &Side) -> (f64, f64) {
+    let mut bound = 0.0;
+    let mut cost = 0.0;
+    for i in 0..d.len() {
+        let r = fa.centre[i] - gb.centre[i] - d[i];
+        let gap = (r.abs() - fa.radius[i] - gb.radius[i]).max(0.0);
+        bound += gap * gap;
+        cost += r * r;
+    }
+    // The sum's own rounding, relative.
+    (bound * (1.0 - 1e-12), cost)
+}
+
+/// The cell's tight lower bound, for cells the quick one cannot prune: with `x = (a, b)`
+/// the offset from the centre, `r_i(x)` lies in `r_i(0) + [F_i'] x_a - [G_i'] x_b` (the
+/// slope enclosures) widened by the allowance, and the cost is at least the sum of squared
+/// distances from 0 to these intervals. On each quadrant of the cell (the signs of `x_a`,
+/// `x_b` fixed) the interval's ends are affine in `x`, so that sum is convex there, and a
+/// convex function is at least its tangent plane at any point: the bound is the value at a
+/// point near the quadrant's minimum (a few projected Newton steps) plus the least the
+/// tangent plane drops over the quadrant. Four quadrants, the smallest bound.
+fn tight_bound(d: &[f64], fa: &Side, gb: &Side) -> f64 {
+    let (ha, hb) = (fa.half, gb.half);
+    let mut best = f64::INFINITY;
+    for (sa, sb) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
+        // In this quadrant `x_a = sa u`, `x_b = sb v`, `u` in `[0, ha]`, `v` in `[0, hb]`;
+        // `[F'] x_a` has ends `sa u [slope_lo, slope_hi]` (swapped when `sa < 0`), and
+        // `-[G'] x_b` has ends `-sb v [slope_hi, slope_lo]` likewise.
+        let ends = |i: usize| -> ([f64; 2], [f64; 2]) {
+            let (flo, fhi) = if sa > 0.0 {
+                (fa.slope_lo[i], fa.slope_hi[i])
+            } else {
+                (-fa.slope_hi[i], -fa.slope_lo[i])
+            };
+            let (glo, ghi) = if sb > 0.0 {
+                (-gb.slope_hi[i], -gb.slope_lo[i])
+            } else {
+                (gb.slope_lo[i], gb.slope_hi[i])
+            };
+            // lo(u, v) = r0 - allowance + flo u + glo v; hi likewise with the upper slopes.
+            ([flo, glo], [fhi, ghi])
+        };
+        let value_and_gradient = |u: f64, v: f64| -> (f64, [f64; 2], [[f64; 2]; 2]) {
+            let mut f = 0.0;
+            let mut g = [0.0; 2];
+            let mut h = [[0.0; 2]; 2];
+            for i in 0..d.len() {
+                let r0 = fa.centre[i] - gb.centre[i] - d[i];
+                let pad = 2.0 * TABLE_ALLOWANCE;
+                let (lo_s, hi_s) = ends(i);
+                let lo = r0 - pad + lo_s[0] * u + lo_s[1] * v;
+                let hi = r0 + pad + hi_s[0] * u + hi_s[1] * v;
+                let (e, s) = if lo > 0.0 {
+                    (lo, lo_s)
+                } else if hi < 0.0 {
+                    (hi, hi_s)
+                } else {
+                    continue;
+                };
+                f += e * e;
+                g[0] += 2.0 * e * s[0];
+                g[1] += 2.0 * e * s[1];
+                h[0][0] += 2.0 * s[0] * s[0];
+                h[0][1] += 2.0 * s[0] * s[1];
+                h[1][1] += 2.0 * s[1] * s[1];
+            }
+            h[1][0] = h[0][1];
+            (f, g, h)
+        };
+        let (mut u, mut v) = (0.5 * ha, 0.5 * hb);
+        for _ in 0..NEWTON_STEPS {
+            let (_, g, h) = value_and_gradient(u, v);
+            // A coordinate at an end of its range whose gradient points out stays there.
+            let free_u = !((u <= 0.0 && g[0] > 0.0) || (u >= ha && g[0] < 0.0));
+            let free_v = !((v <= 0.0 && g[1] > 0.0) || (v >= hb && g[1] < 0.0));
+            let det = h[0][0] * h[1][1] - h[0][1] * h[1][0];
+            let (step_u, step_v) = match (free_u, free_v) {
+                (true, true) if det > 0.0 && det.is_finite() => (
+                    -(h[1][1] * g[0] - h[0][1] * g[1]) / det,
+                    -(h[0][0] * g[1] - h[1][0] * g[0]) / det,
+                ),
+                (true, false) | (true, true) if h[0][0] > 0.0 => (-g[0] / h[0][0], 0.0),
+                (false, true) if h[1][1] > 0.0 => (0.0, -g[1] / h[1][1]),
+                _ => break,
+            };
+            let (nu, nv) = ((u + step_u).clamp(0.0, ha), (v + step_v).clamp(0.0, hb));
+            if nu == u && nv == v {
+                break;
+            }
+            (u, v) = (nu, nv);
+        }
+        let (f, g, _) = value_and_gradient(u, v);
+        // The least of `g . (y - x)` over the quadrant's box is at one of its corners.
+        let drop = (g[0] * (0.0 - u)).min(g[0] * (ha - u)) + (g[1] * (0.0 - v)).min(g[1] * (hb - v));
+        best = best.min(f + drop);
+        if best <= 0.0 {
+            return 0.0;
+        }
+    }
+    best.max(0.0) * (1.0 - 1e-12)
+}
+
+/// Whether the interval `[lo, lo + width]` lies within `radius` of `centre`, the short way
+/// round a perimeter `l`.
+fn within(lo: f64, width: f64, centre: f64, radius: f64, l: f64) -> bool {
+    if radius == 0.0 {
+        let offset = (centre - lo).rem_euclid(l);
+        return offset <= width;
+    }
+    width <= 2.0 * radius
+        && periodic_distance(lo, centre, l) <= radius
+        && periodic_distance(lo + width, centre, l) <= radius
+}
+
+/// The neighbourhood of answer `p`: half-widths `max(1e-6 L, 2 sqrt(tol (J^T J)^-1_jj))`,
+/// at most [`MAX_NEIGHBOURHOOD`] of the perimeter.
+fn neighbourhood(problem: &LocalizationProblem<'_>, p: &Placement, tolerance: f64) -> Neighbourhood {
+    let l = problem.perimeter();
+    let floor = SAME_MINIMUM * l;
+    let (ra, rb) = match inverse_information(problem.jacobian_at(p.s0, p.s0_bar).as_ref()) {
+        Ok(inv) => (
+            2.0 * (tolerance * inv[0][0]).max(0.0).sqrt(),
+            2.0 * (tolerance * inv[1][1]).max(0.0).sqrt(),
+        ),
+        Err(_) => (floor, floor),
+    };
+    let cap = MAX_NEIGHBOURHOOD * l;
+    Neighbourhood {
+        s0: p.s0,
+        s0_bar: p.s0_bar,
+        ra: ra.clamp(floor, cap),
+        rb: rb.clamp(floor, cap),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::Rng;
+    use rollgrasp_geometry::{Curve, periodic_distance};
+
+    use super::super::symmetry_tests::common;
+    use super::{ROOT_CELLS, Side, cell_bound, tight_bound};
+    use crate::{LocalizationProblem, Localizer};
+
+    /// On random scenes, noise-free and noisy, and random cells of every size from a
+    /// sixteenth of the perimeter down to a millionth, most of them near the truth where the
+    /// cost is small: neither bound is ever above the cost at any of 74 points of the cell,
+    /// and the tight bound is not trivial: on most narrow cells it is at least half the least
+    /// cost sampled.
+    #[test]
+    fn no_bound_is_above_the_cost_anywhere_in_its_cell() {
+        let mut rng = common::rng(17);
+        let (mut cells, mut tight_wins, mut quick_zero) = (0, 0, 0);
+        for index in 0..30 {
+            let (scene, clean) = common::random_scene(&mut rng, index);
+            let samples = if index % 2 == 0 {
+                clean
+            } else {
+                common::noisy(&clean, &scene, 2e-3, 2e-3, &mut rng)
+            };
+            let problem = LocalizationProblem::new(&scene.hand, &samples).expect("problem");
+            let l = problem.perimeter();
+            let d = problem.measured();
+            for trial in 0..150 {
+                let level = rng.random_range(0..18);
+                let width = l / ROOT_CELLS as f64 / 2f64.powi(level);
+                let (a0, b0) = if trial % 3 == 0 {
+                    (rng.random::<f64>() * l, rng.random::<f64>() * l)
+                } else {
+                    let spread = width * rng.random_range(0.0..6.0);
+                    (
+                        scene.s0 + spread * (rng.random::<f64>() - 0.5) - 0.5 * width,
+                        scene.s0_bar + spread * (rng.random::<f64>() - 0.5) - 0.5 * width,
+                    )
+                };
+                let fa = Side::new(&problem, a0, width, true);
+                let gb = Side::new(&problem, b0, width, false);
+                let (quick, _) = cell_bound(d, &fa, &gb);
+                let tight = tight_bound(d, &fa, &gb);
+                let mut points: Vec<(f64, f64)> = (0..49)
+                    .map(|k| ((k % 7) as f64 / 6.0, (k / 7) as f64 / 6.0))
+                    .collect();
+                points.extend((0..25).map(|_| (rng.random::<f64>(), rng.random::<f64>())));
+                let least = points
+                    .iter()
+                    .map(|&(x, y)| problem.cost(a0 + x * width, b0 + y * width))
+                    .fold(f64::INFINITY, f64::min);
+                for (name, bound) in [("quick", quick), ("tight", tight)] {
+                    assert!(
+                        bound <= least,
+                        "{}: the {name} bound {bound:e} of the cell at ({a0}, {b0}), {width:e} \
+                         wide, is above the cost {least:e} inside it",
+                        scene.description
+                    );
+                }
+                cells += 1;
+                // Narrow cells, where the slope enclosures are tight.
+                if level >= 10 && least > 1e-12 {
+                    quick_zero += 1;
+                    tight_wins += usize::from(tight >= 0.5 * least);
+                }
+            }
+        }
+        assert_eq!(cells, 30 * 150);
+        assert!(
+            quick_zero >= 300 && tight_wins * 10 >= 8 * quick_zero,
+            "the tight bound is within a factor 2 of the cost on only {tight_wins} of the \
+             {quick_zero} narrow cells"
+        );
+    }
+
+    /// The certificate's claim, checked from outside: on random scenes every minimum that
+    /// Levenberg-Marquardt reaches from 300 random starts and that costs at most the
+    /// certificate's threshold is one of the reported answers, and none is cheaper than the
+    /// best by more than rounding.
+    #[test]
+    fn every_minimum_under_the_threshold_is_reported() {
+        let mut rng = common::rng(23);
+        let mut under = 0;
+        for index in 0..24 {
+            let (scene, clean) = common::random_scene(&mut rng, index);
+            let samples = if index % 2 == 0 {
+                clean
+            } else {
+                common::noisy(&clean, &scene, 1e-3, 1e-3, &mut rng)
+            };
+            let mut localizer = Localizer::new(common::global())
+                .expect("options")
+                .keeping_impossible();
+            let found = localizer
+                .localize(&scene.hand, &samples)
+                .expect("localizes");
+            let certificate = found.certificate.expect("the global search certifies");
+            assert!(certificate.complete, "{}: {certificate:?}", scene.description);
+            assert!(certificate.pruned_bound > certificate.threshold);
+            let l = found.perimeter;
+            let mut problem = LocalizationProblem::new(&scene.hand, &samples).expect("problem");
+            for _ in 0..300 {
+                let start = (rng.random::<f64>() * l, rng.random::<f64>() * l);
+                let solver = localizer.options.solver;
+                let (reached, _) = localizer
+                    .refine(solver, &mut problem, start)
+                    .expect("solves");
+                assert!(
+                    reached.cost >= certificate.best_cost * (1.0 - 1e-6) - 1e-24,
+                    "{}: a minimum at ({}, {}) costs {:e}, below the certified best {:e}",
+                    scene.description,
+                    reached.s0,
+                    reached.s0_bar,
+                    reached.cost,
+                    certificate.best_cost
+                );
+                if reached.cost > certificate.threshold {
+                    continue;
+                }
+                under += 1;
+                let reported = found.solutions.iter().any(|p| {
+                    periodic_distance(p.s0, reached.s0, l) <= 1e-3 * l
+                        && periodic_distance(p.s0_bar, reached.s0_bar, l) <= 1e-3 * l
+                });
+                assert!(
+                    reported,
+                    "{}: a minimum at ({}, {}) costs {:e}, under the threshold {:e}, but the \
+                     search reports only {:?}",
+                    scene.description,
+                    reached.s0,
+                    reached.s0_bar,
+                    reached.cost,
+                    certificate.threshold,
+                    found
+                        .solutions
+                        .iter()
+                        .map(|p| (p.s0, p.s0_bar, p.cost))
+                        .collect::<Vec<_>>()
+                );
+            }
+            assert!(found.perimeter == problem.object().perimeter());
+        }
+        assert!(under >= 500, "only {under} solves ended under a threshold");
+    }
+}

@@ -472,9 +472,7 @@ impl ReportJson {
                 tau: run.tau,
             },
             localization: LocalizationJson {
-                certificate: loc
-                    .certificate
-                    .map(crate::json::CertificateJson::from),
+                certificate: loc.certificate.map(crate::json::CertificateJson::from),
                 cost: loc.cost,
                 equivalent: loc.equivalent,
                 error: outcome.localization_error,

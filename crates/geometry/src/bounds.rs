@@ -46,7 +46,12 @@ impl Interval {
     }
 
     fn mul(self, o: Interval) -> Interval {
-        let p = [self.lo * o.lo, self.lo * o.hi, self.hi * o.lo, self.hi * o.hi];
+        let p = [
+            self.lo * o.lo,
+            self.lo * o.hi,
+            self.hi * o.lo,
+            self.hi * o.hi,
+        ];
         Interval::new(
             p.iter().copied().fold(f64::INFINITY, f64::min),
             p.iter().copied().fold(f64::NEG_INFINITY, f64::max),
@@ -119,7 +124,10 @@ pub(crate) fn cubic_enclosure(c: &[[f64; 2]; 4], x0: f64, x1: f64) -> Interval {
     // p' = c1 + 2 c2 tau + 3 c3 tau^2, p'' = 2 c2 + 6 c3 tau.
     let d1 = |k: usize| quadratic_range(c[1][k], 2.0 * c[2][k], 3.0 * c[3][k], x0, x1);
     let d2 = |k: usize| {
-        let (u, v) = (2.0 * c[2][k] + 6.0 * c[3][k] * x0, 2.0 * c[2][k] + 6.0 * c[3][k] * x1);
+        let (u, v) = (
+            2.0 * c[2][k] + 6.0 * c[3][k] * x0,
+            2.0 * c[2][k] + 6.0 * c[3][k] * x1,
+        );
         Interval::new(u.min(v), u.max(v))
     };
     let (x1r, y1r, x2r, y2r) = (d1(0), d1(1), d2(0), d2(1));
@@ -252,7 +260,13 @@ mod tests {
     /// Star-shaped splines, convex and not, and ellipses from round to 1:20.
     fn shapes(rng: &mut ChaCha8Rng) -> Vec<Shape> {
         let mut out = Vec::new();
-        for (a, b) in [(2.0, 1.0), (1.0, 1.0 + 1e-6), (0.3, 6.0), (1e-3, 2e-3), (50.0, 2.5)] {
+        for (a, b) in [
+            (2.0, 1.0),
+            (1.0, 1.0 + 1e-6),
+            (0.3, 6.0),
+            (1e-3, 2e-3),
+            (50.0, 2.5),
+        ] {
             out.push(ShapeSpec::Ellipse { a, b }.build().expect("ellipse"));
         }
         while out.len() < 17 {

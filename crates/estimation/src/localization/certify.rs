@@ -33,6 +33,7 @@
 use rollgrasp_geometry::{Curve, periodic_distance};
 
 use super::finish::{SAME_MINIMUM, inverse_information, same_place};
+use super::global::push_symmetric_copies;
 use super::{Certificate, LocalizationError, LocalizationProblem, Localizer, Placement};
 use crate::lm::Report;
 
@@ -134,7 +135,8 @@ impl Localizer {
         let root = l / ROOT_CELLS as f64;
         // An ellipse's half turn maps `s0 + L / 2` onto `s0` with the same residuals, and its
         // answers come with their copies: the first half of `s0` is enough.
-        let a_cells = match self.symmetry_shift(problem) {
+        let shift = self.symmetry_shift(problem);
+        let a_cells = match shift {
             Some(p) if (p - 0.5 * l).abs() <= 1e-12 * l => ROOT_CELLS / 2,
             _ => ROOT_CELLS,
         };
@@ -174,9 +176,9 @@ impl Localizer {
                 pruned_bound = pruned_bound.min(bound);
                 continue;
             }
-            let covered = areas.iter().any(|n| {
-                within(a0, width, n.s0, n.ra, l) && within(b0, width, n.s0_bar, n.rb, l)
-            });
+            let covered = areas
+                .iter()
+                .any(|n| within(a0, width, n.s0, n.ra, l) && within(b0, width, n.s0_bar, n.rb, l));
             if covered {
                 continue;
             }
@@ -188,8 +190,13 @@ impl Localizer {
                 let (p, r) = self.refine(solver, problem, start)?;
                 let new = !found.iter().any(|(q, _)| same_place(&p, q, l));
                 if new {
-                    areas.push(neighbourhood(problem, &p, tolerance));
+                    // With its symmetric copies (the search covers one half of `s0` only).
+                    let before = found.len();
                     found.push((p, r));
+                    push_symmetric_copies(problem, shift, &p, r, found);
+                    for (q, _) in &found[before..] {
+                        areas.push(neighbourhood(problem, q, tolerance));
+                    }
                     if p.cost < best_cost {
                         best_cost = p.cost;
                         threshold = threshold.min(best_cost + tolerance);
@@ -359,7 +366,8 @@ fn tight_bound(d: &[f64], fa: &Side, gb: &Side) -> f64 {
         }
         let (f, g, _) = value_and_gradient(u, v);
         // The least of `g . (y - x)` over the quadrant's box is at one of its corners.
-        let drop = (g[0] * (0.0 - u)).min(g[0] * (ha - u)) + (g[1] * (0.0 - v)).min(g[1] * (hb - v));
+        let drop =
+            (g[0] * (0.0 - u)).min(g[0] * (ha - u)) + (g[1] * (0.0 - v)).min(g[1] * (hb - v));
         best = best.min(f + drop);
         if best <= 0.0 {
             return 0.0;
@@ -382,7 +390,11 @@ fn within(lo: f64, width: f64, centre: f64, radius: f64, l: f64) -> bool {
 
 /// The neighbourhood of answer `p`: half-widths `max(1e-6 L, 2 sqrt(tol (J^T J)^-1_jj))`,
 /// at most [`MAX_NEIGHBOURHOOD`] of the perimeter.
-fn neighbourhood(problem: &LocalizationProblem<'_>, p: &Placement, tolerance: f64) -> Neighbourhood {
+fn neighbourhood(
+    problem: &LocalizationProblem<'_>,
+    p: &Placement,
+    tolerance: f64,
+) -> Neighbourhood {
     let l = problem.perimeter();
     let floor = SAME_MINIMUM * l;
     let (ra, rb) = match inverse_information(problem.jacobian_at(p.s0, p.s0_bar).as_ref()) {
@@ -499,7 +511,11 @@ mod tests {
                 .localize(&scene.hand, &samples)
                 .expect("localizes");
             let certificate = found.certificate.expect("the global search certifies");
-            assert!(certificate.complete, "{}: {certificate:?}", scene.description);
+            assert!(
+                certificate.complete,
+                "{}: {certificate:?}",
+                scene.description
+            );
             assert!(certificate.pruned_bound > certificate.threshold);
             let l = found.perimeter;
             let mut problem = LocalizationProblem::new(&scene.hand, &samples).expect("problem");

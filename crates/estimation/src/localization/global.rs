@@ -38,7 +38,11 @@ impl Localizer {
             let (p, r) = found[k];
             push_symmetric_copies(problem, shift, &p, r, &mut found);
         }
-        self.narrow_basins(problem, m, &mut found)?;
+        // The branch and bound finds a narrow basin beside an answer by itself; without it
+        // the fine window around the best answers stands in.
+        if !grid.certify {
+            self.narrow_basins(problem, m, &mut found)?;
+        }
         let certificate = if grid.certify {
             let certificate = self.certify(problem, problem.perimeter() / m as f64, &mut found)?;
             if !certificate.complete {
@@ -227,7 +231,7 @@ impl Localizer {
 /// that found `p`. Nothing without a shift.
 ///
 /// [`Shape::symmetry_shift`]: rollgrasp_geometry::Shape::symmetry_shift
-fn push_symmetric_copies(
+pub(super) fn push_symmetric_copies(
     problem: &LocalizationProblem<'_>,
     shift: Option<f64>,
     p: &Placement,

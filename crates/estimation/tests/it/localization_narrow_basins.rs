@@ -3,10 +3,12 @@
 //! minimum instead of the truth. In each, one finger rolled little, so the truth's basin is a
 //! thin valley narrower than a grid cell, with another minimum (cost 1e-7 to 1e-4) on the
 //! valley floor 0.3 to 2 cells away: the grid node next to the truth descends into that
-//! neighbour and so does the refinement. The fine window around the best answers finds it.
+//! neighbour and so does the refinement. The branch and bound of the certified search finds
+//! it, and so does the fine window around the best answers when the search is not certified.
 
 use crate::common::scenes as common;
-use rollgrasp_estimation::Localizer;
+use rollgrasp_estimation::{GridOptions, LocalizeOptions, Localizer, SingleStartOptions, Strategy};
+use rollgrasp_geometry::periodic_distance;
 use rollgrasp_geometry::{Curve, Hand, Shape, ShapeSpec};
 use rollgrasp_test_support::hands::{disk, shape};
 
@@ -203,12 +205,18 @@ fn study_scenes() -> Vec<common::Scene> {
 
 #[test]
 fn global_finds_the_truth_next_to_a_neighbouring_minimum() {
-    for scene in study_scenes() {
+    for (scene, certify) in study_scenes()
+        .into_iter()
+        .flat_map(|s| [(s.clone(), true), (s, false)])
+    {
         let samples = common::samples(&scene).expect("a valid study scene");
-        let found = Localizer::new(common::global())
+        let global = Strategy::Global(GridOptions::default().with_certify(certify));
+        let found = Localizer::new(LocalizeOptions::new(global))
             .expect("options")
             .localize(&scene.hand, &samples)
             .expect("localizes");
+        assert_eq!(found.certificate.is_some(), certify);
+        assert!(found.certificate.is_none_or(|c| c.complete));
         let l = scene.hand.object.perimeter();
         let err = common::error_to_truth(&scene, found.s0, found.s0_bar);
         assert!(
@@ -233,4 +241,71 @@ fn global_finds_the_truth_next_to_a_neighbouring_minimum() {
             found.equivalent
         );
     }
+}
+
+/// Two nearly equal minima a fraction of a grid cell apart: the truth (cost 0) and a
+/// neighbour on the valley floor costing at most 1e-4, where the costs of the grid's other
+/// minima are of order 1. The test checks its premise on each scene: a local solve from one of
+/// the 7 x 7 grid nodes around the truth ends in such a neighbour, less than a grid cell from
+/// the truth. On at least four such scenes the certified search, which has no fine window, returns the
+/// truth with a complete certificate and reports the neighbour as the next minimum.
+#[test]
+fn the_certified_search_tells_two_minima_a_fraction_of_a_cell_apart() {
+    let mut trapped = 0;
+    for scene in study_scenes() {
+        let samples = common::samples(&scene).expect("a valid study scene");
+        let found = Localizer::new(common::global())
+            .expect("options")
+            .localize(&scene.hand, &samples)
+            .expect("localizes");
+        let l = scene.hand.object.perimeter();
+        let h = l / found.grid_size.expect("a grid ran") as f64;
+        // The minima that local solves from the 7 x 7 grid nodes around the truth reach.
+        let mut neighbour: Option<(f64, f64, f64)> = None;
+        for k in 0..49 {
+            let node = (
+                ((scene.s0 / h).round() + (k % 7) as f64 - 3.0) * h,
+                ((scene.s0_bar / h).round() + (k / 7) as f64 - 3.0) * h,
+            );
+            let single = Strategy::SingleStart(SingleStartOptions::new(Some(node), 0));
+            let reached = Localizer::new(LocalizeOptions::new(single))
+                .expect("options")
+                .localize(&scene.hand, &samples)
+                .expect("localizes");
+            let apart = common::error_to_truth(&scene, reached.s0, reached.s0_bar);
+            if apart > 1e-6 * l && apart < h && reached.cost <= 1e-4 {
+                neighbour = Some((reached.s0, reached.s0_bar, apart));
+            }
+        }
+        let Some((n0, n1, apart)) = neighbour else {
+            continue;
+        };
+        trapped += 1;
+        let certificate = found.certificate.expect("certified");
+        assert!(
+            certificate.complete,
+            "{}: {certificate:?}",
+            scene.description
+        );
+        let err = common::error_to_truth(&scene, found.s0, found.s0_bar);
+        assert!(
+            err <= 1e-9 * l,
+            "{}: missed the truth by {err}",
+            scene.description
+        );
+        let neighbour_reported = found.solutions.iter().any(|p| {
+            periodic_distance(p.s0, n0, l) <= 1e-6 * l
+                && periodic_distance(p.s0_bar, n1, l) <= 1e-6 * l
+        });
+        assert!(
+            neighbour_reported,
+            "{}: the neighbour at ({}, {}), {:.2} cells from the truth, is not among {:?}",
+            scene.description,
+            n0,
+            n1,
+            apart / h,
+            found.solutions
+        );
+    }
+    assert!(trapped >= 4, "only {trapped} scenes hold the trap");
 }

@@ -167,19 +167,19 @@ impl Localizer {
             let fa = sides_a.get(problem, cell.level, cell.ia, a0, width, true);
             let gb = sides_b.get(problem, cell.level, cell.ib, b0, width, false);
             let (quick, centre_cost) = cell_bound(problem.measured(), fa, gb);
-            let bound = if quick > threshold {
-                quick
-            } else {
-                quick.max(tight_bound(problem.measured(), fa, gb))
-            };
-            if bound > threshold {
-                pruned_bound = pruned_bound.min(bound);
+            if quick > threshold {
+                pruned_bound = pruned_bound.min(quick);
                 continue;
             }
             let covered = areas
                 .iter()
                 .any(|n| within(a0, width, n.s0, n.ra, l) && within(b0, width, n.s0_bar, n.rb, l));
             if covered {
+                continue;
+            }
+            let tight = tight_bound(problem.measured(), fa, gb, threshold);
+            if tight > threshold {
+                pruned_bound = pruned_bound.min(tight);
                 continue;
             }
             let promising = centre_cost < best_cost && cell.level >= eager;
@@ -293,11 +293,24 @@ fn cell_bound(d: &[f64], fa: &Side, gb: &Side) -> (f64, f64) {
 /// `x_b` fixed) the interval's ends are affine in `x`, so that sum is convex there, and a
 /// convex function is at least its tangent plane at any point: the bound is the value at a
 /// point near the quadrant's minimum (a few projected Newton steps) plus the least the
-/// tangent plane drops over the quadrant. Four quadrants, the smallest bound.
-fn tight_bound(d: &[f64], fa: &Side, gb: &Side) -> f64 {
+/// tangent plane drops over the quadrant. Four quadrants, the smallest bound; but as soon as
+/// one quadrant's bound is at most `stop` that one is returned (the cell cannot be pruned at
+/// `stop`), the quadrant downhill from the centre first.
+fn tight_bound(d: &[f64], fa: &Side, gb: &Side, stop: f64) -> f64 {
     let (ha, hb) = (fa.half, gb.half);
     let mut best = f64::INFINITY;
-    for (sa, sb) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
+    // The cost's gradient at the centre, with the slopes' midpoints.
+    let (mut ga, mut gbg) = (0.0, 0.0);
+    for i in 0..d.len() {
+        let r = fa.centre[i] - gb.centre[i] - d[i];
+        ga += r * (fa.slope_lo[i] + fa.slope_hi[i]);
+        gbg -= r * (gb.slope_lo[i] + gb.slope_hi[i]);
+    }
+    let (sa0, sb0) = (
+        if ga > 0.0 { -1.0 } else { 1.0 },
+        if gbg > 0.0 { -1.0 } else { 1.0 },
+    );
+    for (sa, sb) in [(sa0, sb0), (sa0, -sb0), (-sa0, sb0), (-sa0, -sb0)] {
         // In this quadrant `x_a = sa u`, `x_b = sb v`, `u` in `[0, ha]`, `v` in `[0, hb]`;
         // `[F'] x_a` has ends `sa u [slope_lo, slope_hi]` (swapped when `sa < 0`), and
         // `-[G'] x_b` has ends `-sb v [slope_hi, slope_lo]` likewise.
@@ -344,7 +357,11 @@ fn tight_bound(d: &[f64], fa: &Side, gb: &Side) -> f64 {
         };
         let (mut u, mut v) = (0.5 * ha, 0.5 * hb);
         for _ in 0..NEWTON_STEPS {
-            let (_, g, h) = value_and_gradient(u, v);
+            let (f, g, h) = value_and_gradient(u, v);
+            if f <= stop {
+                // The relaxation itself is that low here: no bound above `stop` can follow.
+                return f.max(0.0);
+            }
             // A coordinate at an end of its range whose gradient points out stays there.
             let free_u = !((u <= 0.0 && g[0] > 0.0) || (u >= ha && g[0] < 0.0));
             let free_v = !((v <= 0.0 && g[1] > 0.0) || (v >= hb && g[1] < 0.0));
@@ -369,8 +386,8 @@ fn tight_bound(d: &[f64], fa: &Side, gb: &Side) -> f64 {
         let drop =
             (g[0] * (0.0 - u)).min(g[0] * (ha - u)) + (g[1] * (0.0 - v)).min(g[1] * (hb - v));
         best = best.min(f + drop);
-        if best <= 0.0 {
-            return 0.0;
+        if best <= stop.max(0.0) {
+            return best.max(0.0);
         }
     }
     best.max(0.0) * (1.0 - 1e-12)
@@ -456,7 +473,7 @@ mod tests {
                 let fa = Side::new(&problem, a0, width, true);
                 let gb = Side::new(&problem, b0, width, false);
                 let (quick, _) = cell_bound(d, &fa, &gb);
-                let tight = tight_bound(d, &fa, &gb);
+                let tight = tight_bound(d, &fa, &gb, f64::NEG_INFINITY);
                 let mut points: Vec<(f64, f64)> = (0..49)
                     .map(|k| ((k % 7) as f64 / 6.0, (k / 7) as f64 / 6.0))
                     .collect();

@@ -45,7 +45,10 @@ impl Localizer {
         }
         let certificate = if grid.certify {
             let certificate = self.certify(problem, problem.perimeter() / m as f64, &mut found)?;
-            if !certificate.complete {
+            if certificate.complete {
+                // Every minimum not found lies in a pruned cell.
+                self.unrefined_bound = self.unrefined_bound.max(certificate.pruned_bound);
+            } else {
                 warnings.push(LocalizationWarning::CertificateIncomplete {
                     cells: certificate.cells,
                     searched: certificate.searched,

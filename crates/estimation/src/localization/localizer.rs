@@ -49,8 +49,9 @@ pub struct Localizer {
     /// Whether physically impossible answers are discarded (always, outside the tests of the
     /// search itself).
     pub(super) physical: bool,
-    /// After a [`Strategy::Global`] search: a lower bound, by the grid's band, of the cost of
-    /// every basin whose grid minimum it did not refine (infinite when it refined them all).
+    /// After a [`Strategy::Global`] search: a lower bound of the cost of every basin it did
+    /// not refine, the larger of the grid's band bound and, with a complete certificate, its
+    /// smallest pruned bound (infinite when it refined them all).
     /// Every minimum cheaper than it is among the solutions, unless it was discarded as
     /// physically impossible.
     pub(crate) unrefined_bound: f64,

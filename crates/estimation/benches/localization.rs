@@ -6,7 +6,9 @@
 //! Figure 6 data with the noise model (the generalized least-squares estimate, with the
 //! residual covariance in factored form); and `Global` on the ellipse of the fused tests (16
 //! equations, two equally good answers once the two physically impossible ones are
-//! discarded), whose evaluations call sine and cosine.
+//! discarded), whose evaluations call sine and cosine; and, per kind of object, finger and
+//! motion model, the certified global search beside one Levenberg-Marquardt solve started at
+//! the truth.
 //!
 //! Run with `cargo bench -p rollgrasp-estimation --bench localization`. On a shared machine
 //! wall-clock times include the time other processes hold the core; with
@@ -164,6 +166,41 @@ fn benches<M: Measurement>(c: &mut Criterion<M>) {
             )
         })
     });
+    g.finish();
+
+    // The global search beside one Levenberg-Marquardt solve started at the truth, on every
+    // kind of object, finger and motion: the least any method that checks its answer pays.
+    let mut g = common::group(c, "localization/kinds");
+    for case in common::kinds() {
+        let mut problem = LocalizationProblem::new(&case.hand, &case.samples).expect("problem");
+        localizer.set_strategy(global).expect("strategy");
+        let found = localizer
+            .localize(&case.hand, &case.samples)
+            .expect("localizes");
+        assert!(
+            found.certificate.is_some_and(|c| c.complete) && found.cost < 1e-20,
+            "{}: {found:?}",
+            case.name
+        );
+        g.bench_function(format!("{}/global", case.name), |b| {
+            b.iter(|| {
+                black_box(
+                    localizer
+                        .localize(&case.hand, &case.samples)
+                        .map(|l| l.s0)
+                        .ok(),
+                )
+            })
+        });
+        let truth = [case.truth.0, case.truth.1];
+        g.bench_function(format!("{}/lm_from_truth", case.name), |b| {
+            b.iter(|| {
+                let mut x = truth;
+                let report = lm.minimize_in_place(&mut problem, &mut x, &mut ws);
+                black_box((x[0], report.map(|r| r.final_cost).ok()))
+            })
+        });
+    }
     g.finish();
 }
 

@@ -228,7 +228,8 @@ impl CurvatureBounds {
         let span = s1 - s0;
         let all = &self.levels[self.levels.len() - 1];
         let whole = all[0].hull(all[BINS]);
-        if !(span < self.perimeter - 2.0 * self.bin_width) || !s0.is_finite() {
+        let short = span < self.perimeter - 2.0 * self.bin_width;
+        if !short || !s0.is_finite() {
             return (whole.lo, whole.hi);
         }
         let r = s0 - (s0 / self.perimeter).floor() * self.perimeter;

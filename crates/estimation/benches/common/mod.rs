@@ -42,19 +42,34 @@ fn case(
     times: Vec<f64>,
     sigma: f64,
 ) -> Case {
-    let hand = Hand {
-        object: object.build().expect("object"),
-        finger: fingers.0.build().expect("finger"),
-        finger_bar: fingers.1.build().expect("finger"),
-    };
     let motion = Motion::Prescribed {
         omega: Profile::Constant(rates.0),
         omega_bar: Profile::Constant(rates.1),
         omega_object: Profile::Constant(rates.2),
     };
+    case_with(name, object, fingers, initial, motion, times, sigma)
+}
+
+/// [`case`] under any motion model.
+fn case_with(
+    name: &'static str,
+    object: ShapeSpec,
+    fingers: (ShapeSpec, ShapeSpec),
+    initial: Initial,
+    motion: Motion,
+    times: Vec<f64>,
+    sigma: f64,
+) -> Case {
+    let hand = Hand {
+        object: object.build().expect("object"),
+        finger: fingers.0.build().expect("finger"),
+        finger_bar: fingers.1.build().expect("finger"),
+    };
     let rolling =
         Rolling::new(hand.clone(), initial, motion, RollingOptions::default()).expect("scene");
-    let states = rolling.exact(&times).expect("rolls");
+    let states = rolling
+        .exact(&times)
+        .unwrap_or_else(|e| panic!("{name} does not roll: {e:?}"));
     let (l1, l2) = (hand.finger.perimeter(), hand.finger_bar.perimeter());
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     let samples = states
@@ -148,6 +163,94 @@ pub fn ellipse() -> Case {
         (0..=16).map(|k| k as f64 * 0.125).collect(),
         0.0,
     )
+}
+
+/// One noise-free scene of each kind the global search meets: an ellipse, a convex and a
+/// concave spline, unequal disk fingers, an ellipse-shaped finger, and the gripper motion
+/// model (the object's rotation follows from the kinematics) beside the prescribed one; 19
+/// samples over three seconds each.
+pub fn kinds() -> Vec<Case> {
+    let times: Vec<f64> = (0..=18).map(|k| k as f64 / 6.0).collect();
+    let start = |s: f64, s_bar: f64| Initial {
+        s,
+        s_bar,
+        u: 0.0,
+        u_bar: 0.0,
+        theta_object: 0.0,
+    };
+    let figure6 = || ShapeSpec::ClosedSpline {
+        points: FIGURE6_POINTS.to_vec(),
+    };
+    let disk = |radius: f64| ShapeSpec::Disk { radius };
+    // An uneven three-lobed outline with concave waists between the lobes.
+    let concave = ShapeSpec::ClosedSpline {
+        points: (0..15)
+            .map(|i| {
+                let t = 2.0 * PI * i as f64 / 15.0;
+                let r = 1.5 + 0.25 * (3.0 * t).cos() + 0.12 * (2.0 * t + 0.5).cos();
+                (r * t.cos(), r * t.sin())
+            })
+            .collect(),
+    };
+    vec![
+        case(
+            "ellipse",
+            ShapeSpec::Ellipse { a: 2.0, b: 1.2 },
+            (disk(0.4), disk(0.4)),
+            start(1.0, 6.0),
+            (0.6, 1.1, -0.3),
+            times.clone(),
+            0.0,
+        ),
+        case(
+            "convex_spline",
+            figure6(),
+            (disk(0.4), disk(0.4)),
+            start(2.44, 6.41),
+            (PI / 4.0, 1.5 * PI, -0.4),
+            times.clone(),
+            0.0,
+        ),
+        case(
+            "concave_spline",
+            concave,
+            (disk(0.2), disk(0.2)),
+            start(0.5, 5.4),
+            (0.9, 0.5, -0.2),
+            times.clone(),
+            0.0,
+        ),
+        case(
+            "unequal_fingers",
+            figure6(),
+            (disk(0.3), disk(0.5)),
+            start(2.44, 6.41),
+            (PI / 4.0, PI, -0.4),
+            times.clone(),
+            0.0,
+        ),
+        case(
+            "ellipse_finger",
+            figure6(),
+            (disk(0.4), ShapeSpec::Ellipse { a: 0.5, b: 0.35 }),
+            start(2.44, 6.41),
+            (PI / 4.0, 1.5 * PI, -0.4),
+            times.clone(),
+            0.0,
+        ),
+        case_with(
+            "gripper_motion",
+            figure6(),
+            (disk(0.4), disk(0.4)),
+            start(2.44, 6.41),
+            Motion::Gripper {
+                omega: Profile::Constant(0.6),
+                omega_bar: Profile::Constant(-0.5),
+            },
+            times,
+            0.0,
+        ),
+    ]
 }
 
 /// This thread's CPU time in nanoseconds (`/proc/thread-self/schedstat`, Linux only; 0

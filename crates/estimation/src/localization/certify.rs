@@ -276,8 +276,8 @@ impl SideCache {
 fn cell_bound(d: &[f64], fa: &Side, gb: &Side) -> (f64, f64) {
     let mut bound = 0.0;
     let mut cost = 0.0;
-    for i in 0..d.len() {
-        let r = fa.centre[i] - gb.centre[i] - d[i];
+    for (i, &di) in d.iter().enumerate() {
+        let r = fa.centre[i] - gb.centre[i] - di;
         let gap = (r.abs() - fa.radius[i] - gb.radius[i]).max(0.0);
         bound += gap * gap;
         cost += r * r;
@@ -301,8 +301,8 @@ fn tight_bound(d: &[f64], fa: &Side, gb: &Side, stop: f64) -> f64 {
     let mut best = f64::INFINITY;
     // The cost's gradient at the centre, with the slopes' midpoints.
     let (mut ga, mut gbg) = (0.0, 0.0);
-    for i in 0..d.len() {
-        let r = fa.centre[i] - gb.centre[i] - d[i];
+    for (i, &di) in d.iter().enumerate() {
+        let r = fa.centre[i] - gb.centre[i] - di;
         ga += r * (fa.slope_lo[i] + fa.slope_hi[i]);
         gbg -= r * (gb.slope_lo[i] + gb.slope_hi[i]);
     }
@@ -332,8 +332,8 @@ fn tight_bound(d: &[f64], fa: &Side, gb: &Side, stop: f64) -> f64 {
             let mut f = 0.0;
             let mut g = [0.0; 2];
             let mut h = [[0.0; 2]; 2];
-            for i in 0..d.len() {
-                let r0 = fa.centre[i] - gb.centre[i] - d[i];
+            for (i, &di) in d.iter().enumerate() {
+                let r0 = fa.centre[i] - gb.centre[i] - di;
                 let pad = 2.0 * TABLE_ALLOWANCE;
                 let (lo_s, hi_s) = ends(i);
                 let lo = r0 - pad + lo_s[0] * u + lo_s[1] * v;

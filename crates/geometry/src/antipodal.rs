@@ -114,6 +114,9 @@ impl Piece {
 /// configuration). Pairs whose chord leaves a non-convex object are reported too: the grasp
 /// planner, not this list, rejects those.
 ///
+/// A curve that knows its pairs in closed form ([`Curve::known_antipodal_pairs`]: an
+/// ellipse's two axes) is not searched.
+///
 /// A disk (constant curvature) has every diameter as an antipodal pair: that continuum is an
 /// error, [`GeometryError::ContinuumOfAntipodalPairs`].
 pub fn antipodal_pairs<C: Curve + ?Sized>(curve: &C) -> Result<Vec<AntipodalPair>, GeometryError> {
@@ -122,6 +125,16 @@ pub fn antipodal_pairs<C: Curve + ?Sized>(curve: &C) -> Result<Vec<AntipodalPair
     let curvature_bound = kmin.abs().max(kmax.abs());
     if (kmax - kmin) <= 1e-12 * curvature_bound {
         return Err(GeometryError::ContinuumOfAntipodalPairs);
+    }
+    if let Some(known) = curve.known_antipodal_pairs() {
+        return Ok(known
+            .into_iter()
+            .map(|(s, s_bar)| AntipodalPair {
+                s,
+                s_bar,
+                width: (curve.point(s_bar) - curve.point(s)).norm(),
+            })
+            .collect());
     }
     let cells =
         ((l * curvature_bound / MAX_TURN_PER_CELL).ceil() as usize).clamp(MIN_CELLS, MAX_CELLS);

@@ -80,6 +80,14 @@ pub trait Curve {
     /// The smallest and largest curvature along the curve (from a dense scan made when the
     /// curve was built; exact for disks and ellipses).
     fn curvature_range(&self) -> (f64, f64);
+
+    /// The antipodal pairs `(s, s_bar)` when the curve's geometry gives them in closed form
+    /// (an ellipse that is not a circle: the ends of its two axes), which
+    /// [`antipodal_pairs`](crate::antipodal_pairs) then returns instead of searching for them;
+    /// `None` for the others (the default).
+    fn known_antipodal_pairs(&self) -> Option<Vec<(f64, f64)>> {
+        None
+    }
 }
 
 /// Turns a vector by +90 degrees.

@@ -112,6 +112,19 @@ impl Curve for Ellipse {
         self.map.angle_curvature(s)
     }
 
+    /// The two axes, `(0, L/2)` and `(L/4, 3L/4)`. Points with opposite normals on an
+    /// ellipse are symmetric about its centre, `c(t)` and `-c(t)`, and the chord `2 c(t)`
+    /// lies along the normal `(b cos t, a sin t)` only where `(a^2 - b^2) sin t cos t = 0`:
+    /// at the axes' ends, since `a != b`. The search would find the same pairs, but on a
+    /// nearly round ellipse its chord function is too flat to place them precisely.
+    fn known_antipodal_pairs(&self) -> Option<Vec<(f64, f64)>> {
+        if self.a() == self.b() {
+            return None;
+        }
+        let l = self.perimeter();
+        Some(vec![(0.0, 0.5 * l), (0.25 * l, 0.75 * l)])
+    }
+
     fn curvature_range(&self) -> (f64, f64) {
         let (a, b) = (self.a(), self.b());
         let k_at_x_end = a / (b * b);

@@ -178,6 +178,10 @@ impl Curve for Shape {
     fn curvature_range(&self) -> (f64, f64) {
         each!(self, c => c.curvature_range())
     }
+
+    fn known_antipodal_pairs(&self) -> Option<Vec<(f64, f64)>> {
+        each!(self, c => c.known_antipodal_pairs())
+    }
 }
 
 #[cfg(test)]

@@ -244,9 +244,12 @@ proptest! {
 
 #[test]
 fn nearly_round_ellipses_have_their_two_pairs_once() {
-    // The closer to a disk, the flatter the chord function and the less precise its roots:
-    // each axis must still be listed once, whichever way round its ends were found.
-    for excess in [1e-2, 1e-4, 1e-6, 1e-7, 1e-8, 1e-9] {
+    // The closer to a disk, the flatter the chord function: each axis must still be listed
+    // once, down to the relative curvature spread (3 times the excess) at which the ellipse
+    // counts as a disk.
+    for excess in [
+        1e-2, 1e-4, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 3e-11, 1e-11, 3e-12, 1.5e-12,
+    ] {
         let e = Ellipse::new(1.0 + excess, 1.0).expect("ellipse");
         let l = e.perimeter();
         let pairs = antipodal_pairs(&e).expect("pairs");
@@ -264,5 +267,46 @@ fn nearly_round_ellipses_have_their_two_pairs_once() {
             pairs.iter().any(|p| axis(p, 0.25 * l)),
             "a = 1 + {excess:e}: {pairs:?}"
         );
+    }
+}
+
+/// An ellipse seen only through its points: the search, not the closed form.
+struct Searched<'a>(&'a Ellipse);
+
+impl Curve for Searched<'_> {
+    fn perimeter(&self) -> f64 {
+        self.0.perimeter()
+    }
+    fn eval(&self, s: f64) -> rollgrasp_geometry::CurvePoint {
+        self.0.eval(s)
+    }
+    fn curvature_range(&self) -> (f64, f64) {
+        self.0.curvature_range()
+    }
+}
+
+#[test]
+fn the_search_finds_an_ellipses_closed_form_axes() {
+    for (a, b) in [
+        (2.0, 1.0),
+        (1.3, 1.0),
+        (5.0, 0.5),
+        (0.4, 3.0),
+        (1.0 + 1e-4, 1.0),
+    ] {
+        let e = Ellipse::new(a, b).expect("ellipse");
+        let l = e.perimeter();
+        let closed = antipodal_pairs(&e).expect("pairs");
+        let searched = antipodal_pairs(&Searched(&e)).expect("pairs");
+        assert_eq!(closed.len(), 2);
+        assert_eq!(searched.len(), closed.len(), "({a}, {b}): {searched:?}");
+        for (x, y) in closed.iter().zip(&searched) {
+            assert!(
+                periodic_distance(x.s, y.s, l) <= 1e-6 * l
+                    && periodic_distance(x.s_bar, y.s_bar, l) <= 1e-6 * l
+                    && (x.width - y.width).abs() <= 1e-9 * l,
+                "({a}, {b}): {x:?} against {y:?}"
+            );
+        }
     }
 }

@@ -18,6 +18,7 @@ const BAD_INPUTS: &str = "crates/cli/tests/bad_inputs/";
 #[derive(Debug)]
 struct Row {
     case: String,
+    input: String,
     command: String,
     exit: i32,
     message: String,
@@ -55,6 +56,7 @@ fn rows(doc: &str) -> Vec<Row> {
             assert_eq!(cells.len(), 5, "row needs 5 cells: {line}");
             Row {
                 case: cells[0].trim().to_string(),
+                input: cells[1].trim().to_string(),
                 command: code_span(cells[2])
                     .unwrap_or_else(|| panic!("command is not a code span: {line}")),
                 exit: cells[3]
@@ -157,6 +159,14 @@ fn every_documented_bad_input_gives_the_documented_exit_status_and_message() {
             "{}: commands start with rollgrasp",
             row.case
         );
+        // An input that says `OUT` is being written by another command: this test holds the
+        // folder's lock, as that command would, while the row's command runs.
+        let _held = row.input.contains("another command writing into `OUT`").then(|| {
+            std::fs::create_dir_all(&out).expect("OUT");
+            let folder = std::fs::File::open(&out).expect("OUT opens");
+            folder.lock().expect("OUT locks");
+            folder
+        });
         let output = run(args[1..].to_vec(), stdin, stdout, &row.case);
         let stderr = String::from_utf8_lossy(&output.stderr);
         let code = output.status.code();

@@ -111,8 +111,9 @@ impl Shape {
     /// (`s0 <= s1`, any lap; an arc of a whole perimeter or more gets the whole curve's),
     /// proven rather than sampled: the curvature formula of an ellipse, or interval
     /// arithmetic on a spline piece's derivatives, over the parameter range of each of 512
-    /// bins of the perimeter, widened for the arc-length table's error and for rounding; an
-    /// arc narrower than a bin is enclosed on its own, as tightly as the curve varies over it. The bins are built on the first call
+    /// bins of the perimeter, widened a hundred times beyond the arc-length table's error
+    /// bound (which the table checks when it is built) and for rounding; an arc narrower than
+    /// a bin is enclosed on its own, as tightly as the curve varies over it. The bins are built on the first call
     /// (a few tens of microseconds) and kept with the shape.
     ///
     /// ```

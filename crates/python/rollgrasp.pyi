@@ -159,14 +159,16 @@ class Localization:
         """The global search's grid side, when a grid ran."""
     @property
     def certified(self) -> bool:
-        """Whether the global search's branch and bound proved that every placement as good
-        as the best lies by one of the solutions (``global``, certificate complete);
-        ``False`` for ``fused``, ``single`` and ``multi``."""
+        """Whether the global search's branch and bound proved that no placement fits better
+        than the answer (``global``, certificate ``optimal``); ``False`` for ``fused``,
+        ``single`` and ``multi``."""
     @property
     def certificate(self) -> dict[str, Any] | None:
-        """What the branch and bound proved: ``best_cost``, ``cells``, ``complete``,
-        ``pruned_bound`` (``None`` when no cell was pruned), ``searched``, ``threshold``;
-        ``None`` for the strategies other than ``global``."""
+        """What the branch and bound proved: ``best_cost``, ``cells``, ``complete`` (the
+        equally good answers are all there are), ``lower_bound`` (the least cost away from
+        the answers; ``None`` when no cell was pruned), ``optimal`` (it reaches the best
+        cost), ``searched``, ``threshold``; ``None`` for the strategies other than
+        ``global``."""
     @property
     def residual_variance(self) -> float: ...
 

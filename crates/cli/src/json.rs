@@ -144,21 +144,23 @@ pub(crate) mod tests {
 }
 
 /// The certificate of the global search, as every JSON document writes it (keys in
-/// alphabetical order; `pruned_bound` is `null` when no cell was pruned).
+/// alphabetical order; `lower_bound` is `null` when no cell was pruned or left).
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct CertificateJson {
     /// The best cost found, equation (12).
     pub best_cost: f64,
     /// Cells bounded.
     pub cells: usize,
-    /// Whether every cell was pruned, covered by an answer or searched.
+    /// Whether every cell was pruned above the threshold, covered by an answer or searched:
+    /// the equally good answers are all there are.
     pub complete: bool,
-    /// The smallest lower bound over the pruned cells.
-    pub pruned_bound: Option<f64>,
+    /// The least cost anywhere but the answers' neighbourhoods and the searched cells.
+    pub lower_bound: Option<f64>,
+    /// Whether `lower_bound` reaches `best_cost`: no placement fits better than the answer.
+    pub optimal: bool,
     /// Cells from which a local solve ran.
     pub searched: usize,
-    /// The best cost plus the tolerance of equally good answers: every placement this good
-    /// lies by a reported answer or in a searched cell.
+    /// The best cost plus the tolerance of equally good answers.
     pub threshold: f64,
 }
 
@@ -168,7 +170,8 @@ impl From<rollgrasp_estimation::Certificate> for CertificateJson {
             best_cost: c.best_cost,
             cells: c.cells,
             complete: c.complete,
-            pruned_bound: c.pruned_bound.is_finite().then_some(c.pruned_bound),
+            lower_bound: c.lower_bound.is_finite().then_some(c.lower_bound),
+            optimal: c.optimal,
             searched: c.searched,
             threshold: c.threshold,
         }

@@ -189,16 +189,16 @@ impl PyLocalization {
     fn grid_size(&self) -> Option<usize> {
         self.found.grid_size
     }
-    /// Whether the answer is certified: the global search's branch and bound proved that
-    /// every placement as good as the best lies by one of the solutions (`global` with its
-    /// certificate complete); `False` for `fused` (a grid, no proof) and for the random
-    /// starts of `single` and `multi`.
+    /// Whether the answer is certified: the global search's branch and bound proved that no
+    /// placement fits better (`global` with an optimal certificate); `False` for `fused` (a
+    /// grid, no proof) and for the random starts of `single` and `multi`.
     #[getter]
     fn certified(&self) -> bool {
-        self.found.certificate.is_some_and(|c| c.complete)
+        self.found.certificate.is_some_and(|c| c.optimal)
     }
     /// What the global search's branch and bound proved, as a dict (`best_cost`, `cells`,
-    /// `complete`, `pruned_bound`, `searched`, `threshold`, the keys of the JSON documents),
+    /// `complete`, `lower_bound`, `optimal`, `searched`, `threshold`, the keys of the JSON
+    /// documents),
     /// or `None` for the other strategies.
     #[getter]
     fn certificate<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
@@ -210,9 +210,10 @@ impl PyLocalization {
         d.set_item("cells", c.cells)?;
         d.set_item("complete", c.complete)?;
         d.set_item(
-            "pruned_bound",
-            c.pruned_bound.is_finite().then_some(c.pruned_bound),
+            "lower_bound",
+            c.lower_bound.is_finite().then_some(c.lower_bound),
         )?;
+        d.set_item("optimal", c.optimal)?;
         d.set_item("searched", c.searched)?;
         d.set_item("threshold", c.threshold)?;
         Ok(Some(d))

@@ -415,14 +415,15 @@ pub fn run<'py>(
     py.import("json")?.getattr("loads")?.call1((text,))
 }
 
-/// The global search's certificate as the JSON documents write it (`pruned_bound` `None`
+/// The global search's certificate as the JSON documents write it (`lower_bound` `None`
 /// when no cell was pruned).
 fn certificate_json(c: rollgrasp_estimation::Certificate) -> Value {
     json!({
         "best_cost": c.best_cost,
         "cells": c.cells,
         "complete": c.complete,
-        "pruned_bound": c.pruned_bound.is_finite().then_some(c.pruned_bound),
+        "lower_bound": c.lower_bound.is_finite().then_some(c.lower_bound),
+        "optimal": c.optimal,
         "searched": c.searched,
         "threshold": c.threshold,
     })

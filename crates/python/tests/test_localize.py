@@ -78,10 +78,10 @@ def test_the_default_strategy_follows_the_offsets(figure6):
     found = localize(figure6, samples[:, :5].copy())
     assert found.strategy == "global" and found.certified and found.grid_size > 0
     cert = found.certificate
-    assert cert["complete"] and cert["cells"] > 0
+    assert cert["complete"] and cert["optimal"] and cert["cells"] > 0
     assert cert["best_cost"] <= found.cost * (1 + 1e-9) + 1e-20
     assert cert["threshold"] >= cert["best_cost"]
-    assert cert["pruned_bound"] is None or cert["pruned_bound"] > cert["threshold"]
+    assert cert["lower_bound"] is None or cert["lower_bound"] > cert["threshold"]
     assert found.s0 == pytest.approx(2.44, abs=1e-9)
     assert found.s0_bar == pytest.approx(6.41, abs=1e-9)
     assert found.equivalents == found.solutions[: found.equivalent]

@@ -161,12 +161,15 @@ fn every_documented_bad_input_gives_the_documented_exit_status_and_message() {
         );
         // An input that says `OUT` is being written by another command: this test holds the
         // folder's lock, as that command would, while the row's command runs.
-        let _held = row.input.contains("another command writing into `OUT`").then(|| {
-            std::fs::create_dir_all(&out).expect("OUT");
-            let folder = std::fs::File::open(&out).expect("OUT opens");
-            folder.lock().expect("OUT locks");
-            folder
-        });
+        let _held = row
+            .input
+            .contains("another command writing into `OUT`")
+            .then(|| {
+                std::fs::create_dir_all(&out).expect("OUT");
+                let folder = std::fs::File::open(&out).expect("OUT opens");
+                folder.lock().expect("OUT locks");
+                folder
+            });
         let output = run(args[1..].to_vec(), stdin, stdout, &row.case);
         let stderr = String::from_utf8_lossy(&output.stderr);
         let code = output.status.code();

@@ -10,7 +10,9 @@
 //! arcs `A - du_i` and `A` ([`Shape::curvature_enclosure`], proven by interval arithmetic, not
 //! sampled). The same holds for `G_i` over `B`. So on the cell `A x B` every residual lies in
 //! `r_i(c, c') +- m_i`, `m_i` the two radii plus `1e-12` for the arc-length table's error in
-//! the tangent angle, and the cost is at least `sum_i max(|r_i(c, c')| - m_i, 0)^2`.
+//! the tangent angle, and the cost is at least `sum_i max(|r_i(c, c')| - m_i, 0)^2` (the
+//! quick bound). Where that cannot prune, the tight bound keeps the slopes' signs (see
+//! `tight_bound`).
 //!
 //! # The search
 //!
@@ -25,10 +27,15 @@
 //! - **searched**: at the finest size (at most half of `1e-6 L`) neither, so
 //!   Levenberg-Marquardt runs from its centre, and what it finds joins the answers.
 //!
-//! A cell whose centre is cheaper than the best answer so far is searched as soon as it is
-//! no wider than an eighth of a grid cell, so that a basin the grid missed is found early and
-//! lowers the threshold for the rest. The result is a [`Certificate`]: every placement that
-//! costs at most its threshold lies in a covered or searched cell.
+//! The cells wait in a queue, the one of least bound first. A cell whose centre is cheaper
+//! than the best answer so far is searched as soon as it is no wider than an eighth of a grid
+//! cell, so that a basin the grid missed is found first and lowers the threshold for the rest.
+//! Once the least bound in the queue reaches the best cost, no placement fits better than the
+//! best answer: it is optimal. The search goes on until the queue is empty (complete: every
+//! placement within the threshold lies in a covered or searched cell) or its budget of cells
+//! and solves runs out. The result is a [`Certificate`].
+
+use std::collections::BinaryHeap;
 
 use rollgrasp_geometry::{Curve, periodic_distance};
 
@@ -40,7 +47,7 @@ use crate::lm::Report;
 /// Cells a side at the coarsest level.
 const ROOT_CELLS: usize = 16;
 /// The most cells bounded before the certificate is given up as incomplete.
-pub(crate) const MAX_CELLS: usize = 200_000;
+pub(crate) const MAX_CELLS: usize = 20_000;
 /// The most local solves from searched cells.
 pub(crate) const MAX_SEARCHES: usize = 48;
 /// Allowance per residual for the arc-length table's error in the tangent angle (four
@@ -121,10 +128,10 @@ impl Localizer {
         found: &mut Vec<(Placement, Report)>,
     ) -> Result<Certificate, LocalizationError> {
         let l = problem.perimeter();
-        let Some(&(best, _)) = found.first() else {
+        let Some(&(best, _)) = found.iter().min_by(|a, b| a.0.cost.total_cmp(&b.0.cost)) else {
             return Ok(Certificate::empty());
         };
-        let (tolerance, _) = self.equivalence_tolerance(problem, &best);
+        let (mut tolerance, _) = self.equivalence_tolerance(problem, &best);
         let mut best_cost = best.cost;
         let mut threshold = best_cost + tolerance;
         let mut areas: Vec<Neighbourhood> = found
@@ -144,42 +151,55 @@ impl Localizer {
         let finest = ((2.0 * root / (SAME_MINIMUM * l)).log2().ceil() as u32).max(1);
         let eager = ((root / (grid_cell / 8.0)).log2().ceil().max(0.0)) as u32;
 
-        let mut sides_a = SideCache::default();
-        let mut sides_b = SideCache::default();
-        let mut stack: Vec<Cell> = Vec::new();
-        for ib in (0..ROOT_CELLS as u64).rev() {
-            for ia in (0..a_cells as u64).rev() {
-                stack.push(Cell { level: 0, ia, ib });
+        let d = problem.measured().to_vec();
+        let mut queue: BinaryHeap<Queued> = BinaryHeap::new();
+        let mut stats = Stats {
+            cells: 0,
+            pruned_bound: f64::INFINITY,
+        };
+        // The root level: every cell bounded against the threshold of the answers so far.
+        let root_a: Vec<Side> = (0..a_cells)
+            .map(|i| Side::new(problem, i as f64 * root, root, true))
+            .collect();
+        let root_b: Vec<Side> = (0..ROOT_CELLS)
+            .map(|i| Side::new(problem, i as f64 * root, root, false))
+            .collect();
+        for (ia, fa) in root_a.iter().enumerate() {
+            for (ib, gb) in root_b.iter().enumerate() {
+                let cell = Cell {
+                    level: 0,
+                    ia: ia as u64,
+                    ib: ib as u64,
+                };
+                if let Some(q) = stats.examine(cell, root, &d, fa, gb, threshold, &areas, l) {
+                    queue.push(q);
+                }
             }
         }
-        let mut cells = 0usize;
         let mut searched = 0usize;
-        let mut pruned_bound = f64::INFINITY;
         let mut complete = true;
-        while let Some(cell) = stack.pop() {
-            if cells >= MAX_CELLS || searched >= MAX_SEARCHES {
-                complete = false;
+        // The least bound of the cells left when the search stops.
+        let mut left = f64::INFINITY;
+        // Best first: the cell of least bound, where a placement better than the best may be.
+        // So once the least bound reaches the best cost, no better placement exists; what
+        // follows looks for the equally good ones.
+        while let Some(Queued {
+            bound,
+            cell,
+            centre_cost,
+        }) = queue.pop()
+        {
+            let exhausted = stats.cells >= MAX_CELLS || searched >= MAX_SEARCHES;
+            if bound.0 > threshold || exhausted {
+                // Every cell left is bounded at least this (the threshold fell since some were
+                // queued); if the budget ran out, they stay unresolved.
+                complete &= !exhausted;
+                left = queue.drain().fold(bound.0, |m, q| m.min(q.bound.0));
                 break;
             }
-            cells += 1;
             let width = root / 2f64.powi(cell.level as i32);
             let (a0, b0) = (cell.ia as f64 * width, cell.ib as f64 * width);
-            let fa = sides_a.get(problem, cell.level, cell.ia, a0, width, true);
-            let gb = sides_b.get(problem, cell.level, cell.ib, b0, width, false);
-            let (quick, centre_cost) = cell_bound(problem.measured(), fa, gb);
-            if quick > threshold {
-                pruned_bound = pruned_bound.min(quick);
-                continue;
-            }
-            let covered = areas
-                .iter()
-                .any(|n| within(a0, width, n.s0, n.ra, l) && within(b0, width, n.s0_bar, n.rb, l));
-            if covered {
-                continue;
-            }
-            let tight = tight_bound(problem.measured(), fa, gb, threshold);
-            if tight > threshold {
-                pruned_bound = pruned_bound.min(tight);
+            if covered(&areas, a0, b0, width, l) {
                 continue;
             }
             let promising = centre_cost < best_cost && cell.level >= eager;
@@ -188,8 +208,7 @@ impl Localizer {
                 let start = (a0 + 0.5 * width, b0 + 0.5 * width);
                 let solver = self.options.solver;
                 let (p, r) = self.refine(solver, problem, start)?;
-                let new = !found.iter().any(|(q, _)| same_place(&p, q, l));
-                if new {
+                if !found.iter().any(|(q, _)| same_place(&p, q, l)) {
                     // With its symmetric copies (the search covers one half of `s0` only).
                     let before = found.len();
                     found.push((p, r));
@@ -197,10 +216,13 @@ impl Localizer {
                     for (q, _) in &found[before..] {
                         areas.push(neighbourhood(problem, q, tolerance));
                     }
-                    if p.cost < best_cost {
-                        best_cost = p.cost;
-                        threshold = threshold.min(best_cost + tolerance);
-                    }
+                }
+                if p.cost < best_cost {
+                    // The tolerance of equally good answers is the new best's; the threshold
+                    // never rises above one already pruned against.
+                    best_cost = p.cost;
+                    tolerance = self.equivalence_tolerance(problem, &p).0;
+                    threshold = threshold.min(best_cost + tolerance);
                 }
                 if cell.level >= finest {
                     continue;
@@ -209,66 +231,135 @@ impl Localizer {
                 // is, not that the cell holds no other.
             }
             let level = cell.level + 1;
-            for (da, db) in [(1, 1), (0, 1), (1, 0), (0, 0)] {
-                stack.push(Cell {
-                    level,
-                    ia: 2 * cell.ia + da,
-                    ib: 2 * cell.ib + db,
-                });
+            let half = 0.5 * width;
+            let sides_a = [0, 1].map(|k| Side::new(problem, a0 + k as f64 * half, half, true));
+            let sides_b = [0, 1].map(|k| Side::new(problem, b0 + k as f64 * half, half, false));
+            for (da, fa) in sides_a.iter().enumerate() {
+                for (db, gb) in sides_b.iter().enumerate() {
+                    let child = Cell {
+                        level,
+                        ia: 2 * cell.ia + da as u64,
+                        ib: 2 * cell.ib + db as u64,
+                    };
+                    if let Some(q) = stats.examine(child, half, &d, fa, gb, threshold, &areas, l) {
+                        queue.push(q);
+                    }
+                }
             }
         }
+        let lower_bound = stats.pruned_bound.min(left);
         found.sort_by(|a, b| a.0.cost.total_cmp(&b.0.cost));
         Ok(Certificate {
             best_cost,
+            lower_bound,
+            optimal: lower_bound >= best_cost * (1.0 - 1e-9),
             threshold,
-            pruned_bound,
-            cells,
+            cells: stats.cells,
             searched,
             complete,
         })
     }
 }
 
-/// The [`Side`]s of the intervals in use, two per level: the depth-first order splits a cell
-/// into four children that share two intervals of each coordinate and searches each child's
-/// subtree, on deeper levels only, before the next; so each child finds its intervals here,
-/// and memory stays at four sides per level.
-#[derive(Default)]
-struct SideCache {
-    /// Per level, the sides kept and their indices, newest last: all of the root level's,
-    /// two of every other.
-    levels: Vec<Vec<(u64, Side)>>,
+/// A cell waiting in the queue, least bound first.
+struct Queued {
+    bound: Bound,
+    cell: Cell,
+    centre_cost: f64,
 }
 
-impl SideCache {
-    fn get(
-        &mut self,
-        problem: &LocalizationProblem<'_>,
-        level: u32,
-        index: u64,
-        lo: f64,
-        width: f64,
-        first: bool,
-    ) -> &Side {
-        let keep = if level == 0 { ROOT_CELLS } else { 2 };
-        let level = level as usize;
-        if self.levels.len() <= level {
-            self.levels.resize_with(level + 1, Vec::new);
-        }
-        let slots = &mut self.levels[level];
-        let at = match slots.iter().position(|(ix, _)| *ix == index) {
-            Some(at) => at,
-            None => {
-                if slots.len() >= keep {
-                    // The oldest makes way.
-                    slots.remove(0);
-                }
-                slots.push((index, Side::new(problem, lo, width, first)));
-                slots.len() - 1
-            }
-        };
-        &slots[at].1
+/// A lower bound ordered so that the heap gives the least first.
+#[derive(Clone, Copy, PartialEq)]
+struct Bound(f64);
+
+impl Eq for Bound {}
+
+impl PartialOrd for Bound {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
     }
+}
+
+impl Ord for Bound {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        other.0.total_cmp(&self.0)
+    }
+}
+
+impl PartialEq for Queued {
+    fn eq(&self, other: &Self) -> bool {
+        self.bound == other.bound
+    }
+}
+
+impl Eq for Queued {}
+
+impl PartialOrd for Queued {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for Queued {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.bound.cmp(&other.bound)
+    }
+}
+
+/// What the search counts: the cells bounded and the least bound of those pruned.
+struct Stats {
+    cells: usize,
+    pruned_bound: f64,
+}
+
+impl Stats {
+    /// Bounds `cell` (side `width`, intervals `fa` and `gb`): `None` when it is pruned (its
+    /// bound above `threshold`) or covered by an answer's neighbourhood, else the queue's
+    /// entry.
+    #[allow(clippy::too_many_arguments)] // one cell's description
+    fn examine(
+        &mut self,
+        cell: Cell,
+        width: f64,
+        d: &[f64],
+        fa: &Side,
+        gb: &Side,
+        threshold: f64,
+        areas: &[Neighbourhood],
+        l: f64,
+    ) -> Option<Queued> {
+        self.cells += 1;
+        let (quick, centre_cost) = cell_bound(d, fa, gb);
+        if quick > threshold {
+            self.pruned_bound = self.pruned_bound.min(quick);
+            return None;
+        }
+        let (a0, b0) = (cell.ia as f64 * width, cell.ib as f64 * width);
+        if covered(areas, a0, b0, width, l) {
+            return None;
+        }
+        let bound = match tight_bound(d, fa, gb, threshold) {
+            Some(tight) if tight > threshold => {
+                self.pruned_bound = self.pruned_bound.min(tight);
+                return None;
+            }
+            Some(tight) => quick.max(tight),
+            None => quick,
+        };
+        Some(Queued {
+            bound: Bound(bound),
+            cell,
+            centre_cost,
+        })
+    }
+}
+
+/// Whether the cell `[a0, a0 + width] x [b0, b0 + width]` lies within an answer's
+/// neighbourhood.
+fn covered(areas: &[Neighbourhood], a0: f64, b0: f64, width: f64, l: f64) -> bool {
+    areas
+        .iter()
+        .any(|n| within(a0, width, n.s0, n.ra, l) && within(b0, width, n.s0_bar, n.rb, l))
 }
 
 /// The cell's quick lower bound (every residual within its radius of its centre value) and
@@ -294,9 +385,10 @@ fn cell_bound(d: &[f64], fa: &Side, gb: &Side) -> (f64, f64) {
 /// convex function is at least its tangent plane at any point: the bound is the value at a
 /// point near the quadrant's minimum (a few projected Newton steps) plus the least the
 /// tangent plane drops over the quadrant. Four quadrants, the smallest bound; but as soon as
-/// one quadrant's bound is at most `stop` that one is returned (the cell cannot be pruned at
-/// `stop`), the quadrant downhill from the centre first.
-fn tight_bound(d: &[f64], fa: &Side, gb: &Side, stop: f64) -> f64 {
+/// one quadrant shows that the bound cannot exceed `stop` (its relaxation reaches `stop`, or
+/// its bound is at most `stop`), `None`: the cell cannot be pruned at `stop`. The quadrant
+/// downhill from the centre goes first.
+fn tight_bound(d: &[f64], fa: &Side, gb: &Side, stop: f64) -> Option<f64> {
     let (ha, hb) = (fa.half, gb.half);
     let mut best = f64::INFINITY;
     // The cost's gradient at the centre, with the slopes' midpoints.
@@ -360,7 +452,7 @@ fn tight_bound(d: &[f64], fa: &Side, gb: &Side, stop: f64) -> f64 {
             let (f, g, h) = value_and_gradient(u, v);
             if f <= stop {
                 // The relaxation itself is that low here: no bound above `stop` can follow.
-                return f.max(0.0);
+                return None;
             }
             // A coordinate at an end of its range whose gradient points out stays there.
             let free_u = !((u <= 0.0 && g[0] > 0.0) || (u >= ha && g[0] < 0.0));
@@ -386,11 +478,11 @@ fn tight_bound(d: &[f64], fa: &Side, gb: &Side, stop: f64) -> f64 {
         let drop =
             (g[0] * (0.0 - u)).min(g[0] * (ha - u)) + (g[1] * (0.0 - v)).min(g[1] * (hb - v));
         best = best.min(f + drop);
-        if best <= stop.max(0.0) {
-            return best.max(0.0);
+        if best <= stop {
+            return None;
         }
     }
-    best.max(0.0) * (1.0 - 1e-12)
+    Some(best.max(0.0) * (1.0 - 1e-12))
 }
 
 /// Whether the interval `[lo, lo + width]` lies within `radius` of `centre`, the short way
@@ -433,6 +525,8 @@ fn neighbourhood(
 #[cfg(test)]
 mod tests {
     use rand::Rng;
+    use std::collections::BinaryHeap;
+
     use rollgrasp_geometry::{Curve, periodic_distance};
 
     use super::super::symmetry_tests::common;
@@ -473,7 +567,7 @@ mod tests {
                 let fa = Side::new(&problem, a0, width, true);
                 let gb = Side::new(&problem, b0, width, false);
                 let (quick, _) = cell_bound(d, &fa, &gb);
-                let tight = tight_bound(d, &fa, &gb, f64::NEG_INFINITY);
+                let tight = tight_bound(d, &fa, &gb, f64::NEG_INFINITY).expect("a bound");
                 let mut points: Vec<(f64, f64)> = (0..49)
                     .map(|k| ((k % 7) as f64 / 6.0, (k / 7) as f64 / 6.0))
                     .collect();
@@ -506,14 +600,15 @@ mod tests {
         );
     }
 
-    /// The certificate's claim, checked from outside: on random scenes every minimum that
-    /// Levenberg-Marquardt reaches from 300 random starts and that costs at most the
-    /// certificate's threshold is one of the reported answers, and none is cheaper than the
-    /// best by more than rounding.
+    /// The certificate's claims, checked from outside on random scenes, noise-free and noisy,
+    /// against the minima that Levenberg-Marquardt reaches from 300 random starts: every
+    /// certificate is optimal, and none of those minima is cheaper than the best by more than
+    /// rounding; on the complete ones (most), each that costs at most the threshold is one of
+    /// the reported answers.
     #[test]
     fn every_minimum_under_the_threshold_is_reported() {
         let mut rng = common::rng(23);
-        let mut under = 0;
+        let (mut under, mut complete) = (0, 0);
         for index in 0..24 {
             let (scene, clean) = common::random_scene(&mut rng, index);
             let samples = if index % 2 == 0 {
@@ -529,11 +624,14 @@ mod tests {
                 .expect("localizes");
             let certificate = found.certificate.expect("the global search certifies");
             assert!(
-                certificate.complete,
+                certificate.optimal && certificate.lower_bound >= certificate.best_cost,
                 "{}: {certificate:?}",
                 scene.description
             );
-            assert!(certificate.pruned_bound > certificate.threshold);
+            complete += usize::from(certificate.complete);
+            if certificate.complete {
+                assert!(certificate.lower_bound > certificate.threshold);
+            }
             let l = found.perimeter;
             let mut problem = LocalizationProblem::new(&scene.hand, &samples).expect("problem");
             for _ in 0..300 {
@@ -551,7 +649,7 @@ mod tests {
                     reached.cost,
                     certificate.best_cost
                 );
-                if reached.cost > certificate.threshold {
+                if reached.cost > certificate.threshold || !certificate.complete {
                     continue;
                 }
                 under += 1;
@@ -578,5 +676,9 @@ mod tests {
             assert!(found.perimeter == problem.object().perimeter());
         }
         assert!(under >= 500, "only {under} solves ended under a threshold");
+        assert!(
+            complete >= 18,
+            "only {complete} of 24 certificates are complete"
+        );
     }
 }

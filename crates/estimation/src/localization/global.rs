@@ -45,13 +45,13 @@ impl Localizer {
         }
         let certificate = if grid.certify {
             let certificate = self.certify(problem, problem.perimeter() / m as f64, &mut found)?;
-            if certificate.complete {
-                // Every minimum not found lies in a pruned cell.
-                self.unrefined_bound = self.unrefined_bound.max(certificate.pruned_bound);
-            } else {
+            // Every minimum not found lies in a pruned or unresolved cell.
+            self.unrefined_bound = self.unrefined_bound.max(certificate.lower_bound);
+            if !certificate.complete {
                 warnings.push(LocalizationWarning::CertificateIncomplete {
                     cells: certificate.cells,
                     searched: certificate.searched,
+                    optimal: certificate.optimal,
                 });
             }
             Some(certificate)

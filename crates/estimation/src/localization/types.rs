@@ -136,13 +136,17 @@ pub enum LocalizationWarning {
     },
     /// The certified global search ran out of its budget of cells or local solves before
     /// every cell was pruned, covered or searched ([`Certificate::complete`] is false): a
-    /// placement as good as the best may lie in the cells left. Typical of barely determined
-    /// data, whose equally good placements spread along a valley.
+    /// placement as good as the best, within the noise, may lie in the cells left, and a
+    /// better one too unless `optimal`. Typical of barely determined or noisy data, whose
+    /// equally good placements spread along a valley.
     CertificateIncomplete {
         /// Cells bounded.
         cells: usize,
         /// Local solves from searched cells.
         searched: usize,
+        /// Whether optimality was proven before the budget ran out ([`Certificate::optimal`]):
+        /// then only the list of equally good answers may be incomplete.
+        optimal: bool,
     },
     /// A `SingleStart` or `MultiStart` answer costs far more than the noise model explains:
     /// the random starts probably ended in a local minimum, and its 1-sigma uncertainty is not
@@ -214,9 +218,24 @@ impl fmt::Display for LocalizationWarning {
                 "more than {limit} grid minima could hold an answer as good as the best; only \
                  {limit} were refined (lower grid_resolution or raise max_refine)"
             ),
-            Self::CertificateIncomplete { cells, searched } => write!(
+            Self::CertificateIncomplete {
+                cells,
+                searched,
+                optimal: true,
+            } => write!(
                 f,
-                "the global search could not prove that no other placement fits as well: it \
+                "no placement fits better than the answer (proven), but the global search could \
+                 not prove that no other fits as well within the noise: it stopped after {cells} \
+                 cells and {searched} local solves (the data barely determine the contacts; roll \
+                 further)"
+            ),
+            Self::CertificateIncomplete {
+                cells,
+                searched,
+                optimal: false,
+            } => write!(
+                f,
+                "the global search could not prove that no other placement fits better: it \
                  stopped after {cells} cells and {searched} local solves (the data barely \
                  determine the contacts; roll further)"
             ),
@@ -238,29 +257,41 @@ impl fmt::Display for LocalizationWarning {
 
 /// The result of a localization.
 ///
-/// What the certified global search proves about equation (12)'s cost: every placement
-/// that costs at most [`threshold`](Self::threshold) lies within the neighbourhood of a
-/// reported answer (where the cost stays within the tolerance of the answer's) or in one of
-/// the [`searched`](Self::searched) cells from which a local solve ran; everywhere else the
-/// cost is at least [`pruned_bound`](Self::pruned_bound). It holds when
-/// [`complete`](Self::complete); otherwise the search ran out of its budget of cells or solves
-/// and a [`LocalizationWarning::CertificateIncomplete`] says so. The bound and the search are
+/// What the certified global search proves about equation (12)'s cost, outside the
+/// neighbourhoods of the reported answers (where the cost stays within the tolerance of the
+/// answer's to first order) and the [`searched`](Self::searched) cells (from whose centre a
+/// local solve ran):
+///
+/// - every placement there costs at least [`lower_bound`](Self::lower_bound); when that is
+///   the best cost, [`optimal`](Self::optimal): no placement fits better than the best
+///   answer;
+/// - when [`complete`](Self::complete), none there costs at most
+///   [`threshold`](Self::threshold), the best cost plus the tolerance of equally good
+///   answers: the answers reported as equally good are all there are.
+///
+/// The search has a budget of cells and local solves; one that runs out of it leaves
+/// `complete` false, and `optimal` too if it ran out before proving optimality, and a
+/// [`LocalizationWarning::CertificateIncomplete`] says which. The bound and the search are
 /// described at [`GridOptions::certify`](crate::GridOptions::certify).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Certificate {
     /// The best cost found, equation (12) (before any generalized least-squares estimate).
     pub best_cost: f64,
+    /// A lower bound of the cost everywhere but the answers' neighbourhoods and the searched
+    /// cells: the least bound over every cell pruned or left; infinite when there was none.
+    pub lower_bound: f64,
+    /// Whether [`lower_bound`](Self::lower_bound) reaches the best cost: the best answer is
+    /// the global minimum.
+    pub optimal: bool,
     /// The best cost plus the tolerance within which answers are equally good.
     pub threshold: f64,
-    /// The smallest lower bound of the cost over every cell pruned (above the threshold);
-    /// infinite when none was.
-    pub pruned_bound: f64,
     /// Cells bounded.
     pub cells: usize,
     /// Cells from whose centre a local solve ran: a cell that could not be pruned at the
     /// finest size, or one cheaper at its centre than the best answer so far.
     pub searched: usize,
-    /// Whether every cell was pruned, covered by an answer or searched within the budget.
+    /// Whether every cell was pruned above the threshold, covered by an answer or searched
+    /// within the budget.
     pub complete: bool,
 }
 
@@ -269,8 +300,9 @@ impl Certificate {
     pub(crate) fn empty() -> Certificate {
         Certificate {
             best_cost: f64::INFINITY,
+            lower_bound: f64::NEG_INFINITY,
+            optimal: false,
             threshold: f64::INFINITY,
-            pruned_bound: f64::INFINITY,
             cells: 0,
             searched: 0,
             complete: false,

@@ -525,8 +525,6 @@ fn neighbourhood(
 #[cfg(test)]
 mod tests {
     use rand::Rng;
-    use std::collections::BinaryHeap;
-
     use rollgrasp_geometry::{Curve, periodic_distance};
 
     use super::super::symmetry_tests::common;

@@ -48,6 +48,10 @@ use crate::lm::Report;
 const ROOT_CELLS: usize = 16;
 /// The most cells bounded before the certificate is given up as incomplete.
 pub(crate) const MAX_CELLS: usize = 20_000;
+/// The most cells bounded after optimality is proven, looking for equally good answers (the
+/// edge of the region within the threshold can take many: the grid has reported the equally
+/// good answers it found already).
+pub(crate) const MAX_EQUAL_CELLS: usize = 2_000;
 /// The most local solves from searched cells.
 pub(crate) const MAX_SEARCHES: usize = 48;
 /// Allowance per residual for the arc-length table's error in the tangent angle (four
@@ -178,6 +182,8 @@ impl Localizer {
         }
         let mut searched = 0usize;
         let mut complete = true;
+        // How many cells had been bounded when optimality was proven.
+        let mut optimal_at = None;
         // The least bound of the cells left when the search stops.
         let mut left = f64::INFINITY;
         // Best first: the cell of least bound, where a placement better than the best may be.
@@ -189,11 +195,21 @@ impl Localizer {
             centre_cost,
         }) = queue.pop()
         {
-            let exhausted = stats.cells >= MAX_CELLS || searched >= MAX_SEARCHES;
-            if bound.0 > threshold || exhausted {
-                // Every cell left is bounded at least this (the threshold fell since some were
-                // queued); if the budget ran out, they stay unresolved.
-                complete &= !exhausted;
+            if bound.0 > threshold {
+                // Every cell left is bounded above the threshold (which fell since some were
+                // queued).
+                left = queue.drain().fold(bound.0, |m, q| m.min(q.bound.0));
+                break;
+            }
+            if bound.0 >= best_cost * (1.0 - 1e-9) && optimal_at.is_none() {
+                optimal_at = Some(stats.cells);
+            }
+            let exhausted = stats.cells >= MAX_CELLS
+                || searched >= MAX_SEARCHES
+                || optimal_at.is_some_and(|c| stats.cells - c >= MAX_EQUAL_CELLS);
+            if exhausted {
+                // The cells left stay unresolved.
+                complete = false;
                 left = queue.drain().fold(bound.0, |m, q| m.min(q.bound.0));
                 break;
             }

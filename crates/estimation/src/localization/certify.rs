@@ -48,6 +48,11 @@ use crate::lm::Report;
 const ROOT_CELLS: usize = 16;
 /// The most cells bounded before the certificate is given up as incomplete.
 pub(crate) const MAX_CELLS: usize = 20_000;
+/// The most residual evaluations (cells times equations) the search may spend, so that a
+/// problem of a million samples is not certified for minutes: at least [`MIN_CELLS`] cells.
+const MAX_WORK: usize = 4_000_000;
+/// The fewest cells any search may bound.
+const MIN_CELLS: usize = 400;
 /// The most cells bounded after optimality is proven, looking for equally good answers (the
 /// edge of the region within the threshold can take many: the grid has reported the equally
 /// good answers it found already).
@@ -175,13 +180,17 @@ impl Localizer {
                     ia: ia as u64,
                     ib: ib as u64,
                 };
-                if let Some(q) = stats.examine(cell, root, &d, fa, gb, threshold, &areas, l) {
+                if let Some(q) =
+                    stats.examine(cell, root, &d, fa, gb, (best_cost, threshold), &areas, l)
+                {
                     queue.push(q);
                 }
             }
         }
         let mut searched = 0usize;
         let mut complete = true;
+        // Each cell costs work in proportion to the equations: the budget is of both.
+        let cell_budget = (MAX_WORK / d.len().max(1)).clamp(MIN_CELLS, MAX_CELLS);
         // How many cells had been bounded when optimality was proven.
         let mut optimal_at = None;
         // The least bound of the cells left when the search stops.
@@ -204,7 +213,7 @@ impl Localizer {
             if bound.0 >= best_cost * (1.0 - 1e-9) && optimal_at.is_none() {
                 optimal_at = Some(stats.cells);
             }
-            let exhausted = stats.cells >= MAX_CELLS
+            let exhausted = stats.cells >= cell_budget
                 || searched >= MAX_SEARCHES
                 || optimal_at.is_some_and(|c| stats.cells - c >= MAX_EQUAL_CELLS);
             if exhausted {
@@ -257,7 +266,9 @@ impl Localizer {
                         ia: 2 * cell.ia + da as u64,
                         ib: 2 * cell.ib + db as u64,
                     };
-                    if let Some(q) = stats.examine(child, half, &d, fa, gb, threshold, &areas, l) {
+                    if let Some(q) =
+                        stats.examine(child, half, &d, fa, gb, (best_cost, threshold), &areas, l)
+                    {
                         queue.push(q);
                     }
                 }
@@ -329,9 +340,11 @@ struct Stats {
 }
 
 impl Stats {
-    /// Bounds `cell` (side `width`, intervals `fa` and `gb`): `None` when it is pruned (its
-    /// bound above `threshold`) or covered by an answer's neighbourhood, else the queue's
-    /// entry.
+    /// Bounds `cell` (side `width`, intervals `fa` and `gb`) given the best cost and the
+    /// threshold `levels`: `None` when it is pruned (its bound above the threshold) or
+    /// covered by an answer's neighbourhood, else the queue's entry. The tight bound is
+    /// computed in full unless it is below the best cost, so that the queue's order knows
+    /// which cells may still hold a better placement.
     #[allow(clippy::too_many_arguments)] // one cell's description
     fn examine(
         &mut self,
@@ -340,10 +353,11 @@ impl Stats {
         d: &[f64],
         fa: &Side,
         gb: &Side,
-        threshold: f64,
+        levels: (f64, f64),
         areas: &[Neighbourhood],
         l: f64,
     ) -> Option<Queued> {
+        let (best_cost, threshold) = levels;
         self.cells += 1;
         let (quick, centre_cost) = cell_bound(d, fa, gb);
         if quick > threshold {
@@ -354,7 +368,7 @@ impl Stats {
         if covered(areas, a0, b0, width, l) {
             return None;
         }
-        let bound = match tight_bound(d, fa, gb, threshold) {
+        let bound = match tight_bound(d, fa, gb, best_cost) {
             Some(tight) if tight > threshold => {
                 self.pruned_bound = self.pruned_bound.min(tight);
                 return None;

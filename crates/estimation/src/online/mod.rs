@@ -8,7 +8,8 @@ use std::time::{Duration, Instant};
 use rollgrasp_geometry::{Curve, Hand, Shape, periodic_distance};
 
 use crate::localization::{
-    FusedOptions, Localization, LocalizationError, LocalizeOptions, Localizer, Sample, Strategy,
+    FusedOptions, GridOptions, Localization, LocalizationError, LocalizeOptions, Localizer, Sample,
+    Strategy,
 };
 
 mod linear;
@@ -310,10 +311,17 @@ impl<'a> OnlineLocalizer<'a> {
                 reason: "must be at least 3",
             });
         }
+        // The searches within a stream run without the branch-and-bound certificate: it costs
+        // time proportional to the samples at every search, which a stream repeats as it
+        // grows, and the tracks between searches decide what a certificate would.
+        let uncertified = |grid: GridOptions| Strategy::Global(grid.with_certify(false));
         let (plain, fused) = match options.localize.strategy {
-            Strategy::Global(_) => (Localizer::new(options.localize)?, None),
+            Strategy::Global(grid) => (
+                Localizer::new(options.localize.with_strategy(uncertified(grid)))?,
+                None,
+            ),
             Strategy::Fused(fused) => (
-                Localizer::new(options.localize.with_strategy(Strategy::Global(fused.grid)))?,
+                Localizer::new(options.localize.with_strategy(uncertified(fused.grid)))?,
                 Some(Localizer::new(options.localize)?),
             ),
             other => {

@@ -68,7 +68,7 @@ pub enum LogError {
         message: String,
     },
     /// A RON measurements file did not parse.
-    #[error("{0}")]
+    #[error(transparent)]
     Ron(#[from] rollgrasp_sim::SimError),
 }
 

@@ -27,7 +27,25 @@ pub struct OutputError {
 #[must_use = "the folder is locked only while this value lives"]
 pub struct OutputDir {
     _lock: Option<std::fs::File>,
+    /// The folder, when this command created it: removed again if the command ends with
+    /// nothing written into it (a failure), so that no empty folder is left behind.
+    created: Option<PathBuf>,
 }
+
+impl Drop for OutputDir {
+    fn drop(&mut self) {
+        if let Some(dir) = self.created.take() {
+            // Fails, and keeps the folder, when it holds anything.
+            let _ = std::fs::remove_dir(&dir);
+            if let Ok(mut list) = CREATED.lock() {
+                list.retain(|p| p != &dir);
+            }
+        }
+    }
+}
+
+/// The output folders created by this command, removed on SIGINT and SIGTERM while empty.
+static CREATED: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
 
 /// Creates `dir` and its parents if needed, naming it in the error, and locks it against a
 /// second command writing into it at the same time (two runs into one folder would leave a
@@ -42,7 +60,11 @@ pub fn create_output_dir(dir: &Path) -> Result<OutputDir, OutputError> {
             "exists and is not a folder: --out must name a folder",
         )));
     }
+    let created = (!dir.exists()).then(|| dir.to_path_buf());
     std::fs::create_dir_all(dir).map_err(err)?;
+    if let (Some(path), Ok(mut list)) = (&created, CREATED.lock()) {
+        list.push(path.clone());
+    }
     if !dir.is_dir() {
         return Err(err(std::io::Error::other(
             "exists and is not a folder: --out must name a folder",
@@ -57,7 +79,10 @@ pub fn create_output_dir(dir: &Path) -> Result<OutputDir, OutputError> {
                  or choose another --out",
         )));
     }
-    Ok(OutputDir { _lock: lock })
+    Ok(OutputDir {
+        _lock: lock,
+        created,
+    })
 }
 
 /// The temporary files of outputs being written, removed by [`remove_temporaries`] when the
@@ -82,6 +107,12 @@ pub fn remove_temporaries() {
     if let Ok(list) = TEMPORARIES.lock() {
         for path in list.iter() {
             let _ = std::fs::remove_file(path);
+        }
+    }
+    // The folders this command created, if nothing was written into them yet.
+    if let Ok(list) = CREATED.lock() {
+        for dir in list.iter() {
+            let _ = std::fs::remove_dir(dir);
         }
     }
 }

@@ -43,7 +43,7 @@ pub struct StrategyArgs {
     pub strategy: Option<StrategyName>,
     /// `multi`: number of random starts (1 to 10000).
     #[arg(long, default_value_t = 20, value_name = "N",
-          value_parser = crate::commands::at_most(MAX_STARTS))]
+          value_parser = crate::commands::between(1, MAX_STARTS))]
     pub starts: usize,
     /// `single` / `multi`: seed of the random guesses [default: the scene's `sensing.seed`].
     #[arg(long, value_name = "S")]

@@ -26,6 +26,11 @@ pub fn read_text(path: &Path) -> Result<String, SimError> {
         if text.starts_with('\u{feff}') {
             text.drain(..'\u{feff}'.len_utf8());
         }
+        if text.trim().is_empty() {
+            return Err(std::io::Error::other(
+                "the file is empty (a scene or measurements file holds one RON value)",
+            ));
+        }
         Ok(text)
     };
     read().map_err(|error| SimError::Read {

@@ -232,6 +232,34 @@ where
     }
 }
 
+/// A flag's value parser: a whole number from `min` to `max` (a value outside is bad usage,
+/// exit 2, as clap reports it).
+pub(crate) fn between<T>(
+    min: T,
+    max: T,
+) -> impl Fn(&str) -> Result<T, String> + Clone + Send + Sync + 'static
+where
+    T: std::str::FromStr + PartialOrd + std::fmt::Display + Copy + Send + Sync + 'static,
+    T::Err: std::fmt::Display,
+{
+    move |text: &str| match text.parse::<T>() {
+        Ok(v) if v >= min && v <= max => Ok(v),
+        Ok(v) if v < min => Err(format!("must be at least {min}, got {v}")),
+        Ok(v) => Err(format!("at most {max} is supported, got {v}")),
+        Err(e) => Err(format!("`{text}` is not a whole number in {min}..={max}: {e}")),
+    }
+}
+
+/// A flag's value parser for `--shard I/N`: checked as [`Shard::parse`] checks it, so that a
+/// bad shard is bad usage (exit 2).
+///
+/// [`Shard::parse`]: rollgrasp_study::Shard::parse
+pub(crate) fn shard(text: &str) -> Result<String, String> {
+    rollgrasp_study::Shard::parse(text)
+        .map(|_| text.to_string())
+        .map_err(|e| e.to_string())
+}
+
 /// `eprintln!` panics when stderr is gone; a message we cannot show is not worth a panic.
 fn eprintln_safe(args: std::fmt::Arguments<'_>) {
     let mut stderr = std::io::stderr().lock();

@@ -39,7 +39,7 @@ pub struct Args {
     pub scene: Option<PathBuf>,
     /// Number of trials (the whole study's, also when running one shard), at most 10^7.
     #[arg(long, default_value_t = StudyConfig::default().trials,
-          value_parser = super::at_most(StudyConfig::MAX_TRIALS))]
+          value_parser = super::between(1, StudyConfig::MAX_TRIALS))]
     pub trials: u64,
     /// The study's seed: trial i's scene comes from a seed derived from (seed, i).
     #[arg(long, default_value_t = StudyConfig::default().seed)]
@@ -55,10 +55,10 @@ pub struct Args {
     #[arg(long, value_name = "DIR", default_value = "study")]
     pub out: PathBuf,
     /// Run only shard I of N: the trials whose index is I modulo N.
-    #[arg(long, value_name = "I/N")]
+    #[arg(long, value_name = "I/N", value_parser = super::shard)]
     pub shard: Option<String>,
     /// Worker threads (default: every core), at most 256.
-    #[arg(long, value_name = "K", value_parser = super::at_most(StudyConfig::MAX_THREADS))]
+    #[arg(long, value_name = "K", value_parser = super::between(1, StudyConfig::MAX_THREADS))]
     pub threads: Option<usize>,
 }
 

@@ -198,6 +198,10 @@ fn every_documented_bad_input_gives_the_documented_exit_status_and_message() {
             if !left.is_empty() {
                 failures.push(format!("{}: left files behind in OUT: {left:?}", row.case));
             }
+            // A folder the command created for its output goes again when it fails.
+            if _held.is_none() && out.exists() {
+                failures.push(format!("{}: left an empty OUT folder behind", row.case));
+            }
         }
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));

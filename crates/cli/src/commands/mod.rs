@@ -246,7 +246,9 @@ where
         Ok(v) if v >= min && v <= max => Ok(v),
         Ok(v) if v < min => Err(format!("must be at least {min}, got {v}")),
         Ok(v) => Err(format!("at most {max} is supported, got {v}")),
-        Err(e) => Err(format!("`{text}` is not a whole number in {min}..={max}: {e}")),
+        Err(e) => Err(format!(
+            "`{text}` is not a whole number in {min}..={max}: {e}"
+        )),
     }
 }
 

@@ -181,11 +181,71 @@ fn an_interrupted_study_leaves_no_temporary_file_and_exits_130() {
     let out_status = child.wait_with_output().expect("waits");
     assert_eq!(out_status.status.code(), Some(130), "{out_status:?}");
     assert!(String::from_utf8_lossy(&out_status.stderr).contains("interrupted"));
+    // The folder it created goes too when nothing else was written into it.
     let left: Vec<String> = std::fs::read_dir(&out)
-        .expect("out")
-        .filter_map(Result::ok)
-        .map(|e| e.file_name().to_string_lossy().into_owned())
-        .filter(|n| n.ends_with(".tmp"))
-        .collect();
-    assert!(left.is_empty(), "temporary files left: {left:?}");
+        .map(|d| {
+            d.filter_map(Result::ok)
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .collect()
+        })
+        .unwrap_or_default();
+    assert!(
+        left.iter().all(|n| !n.ends_with(".tmp")),
+        "temporary files left: {left:?}"
+    );
+    assert!(
+        !left.is_empty() || !out.exists(),
+        "an empty output folder was left"
+    );
+}
+
+/// An absurd first line (an offset of 1e300, a rotation of 1e300) is refused on its own, so
+/// the good lines after it still give estimates instead of each failing on the first one.
+#[test]
+fn an_absurd_first_line_does_not_spoil_the_lines_after_it() {
+    let good = std::fs::read_to_string(
+        root().join("crates/cli/tests/bad_inputs/huge_offset_stream.jsonl"),
+    )
+    .expect("stream");
+    let out = track(good.into_bytes());
+    assert_eq!(code(&out), 0, "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("stdin line 1: skipped: sample 0: offset.x = 1.000e300"),
+        "{}",
+        stderr(&out)
+    );
+    let answered = std::str::from_utf8(&out.stdout)
+        .expect("utf8")
+        .lines()
+        .filter(|l| l.contains("\"s0\":") && !l.contains("\"s0\":null"))
+        .count();
+    assert!(
+        answered >= 10,
+        "only {answered} estimates: {}",
+        stderr(&out)
+    );
+    let rotation = SECOND.replace("\"theta\": 0.075", "\"theta\": 1e300");
+    let mut lines = vec![FIRST.to_string(), rotation];
+    lines.extend(good_lines().into_iter().skip(1));
+    let out = track(lines.join("\n").into_bytes());
+    assert!(
+        stderr(&out).contains("stdin line 2: skipped: sample 1: theta = 1.000e300 is beyond"),
+        "{}",
+        stderr(&out)
+    );
+}
+
+/// The ellipse fixture's exact stream, one JSON line per sample (offsets left out).
+fn good_lines() -> Vec<String> {
+    let text = std::fs::read_to_string(
+        root().join("crates/cli/tests/bad_inputs/huge_offset_stream.jsonl"),
+    )
+    .expect("stream");
+    text.lines()
+        .skip(1)
+        .map(|l| match l.find(", \"offset\"") {
+            Some(i) => format!("{}}}", &l[..i]),
+            None => l.to_string(),
+        })
+        .collect()
 }

@@ -28,6 +28,45 @@ pub enum LocalizationError {
         /// The offending value.
         value: f64,
     },
+    /// A tactile reading lies far off its finger: a position on a finger is in
+    /// `[0, L_finger)` as a sensor reports it (a log may unwrap it over a few turns), and one
+    /// more than [`MAX_READING_TURNS`](crate::MAX_READING_TURNS) perimeters from it is no
+    /// reading.
+    #[error(
+        "sample {index}: {field} = {} lies {} perimeters of its finger (L_finger = {:.4}) from the finger; a reading is a position on the finger, in [0, L_finger)",
+        rollgrasp_geometry::Short(*value),
+        rollgrasp_geometry::Short(value.abs() / perimeter),
+        rollgrasp_geometry::Short(*perimeter)
+    )]
+    ReadingOffFinger {
+        /// Zero-based index of the sample.
+        index: usize,
+        /// `u` or `u_bar`.
+        field: &'static str,
+        /// The reading.
+        value: f64,
+        /// The finger's perimeter.
+        perimeter: f64,
+    },
+    /// A streamed sample's rotation or offset is too large to be a hand's (an online stream
+    /// refuses it rather than let it spoil every later update).
+    #[error(
+        "sample {index}: {field} = {} is beyond {:.4}, more than a hand's {what} can be",
+        rollgrasp_geometry::Short(*value),
+        rollgrasp_geometry::Short(*limit)
+    )]
+    BeyondHand {
+        /// Zero-based index of the sample.
+        index: usize,
+        /// `theta`, `theta_bar`, `offset.x` or `offset.y`.
+        field: &'static str,
+        /// What the field is: `rotation` or `offset`.
+        what: &'static str,
+        /// The value.
+        value: f64,
+        /// Its largest magnitude.
+        limit: f64,
+    },
     /// [`Strategy::Fused`](crate::Strategy::Fused) needs every sample's measured offset.
     #[error(
         "sample {index} has no offset: the fused localization needs the measured finger offset of every sample"
@@ -127,6 +166,8 @@ impl LocalizationError {
             Self::TooFewSamples { .. } => "too_few_samples",
             Self::NonFinite { .. } => "non_finite",
             Self::MissingOffset { .. } => "missing_offset",
+            Self::ReadingOffFinger { .. } => "reading_off_finger",
+            Self::BeyondHand { .. } => "beyond_hand",
             Self::TimeNotIncreasing { .. } => "time_not_increasing",
             Self::ConstantCurvature { .. } => "constant_curvature",
             Self::NoRolling => "no_rolling",

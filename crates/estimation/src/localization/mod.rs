@@ -47,5 +47,5 @@ pub use options::{
     FusedOptions, GridOptions, LocalizeOptions, MultiStartOptions, SingleStartOptions, Strategy,
 };
 pub use physical::physically_possible;
-pub use problem::LocalizationProblem;
+pub use problem::{LocalizationProblem, MAX_READING_TURNS};
 pub use types::{Certificate, Localization, LocalizationWarning, NoiseModel, Placement, Sample};

@@ -43,6 +43,41 @@ pub(crate) fn validate_samples(samples: &[Sample]) -> Result<(), LocalizationErr
     Ok(())
 }
 
+/// How many finger perimeters a reading may lie from its finger (see
+/// [`LocalizationError::ReadingOffFinger`]): a log may unwrap its readings over a few turns, but
+/// not a thousand.
+pub const MAX_READING_TURNS: f64 = 1000.0;
+
+/// Checks that every reading lies within [`MAX_READING_TURNS`] perimeters of its finger.
+pub(crate) fn validate_readings(hand: &Hand, samples: &[Sample]) -> Result<(), LocalizationError> {
+    for (index, s) in samples.iter().enumerate() {
+        check_readings(hand, index, s)?;
+    }
+    Ok(())
+}
+
+/// [`validate_readings`] for one sample.
+pub(crate) fn check_readings(
+    hand: &Hand,
+    index: usize,
+    s: &Sample,
+) -> Result<(), LocalizationError> {
+    for (field, value, perimeter) in [
+        ("u", s.u, hand.finger.perimeter()),
+        ("u_bar", s.u_bar, hand.finger_bar.perimeter()),
+    ] {
+        if value.abs() > MAX_READING_TURNS * perimeter {
+            return Err(LocalizationError::ReadingOffFinger {
+                index,
+                field,
+                value,
+                perimeter,
+            });
+        }
+    }
+    Ok(())
+}
+
 /// Readings made continuous: each step between consecutive samples is taken the short way
 /// around the finger.
 pub(crate) fn unwrap_readings(readings: impl Iterator<Item = f64>, period: f64) -> Vec<f64> {
@@ -124,6 +159,7 @@ impl<'a> LocalizationProblem<'a> {
             finger_bar,
         } = hand;
         validate_samples(samples)?;
+        validate_readings(hand, samples)?;
         if object.is_constant_curvature() {
             return Err(LocalizationError::ConstantCurvature {
                 curvature: object.curvature_range().1,

@@ -7,6 +7,7 @@ use std::time::{Duration, Instant};
 
 use rollgrasp_geometry::{Curve, Hand, Shape, periodic_distance};
 
+use crate::localization::problem::check_readings;
 use crate::localization::{
     FusedOptions, GridOptions, Localization, LocalizationError, LocalizeOptions, Localizer, Sample,
     Strategy,
@@ -379,6 +380,8 @@ impl<'a> OnlineLocalizer<'a> {
         let start = Instant::now();
         let index = self.samples.len();
         check_sample(index, &sample, self.samples.last())?;
+        check_readings(&self.hand, index, &sample)?;
+        check_hand_scale(&self.hand, index, &sample)?;
         self.samples.push(sample);
         self.stream.push(&self.hand, &sample);
         let mut global = false;
@@ -684,6 +687,39 @@ fn estimate_of(found: &Localization, fused: bool, alternatives: usize) -> Estima
 
 fn std_of(found: &Localization) -> (f64, f64) {
     found.std.unwrap_or((0.0, 0.0))
+}
+
+/// The largest finger rotation a streamed sample may report, radians: hours of turning at
+/// hundreds of radians a second.
+const MAX_ROTATION: f64 = 1e9;
+
+/// A streamed sample's rotations and offset within what a hand can report: rotations below
+/// [`MAX_ROTATION`], the offset below [`MAX_READING_TURNS`] times the hand's perimeters.
+///
+/// [`MAX_READING_TURNS`]: crate::MAX_READING_TURNS
+fn check_hand_scale(hand: &Hand, index: usize, s: &Sample) -> Result<(), LocalizationError> {
+    let size = crate::MAX_READING_TURNS
+        * (hand.object.perimeter() + hand.finger.perimeter() + hand.finger_bar.perimeter());
+    let mut fields = vec![
+        ("theta", "rotation", s.theta, MAX_ROTATION),
+        ("theta_bar", "rotation", s.theta_bar, MAX_ROTATION),
+    ];
+    if let Some((x, y)) = s.offset {
+        fields.push(("offset.x", "offset", x, size));
+        fields.push(("offset.y", "offset", y, size));
+    }
+    for (field, what, value, limit) in fields {
+        if value.abs() > limit {
+            return Err(LocalizationError::BeyondHand {
+                index,
+                field,
+                what,
+                value,
+                limit,
+            });
+        }
+    }
+    Ok(())
 }
 
 fn check_sample(

@@ -75,6 +75,6 @@ pub use procedure::{
     symmetry_order,
 };
 pub use read::read_text;
-pub use scene::{Experiment, GraspSettings, Noise, Scene, Sensing};
+pub use scene::{Experiment, GraspSettings, Noise, SCENE_PERIMETERS, Scene, Sensing};
 pub use sensing::{SensorWarning, add_offsets, sense, truth};
 pub use simulate::{Rolled, SimulationOutput, roll, simulate};

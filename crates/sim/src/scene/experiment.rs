@@ -21,6 +21,11 @@ pub struct Experiment {
     times: Vec<f64>,
 }
 
+/// The perimeters of a scene's shapes that the simulation and the grasp planner support,
+/// in any unit of length: their tolerances are absolute below and above it (the geometry and
+/// the localization alone take far larger and smaller shapes).
+pub const SCENE_PERIMETERS: std::ops::RangeInclusive<f64> = 1e-3..=1e6;
+
 impl Experiment {
     /// Reads, parses and builds a scene file ([`Scene::load`], then [`Scene::build`] with the
     /// file's path as the origin).
@@ -29,7 +34,8 @@ impl Experiment {
         Scene::load(path)?.build(&path.display().to_string())
     }
 
-    /// The checks of [`Scene::build`].
+    /// The checks of [`Scene::build`]: every shape's perimeter within [`SCENE_PERIMETERS`]
+    /// among them.
     pub(super) fn new(scene: Scene, origin: &str) -> Result<Experiment, SimError> {
         let invalid = |field: &str, reason: String| SimError::InvalidScene {
             origin: origin.to_string(),
@@ -48,6 +54,22 @@ impl Experiment {
             finger: shape("fingers.0", &scene.fingers.0)?,
             finger_bar: shape("fingers.1", &scene.fingers.1)?,
         };
+        for (field, s) in [
+            ("object", &hand.object),
+            ("fingers.0", &hand.finger),
+            ("fingers.1", &hand.finger_bar),
+        ] {
+            let l = s.perimeter();
+            if !SCENE_PERIMETERS.contains(&l) {
+                return Err(invalid(
+                    field,
+                    format!(
+                        "the perimeter is {l:.3e}; the motion and the grasp planner support \
+                         perimeters from 1e-3 to 1e6 (in any unit of length: rescale the scene)"
+                    ),
+                ));
+            }
+        }
 
         let initial = &scene.initial;
         for (field, value) in [

@@ -4,7 +4,7 @@
 mod experiment;
 mod grasp;
 
-pub use experiment::Experiment;
+pub use experiment::{Experiment, SCENE_PERIMETERS};
 pub use grasp::GraspSettings;
 
 use crate::error::SimError;

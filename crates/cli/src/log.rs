@@ -138,7 +138,7 @@ pub fn parse_csv(text: &str, path: &str) -> Result<(Measurements, Vec<String>), 
             header_error(format!(
                 "the header has no column `{name}`; it must name t, u, u_bar, theta, theta_bar \
                  (and optionally offset_x, offset_y), got: {}",
-                headers.iter().collect::<Vec<_>>().join(", ")
+                shorten(&headers.iter().collect::<Vec<_>>().join(", "))
             ))
         })?;
     }
@@ -343,5 +343,15 @@ mod tests {
         assert!(e.to_string().contains("--input-format csv|jsonl"), "{e}");
         let (m, _) = read_samples(&path, Some(InputFormat::Csv)).expect("as CSV");
         assert_eq!(m.samples.len(), 1);
+    }
+}
+
+/// At most 200 characters of `text`, with `...` when it was longer: what an error message
+/// quotes of a file (an unbalanced quote can make the whole file one header cell).
+fn shorten(text: &str) -> String {
+    const MAX: usize = 200;
+    match text.char_indices().nth(MAX) {
+        Some((cut, _)) => format!("{}...", text[..cut].replace('\n', " ")),
+        None => text.replace('\n', " "),
     }
 }

@@ -23,7 +23,7 @@ use crate::figures::Written;
 use crate::json::{Contacts, InitialContacts, Solution, messages};
 use crate::strategy::{NoiseChoice, NoiseJson, StrategyJson, describe};
 use rollgrasp_estimation::{Report, Strategy, Termination};
-use rollgrasp_geometry::{periodic_distance, wrap};
+use rollgrasp_geometry::{Short, periodic_distance, wrap};
 use rollgrasp_sim::{ControlRun, Outcome, SensingStop, kind_name};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -596,8 +596,9 @@ pub fn report_text(outcome: &Outcome, report_path: &Path, extra: ExtraTimings) -
     line(format!("plan: {}", outcome.plan.reason));
     line(match outcome.scene.grasp.tau {
         Some(tau) => format!(
-            "tau in use: {:.3} s (the scene's grasp.tau = {tau}, instead of the plan's)",
-            run.tau
+            "tau in use: {:.3} s (the scene's grasp.tau = {}, instead of the plan's)",
+            Short(run.tau),
+            Short(tau)
         ),
         None => format!(
             "tau in use: {:.3} s (the plan's, rounded up to whole control periods)",

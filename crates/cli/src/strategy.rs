@@ -13,6 +13,7 @@ use crate::json::InitialContacts;
 use rollgrasp_estimation::{
     FusedOptions, GridOptions, MultiStartOptions, NoiseModel, Sample, SingleStartOptions, Strategy,
 };
+use rollgrasp_geometry::Short;
 use rollgrasp_sim::Noise;
 use serde::Serialize;
 
@@ -239,7 +240,7 @@ pub fn describe(strategy: &Strategy) -> String {
     let name = name_of(strategy);
     let parameters = match strategy {
         Strategy::SingleStart(o) => match o.guess {
-            Some((a, b)) => format!(" (from s0 = {a}, s0_bar = {b})"),
+            Some((a, b)) => format!(" (from s0 = {}, s0_bar = {})", Short(a), Short(b)),
             None => format!(" (random guess, seed {})", o.seed),
         },
         Strategy::MultiStart(o) => format!(" ({} starts, seed {})", o.starts, o.seed),

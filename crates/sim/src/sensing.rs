@@ -7,7 +7,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use rollgrasp_geometry::Finger;
-use rollgrasp_geometry::wrap;
+use rollgrasp_geometry::{Short, wrap};
 use rollgrasp_kinematics::{Rolling, State};
 
 /// A sign that the measurements cannot be unwrapped: between two samples a finger's reading
@@ -37,12 +37,12 @@ impl std::fmt::Display for SensorWarning {
              more than half its perimeter ({:.4}): the readings can no longer be unwrapped; \
              sample more often",
             self.finger,
-            self.step,
-            self.t_from,
-            self.t_to,
+            Short(self.step),
+            Short(self.t_from),
+            Short(self.t_to),
             self.sample - 1,
             self.sample,
-            self.half_perimeter
+            Short(self.half_perimeter)
         )
     }
 }

@@ -130,10 +130,13 @@ impl FailureJson {
 /// Runs `check`.
 pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
     let experiment = Experiment::load(&args.scene)?;
-    if let Some(out) = &args.out {
-        // A check that cannot write its results fails before it spends any time.
-        let _out_dir = create_output_dir(out)?;
-    }
+    // A check that cannot write its results fails before it spends any time; the folder
+    // stays locked until the results are written.
+    let _out_dir = args
+        .out
+        .as_ref()
+        .map(|out| create_output_dir(out))
+        .transpose()?;
     let hand = experiment.hand();
     let object = &hand.object;
     let l = object.perimeter();
@@ -292,7 +295,8 @@ fn to_text(json: &CheckJson) -> String {
         None => {
             out += &format!(
                 "sensing motion: feasible for the whole {} s ({} samples)\n",
-                json.duration, json.samples
+                rollgrasp_geometry::Short(json.duration),
+                json.samples
             );
         }
         Some(f) => {

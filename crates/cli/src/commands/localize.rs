@@ -201,10 +201,13 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
     }
     let samples = samples_of(&measurements);
     let strategy = args.strategy.for_samples(scene.sensing.seed, &samples)?;
-    if let Some(out) = &args.out {
-        // A localization that cannot write its results fails before it spends any time.
-        let _out_dir = crate::output::create_output_dir(out)?;
-    }
+    // A localization that cannot write its results fails before it spends any time; the
+    // folder stays locked until the results are written.
+    let _out_dir = args
+        .out
+        .as_ref()
+        .map(|out| crate::output::create_output_dir(out))
+        .transpose()?;
     let noise = args.noise.resolve(&scene.sensing.noise);
     let clock = Instant::now();
     let found = Localizer::new(options(strategy, &noise))

@@ -244,6 +244,7 @@ fn two_shards_merged_equal_one_unsharded_run() {
     );
 }
 
+/// Bad usage, exit 2, with a message naming what is allowed.
 #[test]
 fn bad_shard_and_threads_are_refused_with_a_message() {
     let dir = tempfile::tempdir().expect("tempdir");
@@ -258,7 +259,7 @@ fn bad_shard_and_threads_are_refused_with_a_message() {
         let mut a = vec!["study", "--trials", "2", "--out", out];
         a.extend_from_slice(&args);
         let o = rollgrasp(&a);
-        assert_eq!(o.status.code(), Some(1), "{args:?}");
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(err.contains(needle), "{args:?}: {err}");
     }

@@ -77,7 +77,9 @@ pub enum LocalizationError {
     },
     /// Sample times must strictly increase.
     #[error(
-        "sample {index}: time t = {time} does not come after the previous sample's t = {previous}; sample times must strictly increase"
+        "sample {index}: time t = {} does not come after the previous sample's t = {}; sample times must strictly increase",
+        rollgrasp_geometry::Short(*time),
+        rollgrasp_geometry::Short(*previous)
     )]
     TimeNotIncreasing {
         /// Zero-based index of the sample whose time is not larger than its predecessor's.

@@ -761,12 +761,17 @@ fn check_sample(
 }
 
 /// The largest `k <= 12` with `k_beta(s + L/k) = k_beta(s)` at 256 points (to `1e-7` of the
-/// largest curvature); 1 when there is none.
+/// largest curvature, or `1e-4` of the curvature's spread when that is less); 1 when there is
+/// none.
 #[must_use]
 pub fn symmetry_order(object: &Shape) -> usize {
     let l = object.perimeter();
     let (lo, hi) = object.curvature_range();
-    let tol = 1e-7 * lo.abs().max(hi.abs()) + 1e-12;
+    // Relative to the curvature's own variation as well as its size, so that a nearly round
+    // ellipse (a spread of 1e-8 of its curvature) is told from a shape with twelve lobes, and
+    // no absolute term makes a large object look symmetric.
+    let k = lo.abs().max(hi.abs());
+    let tol = (1e-7 * k).min(1e-4 * (hi - lo)) + 1e-14 * k;
     let n = 256;
     let ks: Vec<f64> = (0..n)
         .map(|i| object.curvature(l * i as f64 / n as f64))
@@ -780,4 +785,38 @@ pub fn symmetry_order(object: &Shape) -> usize {
             })
         })
         .unwrap_or(1)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::symmetry_order;
+    use rollgrasp_geometry::ShapeSpec;
+
+    /// An ellipse has order 2 however round or large it is, and a shape with three equal
+    /// lobes order 3.
+    #[test]
+    fn symmetry_order_of_round_large_and_lobed_shapes() {
+        for (a, b) in [
+            (2.0, 1.2),
+            (1.0 + 1e-4, 1.0),
+            (1.0 + 1e-8, 1.0),
+            (1.0 + 1e-11, 1.0),
+            (2e12, 1.2e12),
+            (2e-12, 1.2e-12),
+        ] {
+            let e = ShapeSpec::Ellipse { a, b }.build().expect("ellipse");
+            assert_eq!(symmetry_order(&e), 2, "Ellipse({a}, {b})");
+        }
+        let lobed: Vec<(f64, f64)> = (0..30)
+            .map(|i| {
+                let t = std::f64::consts::TAU * i as f64 / 30.0;
+                let r = 1.0 + 0.1 * (3.0 * t).cos();
+                (r * t.cos(), r * t.sin())
+            })
+            .collect();
+        let s = ShapeSpec::ClosedSpline { points: lobed }
+            .build()
+            .expect("spline");
+        assert_eq!(symmetry_order(&s), 3);
+    }
 }

@@ -259,6 +259,16 @@ pub fn parse_jsonl(text: &str, path: &str) -> Result<Measurements, LogError> {
     Ok(Measurements { samples })
 }
 
+/// At most 200 characters of `text`, with `...` when it was longer: what an error message
+/// quotes of a file (an unbalanced quote can make the whole file one header cell).
+fn shorten(text: &str) -> String {
+    const MAX: usize = 200;
+    match text.char_indices().nth(MAX) {
+        Some((cut, _)) => format!("{}...", text[..cut].replace('\n', " ")),
+        None => text.replace('\n', " "),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -276,6 +286,21 @@ mod tests {
         assert!(s.offset.is_none());
         assert_eq!(warnings.len(), 1);
         assert!(warnings[0].contains("note"), "{warnings:?}");
+    }
+
+    /// An unbalanced quote makes the whole file one header cell: the message quotes at most
+    /// 200 characters of it, on one line.
+    #[test]
+    fn a_runaway_header_is_quoted_short() {
+        let mut text = String::from("\"t,u,u_bar,theta,theta_bar\n");
+        for k in 0..20_000 {
+            text += &format!("{k}.0,0.0,0.3,0.0,0.0\n");
+        }
+        let e = parse_csv(&text, "log.csv")
+            .expect_err("no column t")
+            .to_string();
+        assert!(e.len() < 600, "{} characters: {}", e.len(), &e[..600]);
+        assert!(!e.contains('\n') && e.ends_with("..."), "{e}");
     }
 
     #[test]
@@ -343,15 +368,5 @@ mod tests {
         assert!(e.to_string().contains("--input-format csv|jsonl"), "{e}");
         let (m, _) = read_samples(&path, Some(InputFormat::Csv)).expect("as CSV");
         assert_eq!(m.samples.len(), 1);
-    }
-}
-
-/// At most 200 characters of `text`, with `...` when it was longer: what an error message
-/// quotes of a file (an unbalanced quote can make the whole file one header cell).
-fn shorten(text: &str) -> String {
-    const MAX: usize = 200;
-    match text.char_indices().nth(MAX) {
-        Some((cut, _)) => format!("{}...", text[..cut].replace('\n', " ")),
-        None => text.replace('\n', " "),
     }
 }

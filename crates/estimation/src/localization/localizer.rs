@@ -155,7 +155,8 @@ impl Localizer {
     /// `found` without the equally good answers that are physically impossible
     /// ([`physical`](super::physical)), with a warning that says how many; when the best one
     /// was impossible, the best possible one is refined again for its uncertainty. When every
-    /// equally good answer is impossible (or the shapes cannot be queried), `found` as it is.
+    /// equally good answer is impossible, `found` as it is with a warning that says so; when
+    /// the shapes cannot be queried, `found` as it is.
     fn discard_impossible(
         &mut self,
         hand: &Hand,
@@ -163,7 +164,7 @@ impl Localizer {
         mut found: Localization,
     ) -> Result<Localization, LocalizationError> {
         let k = found.equivalent.min(found.solutions.len());
-        if k < 2 || !self.physical {
+        if k < 1 || !self.physical {
             return Ok(found);
         }
         let Ok(checker) = Checker::new(hand, samples) else {
@@ -174,7 +175,12 @@ impl Localizer {
             .map(|p| checker.possible(p))
             .collect();
         let discarded = possible.iter().filter(|&&ok| !ok).count();
-        if discarded == 0 || discarded == k {
+        if discarded == k {
+            // Nothing possible to fall back on: the answer stands, and says what it is.
+            found.warnings.push(LocalizationWarning::Impossible);
+            return Ok(found);
+        }
+        if discarded == 0 {
             return Ok(found);
         }
         let mut index = 0;

@@ -164,6 +164,10 @@ pub enum LocalizationWarning {
         /// How many were discarded.
         count: usize,
     },
+    /// The answer, and every one as good, is physically impossible (the fingers overlap each
+    /// other, or one reaches into the object away from its contact, at a sample): probably
+    /// the wrong basin (a `SingleStart` from a bad guess), or data from another hand.
+    Impossible,
 }
 
 impl fmt::Display for LocalizationWarning {
@@ -245,6 +249,12 @@ impl fmt::Display for LocalizationWarning {
                  ({expected:.3e}): probably a local minimum, and its 1-sigma is not meaningful \
                  (use the global search, or more starts)",
                 cost / expected
+            ),
+            Self::Impossible => write!(
+                f,
+                "the answer is physically impossible (the fingers would overlap each other or the \
+                 object at a sample): probably the wrong basin; use the global search, or check \
+                 that the data come from this hand"
             ),
             Self::ImpossibleDiscarded { count } => write!(
                 f,

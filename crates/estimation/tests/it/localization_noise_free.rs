@@ -118,7 +118,51 @@ fn ellipse_reports_its_two_possible_equivalents_and_discards_two() {
             "{:?}",
             found.warnings
         );
+        // One start from a guess next to an impossible image of the truth ends there, and
+        // says that the answer is impossible; the global answer is not.
+        assert!(
+            !found
+                .warnings
+                .contains(&rollgrasp_estimation::LocalizationWarning::Impossible)
+        );
     }
+    let impossible = found_image(&scene, &samples);
+    let single = Strategy::SingleStart(SingleStartOptions::new(Some(impossible), 0));
+    let found = Localizer::new(LocalizeOptions::new(single))
+        .expect("options")
+        .localize(&scene.hand, &samples)
+        .expect("localizes");
+    assert!(
+        found
+            .warnings
+            .contains(&rollgrasp_estimation::LocalizationWarning::Impossible),
+        "{:?} at ({}, {})",
+        found.warnings,
+        found.s0,
+        found.s0_bar
+    );
+}
+
+/// The first physically impossible one of the truth's equally good images (the second
+/// contact shifted by half the perimeter), by the global search that keeps nothing
+/// impossible: the image it does not report.
+fn found_image(scene: &common::Scene, samples: &[rollgrasp_estimation::Sample]) -> (f64, f64) {
+    let l = scene.hand.object.perimeter();
+    let reported = Localizer::new(LocalizeOptions::new(Strategy::Global(
+        GridOptions::default(),
+    )))
+    .expect("options")
+    .localize(&scene.hand, samples)
+    .expect("localizes");
+    common::equivalents(scene)
+        .into_iter()
+        .find(|&(a, b)| {
+            !reported.equivalents().iter().any(|p| {
+                rollgrasp_geometry::periodic_distance(p.s0, a, l) < 1e-6 * l
+                    && rollgrasp_geometry::periodic_distance(p.s0_bar, b, l) < 1e-6 * l
+            })
+        })
+        .expect("an impossible image")
 }
 
 #[test]

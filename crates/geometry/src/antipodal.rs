@@ -20,6 +20,9 @@ pub struct AntipodalPair {
 const MAX_TURN_PER_CELL: f64 = 0.05;
 /// Fewest grid cells around the whole curve.
 const MIN_CELLS: usize = 128;
+/// Most inflection points: the search's branches are the pairs of monotone pieces between
+/// them.
+const MAX_INFLECTIONS: usize = 400;
 /// Most grid cells: guards against absurd curvature bounds.
 const MAX_CELLS: usize = 1 << 16;
 
@@ -179,6 +182,14 @@ pub fn antipodal_pairs<C: Curve + ?Sized>(curve: &C) -> Result<Vec<AntipodalPair
     }
     inflections.sort_by(f64::total_cmp);
     inflections.dedup_by(|a, b| (*a - *b).abs() <= 1e-14 * l);
+    // Every pair of monotone pieces is a branch to search: the work grows with their square.
+    if inflections.len() > MAX_INFLECTIONS {
+        return Err(GeometryError::OutOfRange {
+            what: "the number of inflection points of the outline (where its curvature changes sign)",
+            value: inflections.len() as f64,
+            allowed: "at most 400 are supported for antipodal pairs: smooth the outline (fewer points, or less noise in them)",
+        });
+    }
 
     // The monotone pieces, each sampled at about the grid spacing.
     let bounds: Vec<(f64, f64)> = if inflections.is_empty() {
@@ -275,9 +286,27 @@ pub fn antipodal_pairs<C: Curve + ?Sized>(curve: &C) -> Result<Vec<AntipodalPair
     let same = |x: &AntipodalPair, y: &AntipodalPair| {
         (near(x.s, y.s) && near(x.s_bar, y.s_bar)) || (near(x.s, y.s_bar) && near(x.s_bar, y.s))
     };
+    // The kept pairs by cell of side `tol` in the torus, so that each pair is held only to
+    // those in the cells around it, either way round: linear in the pairs, which a wavy
+    // outline has by the tens of thousands.
+    let cells = ((l / tol).ceil() as i64).max(1);
+    let key = |a: f64| ((wrap(a, l) / tol).floor() as i64).rem_euclid(cells);
+    let mut grid: std::collections::HashMap<(i64, i64), Vec<usize>> =
+        std::collections::HashMap::new();
     let mut unique: Vec<AntipodalPair> = Vec::with_capacity(pairs.len());
     for p in pairs {
-        if !unique.iter().any(|u| same(u, &p)) {
+        let (ka, kb) = (key(p.s), key(p.s_bar));
+        let duplicate = [(ka, kb), (kb, ka)].iter().any(|&(x, y)| {
+            (-1..=1).any(|dx| {
+                (-1..=1).any(|dy| {
+                    let cell = ((x + dx).rem_euclid(cells), (y + dy).rem_euclid(cells));
+                    grid.get(&cell)
+                        .is_some_and(|list| list.iter().any(|&u| same(&unique[u], &p)))
+                })
+            })
+        });
+        if !duplicate {
+            grid.entry((ka, kb)).or_default().push(unique.len());
             unique.push(p);
         }
     }

@@ -310,3 +310,28 @@ fn the_search_finds_an_ellipses_closed_form_axes() {
         }
     }
 }
+
+/// An outline with more inflection points than the search supports is refused at once,
+/// saying how many and what to do, instead of searching the square of their number of
+/// branches.
+#[test]
+fn a_too_wiggly_outline_is_refused_with_its_inflection_count() {
+    let n = 2400;
+    let points: Vec<(f64, f64)> = (0..n)
+        .map(|i| {
+            let t = TAU * i as f64 / n as f64;
+            let r = 1.0 + 0.004 * (300.0 * t).cos();
+            (r * t.cos(), r * t.sin())
+        })
+        .collect();
+    let c = ClosedSpline::new(&points).expect("spline");
+    let (kmin, _) = c.curvature_range();
+    assert!(kmin < 0.0, "the outline must have inflections");
+    match antipodal_pairs(&c) {
+        Err(GeometryError::OutOfRange { what, value, .. }) => {
+            assert!(what.contains("inflection"), "{what}");
+            assert!(value > 400.0, "{value}");
+        }
+        other => panic!("expected a refusal, got {other:?}"),
+    }
+}

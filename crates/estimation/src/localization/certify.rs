@@ -48,11 +48,10 @@ use crate::lm::Report;
 const ROOT_CELLS: usize = 16;
 /// The most cells bounded before the certificate is given up as incomplete.
 pub(crate) const MAX_CELLS: usize = 20_000;
-/// The most residual evaluations (cells times equations) the search may spend, so that a
-/// problem of a million samples is not certified for minutes: at least [`MIN_CELLS`] cells.
-const MAX_WORK: usize = 4_000_000;
-/// The fewest cells any search may bound.
-const MIN_CELLS: usize = 400;
+/// The most equation evaluations the search may spend on the intervals of its cells (each
+/// interval costs one per equation), so that a problem of a million samples is not certified
+/// for minutes: a second at most. Beyond it the certificate is left incomplete.
+const MAX_WORK: usize = 10_000_000;
 /// The most cells bounded after optimality is proven, looking for equally good answers (the
 /// edge of the region within the threshold can take many: the grid has reported the equally
 /// good answers it found already).
@@ -161,6 +160,16 @@ impl Localizer {
         let eager = ((root / (grid_cell / 8.0)).log2().ceil().max(0.0)) as u32;
 
         let d = problem.measured().to_vec();
+        // Each interval costs one evaluation per equation: the budget is of both.
+        let side_budget = MAX_WORK / d.len().max(1);
+        let mut sides = a_cells + ROOT_CELLS;
+        if sides > side_budget {
+            // Too many equations for even the coarsest cells.
+            let mut certificate = Certificate::empty();
+            certificate.best_cost = best_cost;
+            certificate.threshold = threshold;
+            return Ok(certificate);
+        }
         let mut queue: BinaryHeap<Queued> = BinaryHeap::new();
         let mut stats = Stats {
             cells: 0,
@@ -189,8 +198,6 @@ impl Localizer {
         }
         let mut searched = 0usize;
         let mut complete = true;
-        // Each cell costs work in proportion to the equations: the budget is of both.
-        let cell_budget = (MAX_WORK / d.len().max(1)).clamp(MIN_CELLS, MAX_CELLS);
         // How many cells had been bounded when optimality was proven.
         let mut optimal_at = None;
         // The least bound of the cells left when the search stops.
@@ -213,7 +220,8 @@ impl Localizer {
             if bound.0 >= best_cost * (1.0 - 1e-9) && optimal_at.is_none() {
                 optimal_at = Some(stats.cells);
             }
-            let exhausted = stats.cells >= cell_budget
+            let exhausted = stats.cells >= MAX_CELLS
+                || sides + 4 > side_budget
                 || searched >= MAX_SEARCHES
                 || optimal_at.is_some_and(|c| stats.cells - c >= MAX_EQUAL_CELLS);
             if exhausted {
@@ -257,6 +265,7 @@ impl Localizer {
             }
             let level = cell.level + 1;
             let half = 0.5 * width;
+            sides += 4;
             let sides_a = [0, 1].map(|k| Side::new(problem, a0 + k as f64 * half, half, true));
             let sides_b = [0, 1].map(|k| Side::new(problem, b0 + k as f64 * half, half, false));
             for (da, fa) in sides_a.iter().enumerate() {

@@ -222,6 +222,11 @@ impl fmt::Display for LocalizationWarning {
                 "more than {limit} grid minima could hold an answer as good as the best; only \
                  {limit} were refined (lower grid_resolution or raise max_refine)"
             ),
+            Self::CertificateIncomplete { cells: 0, .. } => write!(
+                f,
+                "the global search did not certify its answer: the samples are too many for the \
+                 certificate's budget (10 million equation evaluations)"
+            ),
             Self::CertificateIncomplete {
                 cells,
                 searched,
@@ -229,9 +234,9 @@ impl fmt::Display for LocalizationWarning {
             } => write!(
                 f,
                 "no placement fits better than the answer (proven), but the global search could \
-                 not prove that no other fits as well within the noise: it stopped after {cells} \
-                 cells and {searched} local solves (the data barely determine the contacts; roll \
-                 further)"
+                 not prove that no other fits as well within the noise: its budget ran out after \
+                 {cells} cells and {searched} local solves (the data barely determine the \
+                 contacts, or the samples are very many)"
             ),
             Self::CertificateIncomplete {
                 cells,
@@ -239,9 +244,9 @@ impl fmt::Display for LocalizationWarning {
                 optimal: false,
             } => write!(
                 f,
-                "the global search could not prove that no other placement fits better: it \
-                 stopped after {cells} cells and {searched} local solves (the data barely \
-                 determine the contacts; roll further)"
+                "the global search could not prove that no other placement fits better: its \
+                 budget ran out after {cells} cells and {searched} local solves (the data barely \
+                 determine the contacts, or the samples are very many)"
             ),
             Self::ProbablyLocalMinimum { cost, expected } => write!(
                 f,

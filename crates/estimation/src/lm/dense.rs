@@ -27,7 +27,7 @@ use faer::linalg::matmul::matmul;
 use faer::{Accum, MatMut, MatRef, Par};
 
 /// Which implementation forms and solves the normal equations (see the
-/// [module documentation](crate::lm) for the measured trade-off).
+/// `lm` module's documentation for the measured trade-off).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum NormalSolver {
     /// [`NormalSolver::Small`] up to [`SMALL_MAX_PARAMS`] parameters, [`NormalSolver::Faer`]

@@ -1,7 +1,8 @@
 //! The global search of equation (12) ([`Strategy::Global`](super::Strategy::Global)): the
 //! grid's minima refined in order of cost while they may hold an answer as good as the best,
-//! the symmetric copies of every answer, and the fine window around the best answers. Why no
-//! basin can hide is documented at [`GridOptions`].
+//! the symmetric copies of every answer, the branch and bound that certifies them (`certify`),
+//! or without it the fine window around the best answers. Why no basin can hide is documented
+//! at [`GridOptions`].
 
 use rollgrasp_geometry::{Curve, periodic_distance, wrap};
 

@@ -270,10 +270,13 @@ impl Default for MultiStartOptions {
 /// can lie on the valley floor a fraction of a cell to a few cells away (4 in 1,000 of the
 /// study's noise-free scenes). The node next to the answer then descends into that neighbour,
 /// and so does its refinement; a finer uniform grid only moves the problem to other scenes.
-/// So the answers that may be as good as the best are searched once more on a fine window
-/// (spacing `h / 8`, 3 cells either side, exact cost, separated as above) and every local
-/// minimum of the window is refined; a narrow basin beside an answer that is not among the
-/// best can still be missed.
+/// And the band's curvature changes are sampled at the nodes, not proven. So the answers are
+/// then certified by branch and bound ([`certify`](Self::certify), on by default), on a proven
+/// lower bound of the cost over cells, which finds such a neighbour as it finds any basin the
+/// grid missed. Without the certificate, the answers that may be as good as the best are
+/// searched once more on a fine window (spacing `h / 8`, 3 cells either side, exact cost,
+/// separated as above) and every local minimum of the window is refined; a narrow basin
+/// beside an answer that is not among the best can then still be missed.
 ///
 /// If the band holds more than [`max_refine`](Self::max_refine) grid minima (the grid is too
 /// coarse for the data), a warning says so. The refinements cost more than the grid, which is

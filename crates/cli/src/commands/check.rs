@@ -279,9 +279,21 @@ fn to_text(json: &CheckJson) -> String {
     let fit = &json.fit;
     match (fit.ok, fit.finger_gap, fit.object_clearance) {
         (true, Some(gap), Some(c)) => {
+            // No point of the object comes near a finger outside its contact's neighbourhood
+            // (a finger much larger than the object): nothing to measure.
+            let clearance = |v: f64| {
+                if v.is_finite() {
+                    format!("{v:.4}")
+                } else {
+                    "unbounded".to_string()
+                }
+            };
             out += &format!(
-                "fingers at t = 0 (s0 = {:.6}, s0_bar = {:.6}): fit; gap between them {gap:.4}, clearance from the object F1 {:.4}, F2 {:.4}\n",
-                json.s0, json.s0_bar, c.s, c.s_bar
+                "fingers at t = 0 (s0 = {:.6}, s0_bar = {:.6}): fit; gap between them {gap:.4}, clearance from the object F1 {}, F2 {}\n",
+                json.s0,
+                json.s0_bar,
+                clearance(c.s),
+                clearance(c.s_bar)
             );
         }
         _ => {

@@ -284,3 +284,37 @@ fn a_longer_figure6_fails_where_the_fingers_meet_and_the_advice_fixes_it() {
     let ok = check_json(fixed.to_str().expect("utf-8"));
     assert_eq!(ok["feasible"], true, "{ok}");
 }
+
+/// Fingers much larger than the object: nothing of the object comes near them away from
+/// their contacts, so the clearance is `unbounded` in the text and `null` per finger in the
+/// JSON, never `inf`.
+#[test]
+fn fingers_larger_than_the_object_have_unbounded_clearance() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let scene = dir.path().join("big_fingers.ron");
+    std::fs::write(
+        &scene,
+        r#"Scene(
+    name: "big fingers",
+    object: Ellipse(a: 2.0, b: 1.2),
+    fingers: (Disk(radius: 20.0), Disk(radius: 20.0)),
+    initial: (s: 1.0, s_bar: 6.0, u: 0.0, u_bar: 0.3, theta_object: 0.3),
+    motion: Prescribed(omega: Constant(0.05), omega_bar: Constant(-0.05), omega_object: Constant(0.0)),
+    sensing: (duration: 2.0, interval: 0.125, noise: (u: 0.0, theta: 0.0), seed: 1),
+)"#,
+    )
+    .expect("scene");
+    let scene = scene.to_str().expect("utf-8");
+    let text = rollgrasp(&["check", scene]);
+    assert_eq!(code(&text), 0, "{}", stderr(&text));
+    let printed = String::from_utf8_lossy(&text.stdout);
+    assert!(
+        printed.contains("clearance from the object F1 unbounded, F2 unbounded"),
+        "{printed}"
+    );
+    assert!(!printed.contains("inf"), "{printed}");
+    let v = check_json(scene);
+    assert_eq!(v["fit"]["ok"], true);
+    assert_eq!(v["fit"]["object_clearance"]["s"], Value::Null);
+    assert_eq!(v["fit"]["object_clearance"]["s_bar"], Value::Null);
+}

@@ -65,7 +65,7 @@ fn describe_place(place: &FailurePlace, finger: Option<Finger>) -> String {
 #[non_exhaustive]
 pub enum KinematicsError {
     /// A profile has a non-finite number, an empty step list or a non-positive duration.
-    #[error("{field} = {value}: {reason}")]
+    #[error("{field} = {}: {reason}", rollgrasp_geometry::Short(*value))]
     InvalidProfile {
         /// Where, e.g. `motion.omega.Steps[1].duration`.
         field: String,

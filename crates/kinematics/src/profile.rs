@@ -227,6 +227,22 @@ impl<'de> Deserialize<'de> for Steps {
     }
 }
 
+/// The largest angular velocity (rad/s) and sine frequency (Hz) a profile may give: far
+/// beyond any hand, and small enough that the motion can be followed step by step.
+pub const MAX_RATE: f64 = 1e4;
+
+/// An angular velocity within [`MAX_RATE`].
+fn check_rate(field: String, w: f64) -> Result<(), KinematicsError> {
+    if w.abs() > MAX_RATE {
+        return Err(KinematicsError::InvalidProfile {
+            field,
+            value: w,
+            reason: "at most 1e4 rad/s is supported",
+        });
+    }
+    Ok(())
+}
+
 impl Profile {
     /// Checks that every number is finite and every step duration positive; `what` names the
     /// profile in the message (e.g. "motion.omega").
@@ -241,6 +257,7 @@ impl Profile {
                 if !w.is_finite() {
                     return Err(bad(what.to_string(), *w));
                 }
+                check_rate(what.to_string(), *w)?;
             }
             Profile::Sine {
                 mean,
@@ -257,6 +274,15 @@ impl Profile {
                     if !v.is_finite() {
                         return Err(bad(format!("{what}.{name}"), *v));
                     }
+                }
+                check_rate(format!("{what}.mean"), *mean)?;
+                check_rate(format!("{what}.amplitude"), *amplitude)?;
+                if frequency.abs() > MAX_RATE {
+                    return Err(KinematicsError::InvalidProfile {
+                        field: format!("{what}.frequency"),
+                        value: *frequency,
+                        reason: "at most 1e4 Hz is supported",
+                    });
                 }
             }
             Profile::Steps(steps) => {
@@ -278,6 +304,7 @@ impl Profile {
                     if !w.is_finite() {
                         return Err(bad(format!("{what}.Steps[{i}].rate"), *w));
                     }
+                    check_rate(format!("{what}.Steps[{i}].rate"), *w)?;
                 }
             }
         }

@@ -194,23 +194,38 @@ fn times_must_not_decrease() {
 #[test]
 fn absurd_rates_are_an_error_not_a_hang() {
     let (s, s_bar) = FIGURE6_START;
-    let rolling = Rolling::new(
+    // Beyond the cap the profile is refused before anything runs, naming it.
+    let err = Rolling::new(
         hands::figure6(),
         initial(s, s_bar),
         prescribed(0.7, 4.7, 1e12),
         Default::default(),
     )
-    .expect("valid start");
-    let err = rolling.exact(&[0.0, 0.5, 1.0]).expect_err("cannot follow");
-    // Either the budget or a contact/collision failure must stop it; never a hang.
+    .expect_err("beyond the cap");
     assert!(
-        matches!(
-            err.cause(),
-            KinematicsError::TooManySteps { .. }
-                | KinematicsError::ContactLost { .. }
-                | KinematicsError::FingerObjectCollision { .. }
-                | KinematicsError::FingerFingerCollision { .. }
-        ),
+        err.to_string()
+            .contains("motion.omega_object = 1.000e12: at most 1e4 rad/s is supported"),
         "{err}"
     );
+    // At the cap the motion is followed, or refused while it runs by its step budget or its
+    // contacts: never a hang.
+    let rolling = Rolling::new(
+        hands::figure6(),
+        initial(s, s_bar),
+        prescribed(0.7, 4.7, 1e4),
+        Default::default(),
+    )
+    .expect("valid start");
+    if let Err(err) = rolling.exact(&[0.0, 0.5, 1.0]) {
+        assert!(
+            matches!(
+                err.cause(),
+                KinematicsError::TooManySteps { .. }
+                    | KinematicsError::ContactLost { .. }
+                    | KinematicsError::FingerObjectCollision { .. }
+                    | KinematicsError::FingerFingerCollision { .. }
+            ),
+            "{err}"
+        );
+    }
 }

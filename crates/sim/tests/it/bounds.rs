@@ -118,13 +118,26 @@ fn more_samples_than_the_old_step_budget_simulate_when_nothing_moves_or_moves_sl
     }
 }
 
+/// A rate beyond the cap (1e4 rad/s) is refused before anything runs, naming the field; one
+/// at the cap is followed, or stopped by the step budget at a named time: never a hang.
 #[test]
-fn absurd_rates_still_exhaust_the_step_budget() {
+fn absurd_rates_are_refused_and_rates_at_the_cap_are_bounded() {
     let sensing = "(duration: 1.0, interval: 0.5, noise: (u: 0.0, theta: 0.0), seed: 1)";
     let rates = "omega: Constant(1e12), omega_bar: Constant(1.1), omega_object: Constant(-0.3)";
-    let experiment = build(&ellipse_scene(rates, sensing), "fast.ron").expect("valid");
-    let e = rollgrasp_sim::simulate(&experiment)
+    let e = build(&ellipse_scene(rates, sensing), "fast.ron")
         .expect_err("1e12 rad/s")
         .to_string();
-    assert!(e.contains("fast.ron") && e.contains("t = "), "{e}");
+    assert!(
+        e.contains("fast.ron") && e.contains("motion.omega = 1.000e12: at most 1e4 rad/s"),
+        "{e}"
+    );
+    let rates = "omega: Constant(1e4), omega_bar: Constant(1.1), omega_object: Constant(-0.3)";
+    let experiment = build(&ellipse_scene(rates, sensing), "fast.ron").expect("at the cap");
+    match rollgrasp_sim::simulate(&experiment) {
+        Ok(out) => assert_eq!(out.measurements.samples.len(), 3),
+        Err(e) => {
+            let e = e.to_string();
+            assert!(e.contains("fast.ron") && e.contains("t = "), "{e}");
+        }
+    }
 }

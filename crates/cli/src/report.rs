@@ -494,7 +494,11 @@ impl ReportJson {
                 std_meaningful: loc.std_is_meaningful(),
                 strategy: StrategyJson::from(&outcome.strategy),
                 symmetry_order: outcome.symmetry,
-                truth: (outcome.scene.initial.s, outcome.scene.initial.s_bar).into(),
+                truth: (
+                    wrap(outcome.scene.initial.s, l),
+                    wrap(outcome.scene.initial.s_bar, l),
+                )
+                    .into(),
                 truth_equivalents: outcome
                     .truth_equivalents
                     .iter()

@@ -17,6 +17,13 @@ use rollgrasp_geometry::Short;
 use rollgrasp_sim::Noise;
 use serde::Serialize;
 
+/// `--seed`: a whole number from 0 to 2^64 - 1, said in those terms when it is not.
+fn seed(text: &str) -> Result<u64, String> {
+    text.parse::<u64>().map_err(|_| {
+        format!("`{text}` is not a seed: a whole number from 0 to 18446744073709551615")
+    })
+}
+
 /// Most random starts `--starts` accepts: the estimation layer's cap, each start one
 /// Levenberg-Marquardt solve.
 pub const MAX_STARTS: usize = MultiStartOptions::MAX_STARTS;
@@ -47,7 +54,7 @@ pub struct StrategyArgs {
           value_parser = crate::commands::between(1, MAX_STARTS))]
     pub starts: usize,
     /// `single` / `multi`: seed of the random guesses [default: the scene's `sensing.seed`].
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", value_parser = seed)]
     pub seed: Option<u64>,
     /// `single`: the initial guess `S0,S0_BAR` (random when absent).
     #[arg(long, value_name = "S0,S0_BAR", value_parser = parse_pair)]

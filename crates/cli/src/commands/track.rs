@@ -245,6 +245,13 @@ pub fn run(args: &Args, ctx: &Context) -> anyhow::Result<Status> {
         }
         let parsed: Line = match serde_json::from_str(line) {
             Ok(p) => p,
+            Err(_) if !line.trim_start().starts_with('{') => {
+                ctx.warn(format_args!(
+                    "stdin line {number}: skipped: a line must be one JSON object such as \
+                     {{\"t\": 0.0, \"u\": 0.0, \"u_bar\": 0.3, \"theta\": 0.0, \"theta_bar\": 0.0}}"
+                ));
+                continue;
+            }
             Err(e) => {
                 ctx.warn(format_args!("stdin line {number}: skipped: {e}"));
                 continue;

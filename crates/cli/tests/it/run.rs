@@ -456,3 +456,25 @@ fn a_run_that_cannot_write_its_report_leaves_no_figure() {
     left.sort();
     assert_eq!(left, ["report.html"], "files left behind");
 }
+
+/// Initial contacts given a lap or more beyond the perimeter are the same placement: the
+/// report's truth is in `[0, L)`, like the estimate, and the run is the one from the wrapped
+/// contacts.
+#[test]
+fn the_reported_truth_is_wrapped_into_one_lap() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let text = std::fs::read_to_string(fixture("ellipse.ron")).expect("fixture");
+    let laps = text.replace("initial: (s: 1.0,", "initial: (s: 31.632398636,");
+    assert_ne!(laps, text);
+    let scene = dir.path().join("laps.ron");
+    std::fs::write(&scene, laps).expect("scene");
+    let out = dir.path().join("out");
+    let o = run_scene(&scene, &out, &[]);
+    assert_exit(&o, &[0, 3]);
+    let report = read_report(&out);
+    let l = num(&report, &["perimeter"]);
+    let s0 = num(&report, &["localization", "truth", "s0"]);
+    assert!((0.0..l).contains(&s0), "truth s0 = {s0}, L = {l}");
+    // 31.632398636 is 1 plus three laps of the ellipse fixture's perimeter.
+    assert!((s0 - 1.0).abs() < 1e-6, "truth s0 = {s0}");
+}

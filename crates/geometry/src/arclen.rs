@@ -191,9 +191,12 @@ pub(crate) struct ArcLengthMap<P> {
 }
 
 impl<P: Enclose> ArcLengthMap<P> {
-    /// The rigorous curvature enclosures over arcs, built on first use.
-    pub(crate) fn curvature_bounds(&self) -> &CurvatureBounds {
-        self.bounds.get_or_init(|| CurvatureBounds::build(self))
+    /// A rigorous enclosure of the curvature over the arc `[s0, s1]`, from the bins built on
+    /// first use ([`CurvatureBounds`]).
+    pub(crate) fn curvature_enclosure(&self, s0: f64, s1: f64) -> (f64, f64) {
+        self.bounds
+            .get_or_init(|| CurvatureBounds::build(self))
+            .over(self, s0, s1)
     }
 }
 

@@ -129,8 +129,8 @@ impl Shape {
     pub fn curvature_enclosure(&self, s0: f64, s1: f64) -> (f64, f64) {
         match self {
             Shape::Disk(d) => (1.0 / d.radius(), 1.0 / d.radius()),
-            Shape::Ellipse(e) => e.map.curvature_bounds().over(&e.map, s0, s1),
-            Shape::ClosedSpline(c) => c.map.curvature_bounds().over(&c.map, s0, s1),
+            Shape::Ellipse(e) => e.map.curvature_enclosure(s0, s1),
+            Shape::ClosedSpline(c) => c.map.curvature_enclosure(s0, s1),
         }
     }
 

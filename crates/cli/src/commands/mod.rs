@@ -215,25 +215,9 @@ pub(crate) fn at_least_one(text: &str) -> Result<usize, String> {
     }
 }
 
-/// A clap value parser for a whole number at most `max` (`flag` names the range in the
-/// message): a count that a flag gives is capped so that no flag can make the program loop or
-/// allocate without bound; smaller values (0 included) are left to the command's own checks.
-pub(crate) fn at_most<T>(
-    max: T,
-) -> impl Fn(&str) -> Result<T, String> + Clone + Send + Sync + 'static
-where
-    T: std::str::FromStr + PartialOrd + std::fmt::Display + Copy + Send + Sync + 'static,
-    T::Err: std::fmt::Display,
-{
-    move |text: &str| match text.parse::<T>() {
-        Ok(v) if v <= max => Ok(v),
-        Ok(v) => Err(format!("at most {max} is supported, got {v}")),
-        Err(e) => Err(format!("`{text}` is not a whole number in 0..={max}: {e}")),
-    }
-}
-
 /// A flag's value parser: a whole number from `min` to `max` (a value outside is bad usage,
-/// exit 2, as clap reports it).
+/// exit 2, as clap reports it). Every count a flag gives is capped, so that no flag can make
+/// the program loop or allocate without bound.
 pub(crate) fn between<T>(
     min: T,
     max: T,

@@ -46,7 +46,7 @@ pub struct Args {
     pub seed: u64,
     /// Trials with index below this also run the whole procedure (grasp) with both laws.
     #[arg(long, default_value_t = StudyConfig::default().grasp_trials,
-          value_parser = super::at_most(StudyConfig::MAX_TRIALS))]
+          value_parser = super::between(0, StudyConfig::MAX_TRIALS))]
     pub grasp_trials: u64,
     /// Leave out the fused strategy (readings plus measured finger offsets).
     #[arg(long)]

@@ -3,7 +3,7 @@
 
 use serde_json::Value;
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 
 /// The repository's root; the binary runs there, so `fixtures/...` paths work as in the docs.
@@ -75,4 +75,14 @@ pub fn stdout_json(out: &Output) -> Value {
 pub fn json(out: &Output) -> Value {
     assert_eq!(code(out), 0, "{}", stderr(out));
     stdout_json(out)
+}
+
+/// The names of the entries of `dir`; none when it does not exist.
+pub fn files_in(dir: &Path) -> Vec<String> {
+    match std::fs::read_dir(dir) {
+        Ok(entries) => entries
+            .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+            .collect(),
+        Err(_) => Vec::new(),
+    }
 }

@@ -2,8 +2,7 @@
 //! documented words on stderr, and nothing written into the output folder. The table is parsed
 //! from the document itself, so the document and the program cannot drift apart.
 
-use crate::common::root;
-use std::path::Path;
+use crate::common::{files_in, root};
 use std::process::{Command, Output, Stdio};
 use std::sync::mpsc;
 use std::time::Duration;
@@ -104,15 +103,6 @@ fn run(args: Vec<String>, stdin: Option<String>, stdout: Option<String>, case: &
         .recv_timeout(TIMEOUT)
         .unwrap_or_else(|_| panic!("{case}: no answer within {TIMEOUT:?} (a hang)"))
         .expect("the binary starts")
-}
-
-fn files_in(dir: &Path) -> Vec<String> {
-    match std::fs::read_dir(dir) {
-        Ok(entries) => entries
-            .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
-            .collect(),
-        Err(_) => Vec::new(),
-    }
 }
 
 fn doc() -> String {

@@ -8,7 +8,7 @@
 //!
 //! Cases per property: `PROPTEST_CASES` (default 24, each case runs the binary).
 
-use crate::common::root;
+use crate::common::{files_in, root};
 use proptest::prelude::*;
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
@@ -112,13 +112,7 @@ fn assert_sound(out: &Output, out_dir: &Path, what: &str) {
             last.starts_with("error: "),
             "{what}: not an error line: {stderr}"
         );
-        let left: Vec<String> = std::fs::read_dir(out_dir)
-            .map(|d| {
-                d.filter_map(Result::ok)
-                    .map(|e| e.file_name().to_string_lossy().into_owned())
-                    .collect()
-            })
-            .unwrap_or_default();
+        let left = files_in(out_dir);
         assert!(
             left.is_empty(),
             "{what}: failed but left {left:?}; stderr: {stderr}"

@@ -2,7 +2,7 @@
 //! with a misspelt field are each skipped with a warning naming the line, and the stream goes
 //! on; a result that cannot be written is an error.
 
-use crate::common::{code, root, stderr};
+use crate::common::{code, files_in, root, stderr};
 use std::io::Write;
 use std::process::{Command, Output, Stdio};
 
@@ -182,13 +182,7 @@ fn an_interrupted_study_leaves_no_temporary_file_and_exits_130() {
     assert_eq!(out_status.status.code(), Some(130), "{out_status:?}");
     assert!(String::from_utf8_lossy(&out_status.stderr).contains("interrupted"));
     // The folder it created goes too when nothing else was written into it.
-    let left: Vec<String> = std::fs::read_dir(&out)
-        .map(|d| {
-            d.filter_map(Result::ok)
-                .map(|e| e.file_name().to_string_lossy().into_owned())
-                .collect()
-        })
-        .unwrap_or_default();
+    let left = files_in(&out);
     assert!(
         left.iter().all(|n| !n.ends_with(".tmp")),
         "temporary files left: {left:?}"

@@ -211,13 +211,13 @@ impl Localizer {
             centre_cost,
         }) = queue.pop()
         {
-            if bound.0 > threshold {
+            if bound > threshold {
                 // Every cell left is bounded above the threshold (which fell since some were
                 // queued).
-                left = queue.drain().fold(bound.0, |m, q| m.min(q.bound.0));
+                left = queue.drain().fold(bound, |m, q| m.min(q.bound));
                 break;
             }
-            if bound.0 >= best_cost * (1.0 - 1e-9) && optimal_at.is_none() {
+            if bound >= best_cost * (1.0 - 1e-9) && optimal_at.is_none() {
                 optimal_at = Some(stats.cells);
             }
             let exhausted = stats.cells >= MAX_CELLS
@@ -227,7 +227,7 @@ impl Localizer {
             if exhausted {
                 // The cells left stay unresolved.
                 complete = false;
-                left = queue.drain().fold(bound.0, |m, q| m.min(q.bound.0));
+                left = queue.drain().fold(bound, |m, q| m.min(q.bound));
                 break;
             }
             let width = root / 2f64.powi(cell.level as i32);
@@ -297,34 +297,17 @@ impl Localizer {
     }
 }
 
-/// A cell waiting in the queue, least bound first.
+/// A cell waiting in the queue, least bound first: the heap is a max-heap, so the order is
+/// that of the bounds reversed (`total_cmp`, so that equal bounds are equal).
 struct Queued {
-    bound: Bound,
+    bound: f64,
     cell: Cell,
     centre_cost: f64,
 }
 
-/// A lower bound ordered so that the heap gives the least first.
-#[derive(Clone, Copy, PartialEq)]
-struct Bound(f64);
-
-impl Eq for Bound {}
-
-impl PartialOrd for Bound {
-    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
-        Some(self.cmp(other))
-    }
-}
-
-impl Ord for Bound {
-    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
-        other.0.total_cmp(&self.0)
-    }
-}
-
 impl PartialEq for Queued {
     fn eq(&self, other: &Self) -> bool {
-        self.bound == other.bound
+        self.cmp(other).is_eq()
     }
 }
 
@@ -338,7 +321,7 @@ impl PartialOrd for Queued {
 
 impl Ord for Queued {
     fn cmp(&self, other: &Self) -> std::cmp::Ordering {
-        self.bound.cmp(&other.bound)
+        other.bound.total_cmp(&self.bound)
     }
 }
 
@@ -386,7 +369,7 @@ impl Stats {
             None => quick,
         };
         Some(Queued {
-            bound: Bound(bound),
+            bound,
             cell,
             centre_cost,
         })
@@ -527,10 +510,6 @@ fn tight_bound(d: &[f64], fa: &Side, gb: &Side, stop: f64) -> Option<f64> {
 /// Whether the interval `[lo, lo + width]` lies within `radius` of `centre`, the short way
 /// round a perimeter `l`.
 fn within(lo: f64, width: f64, centre: f64, radius: f64, l: f64) -> bool {
-    if radius == 0.0 {
-        let offset = (centre - lo).rem_euclid(l);
-        return offset <= width;
-    }
     width <= 2.0 * radius
         && periodic_distance(lo, centre, l) <= radius
         && periodic_distance(lo + width, centre, l) <= radius
@@ -564,8 +543,9 @@ fn neighbourhood(
 #[cfg(test)]
 mod tests {
     use rand::Rng;
-    use rollgrasp_geometry::{Curve, periodic_distance};
+    use rollgrasp_geometry::Curve;
 
+    use super::super::bound_tests::{listed, random_minimum, reported, scene_with_samples};
     use super::super::symmetry_tests::common;
     use super::{ROOT_CELLS, Side, cell_bound, tight_bound};
     use crate::{LocalizationProblem, Localizer};
@@ -647,12 +627,7 @@ mod tests {
         let mut rng = common::rng(23);
         let (mut under, mut complete) = (0, 0);
         for index in 0..24 {
-            let (scene, clean) = common::random_scene(&mut rng, index);
-            let samples = if index % 2 == 0 {
-                clean
-            } else {
-                common::noisy(&clean, &scene, 1e-3, 1e-3, &mut rng)
-            };
+            let (scene, samples) = scene_with_samples(&mut rng, index);
             let mut localizer = Localizer::new(common::global())
                 .expect("options")
                 .keeping_impossible();
@@ -669,14 +644,9 @@ mod tests {
             if certificate.complete {
                 assert!(certificate.lower_bound > certificate.threshold);
             }
-            let l = found.perimeter;
             let mut problem = LocalizationProblem::new(&scene.hand, &samples).expect("problem");
             for _ in 0..300 {
-                let start = (rng.random::<f64>() * l, rng.random::<f64>() * l);
-                let solver = localizer.options.solver;
-                let (reached, _) = localizer
-                    .refine(solver, &mut problem, start)
-                    .expect("solves");
+                let reached = random_minimum(&mut localizer, &mut problem, &mut rng);
                 assert!(
                     reached.cost >= certificate.best_cost * (1.0 - 1e-6) - 1e-24,
                     "{}: a minimum at ({}, {}) costs {:e}, below the certified best {:e}",
@@ -690,12 +660,8 @@ mod tests {
                     continue;
                 }
                 under += 1;
-                let reported = found.solutions.iter().any(|p| {
-                    periodic_distance(p.s0, reached.s0, l) <= 1e-3 * l
-                        && periodic_distance(p.s0_bar, reached.s0_bar, l) <= 1e-3 * l
-                });
                 assert!(
-                    reported,
+                    reported(&found, &reached),
                     "{}: a minimum at ({}, {}) costs {:e}, under the threshold {:e}, but the \
                      search reports only {:?}",
                     scene.description,
@@ -703,11 +669,7 @@ mod tests {
                     reached.s0_bar,
                     reached.cost,
                     certificate.threshold,
-                    found
-                        .solutions
-                        .iter()
-                        .map(|p| (p.s0, p.s0_bar, p.cost))
-                        .collect::<Vec<_>>()
+                    listed(&found)
                 );
             }
             assert!(found.perimeter == problem.object().perimeter());

@@ -112,22 +112,26 @@ fn parse_pair(text: &str) -> Result<(f64, f64), String> {
 pub struct NoiseArgs {
     /// Standard deviation of the tactile readings (arc length) [default: the scene's
     /// `sensing.noise.u`]; 0 = unknown, estimated from the residuals.
-    #[arg(long, value_name = "SIGMA", value_parser = non_negative)]
+    #[arg(long, value_name = "SIGMA", value_parser = noise_level)]
     pub noise_u: Option<f64>,
     /// Standard deviation of the finger rotations (radians) [default: the scene's
     /// `sensing.noise.theta`].
-    #[arg(long, value_name = "SIGMA", value_parser = non_negative)]
+    #[arg(long, value_name = "SIGMA", value_parser = noise_level)]
     pub noise_theta: Option<f64>,
     /// Standard deviation of each finger-offset coordinate (length), for `fused` [default:
     /// the scene's `sensing.noise.offset`]; 0 = unknown.
-    #[arg(long, value_name = "SIGMA", value_parser = non_negative)]
+    #[arg(long, value_name = "SIGMA", value_parser = noise_level)]
     pub noise_offset: Option<f64>,
 }
 
-fn non_negative(text: &str) -> Result<f64, String> {
+fn noise_level(text: &str) -> Result<f64, String> {
     match text.parse::<f64>() {
-        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
-        Ok(v) => Err(format!("must be a finite number of at least 0, got {v}")),
+        Ok(v) if v == 0.0 || rollgrasp_estimation::NOISE_LEVELS.contains(&v) => Ok(v),
+        Ok(v) => Err(format!(
+            "a standard deviation {}, got {}",
+            rollgrasp_estimation::NOISE_LEVELS_ALLOWED,
+            Short(v)
+        )),
         Err(e) => Err(format!("`{text}` is not a number: {e}")),
     }
 }

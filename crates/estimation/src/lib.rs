@@ -109,7 +109,8 @@ pub use lm::{
 pub use localization::{
     Certificate, FusedOptions, GridOptions, Localization, LocalizationError, LocalizationProblem,
     LocalizationWarning, LocalizeOptions, Localizer, MAX_READING_TURNS, MultiStartOptions,
-    NoiseModel, Placement, Sample, SingleStartOptions, Strategy, physically_possible,
+    NOISE_LEVELS, NOISE_LEVELS_ALLOWED, NoiseModel, Placement, Sample, SingleStartOptions,
+    Strategy, physically_possible,
 };
 pub use online::{
     DEFAULT_MIN_SAMPLES, Estimate, OnlineLocalizer, OnlineOptions, Update, symmetry_order,

@@ -94,7 +94,7 @@ pub enum GeometryError {
     },
     /// The curve's velocity (nearly) vanishes: a cusp or a stop.
     #[error(
-        "ClosedSpline is not regular near parameter t = {t:.4} (between points {from} and {to}): speed {speed:.3e}"
+        "ClosedSpline's outline nearly stops and turns back between points {from} and {to} (a cusp); move those points so the outline passes through them smoothly, without doubling back"
     )]
     NotRegular {
         /// Spline parameter where the speed is smallest.
@@ -105,6 +105,25 @@ pub enum GeometryError {
         to: usize,
         /// The speed |c'(t)| found there.
         speed: f64,
+    },
+    /// The outline bends so sharply for its size between two points that its length cannot be
+    /// measured to the table's accuracy there.
+    #[error(
+        "ClosedSpline's outline bends too sharply for its size between points {from} and {to} to be measured along its length; move those points so the outline turns there more gently (a point almost on the line through its neighbours, or points crowded together, make such a bend)"
+    )]
+    SharpBend {
+        /// Index of the point that starts the piece.
+        from: usize,
+        /// Index of the point that ends the piece.
+        to: usize,
+    },
+    /// All the points lie on one line: the outline encloses no area.
+    #[error(
+        "ClosedSpline's {count} points lie on one line (or nearly), so the outline through them encloses no area; an object's outline must go around it"
+    )]
+    Collinear {
+        /// Number of points.
+        count: usize,
     },
     /// The curve crosses itself.
     #[error(
@@ -142,7 +161,7 @@ pub enum GeometryError {
     /// A polygon tolerance so fine that the polygon would need too many vertices, or that could
     /// not be made fine enough to separate two close parts of the curve.
     #[error(
-        "the shapes' sizes are too far apart to check for collisions: outlining the object to {tolerance:.3e} takes about {vertices:.3e} vertices (at most about 1e6); make the finger and the object closer in size or the object's curvature less extreme"
+        "the shapes' sizes are too far apart to check for collisions: outlining the object to {} takes about {} vertices (at most about 1e6); make the finger and the object closer in size or the object's curvature less extreme", Short(*.tolerance), Short(*.vertices)
     )]
     ToleranceTooSmall {
         /// The requested tolerance.
@@ -184,6 +203,8 @@ impl GeometryError {
     /// | `DuplicatePoint` | `duplicate_point` |
     /// | `Clockwise` | `clockwise` |
     /// | `NotRegular` | `not_regular` |
+    /// | `Collinear` | `collinear` |
+    /// | `SharpBend` | `sharp_bend` |
     /// | `SelfIntersecting` | `self_intersecting` |
     /// | `ArcLength` | `arc_length` |
     /// | `ContinuumOfAntipodalPairs` | `continuum_of_antipodal_pairs` |
@@ -201,6 +222,8 @@ impl GeometryError {
             GeometryError::DuplicatePoint { .. } => "duplicate_point",
             GeometryError::Clockwise { .. } => "clockwise",
             GeometryError::NotRegular { .. } => "not_regular",
+            GeometryError::Collinear { .. } => "collinear",
+            GeometryError::SharpBend { .. } => "sharp_bend",
             GeometryError::SelfIntersecting { .. } => "self_intersecting",
             GeometryError::ArcLength { .. } => "arc_length",
             GeometryError::ContinuumOfAntipodalPairs => "continuum_of_antipodal_pairs",
@@ -262,6 +285,8 @@ mod tests {
                 to: 1,
                 speed: 0.0,
             },
+            GeometryError::Collinear { count: 3 },
+            GeometryError::SharpBend { from: 1, to: 2 },
             GeometryError::SelfIntersecting {
                 piece_a: 0,
                 next_a: 1,
@@ -298,6 +323,8 @@ mod tests {
                 | GeometryError::DuplicatePoint { .. }
                 | GeometryError::Clockwise { .. }
                 | GeometryError::NotRegular { .. }
+                | GeometryError::Collinear { .. }
+                | GeometryError::SharpBend { .. }
                 | GeometryError::SelfIntersecting { .. }
                 | GeometryError::ArcLength { .. }
                 | GeometryError::ContinuumOfAntipodalPairs

@@ -131,10 +131,25 @@ impl ClosedSpline {
             }
         }
         crate::error::check_size("ClosedSpline's largest coordinate", scale)?;
+        // The points' extent, not their distance from the origin, sets what "nearly stops"
+        // means: an outline far from the origin is as regular as the same one at it.
+        let (lo, hi) = knots.iter().fold(
+            (
+                Vector2::repeat(f64::INFINITY),
+                Vector2::repeat(f64::NEG_INFINITY),
+            ),
+            |(lo, hi), p| (lo.inf(&p.coords), hi.sup(&p.coords)),
+        );
+        let extent = (hi - lo).amax();
+        // A sliver a millionth as wide as it is long is a line to this check; the most
+        // elongated ellipse supported (1000 to 1) encloses about 8e-4 of its extent squared.
+        if polygon_area(&knots, lo).abs() <= 1e-6 * extent * extent {
+            return Err(GeometryError::Collinear { count: n });
+        }
         let param = SplineParam {
             pieces: periodic_cubics(&knots),
         };
-        check_regular(&param, scale)?;
+        check_regular(&param, extent)?;
         // Crossings first: a figure-eight's signed area says nothing about its orientation
         // (its loops cancel), so only a simple curve is called clockwise.
         check_simple(&param)?;
@@ -143,7 +158,16 @@ impl ClosedSpline {
             return Err(GeometryError::Clockwise { area });
         }
         let breaks: Vec<f64> = (0..=n).map(|i| i as f64).collect();
-        let map = ArcLengthMap::build(param, &breaks, 1e-13)?;
+        let map = ArcLengthMap::build(param, &breaks, 1e-13).map_err(|e| match e {
+            GeometryError::ArcLength { t, .. } => {
+                let from = (t.floor().max(0.0) as usize).min(n - 1);
+                GeometryError::SharpBend {
+                    from,
+                    to: (from + 1) % n,
+                }
+            }
+            other => other,
+        })?;
         Ok(ClosedSpline { points: knots, map })
     }
 
@@ -259,8 +283,22 @@ fn solve_cyclic(n: usize, rhs: &[Vector2<f64>]) -> Vec<Vector2<f64>> {
 /// Speed samples per spline piece in the regularity check.
 const REGULARITY_SAMPLES: usize = 64;
 
+/// Signed area of the polygon through the points (shoelace formula about `origin`, a point
+/// near them, so that points far from the coordinates' origin lose no digits).
+fn polygon_area(points: &[Point2<f64>], origin: Vector2<f64>) -> f64 {
+    let n = points.len();
+    0.5 * (0..n)
+        .map(|i| {
+            cross(
+                points[i].coords - origin,
+                points[(i + 1) % n].coords - origin,
+            )
+        })
+        .sum::<f64>()
+}
+
 /// Refuses a spline whose speed (nearly) vanishes: the smallest of a scan of samples, refined by
-/// golden-section search, must exceed `1e-6` times the points' scale.
+/// golden-section search, must exceed `1e-6` times the points' extent.
 fn check_regular(param: &SplineParam, scale: f64) -> Result<(), GeometryError> {
     let n = param.pieces.len();
     let mut worst = (f64::INFINITY, 0.0);

@@ -92,7 +92,7 @@ pub enum LocalizationError {
     /// The object's boundary has constant curvature (a disk): every placement of the fingers
     /// explains the data equally well.
     #[error(
-        "the object has constant curvature {curvature} (a disk): rolling on it looks the same everywhere, so the fingers cannot be localized"
+        "the object has constant curvature {:.4} (a disk): rolling on it looks the same everywhere, so the fingers cannot be localized", rollgrasp_geometry::Short(*.curvature)
     )]
     ConstantCurvature {
         /// The object's curvature.
@@ -116,7 +116,7 @@ pub enum LocalizationError {
         cause: String,
     },
     /// An option is out of its valid range.
-    #[error("invalid localization option {option} = {value}: {reason}")]
+    #[error("invalid localization option {option} = {}: {reason}", rollgrasp_geometry::Short(*.value))]
     InvalidOption {
         /// Name of the option, for example `noise.u`.
         option: &'static str,

@@ -148,7 +148,17 @@ impl Localizer {
                 self.multi_start(&mut problem, &multi)
             }
         }?;
-        let found = self.discard_impossible(hand, samples, found)?;
+        let mut found = self.discard_impossible(hand, samples, found)?;
+        let with = samples.iter().filter(|s| s.offset.is_some()).count();
+        if let Some(first_without) = samples.iter().position(|s| s.offset.is_none())
+            && with > 0
+        {
+            found.warnings.push(LocalizationWarning::OffsetsUnused {
+                with,
+                total: samples.len(),
+                first_without,
+            });
+        }
         self.checked(found, samples)
     }
 

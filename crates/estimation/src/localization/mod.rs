@@ -44,7 +44,8 @@ pub(crate) use finish::{COST_FLOOR_PER_EQUATION, INDISTINGUISHABLE_VARIANCES, in
 pub use localizer::Localizer;
 pub(crate) use noise::{capacitance, inverse_2x2, minus_woodbury};
 pub use options::{
-    FusedOptions, GridOptions, LocalizeOptions, MultiStartOptions, SingleStartOptions, Strategy,
+    FusedOptions, GridOptions, LocalizeOptions, MultiStartOptions, NOISE_LEVELS,
+    NOISE_LEVELS_ALLOWED, SingleStartOptions, Strategy,
 };
 pub use physical::physically_possible;
 pub use problem::{LocalizationProblem, MAX_READING_TURNS};

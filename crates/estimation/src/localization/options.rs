@@ -122,7 +122,7 @@ impl Strategy {
             }
             Strategy::Global(grid) => grid.validate(),
             Strategy::Fused(fused) => {
-                non_negative("noise.offset", fused.offset_noise)?;
+                noise_level("noise.offset", fused.offset_noise)?;
                 fused.grid.validate()
             }
         }
@@ -580,20 +580,29 @@ impl LocalizeOptions {
 
     /// Checks every setting, naming the first one out of its range.
     pub(crate) fn validate(&self) -> Result<(), LocalizationError> {
-        non_negative("noise.u", self.noise.u)?;
-        non_negative("noise.theta", self.noise.theta)?;
+        noise_level("noise.u", self.noise.u)?;
+        noise_level("noise.theta", self.noise.theta)?;
         self.strategy.validate()
     }
 }
 
-fn non_negative(option: &'static str, value: f64) -> Result<(), LocalizationError> {
-    if value.is_finite() && value >= 0.0 {
+/// The noise levels (standard deviations) a [`NoiseModel`] may hold besides 0 (unknown): the
+/// equations are weighted by inverse variances, and the information matrix multiplies them
+/// again, so beyond this range its entries overflow or vanish.
+pub const NOISE_LEVELS: std::ops::RangeInclusive<f64> = 1e-50..=1e50;
+
+/// What [`NOISE_LEVELS`] allows, in words.
+pub const NOISE_LEVELS_ALLOWED: &str = "must be 0 (unknown) or from 1e-50 to 1e50";
+
+/// A noise level is 0 (unknown) or within [`NOISE_LEVELS`].
+fn noise_level(option: &'static str, value: f64) -> Result<(), LocalizationError> {
+    if value == 0.0 || NOISE_LEVELS.contains(&value) {
         Ok(())
     } else {
         Err(LocalizationError::InvalidOption {
             option,
             value,
-            reason: "must be finite and non-negative",
+            reason: NOISE_LEVELS_ALLOWED,
         })
     }
 }

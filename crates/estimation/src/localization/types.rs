@@ -168,6 +168,31 @@ pub enum LocalizationWarning {
     /// other, or one reaches into the object away from its contact, at a sample): probably
     /// the wrong basin (a `SingleStart` from a bad guess), or data from another hand.
     Impossible,
+    /// Some samples carry a finger offset and others do not. Offsets are used only when every
+    /// sample has one (the fused strategy), so these are not: the placement rests on the
+    /// readings and rotations alone.
+    OffsetsUnused {
+        /// How many samples carry an offset.
+        with: usize,
+        /// How many samples there are.
+        total: usize,
+        /// The first sample without an offset.
+        first_without: usize,
+    },
+}
+
+/// A percentage with one decimal, or in short scientific notation below 0.1 % (where one
+/// decimal would print a misleading `0.0`) and from 1e6 %.
+struct Percent(f64);
+
+impl fmt::Display for Percent {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if (0.1..1e6).contains(&self.0) || self.0 == 0.0 {
+            write!(f, "{:.1}", self.0)
+        } else {
+            write!(f, "{:.1e}", self.0)
+        }
+    }
 }
 
 impl fmt::Display for LocalizationWarning {
@@ -187,9 +212,9 @@ impl fmt::Display for LocalizationWarning {
             ),
             Self::NearlyConstantCurvature { relative_spread } => write!(
                 f,
-                "the object's curvature varies by only {:.1} % (nearly a disk): the placement \
+                "the object's curvature varies by only {} % (nearly a disk): the placement \
                  is barely observable",
-                100.0 * relative_spread
+                Percent(100.0 * relative_spread)
             ),
             Self::LittleRolling {
                 finger,
@@ -203,13 +228,15 @@ impl fmt::Display for LocalizationWarning {
             ),
             Self::IllConditioned { ratio } => write!(
                 f,
-                "the problem is nearly unobservable at the answer (J^T J eigenvalue ratio \
-                 {ratio:.1e}); no uncertainty can be given"
+                "the readings barely determine the placement at the answer: the fit is flat \
+                 along one direction (J^T J eigenvalue ratio {ratio:.1e}), so no uncertainty \
+                 can be given; rolling farther over the object, or offsets, pin it down"
             ),
             Self::LargeUncertainty { std, perimeter } => write!(
                 f,
-                "the 1-sigma uncertainty {std:.4} is {:.1} % of the perimeter",
-                100.0 * std / perimeter
+                "the 1-sigma uncertainty {:.4} is {} % of the perimeter",
+                rollgrasp_geometry::Short(*std),
+                Percent(100.0 * std / perimeter)
             ),
             Self::NotConverged { reason } => {
                 write!(
@@ -260,6 +287,16 @@ impl fmt::Display for LocalizationWarning {
                 "the answer is physically impossible (the fingers would overlap each other or the \
                  object at a sample): probably the wrong basin; use the global search, or check \
                  that the data come from this hand"
+            ),
+            Self::OffsetsUnused {
+                with,
+                total,
+                first_without,
+            } => write!(
+                f,
+                "{with} of {total} samples carry a finger offset but sample {first_without} \
+                 does not: offsets are used only when every sample has one, so these are not \
+                 (the answer rests on the readings and rotations alone)"
             ),
             Self::ImpossibleDiscarded { count } => write!(
                 f,

@@ -166,3 +166,35 @@ fn fused_names_the_first_sample_without_an_offset() {
     let e = Localizer::new(LocalizeOptions::new(fused(-1.0))).expect_err("negative offset noise");
     assert!(e.to_string().contains("noise.offset"), "{e}");
 }
+
+#[test]
+fn offsets_in_only_some_samples_are_said_to_be_unused() {
+    let d = rolled::ellipse();
+    let mut samples = d.with_offsets();
+    samples[3].offset = None;
+    let total = samples.len();
+    let found = run(&d, &samples, LocalizeOptions::new(global())).expect("localizes");
+    assert!(
+        found
+            .warnings
+            .contains(&LocalizationWarning::OffsetsUnused {
+                with: total - 1,
+                total,
+                first_without: 3,
+            }),
+        "{:?}",
+        found.warnings
+    );
+    // Offsets in every sample, or in none, say nothing of the kind.
+    for samples in [d.with_offsets(), d.samples.clone()] {
+        let found = run(&d, &samples, LocalizeOptions::new(global())).expect("localizes");
+        assert!(
+            !found
+                .warnings
+                .iter()
+                .any(|w| matches!(w, LocalizationWarning::OffsetsUnused { .. })),
+            "{:?}",
+            found.warnings
+        );
+    }
+}

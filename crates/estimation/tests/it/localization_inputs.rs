@@ -106,6 +106,28 @@ fn no_rolling_at_all_is_an_error() {
 }
 
 #[test]
+fn noise_levels_at_the_ends_of_their_range_give_a_finite_uncertainty() {
+    // The equations are weighted by inverse variances and the information matrix multiplies
+    // them again: at the ends of the range every number stays finite.
+    let scene = common::figure6();
+    let samples = common::samples(&scene).expect("valid");
+    for level in [
+        *rollgrasp_estimation::NOISE_LEVELS.start(),
+        *rollgrasp_estimation::NOISE_LEVELS.end(),
+    ] {
+        let options = LocalizeOptions::new(global()).with_noise(NoiseModel::new(level, level));
+        let found = Localizer::new(options)
+            .and_then(|mut localizer| localizer.localize(&scene.hand, &samples))
+            .expect("a noise level inside the range");
+        let (a, b) = found.std.expect("an uncertainty");
+        assert!(
+            a.is_finite() && b.is_finite() && a > 0.0 && b > 0.0,
+            "{a} {b}"
+        );
+    }
+}
+
+#[test]
 fn invalid_options_are_errors() {
     let scene = common::figure6();
     let samples = common::samples(&scene).expect("valid");
@@ -118,6 +140,8 @@ fn invalid_options_are_errors() {
     let base = LocalizeOptions::new(global());
     let cases = [
         (base.with_noise(NoiseModel::new(-1.0, 0.0)), "noise.u"),
+        (base.with_noise(NoiseModel::new(1e-300, 0.0)), "noise.u"),
+        (base.with_noise(NoiseModel::new(0.01, 1e60)), "noise.theta"),
         (
             base.with_noise(NoiseModel::new(0.0, f64::NAN)),
             "noise.theta",
@@ -398,5 +422,31 @@ fn the_number_of_random_starts_is_capped() {
     assert!(
         err.to_string().contains("starts") && err.to_string().contains("at most 10000"),
         "{err}"
+    );
+}
+
+#[test]
+fn only_the_rotation_since_the_first_sample_counts() {
+    // A log may hold an encoder's absolute angle: adding a constant to every rotation of a
+    // finger changes nothing.
+    let scene = common::figure6();
+    let samples = common::samples(&scene).expect("valid");
+    let shifted: Vec<Sample> = samples
+        .iter()
+        .map(|s| Sample {
+            theta: s.theta + 1.3,
+            theta_bar: s.theta_bar - 40.0,
+            ..*s
+        })
+        .collect();
+    let a = run(&scene, &samples, global()).expect("localizes");
+    let b = run(&scene, &shifted, global()).expect("localizes");
+    let l = a.perimeter;
+    assert!((a.s0 - b.s0).abs() < 1e-9 * l && (a.s0_bar - b.s0_bar).abs() < 1e-9 * l);
+    assert!(
+        (a.cost - b.cost).abs() <= 1e-12 + 1e-9 * a.cost,
+        "{} {}",
+        a.cost,
+        b.cost
     );
 }

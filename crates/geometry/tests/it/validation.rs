@@ -113,13 +113,47 @@ fn self_intersection_is_refused() {
 }
 
 #[test]
-fn non_regular_is_refused() {
-    // Back and forth along a line: the spline stops at each turn.
-    let pts = [(1.0, 0.0), (0.0, 0.0), (-1.0, 0.0), (0.0, 0.0)];
-    match ClosedSpline::new(&pts) {
-        Err(GeometryError::NotRegular { speed, .. }) => assert!(speed < 1e-6),
-        other => panic!("expected NotRegular, got {other:?}"),
+fn points_on_a_line_are_refused_in_words() {
+    // Back and forth along a line, points in order along it, and a sliver a ten-millionth as
+    // high as it is long: none goes around an area.
+    for pts in [
+        vec![(1.0, 0.0), (0.0, 0.0), (-1.0, 0.0), (0.0, 0.0)],
+        vec![(0.0, 0.0), (1.0, 0.0), (2.0, 0.0), (3.0, 0.0)],
+        vec![(0.0, 0.0), (1.0, 1e-7), (2.0, 0.0)],
+    ] {
+        match ClosedSpline::new(&pts) {
+            Err(e @ GeometryError::Collinear { .. }) => {
+                assert!(e.to_string().contains("lie on one line"), "{e}")
+            }
+            other => panic!("expected Collinear for {pts:?}, got {other:?}"),
+        }
     }
+}
+
+#[test]
+fn a_thin_sliver_bends_too_sharply_between_named_points() {
+    // Ten times the collinearity threshold: an area, but the outline turns almost back at
+    // the ends, at its first two points.
+    match ClosedSpline::new(&[(0.0, 0.0), (2.0, 0.0), (1.0, 1e-5)]) {
+        Err(e @ GeometryError::SharpBend { from, .. }) => {
+            assert!(from < 3, "{e}");
+            assert!(e.to_string().contains("bends too sharply"), "{e}");
+        }
+        other => panic!("expected SharpBend, got {other:?}"),
+    }
+}
+
+#[test]
+fn an_outline_far_from_the_origin_is_the_same_outline() {
+    // Regularity is judged against the points' extent, not their distance from the origin.
+    let near = [(2.0, 0.0), (0.0, 1.2), (-1.6, 0.0), (0.0, -1.1)];
+    let far: Vec<(f64, f64)> = near.iter().map(|&(x, y)| (x + 1e8, y - 1e8)).collect();
+    let (near, far) = (
+        ClosedSpline::new(&near).expect("an oval"),
+        ClosedSpline::new(&far).expect("the oval moved far away"),
+    );
+    let relative = (near.perimeter() - far.perimeter()).abs() / near.perimeter();
+    assert!(relative < 1e-6, "perimeters differ by {relative:e}");
 }
 
 #[test]

@@ -2,7 +2,7 @@
 
 use super::{GraspSettings, MAX_INTERVALS, Noise, Scene, Sensing};
 use crate::error::SimError;
-use rollgrasp_geometry::{Curve, Hand, ShapeSpec};
+use rollgrasp_geometry::{Curve, Hand, ShapeSpec, Short};
 use rollgrasp_kinematics::{Initial, Motion};
 use std::path::Path;
 
@@ -127,10 +127,16 @@ impl Experiment {
             ("sensing.noise.theta", sensing.noise.theta),
             ("sensing.noise.offset", sensing.noise.offset.unwrap_or(0.0)),
         ] {
-            if !(value.is_finite() && value >= 0.0) {
+            // The localizer weights its equations by these levels, so a scene holds only the
+            // levels it can compute with.
+            if !(value == 0.0 || rollgrasp_estimation::NOISE_LEVELS.contains(&value)) {
                 return Err(invalid(
                     field,
-                    format!("a standard deviation must be finite and non-negative, got {value}"),
+                    format!(
+                        "a standard deviation {}, got {}",
+                        rollgrasp_estimation::NOISE_LEVELS_ALLOWED,
+                        Short(value)
+                    ),
                 ));
             }
         }

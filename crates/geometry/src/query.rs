@@ -39,6 +39,12 @@ pub struct Polygon {
     pub tolerance: f64,
 }
 
+/// How many of a polygon's tolerances a vertex's depth in the polygon may be short of the
+/// deepest and still be refined in [`ShapeQuery::penetration`]: a polygon's depth differs from
+/// the exact curve's by at most about one tolerance (its edges are checked at their quarter
+/// points), so two would do; four leave room.
+const ROUGH_DEPTH_MARGIN: f64 = 4.0;
+
 /// Fewest vertices of any polygon, so that even a coarse tolerance gives a sensible shape.
 const MIN_VERTICES: usize = 16;
 /// Most vertices of any polygon: guards against a tolerance far too fine for the curve.
@@ -213,6 +219,35 @@ impl ShapeQuery {
         (s0 + fraction * (s1 - s0), s1 - s0)
     }
 
+    /// The polygon's position of the point closest to `p` (body frame), the length of its edge
+    /// (as [`polygon_position`](Self::polygon_position) gives them), and `p`'s depth in the
+    /// polygon: minus its signed distance, positive inside. One projection does all three.
+    fn polygon_depth(&self, p: &Point2<f64>) -> (f64, f64, f64) {
+        let (projection, (segment, location)) = self
+            .polyline
+            .project_local_point_assuming_solid_interior_ccw(*p);
+        let n = self.polygon.positions.len();
+        let i = segment as usize % n;
+        let s0 = self.polygon.positions[i];
+        let s1 = if i + 1 == n {
+            self.perimeter
+        } else {
+            self.polygon.positions[i + 1]
+        };
+        let fraction = match location {
+            SegmentPointLocation::OnVertex(0) => 0.0,
+            SegmentPointLocation::OnVertex(_) => 1.0,
+            SegmentPointLocation::OnEdge(w) => w[1],
+        };
+        let distance = (projection.point - p).norm();
+        let depth = if projection.is_inside {
+            distance
+        } else {
+            -distance
+        };
+        (s0 + fraction * (s1 - s0), s1 - s0, depth)
+    }
+
     /// Newton on the foot-point condition `T(s) . (p(s) - q) = 0`, from `s`, with steps limited
     /// to `h` and kept only while the distance does not grow. Returns the position, the signed
     /// distance (negative inside) and the distance.
@@ -374,8 +409,12 @@ impl ShapeQuery {
             Some((c, w)) => periodic_distance(t, c, other_perimeter) < w,
             None => false,
         };
-        let mut best = f64::NEG_INFINITY;
-        let mut best_i = usize::MAX;
+        // The depths below this polygon's first: each differs from the exact curve's by at
+        // most about the polygon's tolerance, so only the vertices within a few tolerances of
+        // the deepest can be the deepest on the exact curve, and only they are refined.
+        let mut rough: Vec<(usize, Point2<f64>, f64, f64, f64)> =
+            Vec::with_capacity(other.polygon.vertices.len());
+        let mut deepest_rough = f64::NEG_INFINITY;
         for (i, (v, &t)) in other
             .polygon
             .vertices
@@ -386,7 +425,22 @@ impl ShapeQuery {
             if excluded(t) {
                 continue;
             }
-            let h = -self.signed_distance(&(relative * v));
+            let q = relative * v;
+            if !(q.x.is_finite() && q.y.is_finite()) {
+                return f64::NAN;
+            }
+            let (s0, h, depth) = self.polygon_depth(&q);
+            deepest_rough = deepest_rough.max(depth);
+            rough.push((i, q, s0, h, depth));
+        }
+        let margin = ROUGH_DEPTH_MARGIN * self.polygon.tolerance;
+        let mut best = f64::NEG_INFINITY;
+        let mut best_i = usize::MAX;
+        for &(i, q, s0, h, depth) in &rough {
+            if depth < deepest_rough - margin {
+                continue;
+            }
+            let h = -self.refine(&q, s0, h).1;
             if h.is_nan() {
                 return f64::NAN;
             }

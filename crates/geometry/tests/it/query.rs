@@ -252,3 +252,40 @@ fn penetration_ignores_the_rolling_contact() {
     assert!(pen > 0.04 && pen < 0.06, "{pen}");
     assert!(obj.penetration(&id, &finger, &pose, Some((0.0, l))) == f64::NEG_INFINITY);
 }
+
+#[test]
+fn penetration_is_the_deepest_point_of_a_dense_scan() {
+    // Fingers posed across concave objects, partly in, partly out: the depth is the largest
+    // of minus the exact signed distance over a dense scan of the finger's exact curve.
+    let fingers = [disk(0.4), shape(ShapeSpec::Ellipse { a: 0.5, b: 0.3 })];
+    for object in [figure6(), dented()] {
+        let object_query = ShapeQuery::new(&object, 1e-3 * object.perimeter()).expect("query");
+        for finger in &fingers {
+            let finger_query = ShapeQuery::new(finger, 1e-3 * finger.perimeter()).expect("query");
+            let lf = finger.perimeter();
+            for i in 0..24 {
+                let a = 0.61 * i as f64;
+                let r = 0.6 + 0.05 * (i % 9) as f64;
+                let pose = Isometry2::new(Vector2::new(r * a.cos(), r * a.sin()), 0.37 * i as f64);
+                let depth =
+                    object_query.penetration(&Isometry2::identity(), &finger_query, &pose, None);
+                let scan = (0..4000)
+                    .map(|k| {
+                        let p = pose * finger.point(lf * k as f64 / 4000.0);
+                        -object_query.signed_distance(&p)
+                    })
+                    .fold(f64::NEG_INFINITY, f64::max);
+                // Minus the signed distance changes by at most the arc length moved along the
+                // finger, so the curve's maximum is within half a scan step of the scan's; deep
+                // inside, on the object's medial axis, a distance may come from the other
+                // branch, within the object polygon's tolerance.
+                let step = lf / 4000.0;
+                let slack = 0.5 * step + 1e-3 * object.perimeter();
+                assert!(
+                    depth >= scan - 1e-9 && depth <= scan + slack,
+                    "pose {i}: depth {depth}, scan {scan}"
+                );
+            }
+        }
+    }
+}

@@ -415,25 +415,37 @@ impl ShapeQuery {
         let mut rough: Vec<(usize, Point2<f64>, f64, f64, f64)> =
             Vec::with_capacity(other.polygon.vertices.len());
         let mut deepest_rough = f64::NEG_INFINITY;
-        for (i, (v, &t)) in other
-            .polygon
-            .vertices
-            .iter()
-            .zip(&other.polygon.positions)
-            .enumerate()
-        {
-            if excluded(t) {
+        let margin = ROUGH_DEPTH_MARGIN * self.polygon.tolerance;
+        // Around `other` from the end of the excluded window, where the deepest points
+        // usually are. The polygon's depth changes by at most the distance moved, so a vertex
+        // that close to the last one projected cannot come within the margin of the deepest,
+        // and needs no projection.
+        let vertices = &other.polygon.vertices;
+        let positions = &other.polygon.positions;
+        let n_other = vertices.len();
+        let first = match exclude {
+            Some((c, w)) => positions.partition_point(|&t| t < (c + w).rem_euclid(other_perimeter)),
+            None => 0,
+        };
+        let mut last: Option<(Point2<f64>, f64)> = None;
+        for i in (first..n_other).chain(0..first) {
+            if excluded(positions[i]) {
                 continue;
             }
-            let q = relative * v;
+            let q = relative * vertices[i];
             if !(q.x.is_finite() && q.y.is_finite()) {
                 return f64::NAN;
             }
+            if let Some((p, depth)) = last
+                && depth + (q - p).norm() < deepest_rough - margin
+            {
+                continue;
+            }
             let (s0, h, depth) = self.polygon_depth(&q);
             deepest_rough = deepest_rough.max(depth);
+            last = Some((q, depth));
             rough.push((i, q, s0, h, depth));
         }
-        let margin = ROUGH_DEPTH_MARGIN * self.polygon.tolerance;
         let mut best = f64::NEG_INFINITY;
         let mut best_i = usize::MAX;
         for &(i, q, s0, h, depth) in &rough {

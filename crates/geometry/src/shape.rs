@@ -55,6 +55,19 @@ pub enum Shape {
     ClosedSpline(ClosedSpline),
 }
 
+/// Two shapes are equal when they are the same curve: built from the same description (the
+/// same radius, semi-axes or points), so that a cache built for one serves the other.
+impl PartialEq for Shape {
+    fn eq(&self, other: &Self) -> bool {
+        match (self, other) {
+            (Shape::Disk(a), Shape::Disk(b)) => a.radius() == b.radius(),
+            (Shape::Ellipse(a), Shape::Ellipse(b)) => a.a() == b.a() && a.b() == b.b(),
+            (Shape::ClosedSpline(a), Shape::ClosedSpline(b)) => a.points() == b.points(),
+            _ => false,
+        }
+    }
+}
+
 impl Shape {
     /// The description this shape was built from.
     pub fn spec(&self) -> ShapeSpec {

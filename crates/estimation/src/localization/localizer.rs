@@ -13,7 +13,7 @@ const LOCAL_MINIMUM_FACTOR: f64 = 10.0;
 use super::fused::{FusedGrid, FusedProblem};
 use super::grid::GridScratch;
 use super::options::finite;
-use super::physical::Checker;
+use super::physical::{Checker, HandQueries};
 use super::{
     Localization, LocalizationError, LocalizationProblem, LocalizationWarning, LocalizeOptions,
     MultiStartOptions, Placement, Sample, SingleStartOptions, Strategy,
@@ -55,6 +55,8 @@ pub struct Localizer {
     /// Every minimum cheaper than it is among the solutions, unless it was discarded as
     /// physically impossible.
     pub(crate) unrefined_bound: f64,
+    /// The shape queries of the physical check, kept while the hand stays the same.
+    queries: Option<Box<HandQueries>>,
 }
 
 impl Localizer {
@@ -75,6 +77,7 @@ impl Localizer {
             symmetry: true,
             physical: true,
             unrefined_bound: f64::INFINITY,
+            queries: None,
         })
     }
 
@@ -177,13 +180,19 @@ impl Localizer {
         if k < 1 || !self.physical {
             return Ok(found);
         }
-        let Ok(checker) = Checker::new(hand, samples) else {
+        if !self.queries.as_ref().is_some_and(|q| q.of(hand)) {
+            self.queries = HandQueries::new(hand).ok().map(Box::new);
+        }
+        let Some(queries) = self.queries.take() else {
             return Ok(found);
         };
+        let checker = Checker::new(hand, &queries, samples);
         let possible: Vec<bool> = found.solutions[..k]
             .iter()
             .map(|p| checker.possible(p))
             .collect();
+        // Kept for the next localization on this hand (the refinement below needs `self`).
+        self.queries = Some(queries);
         let discarded = possible.iter().filter(|&&ok| !ok).count();
         if discarded == k {
             // Nothing possible to fall back on: the answer stands, and says what it is.

@@ -57,38 +57,30 @@ pub fn physically_possible(
     samples: &[Sample],
     placement: &Placement,
 ) -> Result<bool, GeometryError> {
-    Ok(Checker::new(hand, samples)?.possible(placement))
+    let queries = HandQueries::new(hand)?;
+    Ok(Checker::new(hand, &queries, samples).possible(placement))
 }
 
-/// The hand's shapes as queries, built once for every answer checked.
-pub(super) struct Checker<'a> {
-    hand: &'a Hand,
+/// The queries of a hand's shapes that the check needs, built once and kept by the
+/// [`Localizer`](crate::Localizer) while it localizes on the same hand.
+#[derive(Debug)]
+pub(super) struct HandQueries {
     /// The object's query, when a finger may reach into it.
     object: Option<ShapeQuery>,
     fingers: [ShapeQuery; 2],
-    /// The unwrapped readings of both fingers, and the samples checked.
-    u: [Vec<f64>; 2],
-    checked: Vec<usize>,
     /// Each finger's largest distance from its frame origin: fingers whose origins are farther
     /// apart than the sum need no query.
     reach: [f64; 2],
     /// Whether a finger can reach into the object away from its contact at all: not when both
     /// are convex, since two convex bodies tangent at a point touch only there.
     may_penetrate: [bool; 2],
+    /// The hand the queries are of.
+    shapes: [Shape; 3],
 }
 
-impl<'a> Checker<'a> {
-    pub(super) fn new(hand: &'a Hand, samples: &[Sample]) -> Result<Checker<'a>, GeometryError> {
+impl HandQueries {
+    pub(super) fn new(hand: &Hand) -> Result<HandQueries, GeometryError> {
         let query = |shape: &Shape| ShapeQuery::new(shape, QUERY_TOLERANCE * shape.perimeter());
-        let n = samples.len();
-        let mut checked: Vec<usize> = if n <= CHECKED_SAMPLES {
-            (0..n).collect()
-        } else {
-            (0..CHECKED_SAMPLES)
-                .map(|i| i * (n - 1) / (CHECKED_SAMPLES - 1))
-                .collect()
-        };
-        checked.dedup();
         let fingers = [query(&hand.finger)?, query(&hand.finger_bar)?];
         let reach = [0, 1].map(|k| {
             let shape = [&hand.finger, &hand.finger_bar][k];
@@ -103,22 +95,60 @@ impl<'a> Checker<'a> {
         let convex = |shape: &Shape| shape.curvature_range().0 >= 0.0;
         let object_convex = convex(&hand.object);
         let may_penetrate = [&hand.finger, &hand.finger_bar].map(|f| !(object_convex && convex(f)));
-        Ok(Checker {
-            hand,
+        Ok(HandQueries {
             object: if may_penetrate.contains(&true) {
                 Some(query(&hand.object)?)
             } else {
                 None
             },
+            fingers,
             reach,
             may_penetrate,
-            fingers,
+            shapes: [
+                hand.object.clone(),
+                hand.finger.clone(),
+                hand.finger_bar.clone(),
+            ],
+        })
+    }
+
+    /// Whether these are the queries of `hand`'s shapes.
+    pub(super) fn of(&self, hand: &Hand) -> bool {
+        self.shapes[0] == hand.object
+            && self.shapes[1] == hand.finger
+            && self.shapes[2] == hand.finger_bar
+    }
+}
+
+/// The check of answers on one hand and one set of samples.
+pub(super) struct Checker<'a> {
+    hand: &'a Hand,
+    queries: &'a HandQueries,
+    /// The unwrapped readings of both fingers, and the samples checked.
+    u: [Vec<f64>; 2],
+    checked: Vec<usize>,
+}
+
+impl<'a> Checker<'a> {
+    pub(super) fn new(hand: &'a Hand, queries: &'a HandQueries, samples: &[Sample]) -> Checker<'a> {
+        let n = samples.len();
+        let mut checked: Vec<usize> = if n <= CHECKED_SAMPLES {
+            (0..n).collect()
+        } else {
+            (0..CHECKED_SAMPLES)
+                .map(|i| i * (n - 1) / (CHECKED_SAMPLES - 1))
+                .collect()
+        };
+        checked.dedup();
+        Checker {
+            hand,
+            queries,
             u: [
                 unwrap_readings(samples.iter().map(|s| s.u), hand.finger.perimeter()),
                 unwrap_readings(samples.iter().map(|s| s.u_bar), hand.finger_bar.perimeter()),
             ],
             checked,
-        })
+        }
     }
 
     /// Whether `p` is possible: at every checked sample the fingers are apart and neither
@@ -146,23 +176,24 @@ impl<'a> Checker<'a> {
             }
             let poses = [pose(0, i), pose(1, i)];
             let apart = (poses[0].translation.vector - poses[1].translation.vector).norm();
-            if apart > self.reach[0] + self.reach[1] {
+            let q = self.queries;
+            if apart > q.reach[0] + q.reach[1] {
                 continue;
             }
-            if self.fingers[0].distance(&poses[0], &self.fingers[1], &poses[1]) <= 0.0 {
+            if q.fingers[0].distance(&poses[0], &q.fingers[1], &poses[1]) <= 0.0 {
                 return false;
             }
         }
-        let Some(object) = &self.object else {
+        let Some(object) = &self.queries.object else {
             return true;
         };
-        for k in (0..2).filter(|&k| self.may_penetrate[k]) {
+        for k in (0..2).filter(|&k| self.queries.may_penetrate[k]) {
             let finger_perimeter = shapes[k].perimeter();
             for &i in &self.checked {
                 let u = contact(k, i).0;
                 let depth = object.penetration(
                     &identity,
-                    &self.fingers[k],
+                    &self.queries.fingers[k],
                     &pose(k, i),
                     Some((
                         u.rem_euclid(finger_perimeter),

@@ -35,7 +35,8 @@
 //! placement within the threshold lies in a covered or searched cell) or its budget of cells
 //! and solves runs out. The result is a [`Certificate`].
 
-use std::collections::BinaryHeap;
+use std::collections::{BinaryHeap, HashMap};
+use std::rc::Rc;
 
 use rollgrasp_geometry::{Curve, periodic_distance};
 
@@ -171,6 +172,8 @@ impl Localizer {
             return Ok(certificate);
         }
         let mut queue: BinaryHeap<Queued> = BinaryHeap::new();
+        let mut cache_a: HashMap<(u32, u64), Rc<Side>> = HashMap::new();
+        let mut cache_b: HashMap<(u32, u64), Rc<Side>> = HashMap::new();
         let mut stats = Stats {
             cells: 0,
             pruned_bound: f64::INFINITY,
@@ -265,9 +268,17 @@ impl Localizer {
             }
             let level = cell.level + 1;
             let half = 0.5 * width;
-            sides += 4;
-            let sides_a = [0, 1].map(|k| Side::new(problem, a0 + k as f64 * half, half, true));
-            let sides_b = [0, 1].map(|k| Side::new(problem, b0 + k as f64 * half, half, false));
+            // A column's (or a row's) intervals serve every cell split in it: each is
+            // computed once.
+            let mut side = |first: bool, index: u64, lo: f64| {
+                let cache = if first { &mut cache_a } else { &mut cache_b };
+                Rc::clone(cache.entry((level, index)).or_insert_with(|| {
+                    sides += 1;
+                    Rc::new(Side::new(problem, lo, half, first))
+                }))
+            };
+            let sides_a = [0, 1].map(|k| side(true, 2 * cell.ia + k, a0 + k as f64 * half));
+            let sides_b = [0, 1].map(|k| side(false, 2 * cell.ib + k, b0 + k as f64 * half));
             for (da, fa) in sides_a.iter().enumerate() {
                 for (db, gb) in sides_b.iter().enumerate() {
                     let child = Cell {

@@ -495,7 +495,26 @@ impl<'a> OnlineLocalizer<'a> {
             .skip(MAX_TRACKS)
             .map(|p| p.cost)
             .fold(self.plain.unrefined_bound, f64::min);
+        self.let_go_the_worse();
         Ok(estimate_of(&g, fused, alternatives))
+    }
+
+    /// The tracks in the order of their cost, the best first, without those that fit far
+    /// worse than the best: their costs bound their basins (a basin's least cost only grows
+    /// with the samples). Right after a global search too, so that the next update does not
+    /// solve again for minima it would let go.
+    fn let_go_the_worse(&mut self) {
+        self.tracks
+            .sort_by(|a, b| a.answer().cost.total_cmp(&b.answer().cost));
+        let Some(best) = self.tracks.first().map(Track::answer) else {
+            return;
+        };
+        let limit = best.cost + LET_GO_MARGINS * best.tolerance;
+        while self.tracks.len() > 1 && self.tracks.last().is_some_and(|t| t.answer().cost > limit) {
+            if let Some(t) = self.tracks.pop() {
+                self.unfollowed_bound = self.unfollowed_bound.min(t.answer().cost);
+            }
+        }
     }
 
     /// Every track one sample on; the best answer and the number of distinct grasps among the
@@ -538,17 +557,11 @@ impl<'a> OnlineLocalizer<'a> {
                 }
             }
         }
-        // The tracks in the order of their cost, the best first; those that fit far worse
-        // than the best are let go, their costs bounding their basins.
-        kept.sort_by(|a, b| a.answer().cost.total_cmp(&b.answer().cost));
-        let best = kept.first()?.answer();
-        let limit = best.cost + LET_GO_MARGINS * best.tolerance;
-        while kept.len() > 1 && kept.last().is_some_and(|t| t.answer().cost > limit) {
-            if let Some(t) = kept.pop() {
-                self.unfollowed_bound = self.unfollowed_bound.min(t.answer().cost);
-            }
-        }
         self.tracks = kept;
+        self.let_go_the_worse();
+        if self.tracks.is_empty() {
+            return None;
+        }
         let answers: Vec<Answer> = self.tracks.iter().map(Track::answer).collect();
         let best = *answers.first()?;
         let n_eq = self.stream.len() as f64;

@@ -86,7 +86,7 @@ pub enum GeometryError {
     /// The points run clockwise; every curve runs counter-clockwise (its inward normal is the
     /// tangent turned left, its curvature positive where it is convex).
     #[error(
-        "ClosedSpline points are listed clockwise (signed area {}); list them counter-clockwise", Short(*.area)
+        "ClosedSpline points are listed clockwise (signed area {:.4}); list them counter-clockwise", Short(*.area)
     )]
     Clockwise {
         /// Signed area enclosed by the curve (negative for clockwise).

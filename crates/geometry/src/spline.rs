@@ -107,6 +107,32 @@ impl ClosedSpline {
             .map(|p| p.coords.amax())
             .fold(0.0f64, f64::max)
             .max(f64::MIN_POSITIVE);
+        if knots.len() < 3 {
+            return Err(GeometryError::TooFewPoints { count: knots.len() });
+        }
+        // Sizes first: the squares of coordinates below the range vanish, which would make
+        // distinct points coincide. (Points all at the origin coincide, and are said to.)
+        if scale > f64::MIN_POSITIVE {
+            crate::error::check_size("ClosedSpline's largest coordinate", scale)?;
+        }
+        // The points' extent, not their distance from the origin, sets what "nearly stops"
+        // means: an outline far from the origin is as regular as the same one at it, as long
+        // as its coordinates keep enough digits to describe it.
+        let (lo, hi) = knots.iter().fold(
+            (
+                Vector2::repeat(f64::INFINITY),
+                Vector2::repeat(f64::NEG_INFINITY),
+            ),
+            |(lo, hi), p| (lo.inf(&p.coords), hi.sup(&p.coords)),
+        );
+        let extent = (hi - lo).amax();
+        if extent < 1e-9 * scale && extent > 0.0 {
+            return Err(GeometryError::OutOfRange {
+                what: "ClosedSpline's extent over its largest coordinate",
+                value: extent / scale,
+                allowed: "at least 1e-9 is supported: move the points nearer the origin (a coordinate keeps about 16 significant digits)",
+            });
+        }
         if knots.len() >= 2 {
             let first = knots[0];
             if let Some(last) = knots.last()
@@ -130,17 +156,6 @@ impl ClosedSpline {
                 });
             }
         }
-        crate::error::check_size("ClosedSpline's largest coordinate", scale)?;
-        // The points' extent, not their distance from the origin, sets what "nearly stops"
-        // means: an outline far from the origin is as regular as the same one at it.
-        let (lo, hi) = knots.iter().fold(
-            (
-                Vector2::repeat(f64::INFINITY),
-                Vector2::repeat(f64::NEG_INFINITY),
-            ),
-            |(lo, hi), p| (lo.inf(&p.coords), hi.sup(&p.coords)),
-        );
-        let extent = (hi - lo).amax();
         // A sliver a millionth as wide as it is long is a line to this check; the most
         // elongated ellipse supported (1000 to 1) encloses about 8e-4 of its extent squared.
         if polygon_area(&knots, lo).abs() <= 1e-6 * extent * extent {

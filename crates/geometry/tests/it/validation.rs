@@ -355,3 +355,31 @@ fn extreme_sizes_and_proportions_are_refused_in_the_users_terms() {
         .to_string();
     assert!(e.contains("2.200e-300") && e.len() < 200, "{e}");
 }
+
+#[test]
+fn an_outline_too_far_from_the_origin_for_its_digits_is_refused_in_words() {
+    // 1e15 from the origin, a few units across: a coordinate keeps about 16 digits, so the
+    // points are barely told apart.
+    let points: Vec<(f64, f64)> = [(2.0, 0.0), (0.0, 1.2), (-1.6, 0.0), (0.0, -1.1)]
+        .iter()
+        .map(|&(x, y)| (x + 1e15, y))
+        .collect();
+    match ClosedSpline::new(&points) {
+        Err(e @ GeometryError::OutOfRange { .. }) => {
+            assert!(e.to_string().contains("nearer the origin"), "{e}")
+        }
+        other => panic!("expected OutOfRange, got {other:?}"),
+    }
+    // Coordinates below the supported sizes are refused as such, not as coinciding points
+    // (their squares vanish).
+    let tiny: Vec<(f64, f64)> = [(2.0, 0.0), (0.0, 1.2), (-1.6, 0.0), (0.0, -1.1)]
+        .iter()
+        .map(|&(x, y)| (x * 1e-300, y * 1e-300))
+        .collect();
+    match ClosedSpline::new(&tiny) {
+        Err(e @ GeometryError::OutOfRange { .. }) => {
+            assert!(e.to_string().contains("largest coordinate"), "{e}")
+        }
+        other => panic!("expected OutOfRange, got {other:?}"),
+    }
+}

@@ -4,6 +4,7 @@
 use crate::error::SimError;
 use rollgrasp_control::{ControlKind, ControlOptions, GraspCheckOptions, PlanOptions};
 use rollgrasp_estimation::{MultiStartOptions, Strategy};
+use rollgrasp_geometry::Short;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
@@ -88,7 +89,7 @@ impl GraspSettings {
         let invalid = |field: &str, value: f64, what: &str| SimError::InvalidScene {
             origin: origin.to_string(),
             field: format!("grasp.{field}"),
-            reason: format!("must be {what}, got {value}"),
+            reason: format!("must be {what}, got {}", Short(value)),
         };
         for (field, value) in [
             ("omega_max", self.omega_max),
@@ -112,9 +113,14 @@ impl GraspSettings {
         {
             return Err(invalid("tau", tau, "a finite positive number of seconds"));
         }
-        // Far beyond any real hand, and a run of billions of steps would look like a hang.
-        if self.rate_hz > 1e6 {
-            return Err(invalid("rate_hz", self.rate_hz, "at most 1e6 Hz"));
+        // Far beyond any real hand, and a run of billions of steps would look like a hang;
+        // below 1 Hz the law holds one command for seconds, and a tiny rate for ages.
+        if !(1.0..=1e6).contains(&self.rate_hz) {
+            return Err(invalid(
+                "rate_hz",
+                self.rate_hz,
+                "from 1 to 1e6 Hz (the control law holds each command for 1 / rate_hz seconds)",
+            ));
         }
         if let Some(tau) = self.tau {
             let steps = tau * self.rate_hz;

@@ -199,6 +199,17 @@ impl ShapeQuery {
         }
     }
 
+    /// The signed distance of `p` (body frame) to this query's polygon, not refined on the
+    /// exact curve: negative inside. It differs from the curve's by at most about the
+    /// polygon's [`tolerance`](Polygon::tolerance), and costs one projection. NaN for a
+    /// non-finite point.
+    pub fn polygon_signed_distance(&self, p: &Point2<f64>) -> f64 {
+        if !(p.x.is_finite() && p.y.is_finite()) {
+            return f64::NAN;
+        }
+        -self.polygon_depth(p).2
+    }
+
     /// Arc-length position of the nearest polygon point, and the length of its edge.
     #[inline]
     fn polygon_position(&self, p: &Point2<f64>) -> (f64, f64) {

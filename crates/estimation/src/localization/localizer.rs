@@ -180,8 +180,9 @@ impl Localizer {
         if k < 1 || !self.physical {
             return Ok(found);
         }
-        if !self.queries.as_ref().is_some_and(|q| q.of(hand)) {
-            self.queries = HandQueries::new(hand).ok().map(Box::new);
+        match self.queries.as_mut() {
+            Some(q) if q.of(hand) => q.reuse(),
+            _ => self.queries = HandQueries::new(hand).ok().map(Box::new),
         }
         let Some(queries) = self.queries.take() else {
             return Ok(found);

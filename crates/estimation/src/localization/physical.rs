@@ -14,6 +14,7 @@ use super::{Placement, Sample};
 use rollgrasp_geometry::{
     Curve, GeometryError, Hand, Shape, ShapeQuery, contact_pose, periodic_distance,
 };
+use std::sync::OnceLock;
 
 /// Polygon tolerance of the queries, relative to each shape's perimeter (distances and depths
 /// are refined on the exact curves).
@@ -26,6 +27,9 @@ const CONTACT_WINDOW: f64 = 0.05;
 const DEPTH_TOLERANCE: f64 = 1e-4;
 /// The samples checked, at most: the first, the last and evenly spread ones between.
 const CHECKED_SAMPLES: usize = 16;
+/// Polygon tolerance of the object's query for the quick test of a convex finger, relative to
+/// [`DEPTH_TOLERANCE`]: fine enough that a free disk passes with room to spare.
+const QUICK_TOLERANCE: f64 = 0.25;
 
 /// Whether `placement` is physically possible for `hand` and `samples`: at the first, the
 /// last and up to 14 samples between, the fingers posed at their contacts are apart and
@@ -74,6 +78,20 @@ pub(super) struct HandQueries {
     /// Whether a finger can reach into the object away from its contact at all: not when both
     /// are convex, since two convex bodies tangent at a point touch only there.
     may_penetrate: [bool; 2],
+    /// For a finger whose curvature is at least `k > 0` everywhere, `1 / k`: by Blaschke's
+    /// rolling theorem the finger lies inside the disk of that radius tangent to it (on its
+    /// side) at any of its points, so where that disk is clear of the object, so is the
+    /// finger.
+    blaschke: [Option<f64>; 2],
+    /// The object's query at a tolerance of [`QUICK_TOLERANCE`] times the depth tolerance,
+    /// for the quick test of the disks of `blaschke`: built on first use once the queries
+    /// serve a second localization (its fine polygon costs more than one check saves), and
+    /// `None` inside when a shape is too fine to outline at that tolerance.
+    quick: OnceLock<Option<ShapeQuery>>,
+    /// Whether the quick test is worth its query: these queries serve more than one
+    /// localization, and some finger has a Blaschke radius and may reach into the object.
+    quick_wanted: bool,
+    reused: bool,
     /// The hand the queries are of.
     shapes: [Shape; 3],
 }
@@ -95,12 +113,22 @@ impl HandQueries {
         let convex = |shape: &Shape| shape.curvature_range().0 >= 0.0;
         let object_convex = convex(&hand.object);
         let may_penetrate = [&hand.finger, &hand.finger_bar].map(|f| !(object_convex && convex(f)));
+        // Proven, not sampled: the curvature enclosure over the whole finger.
+        let blaschke = [&hand.finger, &hand.finger_bar].map(|f| {
+            let (lo, _) = f.curvature_enclosure(0.0, f.perimeter());
+            (lo > 0.0 && lo.is_finite()).then(|| 1.0 / lo)
+        });
+        let quick_wanted = (0..2).any(|k| may_penetrate[k] && blaschke[k].is_some());
         Ok(HandQueries {
             object: if may_penetrate.contains(&true) {
                 Some(query(&hand.object)?)
             } else {
                 None
             },
+            quick: OnceLock::new(),
+            quick_wanted,
+            reused: false,
+            blaschke,
             fingers,
             reach,
             may_penetrate,
@@ -110,6 +138,25 @@ impl HandQueries {
                 hand.finger_bar.clone(),
             ],
         })
+    }
+
+    /// Marks the queries as serving another localization on the same hand.
+    pub(super) fn reuse(&mut self) {
+        self.reused = true;
+    }
+
+    /// The quick test's query of `object`, when it is worth building.
+    fn quick(&self, object: &Shape) -> Option<&ShapeQuery> {
+        if !(self.quick_wanted && self.reused) {
+            return None;
+        }
+        self.quick
+            .get_or_init(|| {
+                let tolerance = QUICK_TOLERANCE * DEPTH_TOLERANCE * object.perimeter();
+                // A shape too fine to outline at this tolerance goes without the quick test.
+                ShapeQuery::new(object, tolerance).ok()
+            })
+            .as_ref()
     }
 
     /// Whether these are the queries of `hand`'s shapes.
@@ -190,7 +237,10 @@ impl<'a> Checker<'a> {
         for k in (0..2).filter(|&k| self.queries.may_penetrate[k]) {
             let finger_perimeter = shapes[k].perimeter();
             for &i in &self.checked {
-                let u = contact(k, i).0;
+                let (u, s) = contact(k, i);
+                if self.clear_by_disk(k, s, tolerance) {
+                    continue;
+                }
                 let depth = object.penetration(
                     &identity,
                     &self.queries.fingers[k],
@@ -206,5 +256,109 @@ impl<'a> Checker<'a> {
             }
         }
         true
+    }
+
+    /// The quick test of finger `k` touching the object at `s`: whether the disk of the
+    /// finger's [`blaschke`](HandQueries::blaschke) radius `R` tangent to the object at `s`,
+    /// outside it, reaches at most `tolerance` into the object, so that the finger inside it
+    /// does too. It does when the disk's centre `c` is at least `R - tolerance` from the
+    /// object (any point of the disk deeper than that would put the boundary nearer `c`): the
+    /// polygon's distance, less twice its tolerance for the exact curve, must show it.
+    /// `false` when it cannot tell; the full query decides then.
+    fn clear_by_disk(&self, k: usize, s: f64, tolerance: f64) -> bool {
+        let Some(radius) = self.queries.blaschke[k] else {
+            return false;
+        };
+        let Some(quick) = self.queries.quick(&self.hand.object) else {
+            return false;
+        };
+        let at = self.hand.object.eval(s);
+        let centre = at.point - radius * at.normal();
+        let distance = quick.polygon_signed_distance(&centre);
+        distance - 2.0 * quick.polygon().tolerance >= radius - tolerance
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Isometry2;
+    use rollgrasp_geometry::ShapeSpec;
+    use rollgrasp_test_support::hands::{disk, figure6_object, shape};
+
+    /// A star-shaped spline with deep dents.
+    fn dented() -> Shape {
+        let points = (0..16)
+            .map(|i| {
+                let a = std::f64::consts::TAU * f64::from(i) / 16.0;
+                let r = 1.0 + 0.35 * (3.0 * a).cos();
+                (r * a.cos(), r * a.sin())
+            })
+            .collect();
+        shape(ShapeSpec::ClosedSpline { points })
+    }
+
+    #[test]
+    fn a_finger_cleared_by_its_disk_reaches_no_deeper_than_the_tolerance() {
+        let fingers = [
+            disk(0.4),
+            disk(0.9),
+            shape(ShapeSpec::Ellipse { a: 0.5, b: 0.3 }),
+        ];
+        for object in [figure6_object(), dented()] {
+            for finger in &fingers {
+                let hand = Hand {
+                    object: object.clone(),
+                    finger: finger.clone(),
+                    finger_bar: finger.clone(),
+                };
+                let mut queries = HandQueries::new(&hand).expect("queries");
+                // Before the queries serve a second localization the quick test stays off:
+                // its fine polygon costs more than one check saves.
+                let fresh = Checker::new(&hand, &queries, &[]);
+                assert!(!fresh.clear_by_disk(0, 0.0, DEPTH_TOLERANCE * object.perimeter()));
+                queries.reuse();
+                let samples = [Sample {
+                    t: 0.0,
+                    u: 0.0,
+                    u_bar: 0.0,
+                    theta: 0.0,
+                    theta_bar: 0.0,
+                    offset: None,
+                }];
+                let checker = Checker::new(&hand, &queries, &samples);
+                let object_query = queries.object.as_ref().expect("a concave object");
+                let finger_query =
+                    ShapeQuery::new(finger, 1e-4 * finger.perimeter()).expect("query");
+                let (l, lf) = (object.perimeter(), finger.perimeter());
+                let tolerance = DEPTH_TOLERANCE * l;
+                let mut cleared = 0;
+                let n = 400;
+                for j in 0..n {
+                    let s = l * f64::from(j) / f64::from(n);
+                    let u = lf * f64::from((7 * j) % n) / f64::from(n);
+                    if !checker.clear_by_disk(0, s, tolerance) {
+                        continue;
+                    }
+                    cleared += 1;
+                    let pose = contact_pose(&finger.eval(u), &object.eval(s));
+                    let depth = object_query.penetration(
+                        &Isometry2::identity(),
+                        &finger_query,
+                        &pose,
+                        None,
+                    );
+                    assert!(depth <= tolerance, "s = {s}, u = {u}: depth {depth}");
+                }
+                // The test decides most places on Figure 6 for the small disk, and not every
+                // place in the dents for the large one.
+                if finger.perimeter() < 3.0 && object.perimeter() > 9.0 {
+                    assert!(cleared > n / 2, "cleared {cleared} of {n}");
+                }
+                if finger.perimeter() > 5.0 && object.perimeter() < 9.0 {
+                    assert!(cleared < n, "cleared {cleared} of {n}");
+                }
+            }
+        }
     }
 }

@@ -214,6 +214,13 @@ impl ShapeQuery {
     #[inline]
     fn polygon_position(&self, p: &Point2<f64>) -> (f64, f64) {
         let (_, (segment, location)) = self.polyline.project_local_point_and_get_location(p, false);
+        self.position_on(segment, location)
+    }
+
+    /// The arc-length position of a projection's foot (on `segment`, at `location`), and the
+    /// length of that edge.
+    #[inline]
+    fn position_on(&self, segment: u32, location: SegmentPointLocation) -> (f64, f64) {
         let n = self.polygon.positions.len();
         let i = segment as usize % n;
         let s0 = self.polygon.positions[i];
@@ -237,26 +244,14 @@ impl ShapeQuery {
         let (projection, (segment, location)) = self
             .polyline
             .project_local_point_assuming_solid_interior_ccw(*p);
-        let n = self.polygon.positions.len();
-        let i = segment as usize % n;
-        let s0 = self.polygon.positions[i];
-        let s1 = if i + 1 == n {
-            self.perimeter
-        } else {
-            self.polygon.positions[i + 1]
-        };
-        let fraction = match location {
-            SegmentPointLocation::OnVertex(0) => 0.0,
-            SegmentPointLocation::OnVertex(_) => 1.0,
-            SegmentPointLocation::OnEdge(w) => w[1],
-        };
+        let (s, h) = self.position_on(segment, location);
         let distance = (projection.point - p).norm();
         let depth = if projection.is_inside {
             distance
         } else {
             -distance
         };
-        (s0 + fraction * (s1 - s0), s1 - s0, depth)
+        (s, h, depth)
     }
 
     /// Newton on the foot-point condition `T(s) . (p(s) - q) = 0`, from `s`, with steps limited

@@ -88,12 +88,14 @@ pub(super) struct HandQueries {
     /// serve a second localization (its fine polygon costs more than one check saves), and
     /// `None` inside when a shape is too fine to outline at that tolerance.
     quick: OnceLock<Option<ShapeQuery>>,
-    /// Whether the quick test is worth its query: these queries serve more than one
-    /// localization, and some finger has a Blaschke radius and may reach into the object.
+    /// Whether the quick test applies: some finger has a Blaschke radius and may reach into
+    /// the object.
     quick_wanted: bool,
+    /// Whether these queries serve more than one localization, so that the quick test's
+    /// query is worth building.
     reused: bool,
-    /// The hand the queries are of.
-    shapes: [Shape; 3],
+    /// The object the queries are of (the fingers' queries hold their own shapes).
+    object_shape: Shape,
 }
 
 impl HandQueries {
@@ -132,11 +134,7 @@ impl HandQueries {
             fingers,
             reach,
             may_penetrate,
-            shapes: [
-                hand.object.clone(),
-                hand.finger.clone(),
-                hand.finger_bar.clone(),
-            ],
+            object_shape: hand.object.clone(),
         })
     }
 
@@ -161,9 +159,9 @@ impl HandQueries {
 
     /// Whether these are the queries of `hand`'s shapes.
     pub(super) fn of(&self, hand: &Hand) -> bool {
-        self.shapes[0] == hand.object
-            && self.shapes[1] == hand.finger
-            && self.shapes[2] == hand.finger_bar
+        self.object_shape == hand.object
+            && *self.fingers[0].shape() == hand.finger
+            && *self.fingers[1].shape() == hand.finger_bar
     }
 }
 

@@ -60,6 +60,10 @@ pub struct TrialScene {
     pub noise: f64,
     /// The scene, with the noise level in `sensing.noise`.
     pub scene: Scene,
+    /// The shapes the draw built from the scene's descriptions (object, finger, second
+    /// finger), for [`Scene::build_with_shapes`]; `None` where it built none or the build
+    /// failed.
+    pub shapes: [Option<Shape>; 3],
 }
 
 /// The least and most a contact travels along the object over the sensing phase, as fractions
@@ -107,6 +111,7 @@ pub fn trial_scene(config: &StudyConfig, index: u64) -> TrialScene {
             object: ObjectKind::Scene,
             noise,
             scene,
+            shapes: [None, None, None],
         };
     }
     let (kind, object) = if rng.random_bool(0.4) {
@@ -141,6 +146,8 @@ pub fn trial_scene(config: &StudyConfig, index: u64) -> TrialScene {
     let noise = config.noise_levels[rng.random_range(0..config.noise_levels.len())];
     let finger_perimeter = |i: usize| finger_shapes[i].as_ref().map_or(1.0, Shape::perimeter);
     let [finger, finger_bar] = fingers;
+    let perimeters = [finger_perimeter(0), finger_perimeter(1)];
+    let [finger_shape, finger_bar_shape] = finger_shapes;
     let scene = Scene::new(
         format!("study trial {index}"),
         object,
@@ -148,8 +155,8 @@ pub fn trial_scene(config: &StudyConfig, index: u64) -> TrialScene {
         Initial {
             s: s_frac * l,
             s_bar: wrap((s_frac + apart) * l, l),
-            u: u_frac * finger_perimeter(0),
-            u_bar: u_bar_frac * finger_perimeter(1),
+            u: u_frac * perimeters[0],
+            u_bar: u_bar_frac * perimeters[1],
             theta_object: 0.0,
         },
         Motion::Prescribed {
@@ -171,6 +178,7 @@ pub fn trial_scene(config: &StudyConfig, index: u64) -> TrialScene {
         object: kind,
         noise,
         scene,
+        shapes: [object_shape, finger_shape, finger_bar_shape],
     }
 }
 

@@ -11,7 +11,7 @@ use rollgrasp_estimation::{
     FusedOptions, GridOptions, Localization, LocalizationError, LocalizeOptions, Localizer,
     MultiStartOptions, NoiseModel, Sample, SingleStartOptions, Strategy,
 };
-use rollgrasp_geometry::{Hand, wrap};
+use rollgrasp_geometry::{Hand, Shape, wrap};
 use rollgrasp_sim::{
     Experiment, Measurements, Noise, ProcedureOptions, Rolled, Scene, SimError, add_offsets,
     equivalents, kind_name, roll, run_procedure, sense, symmetry_order,
@@ -80,12 +80,13 @@ impl TrialRunner {
     /// noisy data with every strategy, and (for the first `grasp_trials`) runs the whole
     /// procedure with both laws. A scene the simulator refuses gives one rejected scene row.
     pub fn run(&mut self, index: u64) -> Vec<Row> {
-        let trial = trial_scene(&self.config, index);
+        let mut trial = trial_scene(&self.config, index);
+        let shapes = std::mem::replace(&mut trial.shapes, [None, None, None]);
         let mut rows = Vec::new();
         let mut scene_row = Row::new(&trial, Record::Scene, f64::NAN);
         scene_row.noise = trial.noise;
         let (experiment, rolled, mut clean) =
-            match simulate(&trial.scene, &format!("study trial {index}")) {
+            match simulate(&trial.scene, shapes, &format!("study trial {index}")) {
                 Ok(simulated) => simulated,
                 Err(e) => {
                     scene_row.detail = match e {
@@ -178,8 +179,15 @@ enum Refused {
 
 /// Builds `scene`, rolls its sensing motion and reads the sensors exactly: what every trial
 /// needs before it localizes, or why the scene is refused.
-fn simulate(scene: &Scene, origin: &str) -> Result<(Experiment, Rolled, Measurements), Refused> {
-    let experiment = scene.clone().build(origin).map_err(Refused::Sim)?;
+fn simulate(
+    scene: &Scene,
+    shapes: [Option<Shape>; 3],
+    origin: &str,
+) -> Result<(Experiment, Rolled, Measurements), Refused> {
+    let experiment = scene
+        .clone()
+        .build_with_shapes(origin, shapes)
+        .map_err(Refused::Sim)?;
     let rolled = roll(&experiment).map_err(Refused::Sim)?;
     let (clean, warnings) = sense(
         &rolled.states,
@@ -205,7 +213,7 @@ pub fn check_scene(config: &StudyConfig, origin: &str) -> Result<(), StudyError>
     let Some(scene) = &config.scene else {
         return Ok(());
     };
-    simulate(scene, origin)
+    simulate(scene, [None, None, None], origin)
         .map(|_| ())
         .map_err(|e| StudyError::Scene {
             reason: match e {

@@ -2,7 +2,7 @@
 
 use super::{GraspSettings, MAX_INTERVALS, Noise, Scene, Sensing};
 use crate::error::SimError;
-use rollgrasp_geometry::{Curve, Hand, ShapeSpec, Short};
+use rollgrasp_geometry::{Curve, Hand, Shape, ShapeSpec, Short};
 use rollgrasp_kinematics::{Initial, Motion};
 use std::path::Path;
 
@@ -36,23 +36,32 @@ impl Experiment {
 
     /// The checks of [`Scene::build`]: every shape's perimeter within [`SCENE_PERIMETERS`]
     /// among them.
-    pub(super) fn new(scene: Scene, origin: &str) -> Result<Experiment, SimError> {
+    ///
+    /// A shape of `built` whose description ([`Shape::spec`]) is the scene's is used as it is
+    /// instead of being built again.
+    pub(super) fn new(
+        scene: Scene,
+        origin: &str,
+        built: [Option<Shape>; 3],
+    ) -> Result<Experiment, SimError> {
         let invalid = |field: &str, reason: String| SimError::InvalidScene {
             origin: origin.to_string(),
             field: field.to_string(),
             reason,
         };
-        let shape = |field: &'static str, spec: &ShapeSpec| {
-            spec.build().map_err(|error| SimError::Shape {
+        let shape = |field: &'static str, spec: &ShapeSpec, built: Option<Shape>| match built {
+            Some(shape) if shape.spec() == *spec => Ok(shape),
+            _ => spec.build().map_err(|error| SimError::Shape {
                 origin: origin.to_string(),
                 field,
                 error,
-            })
+            }),
         };
+        let [object, finger, finger_bar] = built;
         let hand = Hand {
-            object: shape("object", &scene.object)?,
-            finger: shape("fingers.0", &scene.fingers.0)?,
-            finger_bar: shape("fingers.1", &scene.fingers.1)?,
+            object: shape("object", &scene.object, object)?,
+            finger: shape("fingers.0", &scene.fingers.0, finger)?,
+            finger_bar: shape("fingers.1", &scene.fingers.1, finger_bar)?,
         };
         for (field, s) in [
             ("object", &hand.object),

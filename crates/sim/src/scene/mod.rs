@@ -10,7 +10,7 @@ pub use grasp::GraspSettings;
 use crate::error::SimError;
 use crate::ronfmt;
 use rollgrasp_estimation::{LocalizeOptions, NoiseModel, Strategy};
-use rollgrasp_geometry::{FIGURE6_POINTS, ShapeSpec};
+use rollgrasp_geometry::{FIGURE6_POINTS, Shape, ShapeSpec};
 use rollgrasp_kinematics::{Initial, Motion, Profile};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -239,7 +239,19 @@ impl Scene {
     /// finite and non-negative, and the grasp settings are in range. Each error names `origin`
     /// and the field (`sensing.interval`, `fingers.1`, `motion.omega_bar.Steps[1].duration`).
     pub fn build(self, origin: &str) -> Result<Experiment, SimError> {
-        Experiment::new(self, origin)
+        Experiment::new(self, origin, [None, None, None])
+    }
+
+    /// [`Scene::build`], using the shapes of `built` (object, finger, second finger) that were
+    /// already built from this scene's descriptions: a shape whose [`Shape::spec`] is the
+    /// scene's is taken as it is, any other is built. The checks are those of
+    /// [`Scene::build`]; only the work of building a shape twice is saved.
+    pub fn build_with_shapes(
+        self,
+        origin: &str,
+        built: [Option<Shape>; 3],
+    ) -> Result<Experiment, SimError> {
+        Experiment::new(self, origin, built)
     }
 
     /// The scene as RON text in the file's layout (`Scene(...)`, one field per line), ending

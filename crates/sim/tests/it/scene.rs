@@ -233,3 +233,29 @@ fn load_names_a_missing_file() {
     assert!(matches!(e, SimError::Read { .. }));
     assert!(e.to_string().contains("no/such/scene.ron"), "{e}");
 }
+
+/// `build_with_shapes` takes a shape built from the scene's own description and builds any
+/// other: a shape of another description never replaces the scene's.
+#[test]
+fn build_with_shapes_uses_only_the_scenes_own_shapes() {
+    use rollgrasp_geometry::{Curve, ShapeSpec};
+    let scene = Scene::figure6();
+    let plain = scene.clone().build("figure6").unwrap();
+    let object = scene.object.build().unwrap();
+    let wrong_finger = ShapeSpec::Disk { radius: 0.9 }.build().unwrap();
+    let reused = scene
+        .clone()
+        .build_with_shapes("figure6", [Some(object), Some(wrong_finger), None])
+        .unwrap();
+    assert_eq!(reused.hand().object, plain.hand().object);
+    assert_eq!(reused.hand().finger, plain.hand().finger);
+    assert_eq!(reused.hand().finger_bar, plain.hand().finger_bar);
+    assert!((reused.hand().finger.perimeter() - plain.hand().finger.perimeter()).abs() < 1e-15);
+    assert_eq!(reused.perimeter(), plain.perimeter());
+    // The checks still run: a scene refused by `build` is refused with shapes given.
+    let mut bad = scene.clone();
+    bad.sensing.interval = -1.0;
+    let shapes = [scene.object.build().ok(), None, None];
+    let err = bad.build_with_shapes("bad", shapes).unwrap_err();
+    assert!(err.to_string().contains("sensing.interval"), "{err}");
+}

@@ -37,3 +37,22 @@ fn most_drawn_scenes_can_be_rolled() {
     // Both kinds of object are drawn.
     assert!(kinds[0] > 0 && kinds[1] > 0, "{kinds:?}");
 }
+
+#[test]
+fn the_drawn_shapes_are_the_scenes_own() {
+    // A trial hands the shapes its draw built to the scene's build: each must be the one its
+    // scene describes.
+    let config = StudyConfig::default();
+    for i in 0..40 {
+        let trial = trial_scene(&config, i);
+        let specs = [
+            &trial.scene.object,
+            &trial.scene.fingers.0,
+            &trial.scene.fingers.1,
+        ];
+        for (shape, spec) in trial.shapes.iter().zip(specs) {
+            let shape = shape.as_ref().expect("random shapes build");
+            assert_eq!(&shape.spec(), spec, "trial {i}");
+        }
+    }
+}

@@ -49,6 +49,9 @@ pub(crate) trait Parametric {
         self.derivs(t).1.norm()
     }
 
+    /// The third derivative at `t` (on the segment that [`derivs`](Self::derivs) uses).
+    fn third(&self, t: f64) -> Vector2<f64>;
+
     fn curvature_at(&self, t: f64) -> f64 {
         let (_, d1, d2) = self.derivs(t);
         let speed = d1.norm();
@@ -75,6 +78,10 @@ struct Beside<'a, P> {
 impl<P: Parametric> Parametric for Beside<'_, P> {
     fn derivs(&self, t: f64) -> (Point2<f64>, Vector2<f64>, Vector2<f64>) {
         self.param.derivs_beside(t, self.inside)
+    }
+
+    fn third(&self, t: f64) -> Vector2<f64> {
+        self.param.third(t)
     }
 }
 
@@ -402,6 +409,22 @@ impl<P: Parametric> ArcLengthMap<P> {
         (phi + laps * TAU, cross(d1, d2) / (speed * speed * speed))
     }
 
+    /// The tangent angle, the curvature and `dk/ds` at `s`; the first two exactly as
+    /// [`angle_curvature`](Self::angle_curvature) gives them.
+    #[inline(always)]
+    pub(crate) fn angle_curvature_slope(&self, s: f64) -> (f64, f64, f64) {
+        let (j, y, laps) = self.locate(s);
+        let [t, phi] = self.pieces[j].both(y);
+        let (_, d1, d2) = self.param.derivs(t);
+        let d3 = self.param.third(t);
+        let speed = d1.norm();
+        let cube = speed * speed * speed;
+        let curvature = cross(d1, d2) / cube;
+        // dk/dt = cross(d1, d3) / |d1|^3 - 3 k (d1 . d2) / |d1|^2, and ds = |d1| dt.
+        let dk_dt = cross(d1, d3) / cube - 3.0 * curvature * d1.dot(&d2) / (speed * speed);
+        (phi + laps * TAU, curvature, dk_dt / speed)
+    }
+
     #[inline]
     pub(crate) fn eval(&self, s: f64) -> CurvePoint {
         let (j, y, laps) = self.locate(s);
@@ -695,6 +718,17 @@ mod tests {
                     p.curvature.to_bits(),
                     "{name}: {s:e}"
                 );
+                let (phi, k, _) = c.angle_curvature_slope(s);
+                assert_eq!(
+                    phi.to_bits(),
+                    p.angle.to_bits(),
+                    "{name}: slope's phi at {s:e}"
+                );
+                assert_eq!(
+                    k.to_bits(),
+                    p.curvature.to_bits(),
+                    "{name}: slope's k at {s:e}"
+                );
             }
         }
         for (a, b) in [(2.0, 1.0), (10.0, 0.2), (0.3, 3.0)] {
@@ -707,6 +741,64 @@ mod tests {
         check("shape", &crate::Shape::ClosedSpline(fig6));
         let disk = crate::Disk::new(0.4).expect("valid disk");
         check("disk", &disk);
+    }
+
+    /// `dk/ds` is the rate of change of the curvature: against a central difference of
+    /// [`Curve::curvature`] on ellipses (and a closed form there) and on a spline away from
+    /// its points, where its third derivative jumps.
+    #[test]
+    fn curvature_slope_is_the_derivative_of_the_curvature() {
+        fn check(name: &str, c: &impl Curve, avoid: &dyn Fn(f64) -> bool) {
+            let l = c.perimeter();
+            let (lo, hi) = c.curvature_range();
+            let h = 1e-6 * l;
+            let central = |s: f64, h: f64| (c.curvature(s + h) - c.curvature(s - h)) / (2.0 * h);
+            let mut checked = 0;
+            for i in 0..997 {
+                let s = l * (i as f64 + 0.5) / 997.0;
+                if avoid(s) {
+                    continue;
+                }
+                let (_, _, slope) = c.angle_curvature_slope(s);
+                // Richardson's extrapolation of two central differences: an error of order
+                // h^4 (the ends of a slender ellipse change curvature over lengths of b^2 / a).
+                let central = (4.0 * central(s, 0.5 * h) - central(s, h)) / 3.0;
+                let scale = (hi - lo).abs().max(hi.abs()) / l;
+                assert!(
+                    (slope - central).abs() <= 1e-6 * (central.abs() + scale),
+                    "{name} at {s}: {slope} against {central}"
+                );
+                checked += 1;
+            }
+            assert!(checked > 500, "{name}: {checked}");
+        }
+        for (a, b) in [(2.0, 1.0), (10.0, 0.2), (0.3, 3.0)] {
+            let e = Ellipse::new(a, b).expect("valid ellipse");
+            check(&format!("ellipse {a} x {b}"), &e, &|_| false);
+            // On the ellipse (a cos t, b sin t): k = a b / w^3 with w^2 = a^2 sin^2 + b^2 cos^2,
+            // dk/dt = -3 a b (a^2 - b^2) sin t cos t / w^5, and ds = w dt.
+            let shape = crate::Shape::Ellipse(e);
+            for i in 0..50 {
+                let s = shape.perimeter() * f64::from(i) / 50.0;
+                let p = shape.point(s);
+                let (cos, sin) = (p.x / a, p.y / b);
+                let w = (a * a * sin * sin + b * b * cos * cos).sqrt();
+                let exact = -3.0 * a * b * (a * a - b * b) * sin * cos / w.powi(6);
+                let (_, _, slope) = shape.angle_curvature_slope(s);
+                assert!(
+                    (slope - exact).abs() <= 1e-9 * (1.0 + exact.abs()),
+                    "ellipse {a} x {b} at {s}: {slope} against {exact}"
+                );
+            }
+        }
+        let fig6 = ClosedSpline::new(&FIGURE6_POINTS).expect("valid spline");
+        let near_knot = |s: f64| {
+            let t = fig6.param_at(s);
+            (t - t.round()).abs() < 0.01
+        };
+        check("Figure 6 spline", &fig6, &near_knot);
+        let disk = crate::Disk::new(0.4).expect("valid disk");
+        assert_eq!(disk.angle_curvature_slope(1.0).2, 0.0);
     }
 
     /// The unrolled evaluator is the generic Estrin tree, bit for bit, on both lanes (the

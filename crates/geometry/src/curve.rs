@@ -66,6 +66,19 @@ pub trait Curve {
         (p.angle, p.curvature)
     }
 
+    /// The tangent angle, the curvature and the curvature's rate of change along the arc,
+    /// `dk/ds`, at `s`: the second derivatives of the localization residuals, for a Newton
+    /// step. The angle and the curvature are [`angle_curvature`](Curve::angle_curvature)'s.
+    /// The default takes `dk/ds` as a central difference over `1e-6 L`; the built-in curves
+    /// give it exactly (a spline's jumps at its points, where its third derivative does:
+    /// there it is the rate on the side that [`curvature`](Curve::curvature) evaluates).
+    fn angle_curvature_slope(&self, s: f64) -> (f64, f64, f64) {
+        let (angle, curvature) = self.angle_curvature(s);
+        let h = 1e-6 * self.perimeter();
+        let slope = (self.curvature(s + h) - self.curvature(s - h)) / (2.0 * h);
+        (angle, curvature, slope)
+    }
+
     /// The continuous tangent angle `phi(s)`, with `phi(s + L) = phi(s) + 2 pi`.
     fn tangent_angle(&self, s: f64) -> f64 {
         self.eval(s).angle

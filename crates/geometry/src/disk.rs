@@ -61,6 +61,12 @@ impl Curve for Disk {
         1.0 / self.radius
     }
 
+    #[inline]
+    fn angle_curvature_slope(&self, s: f64) -> (f64, f64, f64) {
+        let p = self.eval(s);
+        (p.angle, p.curvature, 0.0)
+    }
+
     fn curvature_range(&self) -> (f64, f64) {
         (1.0 / self.radius, 1.0 / self.radius)
     }

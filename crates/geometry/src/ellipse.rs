@@ -26,6 +26,12 @@ impl Parametric for EllipseParam {
             Vector2::new(-self.a * cos, -self.b * sin),
         )
     }
+
+    #[inline]
+    fn third(&self, t: f64) -> Vector2<f64> {
+        let (sin, cos) = sin_cos(t);
+        Vector2::new(self.a * sin, -self.b * cos)
+    }
 }
 
 impl Enclose for EllipseParam {
@@ -110,6 +116,11 @@ impl Curve for Ellipse {
     #[inline(always)]
     fn angle_curvature(&self, s: f64) -> (f64, f64) {
         self.map.angle_curvature(s)
+    }
+
+    #[inline]
+    fn angle_curvature_slope(&self, s: f64) -> (f64, f64, f64) {
+        self.map.angle_curvature_slope(s)
     }
 
     /// The two axes, `(0, L/2)` and `(L/4, 3L/4)`. Points with opposite normals on an

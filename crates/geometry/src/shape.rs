@@ -185,6 +185,11 @@ impl Curve for Shape {
     }
 
     #[inline]
+    fn angle_curvature_slope(&self, s: f64) -> (f64, f64, f64) {
+        each!(self, c => c.angle_curvature_slope(s))
+    }
+
+    #[inline]
     fn curvature(&self, s: f64) -> f64 {
         each!(self, c => c.curvature(s))
     }

@@ -35,6 +35,13 @@ impl Parametric for SplineParam {
     }
 
     #[inline]
+    fn third(&self, t: f64) -> Vector2<f64> {
+        let n = self.pieces.len();
+        let i = (t as i64).clamp(0, n as i64 - 1) as usize;
+        self.pieces[i].c[3] * 6.0
+    }
+
+    #[inline]
     fn derivs_beside(&self, t: f64, inside: f64) -> (Point2<f64>, Vector2<f64>, Vector2<f64>) {
         let n = self.pieces.len();
         let i = (inside as i64).clamp(0, n as i64 - 1) as usize;
@@ -217,6 +224,11 @@ impl Curve for ClosedSpline {
     #[inline(always)]
     fn angle_curvature(&self, s: f64) -> (f64, f64) {
         self.map.angle_curvature(s)
+    }
+
+    #[inline]
+    fn angle_curvature_slope(&self, s: f64) -> (f64, f64, f64) {
+        self.map.angle_curvature_slope(s)
     }
 
     fn curvature_range(&self) -> (f64, f64) {

@@ -81,7 +81,7 @@ impl TrialRunner {
     /// procedure with both laws. A scene the simulator refuses gives one rejected scene row.
     pub fn run(&mut self, index: u64) -> Vec<Row> {
         let mut trial = trial_scene(&self.config, index);
-        let shapes = std::mem::replace(&mut trial.shapes, [None, None, None]);
+        let shapes = std::mem::take(&mut trial.shapes);
         let mut rows = Vec::new();
         let mut scene_row = Row::new(&trial, Record::Scene, f64::NAN);
         scene_row.noise = trial.noise;

@@ -28,11 +28,15 @@ use crate::localization::{
 
 /// Equations per update that the newer set of sums takes in.
 pub(super) const EQUATIONS_PER_UPDATE: usize = 128;
-/// Up to this many equations, every update solves the whole problem by Levenberg-Marquardt
-/// from the previous answer, as a batch localization would, and takes the sums there.
+/// Up to this many equations, every update solves the whole problem for the best minimum by
+/// Levenberg-Marquardt from its previous answer, as a batch localization would, and takes the
+/// sums there.
 pub(super) const FULL_REBUILD: usize = 96;
 /// Levenberg-Marquardt iterations of [`Track::converge`] at most.
 const DAMPED_ITERATIONS: usize = 60;
+/// [`damped`] stops once the step to the minimum is below this many of the answer's
+/// 1-sigma: its answer is then the batch localization's to far better than the 1-sigma.
+const SETTLED_SIGMAS: f64 = 1e-4;
 /// A linearized step longer than this fraction of the perimeter leaves the region where the
 /// quadratic model holds: the localizer searches globally instead.
 const LARGEST_STEP: f64 = 0.02;
@@ -134,10 +138,24 @@ pub(super) struct Sums {
     variance: f64,
     /// Some own variance was not positive: the generalized model does not exist.
     degenerate: bool,
+    /// The second-order terms of the Hessian, taken only by [`Sums::with_second_order`]
+    /// (`None` otherwise): `dk/ds` at the placement, and with `q_i` the diagonal of the
+    /// second derivatives of residual `i`, `sum r_i q_i`, `sum r_i q_i / D_i` and
+    /// `sum U_i q_i^T / D_i`.
+    second: Option<SecondOrder>,
+}
+
+/// See [`Sums::second`].
+#[derive(Debug, Clone, Copy, Default)]
+struct SecondOrder {
+    slope: [f64; 2],
+    rq: [f64; 2],
+    rqw: [f64; 2],
+    uq: [[f64; 2]; 2],
 }
 
 impl Sums {
-    fn new(object: &Shape, (at, noise_at): ([f64; 2], [f64; 2])) -> Self {
+    fn new<C: Curve>(object: &C, (at, noise_at): ([f64; 2], [f64; 2])) -> Self {
         Self {
             at,
             noise_at,
@@ -154,16 +172,54 @@ impl Sums {
             uu: [[0.0; 2]; 2],
             variance: 0.0,
             degenerate: false,
+            second: None,
+        }
+    }
+
+    /// Empty sums at `at` that also take the second-order terms of the Hessian, for the
+    /// Newton steps of [`damped`].
+    fn with_second_order<C: Curve>(object: &C, (at, noise_at): ([f64; 2], [f64; 2])) -> Self {
+        let (_, _, slope_a) = object.angle_curvature_slope(at[0]);
+        let (_, _, slope_b) = object.angle_curvature_slope(at[1]);
+        Self {
+            second: Some(SecondOrder {
+                slope: [slope_a, slope_b],
+                ..SecondOrder::default()
+            }),
+            ..Self::new(object, (at, noise_at))
         }
     }
 
     /// Takes in equation `i` of `stream`.
-    fn add(&mut self, object: &Shape, stream: &Stream, i: usize, noise: &NoiseModel) {
+    #[inline(always)]
+    fn add<C: Curve>(&mut self, object: &C, stream: &Stream, i: usize, noise: &NoiseModel) {
         let [(angle_a, curvature_a), (angle_b, curvature_b)] = self.angle_curvature;
-        let (angle, curvature) = object.angle_curvature(self.at[0] - stream.du[i]);
-        let (angle_bar, curvature_bar) = object.angle_curvature(self.at[1] - stream.du_bar[i]);
+        let (position, position_bar) = (self.at[0] - stream.du[i], self.at[1] - stream.du_bar[i]);
+        // `q`: the diagonal of residual i's second derivatives (its cross term is 0).
+        let ((angle, curvature), (angle_bar, curvature_bar), q) = match &self.second {
+            None => (
+                object.angle_curvature(position),
+                object.angle_curvature(position_bar),
+                [0.0; 2],
+            ),
+            Some(second) => {
+                let (angle, curvature, slope) = object.angle_curvature_slope(position);
+                let (angle_bar, curvature_bar, slope_bar) =
+                    object.angle_curvature_slope(position_bar);
+                (
+                    (angle, curvature),
+                    (angle_bar, curvature_bar),
+                    [slope - second.slope[0], second.slope[1] - slope_bar],
+                )
+            }
+        };
         let r = (angle - angle_a) - (angle_bar - angle_b) - stream.d[i];
         let j = [curvature - curvature_a, curvature_b - curvature_bar];
+        if let Some(second) = &mut self.second {
+            for p in 0..2 {
+                second.rq[p] += r * q[p];
+            }
+        }
         self.count += 1;
         self.rr += r * r;
         for p in 0..2 {
@@ -200,6 +256,14 @@ impl Sums {
             return;
         }
         let w = 1.0 / own;
+        if let Some(second) = &mut self.second {
+            for p in 0..2 {
+                second.rqw[p] += w * r * q[p];
+                for m in 0..2 {
+                    second.uq[m][p] += w * u[m] * q[p];
+                }
+            }
+        }
         self.rrw += w * r * r;
         for p in 0..2 {
             self.gw[p] += w * j[p] * r;
@@ -234,10 +298,77 @@ impl Sums {
         Some((value, [gradient[0][0], gradient[1][0]], info))
     }
 
+    /// [`model`](Self::model) with half the full Hessian where the second-order terms were
+    /// taken and it is positive definite (Newton's model, whose steps converge
+    /// quadratically where Gauss-Newton's converge only linearly: with noisy data the
+    /// residuals are not small); Gauss-Newton's otherwise.
+    fn newton_model(&self, generalized: bool) -> Option<(f64, [f64; 2], [[f64; 2]; 2])> {
+        let (value, gradient, info) = self.model(generalized)?;
+        let Some(full) = self.full_hessian(generalized, info) else {
+            return Some((value, gradient, info));
+        };
+        let det = full[0][0] * full[1][1] - full[0][1] * full[1][0];
+        let positive = full[0][0] > 0.0 && full[1][1] > 0.0 && det > 0.0 && det.is_finite();
+        Some((value, gradient, if positive { full } else { info }))
+    }
+
+    /// Half the objective's Hessian: Gauss-Newton's `info` plus the second-order terms, or
+    /// `None` where they were not taken.
+    fn full_hessian(&self, generalized: bool, info: [[f64; 2]; 2]) -> Option<[[f64; 2]; 2]> {
+        let second = self.second.as_ref()?;
+        let extra = if generalized {
+            // sum_i (S^-1 r)_i q_i, with S^-1 r = D^-1 r - D^-1 U M^-1 U^T D^-1 r.
+            let m_inv = inverse_2x2(capacitance(self.uu))?;
+            let c = [
+                m_inv[0][0] * self.ur[0] + m_inv[0][1] * self.ur[1],
+                m_inv[1][0] * self.ur[0] + m_inv[1][1] * self.ur[1],
+            ];
+            [0, 1].map(|p| second.rqw[p] - c[0] * second.uq[0][p] - c[1] * second.uq[1][p])
+        } else {
+            second.rq
+        };
+        let mut full = info;
+        full[0][0] += extra[0];
+        full[1][1] += extra[1];
+        Some(full)
+    }
+
+    /// Whether the undamped step to the minimum of the model is shorter than
+    /// [`SETTLED_SIGMAS`] of the answer's 1-sigma (in the metric of its covariance): the
+    /// minimum is then known far more precisely than the data determine it, and another
+    /// iteration would not change the answer that a batch localization gives by any amount
+    /// that matters. With exact data (no noise model, residuals at rounding) this never
+    /// holds before the step's own floor does.
+    fn within_sigma(&self, generalized: bool, noise: &NoiseModel) -> bool {
+        let Some((_, step)) = self.damped_step(generalized, 0.0) else {
+            return false;
+        };
+        let Some((_, _, info)) = self.model(generalized) else {
+            return false;
+        };
+        let mut distance = 0.0;
+        for p in 0..2 {
+            for q in 0..2 {
+                distance += step[p] * info[p][q] * step[q];
+            }
+        }
+        // The covariance is `info^-1` for the generalized cost, `sigma^2 h^-1` for `sum r^2`.
+        let variance = if generalized {
+            1.0
+        } else if !noise.is_zero() {
+            self.variance / self.count.max(1) as f64
+        } else if self.count > 2 {
+            self.rr / (self.count - 2) as f64
+        } else {
+            return false;
+        };
+        distance.is_finite() && distance <= SETTLED_SIGMAS * SETTLED_SIGMAS * variance
+    }
+
     /// The Levenberg-Marquardt step with damping `lambda` (Marquardt's scaling) on the model
-    /// of [`model`](Self::model).
+    /// of [`newton_model`](Self::newton_model).
     fn damped_step(&self, generalized: bool, lambda: f64) -> Option<(f64, [f64; 2])> {
-        let (value, gradient, mut info) = self.model(generalized)?;
+        let (value, gradient, mut info) = self.newton_model(generalized)?;
         info[0][0] *= 1.0 + lambda;
         info[1][1] *= 1.0 + lambda;
         let inv = inverse_2x2(info)?;
@@ -413,15 +544,21 @@ impl Track {
         noise: &NoiseModel,
     ) -> Option<Answer> {
         let l = object.perimeter();
-        let start = [self.answer.s0, self.answer.s0_bar];
+        // Each minimum from where it was one sample ago: one more sample moves it by a small
+        // part of its uncertainty.
+        let start = [self.answer.ols.0, self.answer.ols.1];
         let ols = damped(object, stream, noise, (start, start), false)?;
         let sums = if noise.is_zero() {
             ols
         } else {
-            damped(object, stream, noise, (ols.at, ols.at), true)?
+            let start = [self.answer.s0, self.answer.s0_bar];
+            damped(object, stream, noise, (start, ols.at), true)?
         };
         let mut answer = sums.solve(noise, l)?;
         answer.ols = (wrap(ols.at[0], l), wrap(ols.at[1], l));
+        // Later equations add to these sums through the Gauss-Newton model alone.
+        let mut sums = sums;
+        sums.second = None;
         self.active = sums;
         self.building = Sums::new(object, answer.points());
         self.answer = answer;
@@ -467,15 +604,15 @@ fn damped(
     generalized: bool,
 ) -> Option<Sums> {
     let l = object.perimeter();
-    let mut sums = full(object, stream, (at, noise_at), noise);
+    let mut sums = full_second_order(object, stream, (at, noise_at), noise);
     let mut lambda = 1e-4;
     for _ in 0..DAMPED_ITERATIONS {
         let (value, step) = sums.damped_step(generalized, lambda)?;
-        if step[0].abs().max(step[1].abs()) <= 1e-12 * l {
+        if step[0].abs().max(step[1].abs()) <= 1e-12 * l || sums.within_sigma(generalized, noise) {
             return Some(sums);
         }
         let trial_at = [at[0] + step[0], at[1] + step[1]];
-        let trial = full(object, stream, (trial_at, noise_at), noise);
+        let trial = full_second_order(object, stream, (trial_at, noise_at), noise);
         let (trial_value, _, _) = trial.model(generalized)?;
         if trial_value <= value {
             let settled = value - trial_value <= 1e-14 * value;
@@ -495,11 +632,174 @@ fn damped(
     None
 }
 
+/// [`full`] with the second-order terms of the Hessian.
+fn full_second_order(
+    object: &Shape,
+    stream: &Stream,
+    at: ([f64; 2], [f64; 2]),
+    noise: &NoiseModel,
+) -> Sums {
+    // One dispatch on the shape per pass, so that the curve's evaluation is inlined into
+    // the loop.
+    match object {
+        Shape::Disk(c) => all_equations(Sums::with_second_order(c, at), c, stream, noise),
+        Shape::Ellipse(c) => all_equations(Sums::with_second_order(c, at), c, stream, noise),
+        Shape::ClosedSpline(c) => all_equations(Sums::with_second_order(c, at), c, stream, noise),
+    }
+}
+
 /// The sums at `at` (residuals, covariance) over every equation of `stream`.
 fn full(object: &Shape, stream: &Stream, at: ([f64; 2], [f64; 2]), noise: &NoiseModel) -> Sums {
-    let mut sums = Sums::new(object, at);
+    match object {
+        Shape::Disk(c) => all_equations(Sums::new(c, at), c, stream, noise),
+        Shape::Ellipse(c) => all_equations(Sums::new(c, at), c, stream, noise),
+        Shape::ClosedSpline(c) => all_equations(Sums::new(c, at), c, stream, noise),
+    }
+}
+
+/// `sums` with every equation of `stream` taken in.
+fn all_equations<C: Curve>(
+    mut sums: Sums,
+    object: &C,
+    stream: &Stream,
+    noise: &NoiseModel,
+) -> Sums {
     for i in 0..stream.len() {
         sums.add(object, stream, i, noise);
     }
     sums
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rollgrasp_geometry::{FIGURE6_POINTS, ShapeSpec};
+
+    /// A stream of arbitrary (noisy-looking) samples on the Figure 6 spline with disk
+    /// fingers: the costs below are those of whatever data arrive.
+    fn stream(hand: &Hand) -> Stream {
+        let mut stream = Stream::default();
+        for i in 0..40 {
+            let t = f64::from(i) * 0.05;
+            let wobble = 0.01 * (7.0 * t).sin();
+            stream.push(
+                hand,
+                &Sample {
+                    t,
+                    u: 0.3 * t + wobble,
+                    u_bar: 0.1 - 0.25 * t,
+                    theta: 0.8 * t + 0.5 * wobble,
+                    theta_bar: 1.4 * t - wobble,
+                    offset: None,
+                },
+            );
+        }
+        stream
+    }
+
+    /// The objective at `at`, the covariance held at `noise_at`.
+    fn value(
+        hand: &Hand,
+        stream: &Stream,
+        at: [f64; 2],
+        noise_at: [f64; 2],
+        noise: &NoiseModel,
+    ) -> f64 {
+        let generalized = !noise.is_zero();
+        full(&hand.object, stream, (at, noise_at), noise)
+            .model(generalized)
+            .expect("a model")
+            .0
+    }
+
+    /// Newton's model is the objective's own second-order expansion: its half Hessian is
+    /// half the finite-difference Hessian of the objective, with and without a noise model
+    /// (where Gauss-Newton's lacks the residuals' second derivatives, by far more than the
+    /// difference's error here).
+    #[test]
+    fn the_newton_model_has_the_objectives_hessian() {
+        let hand = Hand {
+            object: ShapeSpec::ClosedSpline {
+                points: FIGURE6_POINTS.to_vec(),
+            }
+            .build()
+            .expect("spline"),
+            finger: ShapeSpec::Disk { radius: 0.4 }.build().expect("disk"),
+            finger_bar: ShapeSpec::Disk { radius: 0.4 }.build().expect("disk"),
+        };
+        let stream = stream(&hand);
+        let noise_at = [2.5, 6.3];
+        let mut cases = [0; 2];
+        for noise in [NoiseModel::default(), NoiseModel::new(2e-3, 2e-3)] {
+            let generalized = !noise.is_zero();
+            // A minimum of the objective, where the Hessian is positive definite, beside it,
+            // and far from it.
+            let start = [2.44, 6.41];
+            let minimum = damped(
+                &hand.object,
+                &stream,
+                &noise,
+                (start, noise_at),
+                generalized,
+            )
+            .expect("a minimum")
+            .at;
+            let beside = [minimum[0] + 0.01, minimum[1] - 0.005];
+            for at in [minimum, beside, start, [1.0, 4.0], [5.2, 0.7]] {
+                let sums = full_second_order(&hand.object, &stream, (at, noise_at), &noise);
+                let (_, gradient, gauss_newton) = sums.model(generalized).expect("a model");
+                let newton = sums
+                    .full_hessian(generalized, gauss_newton)
+                    .expect("second-order terms");
+                let det = newton[0][0] * newton[1][1] - newton[0][1] * newton[1][0];
+                let positive = newton[0][0] > 0.0 && det > 0.0;
+                let (_, _, used) = sums.newton_model(generalized).expect("a model");
+                assert_eq!(used, if positive { newton } else { gauss_newton });
+                cases[usize::from(positive)] += 1;
+                let h = 1e-4;
+                let f = |da: f64, db: f64| {
+                    value(&hand, &stream, [at[0] + da, at[1] + db], noise_at, &noise)
+                };
+                // Half the Hessian, and half the gradient, by central differences.
+                let half = [
+                    [
+                        (f(h, 0.0) - 2.0 * f(0.0, 0.0) + f(-h, 0.0)) / (2.0 * h * h),
+                        (f(h, h) - f(h, -h) - f(-h, h) + f(-h, -h)) / (8.0 * h * h),
+                    ],
+                    [
+                        (f(h, h) - f(h, -h) - f(-h, h) + f(-h, -h)) / (8.0 * h * h),
+                        (f(0.0, h) - 2.0 * f(0.0, 0.0) + f(0.0, -h)) / (2.0 * h * h),
+                    ],
+                ];
+                let slope = [
+                    (f(h, 0.0) - f(-h, 0.0)) / (4.0 * h),
+                    (f(0.0, h) - f(0.0, -h)) / (4.0 * h),
+                ];
+                let scale = half[0][0].abs().max(half[1][1].abs());
+                let mut gauss_newton_error: f64 = 0.0;
+                for p in 0..2 {
+                    assert!(
+                        (gradient[p] - slope[p]).abs() <= 1e-5 * (scale + slope[p].abs()),
+                        "noise {noise:?} at {at:?}: gradient {gradient:?} against {slope:?}"
+                    );
+                    for q in 0..2 {
+                        assert!(
+                            (newton[p][q] - half[p][q]).abs() <= 1e-4 * scale,
+                            "noise {noise:?} at {at:?}: {newton:?} against {half:?}"
+                        );
+                        gauss_newton_error =
+                            gauss_newton_error.max((gauss_newton[p][q] - half[p][q]).abs());
+                    }
+                }
+                // The residuals are not small: Gauss-Newton's differs visibly.
+                assert!(
+                    gauss_newton_error > 1e-3 * scale,
+                    "noise {noise:?} at {at:?}"
+                );
+            }
+        }
+        // Both a positive definite Hessian (Newton's model) and an indefinite one
+        // (Gauss-Newton's) were met.
+        assert!(cases[0] > 0 && cases[1] > 0, "{cases:?}");
+    }
 }

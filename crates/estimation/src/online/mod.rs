@@ -150,7 +150,9 @@ pub struct Update {
 /// least-squares cost). One sample adds one term to each sum, and a second set of sums is
 /// taken at the newer answer a fixed number of equations per update, replacing the first once
 /// it is complete, so that the sums in use follow the answer. Up to 96 equations every update
-/// takes the sums afresh and iterates to convergence. The answer agrees with a batch
+/// takes the sums of the best answer afresh and iterates to convergence by Newton steps (the
+/// residuals' second derivatives from the curve's `dk/ds`), stopping once the step is below
+/// 1e-4 of the 1-sigma. The answer agrees with a batch
 /// localization on the same samples to a small fraction of its 1-sigma.
 ///
 /// The global search, which certifies uniqueness, runs when it can change the verdict: at the
@@ -524,13 +526,16 @@ impl<'a> OnlineLocalizer<'a> {
         let object = &self.hand.object;
         let mut kept = Vec::with_capacity(self.tracks.len());
         for (k, mut track) in std::mem::take(&mut self.tracks).into_iter().enumerate() {
-            // Few equations: the whole problem solved again from the track's last answer by
-            // Gauss-Newton on the sums. More: the sums one sample on, or taken afresh when
-            // their model breaks down (the answer moved far from where they were taken,
-            // which happens while it is still uncertain). Where Gauss-Newton fails on the best
+            // The best minimum, while the equations are few: the whole problem solved again
+            // from the track's last answer (Newton steps on sums taken afresh). The others,
+            // and every minimum once the equations are many: the sums one sample on, or taken
+            // afresh when their model breaks down (the answer moved far from where they were
+            // taken, which happens while it is still uncertain). The other minima count only
+            // through their costs, against the best one's, which a step of the model gives
+            // to second order in its length. Where Gauss-Newton fails on the best
             // minimum, the batch solver (Levenberg-Marquardt) from its last answer; another
             // minimum is let go.
-            let mut followed = if self.stream.len() <= linear::FULL_REBUILD {
+            let mut followed = if k == 0 && self.stream.len() <= linear::FULL_REBUILD {
                 track.converge(object, &self.stream, &noise).is_some()
             } else {
                 track.update(object, &self.stream, &noise).is_some()

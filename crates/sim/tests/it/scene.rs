@@ -240,13 +240,13 @@ fn load_names_a_missing_file() {
 fn build_with_shapes_uses_only_the_scenes_own_shapes() {
     use rollgrasp_geometry::{Curve, ShapeSpec};
     let scene = Scene::figure6();
-    let plain = scene.clone().build("figure6").unwrap();
-    let object = scene.object.build().unwrap();
-    let wrong_finger = ShapeSpec::Disk { radius: 0.9 }.build().unwrap();
+    let plain = scene.clone().build("figure6").expect("figure 6 builds");
+    let object = scene.object.build().expect("its object builds");
+    let wrong_finger = ShapeSpec::Disk { radius: 0.9 }.build().expect("a disk");
     let reused = scene
         .clone()
         .build_with_shapes("figure6", [Some(object), Some(wrong_finger), None])
-        .unwrap();
+        .expect("figure 6 builds");
     assert_eq!(reused.hand().object, plain.hand().object);
     assert_eq!(reused.hand().finger, plain.hand().finger);
     assert_eq!(reused.hand().finger_bar, plain.hand().finger_bar);
@@ -256,6 +256,8 @@ fn build_with_shapes_uses_only_the_scenes_own_shapes() {
     let mut bad = scene.clone();
     bad.sensing.interval = -1.0;
     let shapes = [scene.object.build().ok(), None, None];
-    let err = bad.build_with_shapes("bad", shapes).unwrap_err();
+    let err = bad
+        .build_with_shapes("bad", shapes)
+        .expect_err("a negative interval is refused");
     assert!(err.to_string().contains("sensing.interval"), "{err}");
 }

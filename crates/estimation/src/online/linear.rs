@@ -35,8 +35,9 @@ pub(super) const FULL_REBUILD: usize = 96;
 /// Levenberg-Marquardt iterations of [`Track::converge`] at most.
 const DAMPED_ITERATIONS: usize = 60;
 /// [`damped`] stops once the step to the minimum is below this many of the answer's
-/// 1-sigma: its answer is then the batch localization's to far better than the 1-sigma.
-const SETTLED_SIGMAS: f64 = 1e-4;
+/// 1-sigma: its answer is then the batch localization's to a small fraction of the 1-sigma
+/// (a thousandth where the last step converges at all).
+const SETTLED_SIGMAS: f64 = 1e-3;
 /// A linearized step longer than this fraction of the perimeter leaves the region where the
 /// quadratic model holds: the localizer searches globally instead.
 const LARGEST_STEP: f64 = 0.02;
@@ -190,9 +191,18 @@ impl Sums {
         }
     }
 
-    /// Takes in equation `i` of `stream`.
+    /// Takes in equation `i` of `stream`; `held`, when given, holds the object's curvatures
+    /// at the covariance's placement for every equation (they do not change while an
+    /// iteration moves the residuals' placement).
     #[inline(always)]
-    fn add<C: Curve>(&mut self, object: &C, stream: &Stream, i: usize, noise: &NoiseModel) {
+    fn add<C: Curve>(
+        &mut self,
+        object: &C,
+        stream: &Stream,
+        i: usize,
+        noise: &NoiseModel,
+        held: Option<&[(f64, f64)]>,
+    ) {
         let [(angle_a, curvature_a), (angle_b, curvature_b)] = self.angle_curvature;
         let (position, position_bar) = (self.at[0] - stream.du[i], self.at[1] - stream.du_bar[i]);
         // `q`: the diagonal of residual i's second derivatives (its cross term is 0).
@@ -234,7 +244,9 @@ impl Sums {
         let first = stream
             .first
             .map_or((0.0, 0.0), |f| (f.k_finger, f.k_finger_bar));
-        let (curvature, curvature_bar) = if self.noise_at == self.at {
+        let (curvature, curvature_bar) = if let Some(held) = held {
+            held[i]
+        } else if self.noise_at == self.at {
             (curvature, curvature_bar)
         } else {
             (
@@ -580,10 +592,10 @@ impl Track {
     ) -> Option<Answer> {
         let l = object.perimeter();
         let n = stream.len();
-        self.active.add(object, stream, n - 1, noise);
+        self.active.add(object, stream, n - 1, noise, None);
         let end = (self.building.count + EQUATIONS_PER_UPDATE).min(n);
         for i in self.building.count..end {
-            self.building.add(object, stream, i, noise);
+            self.building.add(object, stream, i, noise, None);
         }
         if self.building.count == n {
             let fresh = Sums::new(object, self.answer.points());
@@ -604,7 +616,18 @@ fn damped(
     generalized: bool,
 ) -> Option<Sums> {
     let l = object.perimeter();
-    let mut sums = full_second_order(object, stream, (at, noise_at), noise);
+    let held: Option<Vec<(f64, f64)>> = (generalized && !noise.is_zero()).then(|| {
+        (0..stream.len())
+            .map(|i| {
+                (
+                    object.curvature(noise_at[0] - stream.du[i]),
+                    object.curvature(noise_at[1] - stream.du_bar[i]),
+                )
+            })
+            .collect()
+    });
+    let held = held.as_deref();
+    let mut sums = full_second_order(object, stream, (at, noise_at), noise, held);
     let mut lambda = 1e-4;
     for _ in 0..DAMPED_ITERATIONS {
         let (value, step) = sums.damped_step(generalized, lambda)?;
@@ -612,7 +635,7 @@ fn damped(
             return Some(sums);
         }
         let trial_at = [at[0] + step[0], at[1] + step[1]];
-        let trial = full_second_order(object, stream, (trial_at, noise_at), noise);
+        let trial = full_second_order(object, stream, (trial_at, noise_at), noise, held);
         let (trial_value, _, _) = trial.model(generalized)?;
         if trial_value <= value {
             let settled = value - trial_value <= 1e-14 * value;
@@ -638,34 +661,38 @@ fn full_second_order(
     stream: &Stream,
     at: ([f64; 2], [f64; 2]),
     noise: &NoiseModel,
+    held: Option<&[(f64, f64)]>,
 ) -> Sums {
     // One dispatch on the shape per pass, so that the curve's evaluation is inlined into
     // the loop.
     match object {
-        Shape::Disk(c) => all_equations(Sums::with_second_order(c, at), c, stream, noise),
-        Shape::Ellipse(c) => all_equations(Sums::with_second_order(c, at), c, stream, noise),
-        Shape::ClosedSpline(c) => all_equations(Sums::with_second_order(c, at), c, stream, noise),
+        Shape::Disk(c) => all_equations(Sums::with_second_order(c, at), c, stream, noise, held),
+        Shape::Ellipse(c) => all_equations(Sums::with_second_order(c, at), c, stream, noise, held),
+        Shape::ClosedSpline(c) => {
+            all_equations(Sums::with_second_order(c, at), c, stream, noise, held)
+        }
     }
 }
 
 /// The sums at `at` (residuals, covariance) over every equation of `stream`.
 fn full(object: &Shape, stream: &Stream, at: ([f64; 2], [f64; 2]), noise: &NoiseModel) -> Sums {
     match object {
-        Shape::Disk(c) => all_equations(Sums::new(c, at), c, stream, noise),
-        Shape::Ellipse(c) => all_equations(Sums::new(c, at), c, stream, noise),
-        Shape::ClosedSpline(c) => all_equations(Sums::new(c, at), c, stream, noise),
+        Shape::Disk(c) => all_equations(Sums::new(c, at), c, stream, noise, None),
+        Shape::Ellipse(c) => all_equations(Sums::new(c, at), c, stream, noise, None),
+        Shape::ClosedSpline(c) => all_equations(Sums::new(c, at), c, stream, noise, None),
     }
 }
 
-/// `sums` with every equation of `stream` taken in.
+/// `sums` with every equation of `stream` taken in (`held`: see [`Sums::add`]).
 fn all_equations<C: Curve>(
     mut sums: Sums,
     object: &C,
     stream: &Stream,
     noise: &NoiseModel,
+    held: Option<&[(f64, f64)]>,
 ) -> Sums {
     for i in 0..stream.len() {
-        sums.add(object, stream, i, noise);
+        sums.add(object, stream, i, noise, held);
     }
     sums
 }
@@ -746,7 +773,7 @@ mod tests {
             .at;
             let beside = [minimum[0] + 0.01, minimum[1] - 0.005];
             for at in [minimum, beside, start, [1.0, 4.0], [5.2, 0.7]] {
-                let sums = full_second_order(&hand.object, &stream, (at, noise_at), &noise);
+                let sums = full_second_order(&hand.object, &stream, (at, noise_at), &noise, None);
                 let (_, gradient, gauss_newton) = sums.model(generalized).expect("a model");
                 let newton = sums
                     .full_hessian(generalized, gauss_newton)

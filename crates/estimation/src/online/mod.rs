@@ -152,7 +152,8 @@ pub struct Update {
 /// it is complete, so that the sums in use follow the answer. Up to 96 equations every update
 /// takes the sums of the best answer afresh and iterates to convergence by Newton steps (the
 /// residuals' second derivatives from the curve's `dk/ds`), stopping once the step is below
-/// 1e-4 of the 1-sigma. The answer agrees with a batch
+/// 1e-3 of the 1-sigma. The other minima follow from their sums alone, and one whose model
+/// breaks down is let go (its cost bounds its basin). The answer agrees with a batch
 /// localization on the same samples to a small fraction of its 1-sigma.
 ///
 /// The global search, which certifies uniqueness, runs when it can change the verdict: at the
@@ -539,7 +540,7 @@ impl<'a> OnlineLocalizer<'a> {
                 track.converge(object, &self.stream, &noise).is_some()
             } else {
                 track.update(object, &self.stream, &noise).is_some()
-                    || track.converge(object, &self.stream, &noise).is_some()
+                    || (k == 0 && track.converge(object, &self.stream, &noise).is_some())
             };
             if !followed && k == 0 {
                 let near = track.answer();

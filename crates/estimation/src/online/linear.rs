@@ -26,8 +26,11 @@ use crate::localization::{
     capacitance, inverse_2x2, invert_information, minus_woodbury,
 };
 
-/// Equations per update that the newer set of sums takes in.
+/// Equations per update that the newer set of sums of the best minimum takes in.
 pub(super) const EQUATIONS_PER_UPDATE: usize = 128;
+/// The same for the other minima, which count only through their costs: a quarter, so that
+/// following three of them beside the best costs less than following the best.
+pub(super) const EQUATIONS_PER_UPDATE_OTHERS: usize = EQUATIONS_PER_UPDATE / 4;
 /// Up to this many equations, every update solves the whole problem for the best minimum by
 /// Levenberg-Marquardt from its previous answer, as a batch localization would, and takes the
 /// sums there.
@@ -345,13 +348,13 @@ impl Sums {
         Some(full)
     }
 
-    /// Whether the undamped step to the minimum of the model is shorter than
-    /// [`SETTLED_SIGMAS`] of the answer's 1-sigma (in the metric of its covariance): the
+    /// Whether the undamped step to the minimum of the model is shorter than `sigmas`
+    /// (usually [`SETTLED_SIGMAS`]) of the answer's 1-sigma (in the metric of its covariance): the
     /// minimum is then known far more precisely than the data determine it, and another
     /// iteration would not change the answer that a batch localization gives by any amount
     /// that matters. With exact data (no noise model, residuals at rounding) this never
     /// holds before the step's own floor does.
-    fn within_sigma(&self, generalized: bool, noise: &NoiseModel) -> bool {
+    fn within_sigma(&self, generalized: bool, noise: &NoiseModel, sigmas: f64) -> bool {
         let Some((_, step)) = self.damped_step(generalized, 0.0) else {
             return false;
         };
@@ -374,7 +377,7 @@ impl Sums {
         } else {
             return false;
         };
-        distance.is_finite() && distance <= SETTLED_SIGMAS * SETTLED_SIGMAS * variance
+        distance.is_finite() && distance <= sigmas * sigmas * variance
     }
 
     /// The Levenberg-Marquardt step with damping `lambda` (Marquardt's scaling) on the model
@@ -559,12 +562,19 @@ impl Track {
         // Each minimum from where it was one sample ago: one more sample moves it by a small
         // part of its uncertainty.
         let start = [self.answer.ols.0, self.answer.ols.1];
-        let ols = damped(object, stream, noise, (start, start), false)?;
+        // With a noise model the least-squares minimum only places the covariance, which
+        // varies slowly with it: a tenth of the precision is enough there.
+        let settled = if noise.is_zero() {
+            SETTLED_SIGMAS
+        } else {
+            10.0 * SETTLED_SIGMAS
+        };
+        let ols = damped(object, stream, noise, (start, start), false, settled)?;
         let sums = if noise.is_zero() {
             ols
         } else {
             let start = [self.answer.s0, self.answer.s0_bar];
-            damped(object, stream, noise, (start, ols.at), true)?
+            damped(object, stream, noise, (start, ols.at), true, SETTLED_SIGMAS)?
         };
         let mut answer = sums.solve(noise, l)?;
         answer.ols = (wrap(ols.at[0], l), wrap(ols.at[1], l));
@@ -582,18 +592,20 @@ impl Track {
         self.answer
     }
 
-    /// Takes in the newest equation of `stream`; `None` when the model breaks down (the
-    /// localizer then searches globally).
+    /// Takes in the newest equation of `stream`, and up to `per_update` equations into the
+    /// newer set of sums; `None` when the model breaks down (the localizer then searches
+    /// globally).
     pub(super) fn update(
         &mut self,
         object: &Shape,
         stream: &Stream,
         noise: &NoiseModel,
+        per_update: usize,
     ) -> Option<Answer> {
         let l = object.perimeter();
         let n = stream.len();
         self.active.add(object, stream, n - 1, noise, None);
-        let end = (self.building.count + EQUATIONS_PER_UPDATE).min(n);
+        let end = (self.building.count + per_update.max(1)).min(n);
         for i in self.building.count..end {
             self.building.add(object, stream, i, noise, None);
         }
@@ -606,16 +618,22 @@ impl Track {
     }
 }
 
-/// Levenberg-Marquardt on the objective of [`Sums::model`] from `points`, the covariance held
-/// where `points` puts it; the sums at the minimum, or `None` when it does not settle.
+/// Levenberg-Marquardt (with Newton's model where it is positive definite) on the objective
+/// of [`Sums::model`] from `points`, the covariance held where `points` puts it, until the
+/// step is below `sigmas` of the 1-sigma or at the rounding floor; the sums at the minimum
+/// (for `sum r^2`, without the noise model's sums), or `None` when it does not settle.
 fn damped(
     object: &Shape,
     stream: &Stream,
     noise: &NoiseModel,
     (mut at, noise_at): ([f64; 2], [f64; 2]),
     generalized: bool,
+    sigmas: f64,
 ) -> Option<Sums> {
     let l = object.perimeter();
+    // `sum r^2` needs no covariance: its sums are taken without the noise model's.
+    let exact = NoiseModel::default();
+    let noise = if generalized { noise } else { &exact };
     let held: Option<Vec<(f64, f64)>> = (generalized && !noise.is_zero()).then(|| {
         (0..stream.len())
             .map(|i| {
@@ -631,7 +649,9 @@ fn damped(
     let mut lambda = 1e-4;
     for _ in 0..DAMPED_ITERATIONS {
         let (value, step) = sums.damped_step(generalized, lambda)?;
-        if step[0].abs().max(step[1].abs()) <= 1e-12 * l || sums.within_sigma(generalized, noise) {
+        if step[0].abs().max(step[1].abs()) <= 1e-12 * l
+            || sums.within_sigma(generalized, noise, sigmas)
+        {
             return Some(sums);
         }
         let trial_at = [at[0] + step[0], at[1] + step[1]];
@@ -768,6 +788,7 @@ mod tests {
                 &noise,
                 (start, noise_at),
                 generalized,
+                SETTLED_SIGMAS,
             )
             .expect("a minimum")
             .at;

@@ -539,7 +539,14 @@ impl<'a> OnlineLocalizer<'a> {
             let mut followed = if k == 0 && self.stream.len() <= linear::FULL_REBUILD {
                 track.converge(object, &self.stream, &noise).is_some()
             } else {
-                track.update(object, &self.stream, &noise).is_some()
+                let per_update = if k == 0 {
+                    linear::EQUATIONS_PER_UPDATE
+                } else {
+                    linear::EQUATIONS_PER_UPDATE_OTHERS
+                };
+                track
+                    .update(object, &self.stream, &noise, per_update)
+                    .is_some()
                     || (k == 0 && track.converge(object, &self.stream, &noise).is_some())
             };
             if !followed && k == 0 {

@@ -1,6 +1,8 @@
 //! Criterion benchmarks of the online localizer with equation (12) alone on Figure 6's motion
 //! sampled at a tactile sensor's rate (300 samples a second for three seconds, 901 samples):
-//! the whole stream, reported per update, without and with a noise model. Before timing, each
+//! the whole stream, reported per update, without and with a noise model; and the six kinds
+//! of object of the localization benchmarks at the same rate, for their percentiles. Before
+//! timing, each
 //! stream is fed once with every update timed alone, and the 50th and 99th percentiles and the
 //! largest update are printed, with the number of global searches and the same percentiles
 //! of the updates that did not search globally.
@@ -24,7 +26,7 @@ fn options(noise: NoiseModel) -> OnlineOptions {
     )
 }
 
-fn percentiles(case: &common::Case, noise: NoiseModel) {
+fn percentiles(label: &str, case: &common::Case, noise: NoiseModel) {
     let mut times = Vec::new();
     let mut local = Vec::new();
     let mut searches = 0;
@@ -47,7 +49,7 @@ fn percentiles(case: &common::Case, noise: NoiseModel) {
     eprintln!(
         "online/{}: {} updates, p50 {:.1} us, p99 {:.1} us, max {:.1} us; {} global searches \
          per stream; without them p50 {:.1} us, p99 {:.1} us, max {:.1} us",
-        case.name,
+        label,
         case.samples.len(),
         at(&times, 0.5),
         at(&times, 0.99),
@@ -60,6 +62,17 @@ fn percentiles(case: &common::Case, noise: NoiseModel) {
 }
 
 fn benches<M: Measurement>(c: &mut Criterion<M>) {
+    // Every kind of object of the localization benchmarks at the same rate: the percentiles
+    // alone.
+    for (sigma, noise) in [
+        (0.0, NoiseModel::default()),
+        (2e-3, NoiseModel::new(2e-3, 2e-3)),
+    ] {
+        for case in common::kind_streams(300.0, sigma) {
+            let noisy = if sigma > 0.0 { "_noisy" } else { "" };
+            percentiles(&format!("kinds/{}_300hz{noisy}", case.name), &case, noise);
+        }
+    }
     let mut g = common::group(c, "online");
     for (case, noise) in [
         (
@@ -71,7 +84,7 @@ fn benches<M: Measurement>(c: &mut Criterion<M>) {
             NoiseModel::new(2e-3, 2e-3),
         ),
     ] {
-        percentiles(&case, noise);
+        percentiles(case.name, &case, noise);
         g.throughput(Throughput::Elements(case.samples.len() as u64));
         g.bench_function(format!("{}/per_update", case.name), |b| {
             b.iter(|| {

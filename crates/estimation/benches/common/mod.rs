@@ -170,7 +170,25 @@ pub fn ellipse() -> Case {
 /// model (the object's rotation follows from the kinematics) beside the prescribed one; 19
 /// samples over three seconds each.
 pub fn kinds() -> Vec<Case> {
-    let times: Vec<f64> = (0..=18).map(|k| k as f64 / 6.0).collect();
+    kinds_sampled((0..=18).map(|k| k as f64 / 6.0).collect(), 0.0)
+}
+
+/// The scenes of [`kinds`] sampled `rate` times a second for their three seconds, as a
+/// tactile sensor reports them, with noise `sigma` and without offsets (equation (12)
+/// alone).
+pub fn kind_streams(rate: f64, sigma: f64) -> Vec<Case> {
+    let count = (3.0 * rate).round() as usize;
+    let mut cases = kinds_sampled((0..=count).map(|k| k as f64 / rate).collect(), sigma);
+    for case in &mut cases {
+        for s in &mut case.samples {
+            s.offset = None;
+        }
+    }
+    cases
+}
+
+/// The scenes of [`kinds`] sampled at `times` with noise `sigma`.
+fn kinds_sampled(times: Vec<f64>, sigma: f64) -> Vec<Case> {
     let start = |s: f64, s_bar: f64| Initial {
         s,
         s_bar,
@@ -200,7 +218,7 @@ pub fn kinds() -> Vec<Case> {
             start(1.0, 6.0),
             (0.6, 1.1, -0.3),
             times.clone(),
-            0.0,
+            sigma,
         ),
         case(
             "convex_spline",
@@ -209,7 +227,7 @@ pub fn kinds() -> Vec<Case> {
             start(2.44, 6.41),
             (PI / 4.0, 1.5 * PI, -0.4),
             times.clone(),
-            0.0,
+            sigma,
         ),
         case(
             "concave_spline",
@@ -218,7 +236,7 @@ pub fn kinds() -> Vec<Case> {
             start(0.5, 5.4),
             (0.9, 0.5, -0.2),
             times.clone(),
-            0.0,
+            sigma,
         ),
         case(
             "unequal_fingers",
@@ -227,7 +245,7 @@ pub fn kinds() -> Vec<Case> {
             start(2.44, 6.41),
             (PI / 4.0, PI, -0.4),
             times.clone(),
-            0.0,
+            sigma,
         ),
         case(
             "ellipse_finger",
@@ -236,7 +254,7 @@ pub fn kinds() -> Vec<Case> {
             start(2.44, 6.41),
             (PI / 4.0, 1.5 * PI, -0.4),
             times.clone(),
-            0.0,
+            sigma,
         ),
         case_with(
             "gripper_motion",
@@ -248,7 +266,7 @@ pub fn kinds() -> Vec<Case> {
                 omega_bar: Profile::Constant(-0.5),
             },
             times,
-            0.0,
+            sigma,
         ),
     ]
 }

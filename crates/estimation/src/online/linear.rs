@@ -613,8 +613,13 @@ impl Track {
             let fresh = Sums::new(object, self.answer.points());
             self.active = std::mem::replace(&mut self.building, fresh);
         }
-        self.answer = self.active.solve(noise, l)?;
-        (self.answer.step <= LARGEST_STEP * l).then_some(self.answer)
+        // A step beyond the model's reach leaves the last answer in place: the solve that
+        // follows starts from it, not from the model's extrapolation.
+        let answer = self.active.solve(noise, l)?;
+        (answer.step <= LARGEST_STEP * l).then(|| {
+            self.answer = answer;
+            answer
+        })
     }
 }
 

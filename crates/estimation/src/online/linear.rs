@@ -35,8 +35,20 @@ pub(super) const EQUATIONS_PER_UPDATE_OTHERS: usize = EQUATIONS_PER_UPDATE / 4;
 /// Levenberg-Marquardt from its previous answer, as a batch localization would, and takes the
 /// sums there.
 pub(super) const FULL_REBUILD: usize = 96;
+/// The damping a solve starts with.
+const INITIAL_DAMPING: f64 = 1e-4;
 /// Levenberg-Marquardt iterations of [`Track::converge`] at most.
 const DAMPED_ITERATIONS: usize = 60;
+/// Equations' worth of passes that a solve after the model of the sums has broken down may
+/// take in one update (at least four passes: two for each of the two solves); a solve that has
+/// not settled then goes on at the next update.
+const CONVERGE_EQUATIONS: usize = 4 * EQUATIONS_PER_UPDATE;
+
+/// The passes over `equations` equations that [`CONVERGE_EQUATIONS`] allows.
+pub(super) fn pass_budget(equations: usize) -> usize {
+    (CONVERGE_EQUATIONS / equations.max(1)).max(4)
+}
+
 /// [`damped`] stops once the step to the minimum is below this many of the answer's
 /// 1-sigma: its answer is then the batch localization's to a small fraction of the 1-sigma
 /// (a thousandth where the last step converges at all).
@@ -489,6 +501,13 @@ pub(super) struct Track {
     active: Sums,
     building: Sums,
     answer: Answer,
+    /// The answer is the minimum (to [`SETTLED_SIGMAS`], or by the model of one set of
+    /// sums); `false` after a [`converge`](Track::converge) that spent its budget first.
+    settled: bool,
+    /// The damping each of the two solves of an unsettled [`converge`](Track::converge)
+    /// reached, for the next one to go on with (an undamped step that was refused would
+    /// otherwise be tried again at every update).
+    damping: [f64; 2],
 }
 
 impl Answer {
@@ -521,6 +540,8 @@ impl Track {
             active,
             building: Sums::new(object, answer.points()),
             answer,
+            settled: true,
+            damping: [INITIAL_DAMPING; 2],
         })
     }
 
@@ -544,6 +565,8 @@ impl Track {
             active,
             building: Sums::new(object, answer.points()),
             answer,
+            settled: true,
+            damping: [INITIAL_DAMPING; 2],
         }
     }
 
@@ -552,12 +575,19 @@ impl Track {
     /// on the generalized cost with the residual covariance at that least-squares minimum.
     /// Each iteration takes the sums afresh (time linear in the equations). `None` when the
     /// iteration does not settle.
+    ///
+    /// With a `budget` (passes over the equations), an iteration that has not settled when
+    /// the budget is spent keeps the best placement reached, and the track is not
+    /// [`settled`](Track::settled): the next update goes on from there. Half the budget
+    /// goes to each solve.
     pub(super) fn converge(
         &mut self,
         object: &Shape,
         stream: &Stream,
         noise: &NoiseModel,
+        budget: Option<usize>,
     ) -> Option<Answer> {
+        let passes = budget.map_or(DAMPED_ITERATIONS + 1, |b| (b / 2).max(2));
         let l = object.perimeter();
         // Each minimum from where it was one sample ago: one more sample moves it by a small
         // part of its uncertainty.
@@ -569,22 +599,57 @@ impl Track {
         } else {
             10.0 * SETTLED_SIGMAS
         };
-        let ols = damped(object, stream, noise, (start, start), false, settled)?;
-        let sums = if noise.is_zero() {
-            ols
+        let [mut ols_damping, mut damping] = if self.settled {
+            [INITIAL_DAMPING; 2]
+        } else {
+            self.damping
+        };
+        let (ols, ols_settled) = damped(
+            object,
+            stream,
+            noise,
+            (start, start),
+            false,
+            (settled, passes),
+            &mut ols_damping,
+        )?;
+        let (sums, settled) = if noise.is_zero() {
+            (ols, ols_settled)
         } else {
             let start = [self.answer.s0, self.answer.s0_bar];
-            damped(object, stream, noise, (start, ols.at), true, SETTLED_SIGMAS)?
+            let (sums, settled) = damped(
+                object,
+                stream,
+                noise,
+                (start, ols.at),
+                true,
+                (SETTLED_SIGMAS, passes),
+                &mut damping,
+            )?;
+            (sums, settled && ols_settled)
         };
         let mut answer = sums.solve(noise, l)?;
         answer.ols = (wrap(ols.at[0], l), wrap(ols.at[1], l));
+        if !settled {
+            // The iteration's own placement, not the Gauss-Newton step from it (which
+            // overshoots where the residuals are large): the next solve goes on from here.
+            answer.s0 = wrap(sums.at[0], l);
+            answer.s0_bar = wrap(sums.at[1], l);
+        }
         // Later equations add to these sums through the Gauss-Newton model alone.
         let mut sums = sums;
         sums.second = None;
         self.active = sums;
         self.building = Sums::new(object, answer.points());
         self.answer = answer;
+        self.settled = settled;
+        self.damping = [ols_damping, damping];
         Some(answer)
+    }
+
+    /// Whether the answer is the minimum (see [`Track::converge`]).
+    pub(super) fn settled(&self) -> bool {
+        self.settled
     }
 
     /// The current answer.
@@ -618,6 +683,7 @@ impl Track {
         let answer = self.active.solve(noise, l)?;
         (answer.step <= LARGEST_STEP * l).then(|| {
             self.answer = answer;
+            self.settled = true;
             answer
         })
     }
@@ -626,15 +692,17 @@ impl Track {
 /// Levenberg-Marquardt (with Newton's model where it is positive definite) on the objective
 /// of [`Sums::model`] from `points`, the covariance held where `points` puts it, until the
 /// step is below `sigmas` of the 1-sigma or at the rounding floor; the sums at the minimum
-/// (for `sum r^2`, without the noise model's sums), or `None` when it does not settle.
+/// (for `sum r^2`, without the noise model's sums) and `true`, or after `passes` passes over
+/// the equations the sums at the best placement reached and `false`; `None` when it fails.
 fn damped(
     object: &Shape,
     stream: &Stream,
     noise: &NoiseModel,
     (mut at, noise_at): ([f64; 2], [f64; 2]),
     generalized: bool,
-    sigmas: f64,
-) -> Option<Sums> {
+    (sigmas, passes): (f64, usize),
+    damping: &mut f64,
+) -> Option<(Sums, bool)> {
     let l = object.perimeter();
     // `sum r^2` needs no covariance: its sums are taken without the noise model's.
     let exact = NoiseModel::default();
@@ -651,13 +719,17 @@ fn damped(
     });
     let held = held.as_deref();
     let mut sums = full_second_order(object, stream, (at, noise_at), noise, held);
-    let mut lambda = 1e-4;
-    for _ in 0..DAMPED_ITERATIONS {
+    let mut lambda = *damping;
+    for pass in 1..=DAMPED_ITERATIONS {
         let (value, step) = sums.damped_step(generalized, lambda)?;
         if step[0].abs().max(step[1].abs()) <= 1e-12 * l
             || sums.within_sigma(generalized, noise, sigmas)
         {
-            return Some(sums);
+            return Some((sums, true));
+        }
+        if pass >= passes {
+            *damping = lambda;
+            return Some((sums, false));
         }
         let trial_at = [at[0] + step[0], at[1] + step[1]];
         let trial = full_second_order(object, stream, (trial_at, noise_at), noise, held);
@@ -668,7 +740,7 @@ fn damped(
             sums = trial;
             lambda = (lambda / 4.0).max(1e-12);
             if settled {
-                return Some(sums);
+                return Some((sums, true));
             }
         } else {
             lambda *= 8.0;
@@ -764,13 +836,8 @@ mod tests {
             .0
     }
 
-    /// Newton's model is the objective's own second-order expansion: its half Hessian is
-    /// half the finite-difference Hessian of the objective, with and without a noise model
-    /// (where Gauss-Newton's lacks the residuals' second derivatives, by far more than the
-    /// difference's error here).
-    #[test]
-    fn the_newton_model_has_the_objectives_hessian() {
-        let hand = Hand {
+    fn figure6_hand() -> Hand {
+        Hand {
             object: ShapeSpec::ClosedSpline {
                 points: FIGURE6_POINTS.to_vec(),
             }
@@ -778,7 +845,93 @@ mod tests {
             .expect("spline"),
             finger: ShapeSpec::Disk { radius: 0.4 }.build().expect("disk"),
             finger_bar: ShapeSpec::Disk { radius: 0.4 }.build().expect("disk"),
+        }
+    }
+
+    /// Figure 6's motion sampled 20 times a second for its 3 s, with a deterministic
+    /// pseudo-noise of about `sigma` on every reading and rotation.
+    fn figure6_stream(hand: &Hand, sigma: f64) -> Stream {
+        use rollgrasp_kinematics::{Initial, Motion, Profile, Rolling, RollingOptions};
+        let initial = Initial {
+            s: 2.44,
+            s_bar: 6.41,
+            u: 0.0,
+            u_bar: 0.0,
+            theta_object: 0.0,
         };
+        let motion = Motion::Prescribed {
+            omega: Profile::Constant(std::f64::consts::FRAC_PI_4),
+            omega_bar: Profile::Constant(1.5 * std::f64::consts::PI),
+            omega_object: Profile::Constant(-0.4),
+        };
+        let rolling = Rolling::new(hand.clone(), initial, motion, RollingOptions::default())
+            .expect("Figure 6 rolls");
+        let times: Vec<f64> = (0..=60).map(|k| f64::from(k) / 20.0).collect();
+        let states = rolling.exact(&times).expect("Figure 6 rolls");
+        let wobble = |k: usize, j: f64| sigma * (1.7 * k as f64 + 2.3 * j).sin() * 1.4;
+        let mut stream = Stream::default();
+        for (k, state) in states.iter().enumerate() {
+            let turn = if k == 0 { 0.0 } else { 1.0 };
+            stream.push(
+                hand,
+                &Sample {
+                    t: state.t,
+                    u: state.u + wobble(k, 0.0),
+                    u_bar: state.u_bar + wobble(k, 1.0),
+                    theta: state.theta - states[0].theta + turn * wobble(k, 2.0),
+                    theta_bar: state.theta_bar - states[0].theta_bar + turn * wobble(k, 3.0),
+                    offset: None,
+                },
+            );
+        }
+        stream
+    }
+
+    /// A solve with a budget that runs out keeps its best placement and says it has not
+    /// settled; solving again from there, update after update, reaches the minimum that a
+    /// solve without a budget reaches, to a small part of the 1-sigma.
+    #[test]
+    fn a_budgeted_solve_goes_on_where_it_stopped() {
+        let hand = figure6_hand();
+        let noise = NoiseModel::new(2e-3, 2e-3);
+        let stream = figure6_stream(&hand, noise.u);
+        let mut whole = Track::new(&hand.object, &stream, (2.5, 6.3), &noise).expect("a track");
+        let reached = whole
+            .converge(&hand.object, &stream, &noise, None)
+            .expect("a minimum");
+        assert!(whole.settled());
+        // From beside that minimum, well inside its basin.
+        let start = (reached.s0 + 0.05, reached.s0_bar - 0.1);
+        let mut budgeted = Track::new(&hand.object, &stream, start, &noise).expect("a track");
+        budgeted
+            .converge(&hand.object, &stream, &noise, Some(4))
+            .expect("a placement");
+        assert!(!budgeted.settled(), "four passes from 0.2 away settled");
+        let mut updates = 1;
+        while !budgeted.settled() {
+            budgeted
+                .converge(&hand.object, &stream, &noise, Some(4))
+                .expect("a placement");
+            updates += 1;
+            assert!(updates < 20, "not settled after {updates} budgets");
+        }
+        let answer = budgeted.answer();
+        let (sa, sb) = reached.std.expect("a 1-sigma");
+        let l = hand.object.perimeter();
+        assert!(
+            periodic_distance(answer.s0, reached.s0, l) <= 1e-2 * sa
+                && periodic_distance(answer.s0_bar, reached.s0_bar, l) <= 1e-2 * sb,
+            "{answer:?} against {reached:?}"
+        );
+    }
+
+    /// Newton's model is the objective's own second-order expansion: its half Hessian is
+    /// half the finite-difference Hessian of the objective, with and without a noise model
+    /// (where Gauss-Newton's lacks the residuals' second derivatives, by far more than the
+    /// difference's error here).
+    #[test]
+    fn the_newton_model_has_the_objectives_hessian() {
+        let hand = figure6_hand();
         let stream = stream(&hand);
         let noise_at = [2.5, 6.3];
         let mut cases = [0; 2];
@@ -793,9 +946,11 @@ mod tests {
                 &noise,
                 (start, noise_at),
                 generalized,
-                SETTLED_SIGMAS,
+                (SETTLED_SIGMAS, DAMPED_ITERATIONS),
+                &mut INITIAL_DAMPING.clone(),
             )
             .expect("a minimum")
+            .0
             .at;
             let beside = [minimum[0] + 0.01, minimum[1] - 0.005];
             for at in [minimum, beside, start, [1.0, 4.0], [5.2, 0.7]] {

@@ -537,7 +537,7 @@ impl<'a> OnlineLocalizer<'a> {
             // minimum, the batch solver (Levenberg-Marquardt) from its last answer; another
             // minimum is let go.
             let mut followed = if k == 0 && self.stream.len() <= linear::FULL_REBUILD {
-                track.converge(object, &self.stream, &noise).is_some()
+                track.converge(object, &self.stream, &noise, None).is_some()
             } else {
                 let per_update = if k == 0 {
                     linear::EQUATIONS_PER_UPDATE
@@ -547,7 +547,15 @@ impl<'a> OnlineLocalizer<'a> {
                 track
                     .update(object, &self.stream, &noise, per_update)
                     .is_some()
-                    || (k == 0 && track.converge(object, &self.stream, &noise).is_some())
+                    || (k == 0
+                        && track
+                            .converge(
+                                object,
+                                &self.stream,
+                                &noise,
+                                Some(linear::pass_budget(self.stream.len())),
+                            )
+                            .is_some())
             };
             if !followed && k == 0 {
                 let near = track.answer();
@@ -588,9 +596,13 @@ impl<'a> OnlineLocalizer<'a> {
             best.tolerance / crate::localization::INDISTINGUISHABLE_VARIANCES
         };
         let jumped = per_eq > COST_JUMP * (prev_per_eq + noise_level) + 1e-14;
-        let precise = best
-            .std
-            .is_some_and(|(a, b)| a.max(b) < self.options.tolerance);
+        // An answer whose solve spent its budget before it settled is not the minimum yet:
+        // not precise, whatever its 1-sigma.
+        let settled = self.tracks.first().is_some_and(Track::settled);
+        let precise = settled
+            && best
+                .std
+                .is_some_and(|(a, b)| a.max(b) < self.options.tolerance);
         self.since_global += 1;
         if !precise {
             self.certified = false;

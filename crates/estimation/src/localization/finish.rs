@@ -101,7 +101,22 @@ impl Localizer {
             return Ok(None);
         };
         let l = problem.perimeter();
-        let mut x = [wrap(p.s0, l) + l, wrap(p.s0_bar, l) + l, 0.0, 0.0];
+        let start = [wrap(p.s0, l) + l, wrap(p.s0_bar, l) + l];
+        // Newton's steps on the two placements (the shared readings' terms eliminated in
+        // closed form); the general solver on all four unknowns where they fail.
+        if let Some((x, report)) =
+            crate::online::generalized_minimum(problem, start, &self.options.noise)
+            && report.termination.is_converged()
+        {
+            self.log.push(report);
+            let (s0, s0_bar) = (wrap(x[0], l), wrap(x[1], l));
+            return Ok(Some(Placement {
+                s0,
+                s0_bar,
+                cost: problem.cost(s0, s0_bar),
+            }));
+        }
+        let mut x = [start[0], start[1], 0.0, 0.0];
         let mut generalized = Generalized::new(problem, structure);
         let report =
             self.options

@@ -144,6 +144,17 @@ pub struct LocalizationProblem<'a> {
     cache_k: Vec<f64>,
 }
 
+/// What [`LocalizationProblem::equations`] gives: the readings' travel `du`, `du_bar` and the
+/// measured side `d` of each equation, and the finger curvatures at every sample's unwrapped
+/// readings (samples `0..=n`).
+pub(crate) struct Equations<'p> {
+    pub du: &'p [f64],
+    pub du_bar: &'p [f64],
+    pub d: &'p [f64],
+    pub k_finger: &'p [f64],
+    pub k_finger_bar: &'p [f64],
+}
+
 impl<'a> LocalizationProblem<'a> {
     /// Builds the problem from the hand's shapes and the samples.
     ///
@@ -312,6 +323,17 @@ impl<'a> LocalizationProblem<'a> {
 
     /// Residual `i`'s variance from its own readings `u_i`, `u_bar_i`, `theta_i`,
     /// `theta_bar_i`.
+    /// The equations' data.
+    pub(crate) fn equations(&self) -> Equations<'_> {
+        Equations {
+            du: &self.du,
+            du_bar: &self.du_bar,
+            d: &self.d,
+            k_finger: &self.k_finger,
+            k_finger_bar: &self.k_finger_bar,
+        }
+    }
+
     fn own_variance(&self, i: usize, s0: f64, s0_bar: f64, noise: &NoiseModel) -> f64 {
         let su2 = noise.u * noise.u;
         let st2 = noise.theta * noise.theta;

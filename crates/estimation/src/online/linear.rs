@@ -20,7 +20,8 @@
 
 use rollgrasp_geometry::{Curve, Hand, Shape, periodic_distance, shortest_step, wrap};
 
-use crate::localization::problem::measured_side;
+use crate::lm::{Report, Termination};
+use crate::localization::problem::{LocalizationProblem, measured_side};
 use crate::localization::{
     COST_FLOOR_PER_EQUATION, INDISTINGUISHABLE_VARIANCES, Localization, NoiseModel, Sample,
     capacitance, inverse_2x2, invert_information, minus_woodbury,
@@ -35,6 +36,9 @@ pub(super) const EQUATIONS_PER_UPDATE_OTHERS: usize = EQUATIONS_PER_UPDATE / 4;
 /// Levenberg-Marquardt from its previous answer, as a batch localization would, and takes the
 /// sums there.
 pub(super) const FULL_REBUILD: usize = 96;
+/// [`generalized_minimum`] stops at this many of the 1-sigma: far below anything the data
+/// resolve, and one Newton step below where the online localizer stops.
+const BATCH_SETTLED_SIGMAS: f64 = 1e-6;
 /// The damping a solve starts with.
 const INITIAL_DAMPING: f64 = 1e-4;
 /// Levenberg-Marquardt iterations of [`Track::converge`] at most.
@@ -108,6 +112,36 @@ impl Stream {
         self.k_finger.push(hand.finger.curvature(u));
         self.k_finger_bar.push(hand.finger_bar.curvature(u_bar));
         self.rolled |= u != origin.0 || u_bar != origin.1;
+    }
+
+    /// The equations of a batch `problem`, as [`push`](Self::push) would have built them
+    /// from its samples (for solving it with the sums, see [`generalized_minimum`]; no sample
+    /// can be pushed onto it).
+    fn of_problem(problem: &LocalizationProblem<'_>) -> Self {
+        let equations = problem.equations();
+        let (k_finger, k_finger_bar) = (equations.k_finger, equations.k_finger_bar);
+        Stream {
+            du: equations.du.to_vec(),
+            du_bar: equations.du_bar.to_vec(),
+            d: equations.d.to_vec(),
+            k_finger: k_finger[1..].to_vec(),
+            k_finger_bar: k_finger_bar[1..].to_vec(),
+            first: Some(First {
+                sample: Sample {
+                    t: 0.0,
+                    u: 0.0,
+                    u_bar: 0.0,
+                    theta: 0.0,
+                    theta_bar: 0.0,
+                    offset: None,
+                },
+                k_finger: k_finger[0],
+                k_finger_bar: k_finger_bar[0],
+            }),
+            last_raw: (0.0, 0.0),
+            last: (0.0, 0.0),
+            rolled: true,
+        }
     }
 
     /// Removes the last sample (one that the localizer then rejects).
@@ -698,11 +732,45 @@ fn damped(
     object: &Shape,
     stream: &Stream,
     noise: &NoiseModel,
-    (mut at, noise_at): ([f64; 2], [f64; 2]),
+    (at, noise_at): ([f64; 2], [f64; 2]),
     generalized: bool,
     (sigmas, passes): (f64, usize),
     damping: &mut f64,
 ) -> Option<(Sums, bool)> {
+    damped_counted(
+        object,
+        stream,
+        noise,
+        (at, noise_at),
+        generalized,
+        (sigmas, passes),
+        damping,
+    )
+    .map(|(sums, settled, _)| (sums, settled))
+}
+
+/// What a run of [`damped_counted`] did, for a solver's report.
+#[derive(Debug, Clone, Copy)]
+struct Counts {
+    /// Accepted steps.
+    accepted: usize,
+    /// Passes over the equations (each evaluates the residuals and their derivatives).
+    passes: usize,
+    /// The objective at the start and at the end.
+    initial: f64,
+    last: f64,
+}
+
+/// [`damped`], also counting what it did.
+fn damped_counted(
+    object: &Shape,
+    stream: &Stream,
+    noise: &NoiseModel,
+    (mut at, noise_at): ([f64; 2], [f64; 2]),
+    generalized: bool,
+    (sigmas, passes): (f64, usize),
+    damping: &mut f64,
+) -> Option<(Sums, bool, Counts)> {
     let l = object.perimeter();
     // `sum r^2` needs no covariance: its sums are taken without the noise model's.
     let exact = NoiseModel::default();
@@ -720,27 +788,38 @@ fn damped(
     let held = held.as_deref();
     let mut sums = full_second_order(object, stream, (at, noise_at), noise, held);
     let mut lambda = *damping;
+    let mut counts = Counts {
+        accepted: 0,
+        passes: 1,
+        initial: sums.model(generalized)?.0,
+        last: 0.0,
+    };
     for pass in 1..=DAMPED_ITERATIONS {
         let (value, step) = sums.damped_step(generalized, lambda)?;
+        counts.last = value;
         if step[0].abs().max(step[1].abs()) <= 1e-12 * l
             || sums.within_sigma(generalized, noise, sigmas)
         {
-            return Some((sums, true));
+            return Some((sums, true, counts));
         }
         if pass >= passes {
             *damping = lambda;
-            return Some((sums, false));
+            return Some((sums, false, counts));
         }
         let trial_at = [at[0] + step[0], at[1] + step[1]];
         let trial = full_second_order(object, stream, (trial_at, noise_at), noise, held);
-        let (trial_value, _, _) = trial.model(generalized)?;
+        counts.passes += 1;
+        // A placement without a model (a non-finite residual) counts as a refused step.
+        let trial_value = trial.model(generalized).map_or(f64::INFINITY, |m| m.0);
         if trial_value <= value {
             let settled = value - trial_value <= 1e-14 * value;
             at = trial_at;
             sums = trial;
             lambda = (lambda / 4.0).max(1e-12);
+            counts.accepted += 1;
+            counts.last = trial_value;
             if settled {
-                return Some((sums, true));
+                return Some((sums, true, counts));
             }
         } else {
             lambda *= 8.0;
@@ -750,6 +829,49 @@ fn damped(
         }
     }
     None
+}
+
+/// The generalized least-squares minimum of a batch `problem` near `start`, the residual
+/// covariance held at `start` (as [`Generalized`](crate::localization::noise) weighs it), by
+/// the Levenberg-Marquardt iteration on Newton's model that the online localizer uses, and
+/// its report; `None` where that iteration fails (a singular model), for the caller to fall
+/// back on the general solver. Gauss-Newton's steps on the four-parameter form of the same
+/// cost converge linearly where the residuals are not small, and often spend the whole
+/// budget of evaluations.
+pub(crate) fn generalized_minimum(
+    problem: &LocalizationProblem<'_>,
+    start: [f64; 2],
+    noise: &NoiseModel,
+) -> Option<([f64; 2], Report)> {
+    let stream = Stream::of_problem(problem);
+    let object = problem.object();
+    let (sums, settled, counts) = damped_counted(
+        object,
+        &stream,
+        noise,
+        (start, start),
+        true,
+        (BATCH_SETTLED_SIGMAS, DAMPED_ITERATIONS + 1),
+        &mut INITIAL_DAMPING.clone(),
+    )?;
+    // The last step from the sums' placement: none where its model is singular (the
+    // iteration stopped on a step below its floor).
+    let step = sums
+        .damped_step(true, 0.0)
+        .map_or([0.0; 2], |(_, step)| step);
+    let report = Report {
+        iterations: counts.accepted,
+        residual_evaluations: counts.passes,
+        jacobian_evaluations: counts.passes,
+        initial_cost: counts.initial,
+        final_cost: counts.last,
+        termination: if settled {
+            Termination::StepConverged
+        } else {
+            Termination::MaxEvaluations
+        },
+    };
+    Some(([sums.at[0] + step[0], sums.at[1] + step[1]], report))
 }
 
 /// [`full`] with the second-order terms of the Hessian.
@@ -851,6 +973,15 @@ mod tests {
     /// Figure 6's motion sampled 20 times a second for its 3 s, with a deterministic
     /// pseudo-noise of about `sigma` on every reading and rotation.
     fn figure6_stream(hand: &Hand, sigma: f64) -> Stream {
+        let mut stream = Stream::default();
+        for sample in figure6_samples(hand, sigma) {
+            stream.push(hand, &sample);
+        }
+        stream
+    }
+
+    /// The samples of [`figure6_stream`].
+    fn figure6_samples(hand: &Hand, sigma: f64) -> Vec<Sample> {
         use rollgrasp_kinematics::{Initial, Motion, Profile, Rolling, RollingOptions};
         let initial = Initial {
             s: 2.44,
@@ -869,22 +1000,70 @@ mod tests {
         let times: Vec<f64> = (0..=60).map(|k| f64::from(k) / 20.0).collect();
         let states = rolling.exact(&times).expect("Figure 6 rolls");
         let wobble = |k: usize, j: f64| sigma * (1.7 * k as f64 + 2.3 * j).sin() * 1.4;
-        let mut stream = Stream::default();
-        for (k, state) in states.iter().enumerate() {
-            let turn = if k == 0 { 0.0 } else { 1.0 };
-            stream.push(
-                hand,
-                &Sample {
+        states
+            .iter()
+            .enumerate()
+            .map(|(k, state)| {
+                let turn = if k == 0 { 0.0 } else { 1.0 };
+                Sample {
                     t: state.t,
                     u: state.u + wobble(k, 0.0),
                     u_bar: state.u_bar + wobble(k, 1.0),
                     theta: state.theta - states[0].theta + turn * wobble(k, 2.0),
                     theta_bar: state.theta_bar - states[0].theta_bar + turn * wobble(k, 3.0),
                     offset: None,
-                },
+                }
+            })
+            .collect()
+    }
+
+    /// The batch's generalized least-squares solve: a stationary point of `r^T S^-1 r` (the
+    /// covariance held at the start) in a few passes, where Gauss-Newton on the four-unknown
+    /// form takes hundreds; and the stream a batch problem gives is the one its samples push.
+    #[test]
+    fn the_batch_generalized_solve_reaches_a_stationary_point_in_few_passes() {
+        let hand = figure6_hand();
+        let noise = NoiseModel::new(2e-3, 2e-3);
+        let samples = figure6_samples(&hand, noise.u);
+        let problem = LocalizationProblem::new(&hand, &samples).expect("a problem");
+        let pushed = figure6_stream(&hand, noise.u);
+        let built = Stream::of_problem(&problem);
+        assert_eq!(
+            (&built.du, &built.du_bar, &built.d),
+            (&pushed.du, &pushed.du_bar, &pushed.d)
+        );
+        assert_eq!(
+            (&built.k_finger, &built.k_finger_bar),
+            (&pushed.k_finger, &pushed.k_finger_bar)
+        );
+        let start = [2.45, 6.40];
+        let (x, report) = generalized_minimum(&problem, start, &noise).expect("a minimum");
+        assert!(report.termination.is_converged(), "{report:?}");
+        assert!(report.residual_evaluations <= 12, "{report:?}");
+        // Its gradient vanishes: a central difference of the cost on either side.
+        let f = |a: f64, b: f64| {
+            full(&hand.object, &built, ([a, b], start), &noise)
+                .model(true)
+                .expect("a model")
+                .0
+        };
+        let (_, _, info) = full(&hand.object, &built, (x, start), &noise)
+            .model(true)
+            .expect("a model");
+        let h = 1e-5;
+        let gradient = [
+            (f(x[0] + h, x[1]) - f(x[0] - h, x[1])) / (2.0 * h),
+            (f(x[0], x[1] + h) - f(x[0], x[1] - h)) / (2.0 * h),
+        ];
+        // To first order a step of one 1-sigma changes the cost by under 1e-4 (one of 0.05
+        // sigma from the minimum would change it by about 0.1).
+        let sigma = [1.0 / info[0][0].sqrt(), 1.0 / info[1][1].sqrt()];
+        for p in 0..2 {
+            assert!(
+                gradient[p].abs() * sigma[p] <= 1e-4,
+                "gradient {gradient:?} at {x:?}, 1-sigma {sigma:?}"
             );
         }
-        stream
     }
 
     /// A solve with a budget that runs out keeps its best placement and says it has not

@@ -15,6 +15,7 @@ use crate::localization::{
 
 mod linear;
 
+pub(crate) use linear::generalized_minimum;
 use linear::{Answer, Stream, Track};
 
 /// Default [`OnlineOptions::min_samples`].

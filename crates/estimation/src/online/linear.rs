@@ -832,7 +832,7 @@ fn damped_counted(
 }
 
 /// The generalized least-squares minimum of a batch `problem` near `start`, the residual
-/// covariance held at `start` (as [`Generalized`](crate::localization::noise) weighs it), by
+/// covariance held at `start` (as the batch's four-unknown form weighs it), by
 /// the Levenberg-Marquardt iteration on Newton's model that the online localizer uses, and
 /// its report; `None` where that iteration fails (a singular model), for the caller to fall
 /// back on the general solver. Gauss-Newton's steps on the four-parameter form of the same

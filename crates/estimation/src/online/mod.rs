@@ -534,9 +534,9 @@ impl<'a> OnlineLocalizer<'a> {
             // afresh when their model breaks down (the answer moved far from where they were
             // taken, which happens while it is still uncertain). The other minima count only
             // through their costs, against the best one's, which a step of the model gives
-            // to second order in its length. Where Gauss-Newton fails on the best
-            // minimum, the batch solver (Levenberg-Marquardt) from its last answer; another
-            // minimum is let go.
+            // to second order in its length. Where following fails on the best minimum, the
+            // batch solver (Levenberg-Marquardt) from its last answer; another minimum is let
+            // go.
             let mut followed = if k == 0 && self.stream.len() <= linear::FULL_REBUILD {
                 track.converge(object, &self.stream, &noise, None).is_some()
             } else {

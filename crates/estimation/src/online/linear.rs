@@ -35,7 +35,7 @@ pub(super) const EQUATIONS_PER_UPDATE_OTHERS: usize = EQUATIONS_PER_UPDATE / 4;
 /// Up to this many equations, every update solves the whole problem for the best minimum by
 /// Levenberg-Marquardt from its previous answer, as a batch localization would, and takes the
 /// sums there.
-pub(super) const FULL_REBUILD: usize = 96;
+pub(super) const FULL_REBUILD: usize = 64;
 /// [`generalized_minimum`] stops at this many of the 1-sigma: far below anything the data
 /// resolve, and one Newton step below where the online localizer stops.
 const BATCH_SETTLED_SIGMAS: f64 = 1e-6;

@@ -150,7 +150,7 @@ pub struct Update {
 /// Gauss-Newton step to the minimum and the covariance (with a noise model, of the generalized
 /// least-squares cost). One sample adds one term to each sum, and a second set of sums is
 /// taken at the newer answer a fixed number of equations per update, replacing the first once
-/// it is complete, so that the sums in use follow the answer. Up to 96 equations every update
+/// it is complete, so that the sums in use follow the answer. Up to 64 equations every update
 /// takes the sums of the best answer afresh and iterates to convergence by Newton steps (the
 /// residuals' second derivatives from the curve's `dk/ds`), stopping once the step is below
 /// 1e-3 of the 1-sigma. The other minima follow from their sums alone, and one whose model

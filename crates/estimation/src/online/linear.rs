@@ -542,6 +542,9 @@ pub(super) struct Track {
     /// reached, for the next one to go on with (an undamped step that was refused would
     /// otherwise be tried again at every update).
     damping: [f64; 2],
+    /// The sums were taken over every equation at a global search's answer and no sample
+    /// has come since: one sample on, their model holds, and no solve is needed.
+    fresh: bool,
 }
 
 impl Answer {
@@ -576,11 +579,13 @@ impl Track {
             answer,
             settled: true,
             damping: [INITIAL_DAMPING; 2],
+            fresh: true,
         })
     }
 
     /// A track whose answer, `answer`, comes from a solve over every equation of `stream`:
-    /// the sums are taken there (time linear in the equations, at most [`FULL_REBUILD`]).
+    /// the sums are taken there (time linear in the equations: only where following has
+    /// failed, after a batch solve that costs more).
     pub(super) fn solved(
         object: &Shape,
         stream: &Stream,
@@ -601,6 +606,7 @@ impl Track {
             answer,
             settled: true,
             damping: [INITIAL_DAMPING; 2],
+            fresh: false,
         }
     }
 
@@ -678,7 +684,13 @@ impl Track {
         self.answer = answer;
         self.settled = settled;
         self.damping = [ols_damping, damping];
+        self.fresh = false;
         Some(answer)
+    }
+
+    /// Whether the sums are a global search's, with no sample since (see [`Track::fresh`]).
+    pub(super) fn fresh(&self) -> bool {
+        self.fresh
     }
 
     /// Whether the answer is the minimum (see [`Track::converge`]).
@@ -703,6 +715,7 @@ impl Track {
     ) -> Option<Answer> {
         let l = object.perimeter();
         let n = stream.len();
+        self.fresh = false;
         self.active.add(object, stream, n - 1, noise, None);
         let end = (self.building.count + per_update.max(1)).min(n);
         for i in self.building.count..end {
@@ -1064,6 +1077,43 @@ mod tests {
                 "gradient {gradient:?} at {x:?}, 1-sigma {sigma:?}"
             );
         }
+    }
+
+    /// A track made at a search's answer is fresh until the next sample: one sample on, the
+    /// model of its sums gives the answer that a solve over every equation gives, to a small
+    /// part of the 1-sigma, so the update after a search needs no solve.
+    #[test]
+    fn a_fresh_track_follows_one_sample_by_its_model() {
+        let hand = figure6_hand();
+        let noise = NoiseModel::new(2e-3, 2e-3);
+        let samples = figure6_samples(&hand, noise.u);
+        let mut stream = Stream::default();
+        for sample in &samples[..40] {
+            stream.push(&hand, sample);
+        }
+        // The minimum over the first 40 samples, as a search leaves it.
+        let mut solved = Track::new(&hand.object, &stream, (2.45, 6.40), &noise).expect("track");
+        let found = solved
+            .converge(&hand.object, &stream, &noise, None)
+            .expect("a minimum");
+        let mut fresh =
+            Track::new(&hand.object, &stream, (found.s0, found.s0_bar), &noise).expect("track");
+        assert!(fresh.fresh());
+        stream.push(&hand, &samples[40]);
+        let followed = fresh
+            .update(&hand.object, &stream, &noise, EQUATIONS_PER_UPDATE)
+            .expect("the model holds");
+        assert!(!fresh.fresh());
+        let exact = solved
+            .converge(&hand.object, &stream, &noise, None)
+            .expect("a minimum");
+        let (sa, sb) = exact.std.expect("a 1-sigma");
+        let l = hand.object.perimeter();
+        assert!(
+            periodic_distance(followed.s0, exact.s0, l) <= 0.02 * sa
+                && periodic_distance(followed.s0_bar, exact.s0_bar, l) <= 0.02 * sb,
+            "{followed:?} against {exact:?}"
+        );
     }
 
     /// A solve with a budget that runs out keeps its best placement and says it has not

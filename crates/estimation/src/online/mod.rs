@@ -537,27 +537,30 @@ impl<'a> OnlineLocalizer<'a> {
             // to second order in its length. Where following fails on the best minimum, the
             // batch solver (Levenberg-Marquardt) from its last answer; another minimum is let
             // go.
-            let mut followed = if k == 0 && self.stream.len() <= linear::FULL_REBUILD {
-                track.converge(object, &self.stream, &noise, None).is_some()
-            } else {
-                let per_update = if k == 0 {
-                    linear::EQUATIONS_PER_UPDATE
+            // Right after a global search the sums are the search answer's over every
+            // equation: one sample on, they give the answer without a solve.
+            let mut followed =
+                if k == 0 && self.stream.len() <= linear::FULL_REBUILD && !track.fresh() {
+                    track.converge(object, &self.stream, &noise, None).is_some()
                 } else {
-                    linear::EQUATIONS_PER_UPDATE_OTHERS
+                    let per_update = if k == 0 {
+                        linear::EQUATIONS_PER_UPDATE
+                    } else {
+                        linear::EQUATIONS_PER_UPDATE_OTHERS
+                    };
+                    track
+                        .update(object, &self.stream, &noise, per_update)
+                        .is_some()
+                        || (k == 0
+                            && track
+                                .converge(
+                                    object,
+                                    &self.stream,
+                                    &noise,
+                                    Some(linear::pass_budget(self.stream.len())),
+                                )
+                                .is_some())
                 };
-                track
-                    .update(object, &self.stream, &noise, per_update)
-                    .is_some()
-                    || (k == 0
-                        && track
-                            .converge(
-                                object,
-                                &self.stream,
-                                &noise,
-                                Some(linear::pass_budget(self.stream.len())),
-                            )
-                            .is_some())
-            };
             if !followed && k == 0 {
                 let near = track.answer();
                 if let Ok(found) =

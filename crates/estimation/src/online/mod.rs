@@ -151,9 +151,9 @@ pub struct Update {
 /// least-squares cost). One sample adds one term to each sum, and a second set of sums is
 /// taken at the newer answer a fixed number of equations per update, replacing the first once
 /// it is complete, so that the sums in use follow the answer. Up to 64 equations every update
-/// takes the sums of the best answer afresh and iterates to convergence by Newton steps (the
-/// residuals' second derivatives from the curve's `dk/ds`), stopping once the step is below
-/// 1e-3 of the 1-sigma. The other minima follow from their sums alone, and one whose model
+/// but the one right after a global search takes the sums of the best answer afresh and
+/// iterates to convergence by Newton steps (the residuals' second derivatives from the
+/// curve's `dk/ds`), stopping once the step is below 1e-3 of the 1-sigma. The other minima follow from their sums alone, and one whose model
 /// breaks down is let go (its cost bounds its basin). The answer agrees with a batch
 /// localization on the same samples to a small fraction of its 1-sigma.
 ///

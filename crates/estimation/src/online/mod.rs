@@ -541,7 +541,14 @@ impl<'a> OnlineLocalizer<'a> {
             // equation: one sample on, they give the answer without a solve.
             let mut followed =
                 if k == 0 && self.stream.len() <= linear::FULL_REBUILD && !track.fresh() {
-                    track.converge(object, &self.stream, &noise, None).is_some()
+                    track
+                        .converge(
+                            object,
+                            &self.stream,
+                            &noise,
+                            Some(linear::pass_budget(self.stream.len())),
+                        )
+                        .is_some()
                 } else {
                     let per_update = if k == 0 {
                         linear::EQUATIONS_PER_UPDATE

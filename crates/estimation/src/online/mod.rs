@@ -153,7 +153,9 @@ pub struct Update {
 /// it is complete, so that the sums in use follow the answer. Up to 64 equations every update
 /// but the one right after a global search takes the sums of the best answer afresh and
 /// iterates to convergence by Newton steps (the residuals' second derivatives from the
-/// curve's `dk/ds`), stopping once the step is below 1e-3 of the 1-sigma. The other minima follow from their sums alone, and one whose model
+/// curve's `dk/ds`), stopping once the step is below 1e-3 of the 1-sigma; a solve has a
+/// budget of passes over the equations, and one that spends it goes on at the next update
+/// (until then the answer is not precise). The other minima follow from their sums alone, and one whose model
 /// breaks down is let go (its cost bounds its basin). The answer agrees with a batch
 /// localization on the same samples to a small fraction of its 1-sigma.
 ///

@@ -21,7 +21,7 @@
 use rollgrasp_geometry::{Curve, Hand, Shape, periodic_distance, shortest_step, wrap};
 
 use crate::lm::{Report, Termination};
-use crate::localization::problem::{LocalizationProblem, measured_side};
+use crate::localization::problem::{Equations, LocalizationProblem, measured_side};
 use crate::localization::{
     COST_FLOOR_PER_EQUATION, INDISTINGUISHABLE_VARIANCES, Localization, NoiseModel, Sample,
     capacitance, inverse_2x2, invert_information, minus_woodbury,
@@ -68,33 +68,25 @@ pub(super) struct Stream {
     du: Vec<f64>,
     du_bar: Vec<f64>,
     d: Vec<f64>,
-    /// Finger curvatures at the unwrapped readings of samples `1..`.
+    /// Finger curvatures at the unwrapped readings of every sample, the first included (as
+    /// [`Equations`] holds them).
     k_finger: Vec<f64>,
     k_finger_bar: Vec<f64>,
-    first: Option<First>,
+    /// The first sample: its readings are the unwrapped ones' origin.
+    first: Option<Sample>,
     /// The last raw readings and their unwrapped values.
     last_raw: (f64, f64),
     last: (f64, f64),
     rolled: bool,
 }
 
-#[derive(Debug, Clone, Copy)]
-struct First {
-    /// The sample itself: its readings are the unwrapped ones' origin.
-    sample: Sample,
-    k_finger: f64,
-    k_finger_bar: f64,
-}
-
 impl Stream {
     /// Adds a sample (already checked: finite values, increasing time).
     pub(super) fn push(&mut self, hand: &Hand, s: &Sample) {
         let Some(first) = self.first else {
-            self.first = Some(First {
-                sample: *s,
-                k_finger: hand.finger.curvature(s.u),
-                k_finger_bar: hand.finger_bar.curvature(s.u_bar),
-            });
+            self.first = Some(*s);
+            self.k_finger.push(hand.finger.curvature(s.u));
+            self.k_finger_bar.push(hand.finger_bar.curvature(s.u_bar));
             self.last_raw = (s.u, s.u_bar);
             self.last = (s.u, s.u_bar);
             return;
@@ -104,43 +96,25 @@ impl Stream {
             self.last.1 + shortest_step(self.last_raw.1, s.u_bar, hand.finger_bar.perimeter());
         self.last_raw = (s.u, s.u_bar);
         self.last = (u, u_bar);
-        let origin = (first.sample.u, first.sample.u_bar);
+        let origin = (first.u, first.u_bar);
         self.du.push(u - origin.0);
         self.du_bar.push(u_bar - origin.1);
         self.d
-            .push(measured_side(hand, &first.sample, origin, s, (u, u_bar)));
+            .push(measured_side(hand, &first, origin, s, (u, u_bar)));
         self.k_finger.push(hand.finger.curvature(u));
         self.k_finger_bar.push(hand.finger_bar.curvature(u_bar));
         self.rolled |= u != origin.0 || u_bar != origin.1;
     }
 
-    /// The equations of a batch `problem`, as [`push`](Self::push) would have built them
-    /// from its samples (for solving it with the sums, see [`generalized_minimum`]; no sample
-    /// can be pushed onto it).
-    fn of_problem(problem: &LocalizationProblem<'_>) -> Self {
-        let equations = problem.equations();
-        let (k_finger, k_finger_bar) = (equations.k_finger, equations.k_finger_bar);
-        Stream {
-            du: equations.du.to_vec(),
-            du_bar: equations.du_bar.to_vec(),
-            d: equations.d.to_vec(),
-            k_finger: k_finger[1..].to_vec(),
-            k_finger_bar: k_finger_bar[1..].to_vec(),
-            first: Some(First {
-                sample: Sample {
-                    t: 0.0,
-                    u: 0.0,
-                    u_bar: 0.0,
-                    theta: 0.0,
-                    theta_bar: 0.0,
-                    offset: None,
-                },
-                k_finger: k_finger[0],
-                k_finger_bar: k_finger_bar[0],
-            }),
-            last_raw: (0.0, 0.0),
-            last: (0.0, 0.0),
-            rolled: true,
+    /// The equations as the sums read them, laid out as a batch problem's
+    /// ([`LocalizationProblem::equations`]).
+    pub(super) fn equations(&self) -> Equations<'_> {
+        Equations {
+            du: &self.du,
+            du_bar: &self.du_bar,
+            d: &self.d,
+            k_finger: &self.k_finger,
+            k_finger_bar: &self.k_finger_bar,
         }
     }
 
@@ -247,13 +221,14 @@ impl Sums {
     fn add<C: Curve>(
         &mut self,
         object: &C,
-        stream: &Stream,
+        equations: &Equations<'_>,
         i: usize,
         noise: &NoiseModel,
         held: Option<&[(f64, f64)]>,
     ) {
         let [(angle_a, curvature_a), (angle_b, curvature_b)] = self.angle_curvature;
-        let (position, position_bar) = (self.at[0] - stream.du[i], self.at[1] - stream.du_bar[i]);
+        let (du, du_bar) = (equations.du[i], equations.du_bar[i]);
+        let (position, position_bar) = (self.at[0] - du, self.at[1] - du_bar);
         // `q`: the diagonal of residual i's second derivatives (its cross term is 0).
         let ((angle, curvature), (angle_bar, curvature_bar), q) = match &self.second {
             None => (
@@ -272,7 +247,7 @@ impl Sums {
                 )
             }
         };
-        let r = (angle - angle_a) - (angle_bar - angle_b) - stream.d[i];
+        let r = (angle - angle_a) - (angle_bar - angle_b) - equations.d[i];
         let j = [curvature - curvature_a, curvature_b - curvature_bar];
         if let Some(second) = &mut self.second {
             for p in 0..2 {
@@ -290,22 +265,21 @@ impl Sums {
         if noise.is_zero() {
             return;
         }
-        let first = stream
-            .first
-            .map_or((0.0, 0.0), |f| (f.k_finger, f.k_finger_bar));
+        // Equation i is of sample i + 1; the shared readings are sample 0's.
+        let first = (equations.k_finger[0], equations.k_finger_bar[0]);
         let (curvature, curvature_bar) = if let Some(held) = held {
             held[i]
         } else if self.noise_at == self.at {
             (curvature, curvature_bar)
         } else {
             (
-                object.curvature(self.noise_at[0] - stream.du[i]),
-                object.curvature(self.noise_at[1] - stream.du_bar[i]),
+                object.curvature(self.noise_at[0] - du),
+                object.curvature(self.noise_at[1] - du_bar),
             )
         };
         let su2 = noise.u * noise.u;
-        let own_a = curvature + stream.k_finger[i];
-        let own_b = curvature_bar + stream.k_finger_bar[i];
+        let own_a = curvature + equations.k_finger[i + 1];
+        let own_b = curvature_bar + equations.k_finger_bar[i + 1];
         let own = su2 * (own_a * own_a + own_b * own_b) + 2.0 * noise.theta * noise.theta;
         let u = [
             noise.u * (curvature + first.0),
@@ -566,11 +540,16 @@ impl Track {
     ) -> Option<Self> {
         let l = object.perimeter();
         let at = [at.0, at.1];
-        let mut active = full(object, stream, (at, at), noise);
+        let mut active = full(object, &stream.equations(), (at, at), noise);
         let mut answer = active.solve(noise, l)?;
         if !noise.is_zero() {
             // The covariance belongs at the least-squares minimum.
-            active = full(object, stream, (at, [answer.ols.0, answer.ols.1]), noise);
+            active = full(
+                object,
+                &stream.equations(),
+                (at, [answer.ols.0, answer.ols.1]),
+                noise,
+            );
             answer = active.solve(noise, l)?;
         }
         Some(Self {
@@ -593,12 +572,12 @@ impl Track {
         noise: &NoiseModel,
     ) -> Self {
         let at = [answer.s0, answer.s0_bar];
-        let mut active = full(object, stream, (at, at), noise);
+        let mut active = full(object, &stream.equations(), (at, at), noise);
         if !noise.is_zero()
             && let Some(model) = active.solve(noise, object.perimeter())
         {
             answer.ols = model.ols;
-            active = full(object, stream, answer.points(), noise);
+            active = full(object, &stream.equations(), answer.points(), noise);
         }
         Self {
             active,
@@ -646,7 +625,7 @@ impl Track {
         };
         let (ols, ols_settled) = damped(
             object,
-            stream,
+            &stream.equations(),
             noise,
             (start, start),
             false,
@@ -659,7 +638,7 @@ impl Track {
             let start = [self.answer.s0, self.answer.s0_bar];
             let (sums, settled) = damped(
                 object,
-                stream,
+                &stream.equations(),
                 noise,
                 (start, ols.at),
                 true,
@@ -715,11 +694,12 @@ impl Track {
     ) -> Option<Answer> {
         let l = object.perimeter();
         let n = stream.len();
+        let equations = stream.equations();
         self.fresh = false;
-        self.active.add(object, stream, n - 1, noise, None);
+        self.active.add(object, &equations, n - 1, noise, None);
         let end = (self.building.count + per_update.max(1)).min(n);
         for i in self.building.count..end {
-            self.building.add(object, stream, i, noise, None);
+            self.building.add(object, &equations, i, noise, None);
         }
         if self.building.count == n {
             let fresh = Sums::new(object, self.answer.points());
@@ -743,7 +723,7 @@ impl Track {
 /// the equations the sums at the best placement reached and `false`; `None` when it fails.
 fn damped(
     object: &Shape,
-    stream: &Stream,
+    equations: &Equations<'_>,
     noise: &NoiseModel,
     (at, noise_at): ([f64; 2], [f64; 2]),
     generalized: bool,
@@ -752,7 +732,7 @@ fn damped(
 ) -> Option<(Sums, bool)> {
     damped_counted(
         object,
-        stream,
+        equations,
         noise,
         (at, noise_at),
         generalized,
@@ -777,7 +757,7 @@ struct Counts {
 /// [`damped`], also counting what it did.
 fn damped_counted(
     object: &Shape,
-    stream: &Stream,
+    equations: &Equations<'_>,
     noise: &NoiseModel,
     (mut at, noise_at): ([f64; 2], [f64; 2]),
     generalized: bool,
@@ -789,17 +769,17 @@ fn damped_counted(
     let exact = NoiseModel::default();
     let noise = if generalized { noise } else { &exact };
     let held: Option<Vec<(f64, f64)>> = (generalized && !noise.is_zero()).then(|| {
-        (0..stream.len())
+        (0..equations.d.len())
             .map(|i| {
                 (
-                    object.curvature(noise_at[0] - stream.du[i]),
-                    object.curvature(noise_at[1] - stream.du_bar[i]),
+                    object.curvature(noise_at[0] - equations.du[i]),
+                    object.curvature(noise_at[1] - equations.du_bar[i]),
                 )
             })
             .collect()
     });
     let held = held.as_deref();
-    let mut sums = full_second_order(object, stream, (at, noise_at), noise, held);
+    let mut sums = full_second_order(object, equations, (at, noise_at), noise, held);
     let mut lambda = *damping;
     let mut counts = Counts {
         accepted: 0,
@@ -820,7 +800,7 @@ fn damped_counted(
             return Some((sums, false, counts));
         }
         let trial_at = [at[0] + step[0], at[1] + step[1]];
-        let trial = full_second_order(object, stream, (trial_at, noise_at), noise, held);
+        let trial = full_second_order(object, equations, (trial_at, noise_at), noise, held);
         counts.passes += 1;
         // A placement without a model (a non-finite residual) counts as a refused step.
         let trial_value = trial.model(generalized).map_or(f64::INFINITY, |m| m.0);
@@ -856,11 +836,11 @@ pub(crate) fn generalized_minimum(
     start: [f64; 2],
     noise: &NoiseModel,
 ) -> Option<([f64; 2], Report)> {
-    let stream = Stream::of_problem(problem);
+    let equations = problem.equations();
     let object = problem.object();
     let (sums, settled, counts) = damped_counted(
         object,
-        &stream,
+        &equations,
         noise,
         (start, start),
         true,
@@ -890,7 +870,7 @@ pub(crate) fn generalized_minimum(
 /// [`full`] with the second-order terms of the Hessian.
 fn full_second_order(
     object: &Shape,
-    stream: &Stream,
+    equations: &Equations<'_>,
     at: ([f64; 2], [f64; 2]),
     noise: &NoiseModel,
     held: Option<&[(f64, f64)]>,
@@ -898,20 +878,27 @@ fn full_second_order(
     // One dispatch on the shape per pass, so that the curve's evaluation is inlined into
     // the loop.
     match object {
-        Shape::Disk(c) => all_equations(Sums::with_second_order(c, at), c, stream, noise, held),
-        Shape::Ellipse(c) => all_equations(Sums::with_second_order(c, at), c, stream, noise, held),
+        Shape::Disk(c) => all_equations(Sums::with_second_order(c, at), c, equations, noise, held),
+        Shape::Ellipse(c) => {
+            all_equations(Sums::with_second_order(c, at), c, equations, noise, held)
+        }
         Shape::ClosedSpline(c) => {
-            all_equations(Sums::with_second_order(c, at), c, stream, noise, held)
+            all_equations(Sums::with_second_order(c, at), c, equations, noise, held)
         }
     }
 }
 
 /// The sums at `at` (residuals, covariance) over every equation of `stream`.
-fn full(object: &Shape, stream: &Stream, at: ([f64; 2], [f64; 2]), noise: &NoiseModel) -> Sums {
+fn full(
+    object: &Shape,
+    equations: &Equations<'_>,
+    at: ([f64; 2], [f64; 2]),
+    noise: &NoiseModel,
+) -> Sums {
     match object {
-        Shape::Disk(c) => all_equations(Sums::new(c, at), c, stream, noise, None),
-        Shape::Ellipse(c) => all_equations(Sums::new(c, at), c, stream, noise, None),
-        Shape::ClosedSpline(c) => all_equations(Sums::new(c, at), c, stream, noise, None),
+        Shape::Disk(c) => all_equations(Sums::new(c, at), c, equations, noise, None),
+        Shape::Ellipse(c) => all_equations(Sums::new(c, at), c, equations, noise, None),
+        Shape::ClosedSpline(c) => all_equations(Sums::new(c, at), c, equations, noise, None),
     }
 }
 
@@ -919,12 +906,12 @@ fn full(object: &Shape, stream: &Stream, at: ([f64; 2], [f64; 2]), noise: &Noise
 fn all_equations<C: Curve>(
     mut sums: Sums,
     object: &C,
-    stream: &Stream,
+    equations: &Equations<'_>,
     noise: &NoiseModel,
     held: Option<&[(f64, f64)]>,
 ) -> Sums {
-    for i in 0..stream.len() {
-        sums.add(object, stream, i, noise, held);
+    for i in 0..equations.d.len() {
+        sums.add(object, equations, i, noise, held);
     }
     sums
 }
@@ -965,7 +952,7 @@ mod tests {
         noise: &NoiseModel,
     ) -> f64 {
         let generalized = !noise.is_zero();
-        full(&hand.object, stream, (at, noise_at), noise)
+        full(&hand.object, &stream.equations(), (at, noise_at), noise)
             .model(generalized)
             .expect("a model")
             .0
@@ -1032,7 +1019,8 @@ mod tests {
 
     /// The batch's generalized least-squares solve: a stationary point of `r^T S^-1 r` (the
     /// covariance held at the start) in a few passes, where Gauss-Newton on the four-unknown
-    /// form takes hundreds; and the stream a batch problem gives is the one its samples push.
+    /// form takes hundreds; and a batch problem's equations are those its samples push onto a
+    /// stream.
     #[test]
     fn the_batch_generalized_solve_reaches_a_stationary_point_in_few_passes() {
         let hand = figure6_hand();
@@ -1040,14 +1028,14 @@ mod tests {
         let samples = figure6_samples(&hand, noise.u);
         let problem = LocalizationProblem::new(&hand, &samples).expect("a problem");
         let pushed = figure6_stream(&hand, noise.u);
-        let built = Stream::of_problem(&problem);
+        let (built, streamed) = (problem.equations(), pushed.equations());
         assert_eq!(
-            (&built.du, &built.du_bar, &built.d),
-            (&pushed.du, &pushed.du_bar, &pushed.d)
+            (built.du, built.du_bar, built.d),
+            (streamed.du, streamed.du_bar, streamed.d)
         );
         assert_eq!(
-            (&built.k_finger, &built.k_finger_bar),
-            (&pushed.k_finger, &pushed.k_finger_bar)
+            (built.k_finger, built.k_finger_bar),
+            (streamed.k_finger, streamed.k_finger_bar)
         );
         let start = [2.45, 6.40];
         let (x, report) = generalized_minimum(&problem, start, &noise).expect("a minimum");
@@ -1171,7 +1159,7 @@ mod tests {
             let start = [2.44, 6.41];
             let minimum = damped(
                 &hand.object,
-                &stream,
+                &stream.equations(),
                 &noise,
                 (start, noise_at),
                 generalized,
@@ -1183,7 +1171,13 @@ mod tests {
             .at;
             let beside = [minimum[0] + 0.01, minimum[1] - 0.005];
             for at in [minimum, beside, start, [1.0, 4.0], [5.2, 0.7]] {
-                let sums = full_second_order(&hand.object, &stream, (at, noise_at), &noise, None);
+                let sums = full_second_order(
+                    &hand.object,
+                    &stream.equations(),
+                    (at, noise_at),
+                    &noise,
+                    None,
+                );
                 let (_, gradient, gauss_newton) = sums.model(generalized).expect("a model");
                 let newton = sums
                     .full_hessian(generalized, gauss_newton)
